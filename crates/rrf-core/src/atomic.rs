@@ -1,0 +1,51 @@
+//! Writing files so that a failure never destroys what was there.
+
+use std::fs::{self, File, OpenOptions};
+use std::io;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use crate::{CoreError, Result};
+
+static COUNTER: AtomicU64 = AtomicU64::new(0);
+
+/// Writes `path` through `write`: the content goes to a new temporary file
+/// in the same directory, which is flushed to disk and then renamed over
+/// `path`. On any error the temporary file is removed and `path` is left as
+/// it was.
+///
+/// # Errors
+/// [`CoreError::Io`] naming `path`.
+pub(crate) fn write_with(path: &Path, write: impl FnOnce(&mut File) -> io::Result<()>) -> Result<()> {
+    let io_err = |source| CoreError::Io { path: path.to_owned(), source };
+    let name = path
+        .file_name()
+        .ok_or_else(|| io_err(io::Error::new(io::ErrorKind::InvalidInput, "the path does not name a file")))?;
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_owned(),
+        _ => PathBuf::from("."),
+    };
+    let tmp = dir.join(format!(
+        ".{}.tmp-{}-{}",
+        name.to_string_lossy(),
+        std::process::id(),
+        COUNTER.fetch_add(1, Ordering::Relaxed)
+    ));
+    let result = (|| {
+        let mut file = OpenOptions::new().write(true).create_new(true).open(&tmp)?;
+        write(&mut file)?;
+        file.sync_all()?;
+        drop(file);
+        fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        // Best effort: the temporary may not exist if creating it failed.
+        let _ = fs::remove_file(&tmp);
+    }
+    result.map_err(io_err)
+}
+
+/// Writes `bytes` to `path` atomically, as [`write_with`].
+pub(crate) fn write_bytes(path: &Path, bytes: &[u8]) -> Result<()> {
+    write_with(path, |f| io::Write::write_all(f, bytes))
+}

@@ -1,0 +1,345 @@
+//! Training samples: one sample, and datasets stored as structure of arrays.
+
+use std::collections::BTreeMap;
+
+use glam::Vec3;
+use serde::{Deserialize, Serialize};
+
+use crate::mlp::check_len;
+use crate::{CoreError, Layout, Result};
+
+/// One shading sample: the RRF inputs at a visible point and its indirect
+/// radiance toward the viewer for a unit-intensity light (DESIGN §1).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sample {
+    /// Object id (0 when a dataset has no object column).
+    pub object: u32,
+    /// Surface position.
+    pub x_p: Vec3,
+    /// Unit direction from the point toward the viewer.
+    pub v: Vec3,
+    /// Point-light position.
+    pub l: Vec3,
+    /// Shading normal, on the viewer's side.
+    pub n: Vec3,
+    /// Material parameters, `n_p` of them.
+    pub a: Vec<f32>,
+    /// Indirect radiance (RGB).
+    pub rgb: Vec3,
+}
+
+/// Samples as structure of arrays, f32: one column per raw attribute (layout
+/// order), three target columns (RGB), and optionally an object id per
+/// sample.
+///
+/// Every value is finite; constructors and readers reject NaN and infinity
+/// with an error that says where.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "RawDataset")]
+pub struct Dataset {
+    layout: Layout,
+    inputs: Vec<Vec<f32>>,
+    targets: [Vec<f32>; 3],
+    objects: Option<Vec<u32>>,
+}
+
+#[derive(Deserialize)]
+struct RawDataset {
+    layout: Layout,
+    inputs: Vec<Vec<f32>>,
+    targets: [Vec<f32>; 3],
+    objects: Option<Vec<u32>>,
+}
+
+impl TryFrom<RawDataset> for Dataset {
+    type Error = CoreError;
+    fn try_from(r: RawDataset) -> Result<Self> {
+        Dataset::from_columns(r.layout, r.inputs, r.targets, r.objects)
+    }
+}
+
+fn check_column(values: &[f32], name: &str) -> Result<()> {
+    match values.iter().position(|x| !x.is_finite()) {
+        None => Ok(()),
+        Some(index) => {
+            Err(CoreError::NonFinite { what: format!("column {name}"), index, value: f64::from(values[index]) })
+        }
+    }
+}
+
+/// Names of the target columns in the sample file.
+pub const TARGET_NAMES: [&str; 3] = ["r", "g", "b"];
+
+impl Dataset {
+    /// An empty dataset. `with_objects` says whether samples carry an object
+    /// id column (written to and read from files).
+    #[must_use]
+    pub fn new(layout: Layout, with_objects: bool) -> Self {
+        Self {
+            layout,
+            inputs: vec![Vec::new(); layout.dim()],
+            targets: [Vec::new(), Vec::new(), Vec::new()],
+            objects: with_objects.then(Vec::new),
+        }
+    }
+
+    /// A dataset from its columns.
+    ///
+    /// # Errors
+    /// [`CoreError::DimensionMismatch`] for a wrong number of input columns
+    /// or columns of unequal length, [`CoreError::NonFinite`] naming the
+    /// column and row of the first NaN or infinite value.
+    pub fn from_columns(
+        layout: Layout,
+        inputs: Vec<Vec<f32>>,
+        targets: [Vec<f32>; 3],
+        objects: Option<Vec<u32>>,
+    ) -> Result<Self> {
+        check_len("input columns", layout.dim(), inputs.len())?;
+        let n = targets[0].len();
+        for (k, c) in inputs.iter().enumerate() {
+            let name = layout.column_name(k).unwrap_or_default();
+            check_len(&format!("length of column {name}"), n, c.len())?;
+            check_column(c, &name)?;
+        }
+        for (c, name) in targets.iter().zip(TARGET_NAMES) {
+            check_len(&format!("length of column {name}"), n, c.len())?;
+            check_column(c, name)?;
+        }
+        if let Some(o) = &objects {
+            check_len("length of column object", n, o.len())?;
+        }
+        Ok(Self { layout, inputs, targets, objects })
+    }
+
+    /// Appends a sample.
+    ///
+    /// # Errors
+    /// [`CoreError::DimensionMismatch`] when `sample.a.len() != n_p`,
+    /// [`CoreError::NonFinite`] for a NaN or infinite value (the dataset is
+    /// then unchanged).
+    pub fn push(&mut self, sample: &Sample) -> Result<()> {
+        check_len("material parameters of the sample", self.layout.n_p(), sample.a.len())?;
+        let row = self.len();
+        let mut raw = Vec::with_capacity(self.layout.dim());
+        for v in [sample.x_p, sample.v, sample.l, sample.n] {
+            raw.extend_from_slice(&v.to_array());
+        }
+        raw.extend_from_slice(&sample.a);
+        for (k, &x) in raw
+            .iter()
+            .enumerate()
+            .chain(sample.rgb.to_array().iter().enumerate().map(|(c, x)| (self.layout.dim() + c, x)))
+        {
+            if !x.is_finite() {
+                let name = self.layout.column_name(k).unwrap_or_else(|| TARGET_NAMES[k - self.layout.dim()].to_owned());
+                return Err(CoreError::NonFinite { what: format!("column {name}"), index: row, value: f64::from(x) });
+            }
+        }
+        for (c, x) in self.inputs.iter_mut().zip(raw) {
+            c.push(x);
+        }
+        for (c, x) in self.targets.iter_mut().zip(sample.rgb.to_array()) {
+            c.push(x);
+        }
+        if let Some(o) = &mut self.objects {
+            o.push(sample.object);
+        }
+        Ok(())
+    }
+
+    /// The attribute layout.
+    #[must_use]
+    pub fn layout(&self) -> Layout {
+        self.layout
+    }
+
+    /// Number of samples.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.targets[0].len()
+    }
+
+    /// Whether there are no samples.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Raw input column `k` (layout order), `None` past the end.
+    #[must_use]
+    pub fn input(&self, k: usize) -> Option<&[f32]> {
+        self.inputs.get(k).map(Vec::as_slice)
+    }
+
+    /// All input columns, in the form [`crate::Rrf::eval_batch`] takes.
+    #[must_use]
+    pub fn input_columns(&self) -> Vec<&[f32]> {
+        self.inputs.iter().map(Vec::as_slice).collect()
+    }
+
+    /// Target column `c` (0 = r, 1 = g, 2 = b), `None` past the end.
+    #[must_use]
+    pub fn target(&self, c: usize) -> Option<&[f32]> {
+        self.targets.get(c).map(Vec::as_slice)
+    }
+
+    /// The target of sample `i` as RGB.
+    #[must_use]
+    pub fn target_rgb(&self, i: usize) -> Option<Vec3> {
+        Some(Vec3::new(*self.targets[0].get(i)?, self.targets[1][i], self.targets[2][i]))
+    }
+
+    /// The object ids, `None` when the dataset has no object column.
+    #[must_use]
+    pub fn objects(&self) -> Option<&[u32]> {
+        self.objects.as_deref()
+    }
+
+    /// Object id of sample `i` (0 without an object column).
+    #[must_use]
+    pub fn object(&self, i: usize) -> u32 {
+        self.objects.as_ref().and_then(|o| o.get(i).copied()).unwrap_or(0)
+    }
+
+    /// Sample `i`, `None` past the end.
+    #[must_use]
+    pub fn sample(&self, i: usize) -> Option<Sample> {
+        let rgb = self.target_rgb(i)?;
+        let col = |k: usize| self.inputs[k][i];
+        let v3 = |k: usize| Vec3::new(col(k), col(k + 1), col(k + 2));
+        Some(Sample {
+            object: self.object(i),
+            x_p: v3(Layout::POSITION),
+            v: v3(Layout::VIEW),
+            l: v3(Layout::LIGHT),
+            n: v3(Layout::NORMAL),
+            a: (Layout::PARAMS..self.layout.dim()).map(col).collect(),
+            rgb,
+        })
+    }
+
+    /// Sample indices per object id, ids in increasing order.
+    #[must_use]
+    pub fn indices_by_object(&self) -> BTreeMap<u32, Vec<usize>> {
+        let mut map: BTreeMap<u32, Vec<usize>> = BTreeMap::new();
+        for i in 0..self.len() {
+            map.entry(self.object(i)).or_default().push(i);
+        }
+        map
+    }
+
+    /// The samples at `indices`, in that order (repeats allowed).
+    ///
+    /// # Errors
+    /// [`CoreError::InvalidParameter`] for an index past the end.
+    pub fn subset(&self, indices: &[usize]) -> Result<Dataset> {
+        if let Some(&bad) = indices.iter().find(|&&i| i >= self.len()) {
+            return Err(CoreError::InvalidParameter {
+                parameter: "indices",
+                value: bad.to_string(),
+                reason: "sample index past the end of the dataset",
+            });
+        }
+        let pick = |c: &Vec<f32>| indices.iter().map(|&i| c[i]).collect::<Vec<f32>>();
+        Ok(Self {
+            layout: self.layout,
+            inputs: self.inputs.iter().map(pick).collect(),
+            targets: [pick(&self.targets[0]), pick(&self.targets[1]), pick(&self.targets[2])],
+            objects: self.objects.as_ref().map(|o| indices.iter().map(|&i| o[i]).collect()),
+        })
+    }
+
+    /// Appends all samples of `other`.
+    ///
+    /// # Errors
+    /// [`CoreError::DimensionMismatch`] when the layouts differ or one
+    /// dataset has an object column and the other does not.
+    pub fn append(&mut self, other: &Dataset) -> Result<()> {
+        check_len("n_p of the appended dataset", self.layout.n_p(), other.layout.n_p())?;
+        check_len(
+            "object columns of the appended dataset",
+            usize::from(self.objects.is_some()),
+            usize::from(other.objects.is_some()),
+        )?;
+        for (c, o) in self.inputs.iter_mut().zip(&other.inputs) {
+            c.extend_from_slice(o);
+        }
+        for (c, o) in self.targets.iter_mut().zip(&other.targets) {
+            c.extend_from_slice(o);
+        }
+        if let (Some(c), Some(o)) = (&mut self.objects, &other.objects) {
+            c.extend_from_slice(o);
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample(i: f32) -> Sample {
+        Sample {
+            object: i as u32,
+            x_p: Vec3::new(i, 1.0, 2.0),
+            v: Vec3::Z,
+            l: Vec3::new(0.0, 0.5, 0.0),
+            n: Vec3::Y,
+            a: vec![0.5, 0.25],
+            rgb: Vec3::new(0.1 * i, 0.2, 0.3),
+        }
+    }
+
+    #[test]
+    fn push_and_read_back() {
+        let mut d = Dataset::new(Layout::new(2).unwrap(), true);
+        for i in 0..4 {
+            d.push(&sample(i as f32)).unwrap();
+        }
+        assert_eq!(d.len(), 4);
+        assert_eq!(d.sample(2), Some(sample(2.0)));
+        assert_eq!(d.sample(4), None);
+        assert_eq!(d.input(Layout::PARAMS + 1).unwrap(), &[0.25; 4]);
+        assert_eq!(d.indices_by_object().len(), 4);
+        let s = d.subset(&[3, 3, 0]).unwrap();
+        assert_eq!(s.sample(1), Some(sample(3.0)));
+        assert!(d.subset(&[4]).is_err());
+        let mut e = d.clone();
+        e.append(&s).unwrap();
+        assert_eq!(e.len(), 7);
+        assert!(e.append(&Dataset::new(Layout::new(2).unwrap(), false)).is_err());
+    }
+
+    #[test]
+    fn bad_samples_are_rejected_and_leave_the_dataset_unchanged() {
+        let mut d = Dataset::new(Layout::new(2).unwrap(), false);
+        d.push(&sample(0.0)).unwrap();
+        let mut s = sample(1.0);
+        s.rgb.y = f32::NAN;
+        let e = d.push(&s).unwrap_err();
+        assert!(e.to_string().contains("column g[1]"), "{e}");
+        s = sample(1.0);
+        s.a.pop();
+        assert!(matches!(d.push(&s), Err(CoreError::DimensionMismatch { .. })));
+        s = sample(1.0);
+        s.n.z = f32::INFINITY;
+        assert!(d.push(&s).unwrap_err().to_string().contains("column nz"));
+        assert_eq!(d.len(), 1);
+        assert_eq!(d.object(0), 0);
+    }
+
+    #[test]
+    fn from_columns_validates() {
+        let l = Layout::new(0).unwrap();
+        let good = || vec![vec![0.0f32; 2]; 12];
+        let t = || [vec![0.0; 2], vec![0.0; 2], vec![0.0; 2]];
+        assert!(Dataset::from_columns(l, good(), t(), None).is_ok());
+        assert!(Dataset::from_columns(l, vec![vec![0.0; 2]; 11], t(), None).is_err());
+        let mut bad = good();
+        bad[4][1] = f32::NAN;
+        let e = Dataset::from_columns(l, bad, t(), None).unwrap_err();
+        assert!(e.to_string().contains("column vy[1]"), "{e}");
+        assert!(Dataset::from_columns(l, good(), t(), Some(vec![0])).is_err());
+    }
+}

@@ -1,0 +1,264 @@
+//! The error type of `rrf-core`.
+
+use std::io;
+use std::path::PathBuf;
+
+use thiserror::Error;
+
+/// Everything that can go wrong in `rrf-core`.
+///
+/// Evaluation ([`crate::Rrf::eval`]) never fails; these errors come from
+/// constructing models, reading and writing files, and from size mismatches
+/// in the batch API.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum CoreError {
+    /// A sample file (CSV) is malformed; `line` and `column` are 1-based.
+    /// `column` is 0 when the problem concerns the whole line.
+    #[error("{origin}: line {line}{}: {problem}", column_suffix(*column))]
+    Csv {
+        /// The file path, or a name for in-memory input.
+        origin: String,
+        /// Line number, 1-based (the header is line 1).
+        line: usize,
+        /// Column number, 1-based; 0 when the problem is not in one column.
+        column: usize,
+        /// What is wrong.
+        problem: CsvProblem,
+    },
+
+    /// A model or binary sample file could not be decoded.
+    #[error("{origin}: {problem}")]
+    Format {
+        /// The file path, or a name for in-memory input.
+        origin: String,
+        /// What is wrong.
+        problem: FormatProblem,
+    },
+
+    /// Reading or writing a file failed.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The operating system's error.
+        #[source]
+        source: io::Error,
+    },
+
+    /// Two things that must have the same size do not.
+    #[error("{what}: expected {expected}, found {found}")]
+    DimensionMismatch {
+        /// What was being compared, e.g. `"input columns"`.
+        what: String,
+        /// The size required.
+        expected: usize,
+        /// The size given.
+        found: usize,
+    },
+
+    /// A parameter is out of its allowed range.
+    #[error("{parameter} = {value}: {reason}")]
+    InvalidParameter {
+        /// The parameter's name.
+        parameter: &'static str,
+        /// Its value, as given.
+        value: String,
+        /// The rule it breaks.
+        reason: &'static str,
+    },
+
+    /// A number that must be finite is NaN or infinite.
+    #[error("{what}[{index}] = {value} is not finite")]
+    NonFinite {
+        /// Which array, e.g. `"layer 1 weights"` or `"column vx"`.
+        what: String,
+        /// Index of the value in that array.
+        index: usize,
+        /// The value (widened to f64 for display).
+        value: f64,
+    },
+
+    /// A network, normalisation or mask is inconsistent.
+    #[error("invalid model: {reason}")]
+    InvalidModel {
+        /// What is inconsistent, with the numbers involved.
+        reason: String,
+    },
+
+    /// A column to be normalised has no usable range; the layout must drop it.
+    #[error(
+        "column {column}: range [{min}, {max}] is too small to scale (gain would exceed 1e14); drop the column from the layout"
+    )]
+    DegenerateColumn {
+        /// Index of the column among those given.
+        column: usize,
+        /// Its smallest value.
+        min: f32,
+        /// Its largest value.
+        max: f32,
+    },
+
+    /// A model has no network for the object a sample refers to.
+    #[error("object {object} has no model")]
+    UnknownObject {
+        /// The object id.
+        object: u32,
+    },
+
+    /// The kd-tree of a model is invalid.
+    #[error(transparent)]
+    KdTree(#[from] rrf_kdtree::KdTreeError),
+}
+
+fn column_suffix(column: usize) -> String {
+    if column == 0 { String::new() } else { format!(", column {column}") }
+}
+
+/// What is wrong in a sample file, see [`CoreError::Csv`].
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+#[non_exhaustive]
+pub enum CsvProblem {
+    /// The file has no header row.
+    #[error("the file is empty; a header row naming the columns is required")]
+    Empty,
+    /// The header lacks a required column.
+    #[error("header has no column '{name}' (required: object?,px,py,pz,vx,vy,vz,lx,ly,lz,nx,ny,nz,a0..,r,g,b)")]
+    MissingColumn {
+        /// The missing column.
+        name: String,
+    },
+    /// The header names a column this format does not have.
+    #[error("unknown header column '{name}'")]
+    UnknownColumn {
+        /// The unexpected name.
+        name: String,
+    },
+    /// The header names a column twice.
+    #[error("header column '{name}' appears twice")]
+    DuplicateColumn {
+        /// The repeated name.
+        name: String,
+    },
+    /// The material parameter columns are not `a0..a{n_p-1}` without gaps.
+    #[error("material parameters must be a0..a{{n_p-1}} without gaps: '{present}' is present but '{missing}' is not")]
+    ParameterGap {
+        /// A parameter column that is present.
+        present: String,
+        /// The lower-numbered one that is missing.
+        missing: String,
+    },
+    /// The file's n_p differs from the one the caller requires.
+    #[error("the header has {found} material parameters (n_p), the layout requires {expected}")]
+    LayoutMismatch {
+        /// The caller's n_p.
+        expected: usize,
+        /// The file's n_p.
+        found: usize,
+    },
+    /// A row has the wrong number of fields.
+    #[error("expected {expected} fields as in the header, found {found}")]
+    FieldCount {
+        /// The header's column count.
+        expected: usize,
+        /// The row's field count.
+        found: usize,
+    },
+    /// A field is not a number.
+    #[error("column '{name}': expected a number, found '{text}'")]
+    NotANumber {
+        /// The column's name.
+        name: String,
+        /// The field's text.
+        text: String,
+    },
+    /// A field is NaN or infinite.
+    #[error("column '{name}': '{text}' is not a finite number")]
+    NonFinite {
+        /// The column's name.
+        name: String,
+        /// The field's text.
+        text: String,
+    },
+    /// The object id is not a non-negative integer that fits in u32.
+    #[error("column 'object': expected an integer id in 0..=4294967295, found '{text}'")]
+    BadObjectId {
+        /// The field's text.
+        text: String,
+    },
+    /// The line is not UTF-8.
+    #[error("the line is not valid UTF-8")]
+    NotUtf8,
+    /// The line is longer than the reader accepts.
+    #[error("the line is longer than {limit} bytes")]
+    LineTooLong {
+        /// The limit in bytes.
+        limit: usize,
+    },
+}
+
+/// What is wrong in a model or binary sample file, see [`CoreError::Format`].
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+#[non_exhaustive]
+pub enum FormatProblem {
+    /// The file does not start with the expected magic bytes.
+    #[error("not {expected} (the file does not start with the magic bytes {magic:?})")]
+    WrongMagic {
+        /// What kind of file was expected.
+        expected: &'static str,
+        /// The magic bytes it should start with.
+        magic: &'static str,
+    },
+    /// The file's format version is not supported by this build.
+    #[error("format version {found} is not supported (this build reads version {supported})")]
+    UnsupportedVersion {
+        /// The file's version.
+        found: u32,
+        /// The version this build reads.
+        supported: u32,
+    },
+    /// The file is shorter or longer than its header says.
+    #[error("the header announces {expected} bytes, the file has {found}: the file is truncated or has trailing data")]
+    Length {
+        /// Size announced by the header, header included.
+        expected: u64,
+        /// Actual size.
+        found: u64,
+    },
+    /// The file is larger than the loader accepts.
+    #[error("the file has {found} bytes, more than the limit of {limit}")]
+    TooLarge {
+        /// The file's size.
+        found: u64,
+        /// The limit.
+        limit: u64,
+    },
+    /// The payload's checksum does not match the header's.
+    #[error("checksum mismatch (stored {stored:#010x}, computed {computed:#010x}): the file is corrupted")]
+    Checksum {
+        /// CRC-32 in the header.
+        stored: u32,
+        /// CRC-32 of the payload as read.
+        computed: u32,
+    },
+    /// A reserved header field is not zero.
+    #[error("reserved header bytes are not zero: the file is corrupted or from a newer writer")]
+    Reserved,
+    /// The header's layout disagrees with the payload's.
+    #[error("the header says n_p = {header}, the payload says n_p = {payload}")]
+    LayoutMismatch {
+        /// n_p in the header.
+        header: u32,
+        /// n_p in the payload.
+        payload: u32,
+    },
+    /// The payload passed the checksum but does not decode to a valid value.
+    #[error("the payload does not decode: {reason}")]
+    Payload {
+        /// The decoder's or validator's message.
+        reason: String,
+    },
+}
+
+/// Shorthand for results in this crate.
+pub type Result<T, E = CoreError> = std::result::Result<T, E>;

@@ -1,0 +1,164 @@
+//! One leaf of an RRF: input mask, normalisation and network.
+
+use glam::Vec3;
+use serde::{Deserialize, Serialize};
+
+use crate::minmax::{self, YMAX, YMIN};
+use crate::mlp::{Activations, LANES, LaneActivations, check_len};
+use crate::{CoreError, InputMask, MAX_WIDTH, MinMax, Mlp, Result};
+
+/// Bound on any output a valid leaf can produce, after de-normalisation.
+pub const OUTPUT_LIMIT: f64 = 1e37;
+
+/// The network of one kd-tree leaf together with everything needed to feed
+/// it raw attributes: which columns it reads ([`InputMask`]), how they are
+/// scaled, and how its three outputs map back to RGB radiance.
+///
+/// # Evaluation semantics
+/// Each kept raw attribute is normalised with the leaf's [`MinMax`] and then
+/// **clamped to `[−1, 1]`**, i.e. to the range seen in training: outside it a
+/// network's extrapolation is unreliable, and clamping makes the output
+/// finite for any input. A NaN attribute becomes −1 (the low end of its
+/// range). Because the weights are bounded at construction (see
+/// [`crate::mlp::ACTIVATION_LIMIT`] and [`OUTPUT_LIMIT`]), the result is
+/// always finite. Outputs are not clamped to be non-negative; a renderer may
+/// clamp the summed radiance.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "RawLeaf")]
+pub struct Leaf {
+    mask: InputMask,
+    input: MinMax,
+    output: MinMax,
+    mlp: Mlp,
+}
+
+#[derive(Deserialize)]
+struct RawLeaf {
+    mask: InputMask,
+    input: MinMax,
+    output: MinMax,
+    mlp: Mlp,
+}
+
+impl TryFrom<RawLeaf> for Leaf {
+    type Error = CoreError;
+    fn try_from(r: RawLeaf) -> Result<Self> {
+        Leaf::new(r.mask, r.input, r.output, r.mlp)
+    }
+}
+
+/// Clamps to `[YMIN, YMAX]`, sending NaN to `YMIN`.
+///
+/// Not `f32::clamp`, which passes NaN through: `max` returns its non-NaN
+/// operand, so NaN becomes `YMIN` and the output stays finite.
+#[inline(always)]
+#[allow(clippy::manual_clamp)]
+fn clamp_unit(y: f32) -> f32 {
+    y.max(YMIN).min(YMAX)
+}
+
+impl Leaf {
+    /// A leaf from its parts.
+    ///
+    /// # Errors
+    /// [`CoreError::DimensionMismatch`] unless the mask, the input
+    /// normalisation and the network's inputs have the same width and the
+    /// network has 3 outputs with a 3-column output normalisation;
+    /// [`CoreError::InvalidModel`] when an output could exceed
+    /// [`OUTPUT_LIMIT`].
+    pub fn new(mask: InputMask, input: MinMax, output: MinMax, mlp: Mlp) -> Result<Self> {
+        check_len("input normalisation columns", mask.len(), input.len())?;
+        check_len("network inputs", mask.len(), mlp.n_in())?;
+        check_len("network outputs (RGB)", 3, mlp.n_out())?;
+        check_len("output normalisation columns", 3, output.len())?;
+        for (j, (gain, xoffset)) in output.columns().enumerate() {
+            let bound = (mlp.output_bound(j) + f64::from(YMIN).abs()) / f64::from(gain) + f64::from(xoffset).abs();
+            if bound > OUTPUT_LIMIT {
+                return Err(CoreError::InvalidModel {
+                    reason: format!("output {j} can reach {bound:e} > {OUTPUT_LIMIT:e}"),
+                });
+            }
+        }
+        Ok(Self { mask, input, output, mlp })
+    }
+
+    /// Which raw columns the network reads.
+    #[must_use]
+    pub fn mask(&self) -> &InputMask {
+        &self.mask
+    }
+
+    /// Normalisation of the kept input columns.
+    #[must_use]
+    pub fn input_normalisation(&self) -> &MinMax {
+        &self.input
+    }
+
+    /// Normalisation of the RGB outputs.
+    #[must_use]
+    pub fn output_normalisation(&self) -> &MinMax {
+        &self.output
+    }
+
+    /// The network.
+    #[must_use]
+    pub fn mlp(&self) -> &Mlp {
+        &self.mlp
+    }
+
+    /// Evaluates the leaf on a raw input vector of length `mask().dim()`.
+    ///
+    /// # Errors
+    /// [`CoreError::DimensionMismatch`] for a vector of the wrong length.
+    pub fn eval_raw(&self, raw: &[f32]) -> Result<Vec3> {
+        check_len("raw input vector", self.mask.dim(), raw.len())?;
+        Ok(self.eval_raw_unchecked(raw))
+    }
+
+    /// As [`Leaf::eval_raw`]; `raw` must be at least `mask().dim()` long.
+    #[inline]
+    pub(crate) fn eval_raw_unchecked(&self, raw: &[f32]) -> Vec3 {
+        let mut a: Activations = [0.0; MAX_WIDTH];
+        let mut b: Activations = [0.0; MAX_WIDTH];
+        for (slot, (&k, (gain, xoffset))) in a.iter_mut().zip(self.mask.kept_raw().iter().zip(self.input.columns())) {
+            *slot = clamp_unit(minmax::apply(gain, xoffset, raw[usize::from(k)]));
+        }
+        let mut y = [0.0; 3];
+        self.mlp.forward_in_place(&mut a, &mut b, &mut y);
+        self.denormalise(y)
+    }
+
+    #[inline]
+    fn denormalise(&self, y: [f32; 3]) -> Vec3 {
+        let g = self.output.gain();
+        let o = self.output.xoffset();
+        Vec3::new(
+            minmax::reverse(g[0], o[0], y[0]),
+            minmax::reverse(g[1], o[1], y[1]),
+            minmax::reverse(g[2], o[2], y[2]),
+        )
+    }
+
+    /// Evaluates [`LANES`] samples at once: `raw(k, lane)` gives raw column
+    /// `k` of the sample in `lane`. Bit-identical to
+    /// [`Leaf::eval_raw_unchecked`] per lane.
+    #[inline]
+    pub(crate) fn eval_lanes(
+        &self,
+        raw: impl Fn(usize, usize) -> f32,
+        a: &mut LaneActivations,
+        b: &mut LaneActivations,
+        out: &mut [Vec3; LANES],
+    ) {
+        for (slot, (&k, (gain, xoffset))) in a.iter_mut().zip(self.mask.kept_raw().iter().zip(self.input.columns())) {
+            for (lane, v) in slot.iter_mut().enumerate() {
+                *v = clamp_unit(minmax::apply(gain, xoffset, raw(usize::from(k), lane)));
+            }
+        }
+        let mut y = [[0.0; LANES]; 3];
+        self.mlp.forward_lanes(a, b, &mut y);
+        for (lane, o) in out.iter_mut().enumerate() {
+            *o = self.denormalise([y[0][lane], y[1][lane], y[2][lane]]);
+        }
+    }
+}

@@ -1,0 +1,97 @@
+//! The radiance regression function a renderer embeds.
+//!
+//! A radiance regression function (RRF; Ren, Wang, Gong, Lin, Tong, Guo,
+//! "Global Illumination with Radiance Regression Functions", ACM TOG 32(4),
+//! 2013) is a small neural network, trained once per scene, that maps a
+//! visible surface point's attributes to its **indirect** illumination:
+//! `Φ(x_p, v, l, n, a) → RGB`. A renderer computes direct light itself and
+//! adds [`Rrf::eval`] for the indirect part.
+//!
+//! This crate holds the runtime model and the project's shared vocabulary:
+//! - [`Layout`]: the raw input vector `[x_p, v, l, n, a(n_p)]`, and
+//!   [`InputMask`], the columns a leaf network reads;
+//! - [`MinMax`]: MATLAB `mapminmax` normalisation;
+//! - [`Mlp`]: the f32 network (tanh hidden layers, linear output);
+//! - [`Leaf`], [`Rrf`] (a kd-tree of leaves for one object) and [`SceneRrf`]
+//!   (one RRF per object id), with the model file ([`SceneRrf::save`],
+//!   [`SceneRrf::load`]);
+//! - [`Sample`] and [`Dataset`] with the CSV sample file
+//!   ([`Dataset::read_csv`]) and its binary form;
+//! - the relative L2 error metric ([`relative_l2`], [`ErrorReport`]).
+//!
+//! ```
+//! use rrf_core::{Aabb, InputMask, Layout, Leaf, MinMax, Mlp, Rrf, SceneRrf};
+//! use rrf_core::glam::Vec3;
+//!
+//! // A Lambertian scene: the material parameters are the albedo, n_p = 3.
+//! let layout = Layout::new(3)?;
+//! // A one-leaf model whose network reads x_p and l (training decides this;
+//! // here the parameters are made up).
+//! let mask = InputMask::new(layout.dim(), vec![0, 1, 2, 6, 7, 8])?;
+//! let input = MinMax::from_ranges(&[-1.0; 6], &[1.0; 6])?;
+//! let output = MinMax::from_ranges(&[0.0; 3], &[0.5; 3])?;
+//! let params: Vec<f32> = (0..Mlp::parameter_count(6, &[20, 10], 3))
+//!     .map(|i| (i as f32 * 0.37).sin() * 0.5)
+//!     .collect();
+//! let mlp = Mlp::from_parameters(6, &[20, 10], 3, &params)?;
+//! let leaf = Leaf::new(mask, input, output, mlp)?;
+//! let bounds = Aabb::new(vec![-1.0; 15], vec![1.0; 15])?;
+//! let model = SceneRrf::single(Rrf::single(layout, bounds, leaf)?);
+//!
+//! // What a renderer does: load the model file, evaluate per pixel.
+//! let model = SceneRrf::from_bytes(&model.to_bytes()?, "in memory")?;
+//! let rrf = model.get(0).expect("object 0 has a model");
+//! let indirect = rrf.eval(
+//!     Vec3::new(0.1, -1.0, 0.3), // x_p: a point on the floor
+//!     Vec3::new(0.0, 0.6, 0.8),  // v: toward the camera
+//!     Vec3::new(0.0, 0.9, 0.0),  // l: the light
+//!     Vec3::Y,                   // n
+//!     &[0.7, 0.7, 0.7],          // a: albedo
+//! );
+//! assert!(indirect.is_finite());
+//! # Ok::<(), rrf_core::CoreError>(())
+//! ```
+//!
+//! # Guarantees
+//! - [`Rrf::eval`] never panics, never allocates, and returns finite values
+//!   for any input (inputs are clamped to each leaf's training range; NaN
+//!   reads as the low end of the range). [`Rrf::eval_batch`] gives the same
+//!   bits per sample.
+//! - Loading a model file checks magic bytes, version, length and a CRC-32
+//!   before decoding, and validates every structure it decodes; a damaged
+//!   file is an error, never a panic. Saving is atomic.
+//!
+//! # Cargo features
+//! None yet. Dependencies are `glam`, `serde`, `bincode`, `thiserror` and
+//! `rrf-kdtree`, nothing else: no RNG, linear algebra or thread pool.
+
+mod atomic;
+pub mod container;
+mod crc32;
+mod csv;
+mod dataset;
+mod error;
+mod layout;
+mod leaf;
+mod metric;
+pub mod minmax;
+pub mod mlp;
+mod model_file;
+mod rrf;
+mod scene;
+
+pub use glam;
+pub use rrf_kdtree;
+pub use rrf_kdtree::{Aabb, KdTree, Partition};
+
+pub use csv::MAX_LINE_BYTES;
+pub use dataset::{Dataset, Sample, TARGET_NAMES};
+pub use error::{CoreError, CsvProblem, FormatProblem, Result};
+pub use layout::{Attribute, GEOMETRY_ATTRIBUTES, InputMask, Layout, MAX_PARAMS, MAX_WIDTH};
+pub use leaf::{Leaf, OUTPUT_LIMIT};
+pub use metric::{ErrorReport, RelativeL2, relative_l2, relative_l2_by_object};
+pub use minmax::MinMax;
+pub use mlp::{Dense, Mlp};
+pub use model_file::{MAX_MODEL_BYTES, MAX_SAMPLE_BYTES};
+pub use rrf::{PointLight, Rrf};
+pub use scene::SceneRrf;

@@ -1,0 +1,559 @@
+//! The multilayer perceptron of an RRF leaf, in f32.
+
+use serde::{Deserialize, Serialize};
+
+use crate::minmax::check_finite;
+use crate::{CoreError, MAX_WIDTH, Result};
+
+/// Samples evaluated together by the batch kernel.
+///
+/// Eight f32 lanes fill one AVX register; on SSE2-only builds the compiler
+/// uses two registers per lane group.
+pub const LANES: usize = 8;
+
+/// Bound on any pre-activation (partial sums included) that a valid network
+/// can produce from inputs in `[−1, 1]`. Rejecting larger weights at
+/// construction is what makes every evaluation finite: `f32::MAX` is about
+/// 3.4e38, and real networks are many orders of magnitude below this.
+pub const ACTIVATION_LIMIT: f64 = 1e37;
+
+/// A fully connected layer `y = W x + b`.
+///
+/// [`Dense::new`] takes `W` row-major (`n_out` rows of `n_in` weights, the
+/// parameter order of training); the layer stores it input-major (for each
+/// input, its `n_out` weights), so that a single sample updates all output
+/// sums of an input at once in independent, vectorisable chains. Each sum
+/// still starts at the bias and adds the products in input order, the same
+/// operations as the lane kernel, which is why batch and single evaluation
+/// agree bit for bit.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "RawDense")]
+pub struct Dense {
+    n_in: u16,
+    n_out: u16,
+    /// `weights_by_input[k * n_out + j] = W[j][k]`.
+    weights_by_input: Vec<f32>,
+    bias: Vec<f32>,
+}
+
+#[derive(Deserialize)]
+struct RawDense {
+    n_in: u16,
+    n_out: u16,
+    weights_by_input: Vec<f32>,
+    bias: Vec<f32>,
+}
+
+impl TryFrom<RawDense> for Dense {
+    type Error = CoreError;
+    fn try_from(r: RawDense) -> Result<Self> {
+        Dense::validated(usize::from(r.n_in), usize::from(r.n_out), r.weights_by_input, r.bias)
+    }
+}
+
+impl Dense {
+    /// A layer from its weights (row-major, `n_out × n_in`) and biases.
+    ///
+    /// # Errors
+    /// [`CoreError::InvalidModel`] for `n_out == 0` or widths above
+    /// [`MAX_WIDTH`], [`CoreError::DimensionMismatch`] for slices of the
+    /// wrong length, [`CoreError::NonFinite`] for a NaN or infinite value.
+    pub fn new(n_in: usize, n_out: usize, weights: Vec<f32>, bias: Vec<f32>) -> Result<Self> {
+        if weights.len() != n_in * n_out {
+            return Err(CoreError::DimensionMismatch {
+                what: format!("weights of a {n_in} → {n_out} layer"),
+                expected: n_in * n_out,
+                found: weights.len(),
+            });
+        }
+        let mut by_input = Vec::with_capacity(weights.len());
+        for k in 0..n_in {
+            by_input.extend((0..n_out).map(|j| weights[j * n_in + k]));
+        }
+        Self::validated(n_in, n_out, by_input, bias)
+    }
+
+    fn validated(n_in: usize, n_out: usize, weights_by_input: Vec<f32>, bias: Vec<f32>) -> Result<Self> {
+        if n_out == 0 || n_in > MAX_WIDTH || n_out > MAX_WIDTH {
+            return Err(CoreError::InvalidModel {
+                reason: format!("layer of {n_in} → {n_out}: widths must be in 1..={MAX_WIDTH} (inputs may be 0)"),
+            });
+        }
+        check_len(&format!("weights of a {n_in} → {n_out} layer"), n_in * n_out, weights_by_input.len())?;
+        check_len(&format!("biases of a {n_in} → {n_out} layer"), n_out, bias.len())?;
+        check_finite(&weights_by_input, "layer weights")?;
+        check_finite(&bias, "layer biases")?;
+        Ok(Self { n_in: n_in as u16, n_out: n_out as u16, weights_by_input, bias })
+    }
+
+    /// Number of inputs.
+    #[inline]
+    #[must_use]
+    pub fn n_in(&self) -> usize {
+        usize::from(self.n_in)
+    }
+
+    /// Number of outputs.
+    #[inline]
+    #[must_use]
+    pub fn n_out(&self) -> usize {
+        usize::from(self.n_out)
+    }
+
+    /// The weight from input `k` to output `j`, `None` out of range.
+    #[inline]
+    #[must_use]
+    pub fn weight(&self, j: usize, k: usize) -> Option<f32> {
+        if j < self.n_out() && k < self.n_in() { Some(self.weights_by_input[k * self.n_out() + j]) } else { None }
+    }
+
+    /// The weights row-major (`n_out × n_in`), the order [`Dense::new`] takes.
+    #[must_use]
+    pub fn weights_row_major(&self) -> Vec<f32> {
+        let (n_in, n_out) = (self.n_in(), self.n_out());
+        let mut w = Vec::with_capacity(n_in * n_out);
+        for j in 0..n_out {
+            w.extend((0..n_in).map(|k| self.weights_by_input[k * n_out + j]));
+        }
+        w
+    }
+
+    /// The biases.
+    #[must_use]
+    pub fn bias(&self) -> &[f32] {
+        &self.bias
+    }
+
+    /// `|b_j| + Σ_k |W_jk|` per output: a bound on every partial sum of a
+    /// pre-activation for inputs in `[−1, 1]`.
+    pub(crate) fn row_bounds(&self) -> Vec<f64> {
+        let mut bounds: Vec<f64> = self.bias.iter().map(|b| f64::from(b.abs())).collect();
+        for col in self.weights_by_input.chunks_exact(self.n_out()) {
+            for (s, w) in bounds.iter_mut().zip(col) {
+                *s += f64::from(w.abs());
+            }
+        }
+        bounds
+    }
+
+    /// One sample: `y = act(W x + b)`, `y.len() == n_out`.
+    #[inline]
+    fn forward_one(&self, x: &[f32], y: &mut [f32], hidden: bool) {
+        y.copy_from_slice(&self.bias);
+        for (col, &xk) in self.weights_by_input.chunks_exact(self.n_out()).zip(x) {
+            for (acc, &w) in y.iter_mut().zip(col) {
+                *acc += w * xk;
+            }
+        }
+        if hidden {
+            for acc in y {
+                *acc = acc.tanh();
+            }
+        }
+    }
+
+    /// [`LANES`] samples at once, structure of arrays: `x[k][lane]`.
+    #[inline]
+    fn forward_lanes(&self, x: &[[f32; LANES]], y: &mut [[f32; LANES]], hidden: bool) {
+        let n_out = self.n_out();
+        for (j, (out, &b)) in y.iter_mut().zip(&self.bias).enumerate() {
+            let mut acc = [b; LANES];
+            for (k, xk) in x.iter().enumerate() {
+                let w = self.weights_by_input[k * n_out + j];
+                for (a, &xl) in acc.iter_mut().zip(xk) {
+                    *a += w * xl;
+                }
+            }
+            if hidden {
+                for a in &mut acc {
+                    *a = a.tanh();
+                }
+            }
+            *out = acc;
+        }
+    }
+}
+
+/// A multilayer perceptron: `tanh` hidden layers and a linear output layer
+/// (the RRF network of Ren et al. 2013, §4; default 20 and 10 hidden units).
+///
+/// Parameters are ordered layer by layer, each layer's weights row-major and
+/// then its biases; [`Mlp::from_parameters`] and [`Mlp::parameters`] use this
+/// order, and so does training.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "RawMlp")]
+pub struct Mlp {
+    layers: Vec<Dense>,
+}
+
+#[derive(Deserialize)]
+struct RawMlp {
+    layers: Vec<Dense>,
+}
+
+impl TryFrom<RawMlp> for Mlp {
+    type Error = CoreError;
+    fn try_from(r: RawMlp) -> Result<Self> {
+        Mlp::new(r.layers)
+    }
+}
+
+/// Stack buffers for one sample's activations.
+pub(crate) type Activations = [f32; MAX_WIDTH];
+/// Stack buffers for [`LANES`] samples' activations.
+pub(crate) type LaneActivations = [[f32; LANES]; MAX_WIDTH];
+
+impl Mlp {
+    /// Hidden layer sizes of the RRF paper's network.
+    pub const DEFAULT_HIDDEN: [usize; 2] = [20, 10];
+
+    /// A network from its layers.
+    ///
+    /// # Errors
+    /// [`CoreError::InvalidModel`] for no layers, consecutive layers whose
+    /// sizes do not chain, or weights so large that a pre-activation could
+    /// exceed [`ACTIVATION_LIMIT`].
+    pub fn new(layers: Vec<Dense>) -> Result<Self> {
+        if layers.is_empty() {
+            return Err(CoreError::InvalidModel { reason: "a network needs at least one layer".into() });
+        }
+        for (i, w) in layers.windows(2).enumerate() {
+            if w[0].n_out() != w[1].n_in() {
+                return Err(CoreError::InvalidModel {
+                    reason: format!(
+                        "layer {i} has {} outputs but layer {} has {} inputs",
+                        w[0].n_out(),
+                        i + 1,
+                        w[1].n_in()
+                    ),
+                });
+            }
+        }
+        for (i, layer) in layers.iter().enumerate() {
+            if let Some(b) = layer.row_bounds().into_iter().find(|&b| b > ACTIVATION_LIMIT) {
+                return Err(CoreError::InvalidModel {
+                    reason: format!("layer {i} can reach |pre-activation| {b:e} > {ACTIVATION_LIMIT:e}"),
+                });
+            }
+        }
+        Ok(Self { layers })
+    }
+
+    /// A network of the given shape with all parameters zero.
+    ///
+    /// # Errors
+    /// As [`Dense::new`].
+    pub fn zeros(n_in: usize, hidden: &[usize], n_out: usize) -> Result<Self> {
+        let n = Self::parameter_count(n_in, hidden, n_out);
+        Self::from_parameters(n_in, hidden, n_out, &vec![0.0; n])
+    }
+
+    /// Number of parameters of a network of this shape.
+    #[must_use]
+    pub fn parameter_count(n_in: usize, hidden: &[usize], n_out: usize) -> usize {
+        let mut prev = n_in;
+        let mut count = 0;
+        for &h in hidden.iter().chain(std::iter::once(&n_out)) {
+            count += (prev + 1) * h;
+            prev = h;
+        }
+        count
+    }
+
+    /// A network of the given shape from its parameters in the documented
+    /// order.
+    ///
+    /// # Errors
+    /// [`CoreError::DimensionMismatch`] when `params` has the wrong length,
+    /// otherwise as [`Dense::new`] and [`Mlp::new`].
+    pub fn from_parameters(n_in: usize, hidden: &[usize], n_out: usize, params: &[f32]) -> Result<Self> {
+        let expected = Self::parameter_count(n_in, hidden, n_out);
+        if params.len() != expected {
+            return Err(CoreError::DimensionMismatch {
+                what: "network parameters".into(),
+                expected,
+                found: params.len(),
+            });
+        }
+        let mut layers = Vec::with_capacity(hidden.len() + 1);
+        let mut rest = params;
+        let mut prev = n_in;
+        for &h in hidden.iter().chain(std::iter::once(&n_out)) {
+            let (w, r) = rest.split_at(prev * h);
+            let (b, r) = r.split_at(h);
+            layers.push(Dense::new(prev, h, w.to_vec(), b.to_vec())?);
+            rest = r;
+            prev = h;
+        }
+        Self::new(layers)
+    }
+
+    /// The conversion from training (f64) to runtime (f32): each parameter
+    /// is rounded to the nearest f32.
+    ///
+    /// # Errors
+    /// [`CoreError::NonFinite`] for a parameter that is not finite in f64 or
+    /// overflows f32, otherwise as [`Mlp::from_parameters`].
+    pub fn from_f64_parameters(n_in: usize, hidden: &[usize], n_out: usize, params: &[f64]) -> Result<Self> {
+        let mut p32 = Vec::with_capacity(params.len());
+        for (index, &p) in params.iter().enumerate() {
+            let q = p as f32;
+            if !q.is_finite() {
+                return Err(CoreError::NonFinite { what: "network parameters (as f32)".into(), index, value: p });
+            }
+            p32.push(q);
+        }
+        Self::from_parameters(n_in, hidden, n_out, &p32)
+    }
+
+    /// All parameters in the documented order.
+    #[must_use]
+    pub fn parameters(&self) -> Vec<f32> {
+        let mut p = Vec::with_capacity(self.n_params());
+        for l in &self.layers {
+            p.extend(l.weights_row_major());
+            p.extend_from_slice(&l.bias);
+        }
+        p
+    }
+
+    /// All parameters widened exactly to f64 (for warm-starting training).
+    #[must_use]
+    pub fn parameters_f64(&self) -> Vec<f64> {
+        self.parameters().into_iter().map(f64::from).collect()
+    }
+
+    /// Number of parameters (weights and biases).
+    #[must_use]
+    pub fn n_params(&self) -> usize {
+        self.layers.iter().map(|l| l.weights_by_input.len() + l.bias.len()).sum()
+    }
+
+    /// Number of inputs.
+    #[must_use]
+    pub fn n_in(&self) -> usize {
+        self.layers[0].n_in()
+    }
+
+    /// Number of outputs.
+    #[must_use]
+    pub fn n_out(&self) -> usize {
+        self.layers[self.layers.len() - 1].n_out()
+    }
+
+    /// Sizes of the hidden layers.
+    #[must_use]
+    pub fn hidden(&self) -> Vec<usize> {
+        self.layers[..self.layers.len() - 1].iter().map(Dense::n_out).collect()
+    }
+
+    /// The layers, input first.
+    #[must_use]
+    pub fn layers(&self) -> &[Dense] {
+        &self.layers
+    }
+
+    /// Bound on the magnitude of output `j` for inputs in `[−1, 1]`.
+    pub(crate) fn output_bound(&self, j: usize) -> f64 {
+        self.layers[self.layers.len() - 1].row_bounds().get(j).copied().unwrap_or(0.0)
+    }
+
+    /// Evaluates one sample without allocating.
+    ///
+    /// The result is finite for inputs in `[−1, 1]` (the normalised range);
+    /// see [`ACTIVATION_LIMIT`].
+    ///
+    /// # Errors
+    /// [`CoreError::DimensionMismatch`] when `input.len() != n_in()` or
+    /// `output.len() != n_out()`.
+    pub fn forward(&self, input: &[f32], output: &mut [f32]) -> Result<()> {
+        check_len("network input", self.n_in(), input.len())?;
+        check_len("network output", self.n_out(), output.len())?;
+        let mut a = [0.0; MAX_WIDTH];
+        let mut b = [0.0; MAX_WIDTH];
+        a[..input.len()].copy_from_slice(input);
+        self.forward_in_place(&mut a, &mut b, output);
+        Ok(())
+    }
+
+    /// Evaluates one sample whose input is in `a[..n_in()]`; `b` is scratch
+    /// and `y` receives `n_out()` values.
+    #[inline]
+    pub(crate) fn forward_in_place(&self, a: &mut Activations, b: &mut Activations, y: &mut [f32]) {
+        let (mut cur, mut next) = (a, b);
+        let last = self.layers.len() - 1;
+        for layer in &self.layers[..last] {
+            layer.forward_one(&cur[..layer.n_in()], &mut next[..layer.n_out()], true);
+            std::mem::swap(&mut cur, &mut next);
+        }
+        let out = &self.layers[last];
+        out.forward_one(&cur[..out.n_in()], y, false);
+    }
+
+    /// Evaluates [`LANES`] samples whose inputs are in `a[..n_in()]`.
+    #[inline]
+    pub(crate) fn forward_lanes(&self, a: &mut LaneActivations, b: &mut LaneActivations, y: &mut [[f32; LANES]]) {
+        let (mut cur, mut next) = (a, b);
+        let last = self.layers.len() - 1;
+        for layer in &self.layers[..last] {
+            layer.forward_lanes(&cur[..layer.n_in()], &mut next[..layer.n_out()], true);
+            std::mem::swap(&mut cur, &mut next);
+        }
+        let out = &self.layers[last];
+        out.forward_lanes(&cur[..out.n_in()], y, false);
+    }
+
+    /// Evaluates many samples, structure of arrays: `inputs[k][i]` is input
+    /// `k` of sample `i`, `outputs[j][i]` receives output `j`. The results
+    /// are bit-identical to [`Mlp::forward`] on each sample.
+    ///
+    /// # Errors
+    /// [`CoreError::DimensionMismatch`] when the numbers of columns differ
+    /// from the network's widths or the columns differ in length.
+    pub fn forward_batch(&self, inputs: &[&[f32]], outputs: &mut [&mut [f32]]) -> Result<()> {
+        check_len("input columns", self.n_in(), inputs.len())?;
+        check_len("output columns", self.n_out(), outputs.len())?;
+        let n = outputs.first().map_or(0, |c| c.len());
+        for c in inputs {
+            check_len("input column length", n, c.len())?;
+        }
+        for c in outputs.iter() {
+            check_len("output column length", n, c.len())?;
+        }
+        let mut a = [[0.0; LANES]; MAX_WIDTH];
+        let mut b = [[0.0; LANES]; MAX_WIDTH];
+        let mut y = [[0.0; LANES]; MAX_WIDTH];
+        for start in (0..n).step_by(LANES) {
+            let m = LANES.min(n - start);
+            for (slot, col) in a.iter_mut().zip(inputs) {
+                for lane in 0..LANES {
+                    // Short final chunks repeat the first sample in the
+                    // unused lanes; their results are discarded.
+                    slot[lane] = col[start + if lane < m { lane } else { 0 }];
+                }
+            }
+            self.forward_lanes(&mut a, &mut b, &mut y[..self.n_out()]);
+            for (col, lanes) in outputs.iter_mut().zip(&y) {
+                col[start..start + m].copy_from_slice(&lanes[..m]);
+            }
+        }
+        Ok(())
+    }
+}
+
+pub(crate) fn check_len(what: &str, expected: usize, found: usize) -> Result<()> {
+    if expected == found {
+        Ok(())
+    } else {
+        Err(CoreError::DimensionMismatch { what: what.to_owned(), expected, found })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    /// Deterministic parameters in [-1, 1] without an RNG.
+    fn params(n: usize) -> Vec<f32> {
+        (0..n).map(|i| (i as f32 * 0.618_034).fract() * 2.0 - 1.0).collect()
+    }
+
+    fn reference_forward(m: &Mlp, x: &[f32]) -> Vec<f64> {
+        let mut cur: Vec<f64> = x.iter().map(|&v| f64::from(v)).collect();
+        for (i, l) in m.layers().iter().enumerate() {
+            let mut next = vec![0.0; l.n_out()];
+            for (j, out) in next.iter_mut().enumerate() {
+                let mut acc = f64::from(l.bias()[j]);
+                for (k, &c) in cur.iter().enumerate() {
+                    acc += f64::from(l.weight(j, k).unwrap()) * c;
+                }
+                *out = if i + 1 < m.layers().len() { acc.tanh() } else { acc };
+            }
+            cur = next;
+        }
+        cur
+    }
+
+    #[test]
+    fn forward_matches_an_f64_reference() {
+        let n = Mlp::parameter_count(15, &[20, 10], 3);
+        assert_eq!(n, 16 * 20 + 21 * 10 + 11 * 3);
+        let m = Mlp::from_parameters(15, &[20, 10], 3, &params(n)).unwrap();
+        let x: Vec<f32> = (0..15).map(|i| (i as f32 / 7.0) - 1.0).collect();
+        let mut y = [0.0; 3];
+        m.forward(&x, &mut y).unwrap();
+        let r = reference_forward(&m, &x);
+        for j in 0..3 {
+            assert_relative_eq!(f64::from(y[j]), r[j], epsilon = 1e-5, max_relative = 1e-5);
+        }
+    }
+
+    #[test]
+    fn parameter_order_round_trips_and_f64_conversion_rounds_to_nearest() {
+        let shape = (4, [3usize, 2], 3);
+        let n = Mlp::parameter_count(shape.0, &shape.1, shape.2);
+        let p = params(n);
+        let m = Mlp::from_parameters(shape.0, &shape.1, shape.2, &p).unwrap();
+        assert_eq!(m.parameters(), p);
+        assert_eq!(m.layers()[0].weight(0, 1), Some(p[1]));
+        assert_eq!(m.layers()[0].weight(1, 0), Some(p[4]));
+        assert_eq!(m.layers()[0].weight(3, 0), None);
+        assert_eq!(m.layers()[0].bias()[0], p[12]);
+        let wide = m.parameters_f64();
+        assert_eq!(Mlp::from_f64_parameters(4, &[3, 2], 3, &wide).unwrap(), m);
+        let mut near: Vec<f64> = wide.iter().map(|&w| w + 1e-12).collect();
+        near[0] = 0.1;
+        let m2 = Mlp::from_f64_parameters(4, &[3, 2], 3, &near).unwrap();
+        assert_eq!(m2.parameters()[0], 0.1f32);
+        assert_eq!(&m2.parameters()[1..], &p[1..]);
+        near[5] = 1e39;
+        assert!(matches!(Mlp::from_f64_parameters(4, &[3, 2], 3, &near), Err(CoreError::NonFinite { index: 5, .. })));
+        near[5] = f64::NAN;
+        assert!(Mlp::from_f64_parameters(4, &[3, 2], 3, &near).is_err());
+    }
+
+    #[test]
+    fn shapes_are_validated() {
+        assert!(Mlp::new(vec![]).is_err());
+        let l0 = Dense::new(2, 3, vec![0.0; 6], vec![0.0; 3]).unwrap();
+        let l1 = Dense::new(4, 1, vec![0.0; 4], vec![0.0]).unwrap();
+        assert!(Mlp::new(vec![l0, l1]).is_err());
+        assert!(Dense::new(2, 0, vec![], vec![]).is_err());
+        assert!(Dense::new(2, 2, vec![0.0; 3], vec![0.0; 2]).is_err());
+        assert!(Dense::new(MAX_WIDTH + 1, 1, vec![0.0; MAX_WIDTH + 1], vec![0.0]).is_err());
+        let huge = Dense::new(2, 1, vec![3e38, 3e38], vec![0.0]).unwrap();
+        assert!(Mlp::new(vec![huge]).is_err());
+        assert!(Mlp::zeros(3, &[4], 3).unwrap().forward(&[0.0; 2], &mut [0.0; 3]).is_err());
+    }
+
+    #[test]
+    fn a_network_without_inputs_is_a_constant() {
+        let m = Mlp::from_parameters(0, &[2], 1, &[0.5, -0.5, 2.0, 3.0, 1.0]).unwrap();
+        let mut y = [0.0];
+        m.forward(&[], &mut y).unwrap();
+        let expected = 1.0 + 2.0 * 0.5f32.tanh() + 3.0 * (-0.5f32).tanh();
+        assert_eq!(y[0], expected);
+    }
+
+    #[test]
+    fn batch_is_bit_identical_to_single() {
+        let n = Mlp::parameter_count(5, &[7, 4], 3);
+        let m = Mlp::from_parameters(5, &[7, 4], 3, &params(n)).unwrap();
+        let count = 21; // two full chunks and a partial one
+        let cols: Vec<Vec<f32>> =
+            (0..5).map(|k| (0..count).map(|i| ((i * 5 + k) as f32 * 0.37).sin()).collect()).collect();
+        let inputs: Vec<&[f32]> = cols.iter().map(Vec::as_slice).collect();
+        let mut out = vec![vec![0.0; count]; 3];
+        let mut out_refs: Vec<&mut [f32]> = out.iter_mut().map(Vec::as_mut_slice).collect();
+        m.forward_batch(&inputs, &mut out_refs).unwrap();
+        for i in 0..count {
+            let x: Vec<f32> = (0..5).map(|k| cols[k][i]).collect();
+            let mut y = [0.0; 3];
+            m.forward(&x, &mut y).unwrap();
+            for j in 0..3 {
+                assert_eq!(y[j].to_bits(), out[j][i].to_bits());
+            }
+        }
+    }
+}

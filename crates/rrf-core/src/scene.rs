@@ -1,0 +1,149 @@
+//! A scene's model: one RRF per object id.
+
+use glam::Vec3;
+use serde::{Deserialize, Serialize};
+
+use crate::metric::ErrorReport;
+use crate::mlp::check_len;
+use crate::rrf::PointLight;
+use crate::{CoreError, Dataset, Layout, Result, Rrf};
+
+/// The trained model of a scene: one [`Rrf`] per object id (objects are
+/// topologically disconnected, so each gets its own partition; Ren et al.
+/// 2013 §5), all with the same attribute layout. This is what a model file
+/// holds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "RawScene")]
+pub struct SceneRrf {
+    layout: Layout,
+    objects: Vec<(u32, Rrf)>,
+}
+
+#[derive(Deserialize)]
+struct RawScene {
+    layout: Layout,
+    objects: Vec<(u32, Rrf)>,
+}
+
+impl TryFrom<RawScene> for SceneRrf {
+    type Error = CoreError;
+    fn try_from(r: RawScene) -> Result<Self> {
+        SceneRrf::new(r.layout, r.objects)
+    }
+}
+
+impl SceneRrf {
+    /// A scene model from `(object id, rrf)` pairs, in any order.
+    ///
+    /// # Errors
+    /// [`CoreError::InvalidModel`] for a repeated object id,
+    /// [`CoreError::DimensionMismatch`] when an RRF's layout differs.
+    pub fn new(layout: Layout, objects: impl IntoIterator<Item = (u32, Rrf)>) -> Result<Self> {
+        let mut objects: Vec<(u32, Rrf)> = objects.into_iter().collect();
+        objects.sort_by_key(|(id, _)| *id);
+        if let Some(w) = objects.windows(2).find(|w| w[0].0 == w[1].0) {
+            return Err(CoreError::InvalidModel { reason: format!("object id {} appears twice", w[0].0) });
+        }
+        for (id, rrf) in &objects {
+            check_len(&format!("n_p of object {id}"), layout.n_p(), rrf.layout().n_p())?;
+        }
+        Ok(Self { layout, objects })
+    }
+
+    /// A scene with a single object, id 0.
+    #[must_use]
+    pub fn single(rrf: Rrf) -> Self {
+        Self { layout: rrf.layout(), objects: vec![(0, rrf)] }
+    }
+
+    /// The attribute layout shared by all objects.
+    #[must_use]
+    pub fn layout(&self) -> Layout {
+        self.layout
+    }
+
+    /// The RRF of an object.
+    #[must_use]
+    pub fn get(&self, object: u32) -> Option<&Rrf> {
+        self.objects.binary_search_by_key(&object, |(id, _)| *id).ok().map(|i| &self.objects[i].1)
+    }
+
+    /// The objects in increasing id order.
+    pub fn objects(&self) -> impl ExactSizeIterator<Item = (u32, &Rrf)> {
+        self.objects.iter().map(|(id, r)| (*id, r))
+    }
+
+    /// Total number of network parameters.
+    #[must_use]
+    pub fn n_params(&self) -> usize {
+        self.objects.iter().map(|(_, r)| r.n_params()).sum()
+    }
+
+    /// Total number of leaves.
+    #[must_use]
+    pub fn leaf_count(&self) -> usize {
+        self.objects.iter().map(|(_, r)| r.tree().leaf_count()).sum()
+    }
+
+    /// [`Rrf::eval`] for an object; `None` for an object without a model.
+    #[inline]
+    #[must_use]
+    pub fn eval(&self, object: u32, x_p: Vec3, v: Vec3, l: Vec3, n: Vec3, a: &[f32]) -> Option<Vec3> {
+        self.get(object).map(|r| r.eval(x_p, v, l, n, a))
+    }
+
+    /// [`Rrf::eval_lights`] for an object; `None` for an object without a
+    /// model.
+    #[must_use]
+    pub fn eval_lights(
+        &self,
+        object: u32,
+        x_p: Vec3,
+        v: Vec3,
+        n: Vec3,
+        a: &[f32],
+        lights: &[PointLight],
+    ) -> Option<Vec3> {
+        self.get(object).map(|r| r.eval_lights(x_p, v, n, a, lights))
+    }
+
+    /// The model's prediction for every sample of a dataset (samples without
+    /// an object column belong to object 0).
+    ///
+    /// # Errors
+    /// [`CoreError::DimensionMismatch`] when the dataset's layout differs,
+    /// [`CoreError::UnknownObject`] for a sample of an object without a model.
+    pub fn predict(&self, data: &Dataset) -> Result<Vec<Vec3>> {
+        check_len("n_p of the dataset", self.layout.n_p(), data.layout().n_p())?;
+        let mut out = vec![Vec3::ZERO; data.len()];
+        for (object, indices) in data.indices_by_object() {
+            let rrf = self.get(object).ok_or(CoreError::UnknownObject { object })?;
+            if indices.len() == data.len() {
+                rrf.eval_batch(&data.input_columns(), &mut out)?;
+            } else {
+                let part = data.subset(&indices)?;
+                let mut values = vec![Vec3::ZERO; indices.len()];
+                rrf.eval_batch(&part.input_columns(), &mut values)?;
+                for (&i, v) in indices.iter().zip(values) {
+                    out[i] = v;
+                }
+            }
+        }
+        Ok(out)
+    }
+
+    /// Relative L2 errors of the model on a dataset, overall and per object.
+    ///
+    /// # Errors
+    /// As [`SceneRrf::predict`].
+    pub fn evaluate(&self, data: &Dataset) -> Result<ErrorReport> {
+        let predicted = self.predict(data)?;
+        let mut report = ErrorReport::default();
+        for (i, &p) in predicted.iter().enumerate() {
+            if let Some(r) = data.target_rgb(i) {
+                report.add(data.object(i), p, r);
+            }
+        }
+        Ok(report)
+    }
+}

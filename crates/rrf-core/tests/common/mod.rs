@@ -1,0 +1,99 @@
+//! Random models and datasets for the integration tests, generated from a
+//! seed with a small SplitMix64 generator (so `rrf-core` needs no RNG crate,
+//! and proptest only chooses seeds and shapes).
+
+#![allow(dead_code)]
+
+use rrf_core::glam::Vec3;
+use rrf_core::{Aabb, Dataset, InputMask, KdTree, Layout, Leaf, MinMax, Mlp, Partition, Rrf, Sample, SceneRrf};
+
+/// SplitMix64 (Steele, Lea, Flood 2014).
+pub struct Gen(u64);
+
+impl Gen {
+    pub fn new(seed: u64) -> Self {
+        Gen(seed)
+    }
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// Uniform in [0, 1).
+    pub fn unit(&mut self) -> f32 {
+        (self.next_u64() >> 40) as f32 / (1u64 << 24) as f32
+    }
+    pub fn range(&mut self, lo: f32, hi: f32) -> f32 {
+        lo + (hi - lo) * self.unit()
+    }
+    pub fn below(&mut self, n: usize) -> usize {
+        (self.next_u64() % n as u64) as usize
+    }
+}
+
+/// A random leaf for a layout: a random subset of columns, random ranges and
+/// a random network of 1 to 3 hidden layers.
+pub fn random_leaf(g: &mut Gen, layout: Layout) -> Leaf {
+    let kept: Vec<usize> = (0..layout.dim()).filter(|_| g.unit() < 0.7).collect();
+    let lo: Vec<f32> = kept.iter().map(|_| g.range(-2.0, 1.0)).collect();
+    let hi: Vec<f32> = lo.iter().map(|&l| l + g.range(0.1, 3.0)).collect();
+    let input = MinMax::from_ranges(&lo, &hi).unwrap();
+    let olo: Vec<f32> = (0..3).map(|_| g.range(-0.1, 0.5)).collect();
+    let ohi: Vec<f32> = olo.iter().map(|&l| l + g.range(0.01, 2.0)).collect();
+    let output = MinMax::from_ranges(&olo, &ohi).unwrap();
+    let hidden: Vec<usize> = (0..1 + g.below(3)).map(|_| 1 + g.below(24)).collect();
+    let n = Mlp::parameter_count(kept.len(), &hidden, 3);
+    let params: Vec<f32> = (0..n).map(|_| g.range(-2.0, 2.0)).collect();
+    let mlp = Mlp::from_parameters(kept.len(), &hidden, 3, &params).unwrap();
+    Leaf::new(InputMask::new(layout.dim(), kept).unwrap(), input, output, mlp).unwrap()
+}
+
+fn random_partition(g: &mut Gen, layout: Layout, depth: usize) -> Partition<Leaf> {
+    if depth == 0 || g.unit() < 0.35 {
+        return Partition::Leaf(random_leaf(g, layout));
+    }
+    let dim = g.below(layout.dim());
+    let value = g.range(-1.5, 1.5);
+    let below = random_partition(g, layout, depth - 1);
+    let above = random_partition(g, layout, depth - 1);
+    Partition::split(dim, value, below, above)
+}
+
+/// A random RRF with up to `2^max_depth` leaves.
+pub fn random_rrf(seed: u64, n_p: usize, max_depth: usize) -> Rrf {
+    let mut g = Gen::new(seed);
+    let layout = Layout::new(n_p).unwrap();
+    let bounds = Aabb::new(vec![-1.0; layout.dim()], vec![1.0; layout.dim()]).unwrap();
+    let tree = KdTree::from_partition(bounds, random_partition(&mut g, layout, max_depth)).unwrap();
+    Rrf::new(layout, tree).unwrap()
+}
+
+/// A random scene model with `objects` objects (ids 0, 3, 6, ...).
+pub fn random_scene(seed: u64, n_p: usize, objects: u32) -> SceneRrf {
+    let layout = Layout::new(n_p).unwrap();
+    SceneRrf::new(layout, (0..objects).map(|o| (o * 3, random_rrf(seed.wrapping_add(u64::from(o) * 7919), n_p, 3))))
+        .unwrap()
+}
+
+/// A random dataset with values in [-1.5, 1.5).
+pub fn random_dataset(seed: u64, n_p: usize, len: usize, objects: Option<u32>) -> Dataset {
+    let mut g = Gen::new(seed);
+    let layout = Layout::new(n_p).unwrap();
+    let mut d = Dataset::new(layout, objects.is_some());
+    let v3 = |g: &mut Gen| Vec3::new(g.range(-1.5, 1.5), g.range(-1.5, 1.5), g.range(-1.5, 1.5));
+    for _ in 0..len {
+        let s = Sample {
+            object: objects.map_or(0, |n| g.below(n as usize) as u32 * 3),
+            x_p: v3(&mut g),
+            v: v3(&mut g),
+            l: v3(&mut g),
+            n: v3(&mut g),
+            a: (0..n_p).map(|_| g.range(-1.5, 1.5)).collect(),
+            rgb: v3(&mut g),
+        };
+        d.push(&s).unwrap();
+    }
+    d
+}

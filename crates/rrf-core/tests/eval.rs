@@ -1,0 +1,157 @@
+//! Properties of evaluation: batch equals scalar bit for bit, results are
+//! finite for any input, and the multi-light sum is the sum of single lights.
+
+mod common;
+
+use common::{Gen, random_rrf};
+use proptest::prelude::*;
+use rrf_core::glam::Vec3;
+use rrf_core::{Layout, PointLight};
+
+fn raw_vec(g: &mut Gen, dim: usize) -> Vec<f32> {
+    (0..dim).map(|_| g.range(-2.0, 2.0)).collect()
+}
+
+fn split(raw: &[f32]) -> (Vec3, Vec3, Vec3, Vec3, &[f32]) {
+    let v = |k: usize| Vec3::from_slice(&raw[k..k + 3]);
+    (v(0), v(3), v(6), v(9), &raw[12..])
+}
+
+/// Magnitudes that stress normalisation: ordinary, huge, tiny, infinite, NaN.
+fn any_f32() -> impl Strategy<Value = f32> {
+    prop_oneof![
+        4 => -3.0f32..3.0,
+        2 => prop::sample::select(vec![1e30f32, -1e30, 3.4e38, -3.4e38, 1e-30, -1e-30, 0.0, -0.0]),
+        2 => any::<f32>(),
+    ]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 128, ..ProptestConfig::default() })]
+
+    #[test]
+    fn eval_batch_equals_eval_bit_for_bit(seed in any::<u64>(), n_p in 0usize..4, len in 0usize..70, clustered in any::<bool>()) {
+        let rrf = random_rrf(seed, n_p, 3);
+        let dim = rrf.layout().dim();
+        let mut g = Gen::new(seed ^ 0x5555);
+        // Clustered samples mostly share leaves (the SIMD path); scattered
+        // ones mostly do not (the per-sample fallback).
+        let base = raw_vec(&mut g, dim);
+        let rows: Vec<Vec<f32>> = (0..len)
+            .map(|_| {
+                if clustered {
+                    base.iter().map(|&b| b + g.range(-0.01, 0.01)).collect()
+                } else {
+                    raw_vec(&mut g, dim)
+                }
+            })
+            .collect();
+        let columns: Vec<Vec<f32>> = (0..dim).map(|k| rows.iter().map(|r| r[k]).collect()).collect();
+        let refs: Vec<&[f32]> = columns.iter().map(Vec::as_slice).collect();
+        let mut out = vec![Vec3::NAN; len];
+        rrf.eval_batch(&refs, &mut out).unwrap();
+        for (row, got) in rows.iter().zip(&out) {
+            let (x, v, l, n, a) = split(row);
+            let want = rrf.eval(x, v, l, n, a);
+            prop_assert_eq!(want.to_array().map(f32::to_bits), got.to_array().map(f32::to_bits));
+        }
+    }
+
+    #[test]
+    fn eval_is_finite_for_any_input(seed in any::<u64>(), n_p in 0usize..4, raw in prop::collection::vec(any_f32(), 16)) {
+        let rrf = random_rrf(seed, n_p, 3);
+        let (x, v, l, n, a) = split(&raw);
+        let y = rrf.eval(x, v, l, n, &a[..n_p.min(a.len())]);
+        prop_assert!(y.is_finite(), "{:?} -> {:?}", raw, y);
+        // A short or long parameter slice is padded or truncated, not a panic.
+        prop_assert!(rrf.eval(x, v, l, n, &[]).is_finite());
+        prop_assert!(rrf.eval(x, v, l, n, a).is_finite());
+        let lights = [
+            PointLight { position: l, intensity: Vec3::splat(1e30) },
+            PointLight { position: -l, intensity: Vec3::new(-3e38, 3e38, 1.0) },
+        ];
+        prop_assert!(rrf.eval_lights(x, v, n, a, &lights).is_finite());
+    }
+
+    #[test]
+    fn eval_lights_is_the_weighted_sum(seed in any::<u64>(), n_p in 0usize..4, k in 0usize..5) {
+        let rrf = random_rrf(seed, n_p, 3);
+        let mut g = Gen::new(seed.rotate_left(17));
+        let raw = raw_vec(&mut g, rrf.layout().dim());
+        let (x, v, _, n, a) = split(&raw);
+        let lights: Vec<PointLight> = (0..k)
+            .map(|_| PointLight {
+                position: Vec3::new(g.range(-1.0, 1.0), g.range(-1.0, 1.0), g.range(-1.0, 1.0)),
+                intensity: Vec3::new(g.range(0.0, 20.0), g.range(0.0, 20.0), g.range(0.0, 20.0)),
+            })
+            .collect();
+        let mut want = [0.0f64; 3];
+        for li in &lights {
+            let phi = rrf.eval(x, v, li.position, n, a);
+            for c in 0..3 {
+                want[c] += f64::from(li.intensity[c]) * f64::from(phi[c]);
+            }
+        }
+        let got = rrf.eval_lights(x, v, n, a, &lights);
+        for c in 0..3 {
+            prop_assert_eq!(got[c], want[c] as f32);
+        }
+        if let Some(first) = lights.first() {
+            let unit = [PointLight { position: first.position, intensity: Vec3::ONE }];
+            prop_assert_eq!(rrf.eval_lights(x, v, n, a, &unit), rrf.eval(x, v, first.position, n, a));
+        }
+    }
+}
+
+#[test]
+fn nan_input_reads_as_the_low_end_of_the_range() {
+    let rrf = random_rrf(7, 3, 0);
+    let leaf = &rrf.tree().payloads()[0];
+    let kept: Vec<usize> = leaf.mask().kept().collect();
+    let mut low = vec![0.0f32; rrf.layout().dim()];
+    for (i, &k) in kept.iter().enumerate() {
+        low[k] = leaf.input_normalisation().range(i).unwrap().0;
+    }
+    let mut nan = low.clone();
+    for &k in &kept {
+        nan[k] = f32::NAN;
+    }
+    let (x, v, l, n, a) = split(&low);
+    let want = rrf.eval(x, v, l, n, a);
+    let (x, v, l, n, a) = split(&nan);
+    assert_eq!(rrf.eval(x, v, l, n, a), want);
+}
+
+#[test]
+fn inputs_outside_the_training_range_are_clamped_to_it() {
+    let rrf = random_rrf(11, 2, 0);
+    let leaf = &rrf.tree().payloads()[0];
+    let dim = rrf.layout().dim();
+    let mut edge = vec![0.0f32; dim];
+    let mut beyond = vec![0.0f32; dim];
+    for (i, k) in leaf.mask().kept().enumerate() {
+        let (lo, _) = leaf.input_normalisation().range(i).unwrap();
+        edge[k] = lo;
+        beyond[k] = lo - 1e6;
+    }
+    let (x, v, l, n, a) = split(&edge);
+    let at_edge = rrf.eval(x, v, l, n, a);
+    let (x, v, l, n, a) = split(&beyond);
+    assert_eq!(rrf.eval(x, v, l, n, a), at_edge);
+    assert_eq!(leaf.eval_raw(&beyond).unwrap(), at_edge);
+    assert!(leaf.eval_raw(&beyond[1..]).is_err());
+}
+
+#[test]
+fn batch_rejects_bad_shapes() {
+    let rrf = random_rrf(3, 1, 2);
+    let col = vec![0.0f32; 4];
+    let short = vec![0.0f32; 3];
+    let mut cols: Vec<&[f32]> = vec![&col; rrf.layout().dim()];
+    let mut out = vec![Vec3::ZERO; 4];
+    assert!(rrf.eval_batch(&cols[1..], &mut out).is_err());
+    cols[5] = &short;
+    let e = rrf.eval_batch(&cols, &mut out).unwrap_err();
+    assert!(e.to_string().contains("column 5"), "{e}");
+    assert_eq!(rrf.layout(), Layout::new(1).unwrap());
+}

@@ -1,0 +1,170 @@
+//! The model file: exact round trips, atomic saves, and damaged files that
+//! give errors, never panics.
+
+mod common;
+
+use common::random_scene;
+use proptest::prelude::*;
+use rrf_core::container::HEADER_BYTES;
+use rrf_core::{CoreError, FormatProblem, SceneRrf};
+
+fn tmp_dir(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("rrf-core-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn problem(e: CoreError) -> FormatProblem {
+    match e {
+        CoreError::Format { problem, .. } => problem,
+        other => panic!("expected a format error, got {other}"),
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+
+    #[test]
+    fn round_trip_is_exact(seed in any::<u64>(), n_p in 0usize..4, objects in 1u32..4) {
+        let scene = random_scene(seed, n_p, objects);
+        let bytes = scene.to_bytes().unwrap();
+        let back = SceneRrf::from_bytes(&bytes, "mem").unwrap();
+        // PartialEq on f32 would accept -0.0 == 0.0; compare encodings too.
+        prop_assert_eq!(&back, &scene);
+        prop_assert_eq!(back.to_bytes().unwrap(), bytes);
+    }
+
+    #[test]
+    fn random_byte_flips_are_errors(seed in any::<u64>(), flips in prop::collection::vec((any::<prop::sample::Index>(), 1u8..=255), 1..6)) {
+        let bytes = random_scene(seed, 2, 2).to_bytes().unwrap();
+        let mut bad = bytes.clone();
+        for (i, x) in flips {
+            let at = i.index(bad.len());
+            bad[at] ^= x;
+        }
+        prop_assume!(bad != bytes);
+        prop_assert!(SceneRrf::from_bytes(&bad, "mem").is_err());
+    }
+}
+
+#[test]
+fn every_truncation_is_an_error() {
+    let bytes = random_scene(42, 3, 2).to_bytes().unwrap();
+    for len in 0..bytes.len() {
+        let e = SceneRrf::from_bytes(&bytes[..len], "mem").unwrap_err();
+        let p = problem(e);
+        assert!(matches!(p, FormatProblem::Length { .. } | FormatProblem::WrongMagic { .. }), "len {len}: {p}");
+    }
+}
+
+#[test]
+fn corrupted_fields_are_named() {
+    let good = random_scene(1, 3, 1).to_bytes().unwrap();
+    let mut b = good.clone();
+    b[0] = b'X';
+    assert!(matches!(problem(SceneRrf::from_bytes(&b, "m").unwrap_err()), FormatProblem::WrongMagic { .. }));
+    let mut b = good.clone();
+    b[8..12].copy_from_slice(&2u32.to_le_bytes());
+    assert_eq!(
+        problem(SceneRrf::from_bytes(&b, "m").unwrap_err()),
+        FormatProblem::UnsupportedVersion { found: 2, supported: 1 }
+    );
+    let mut b = good.clone();
+    b[12..16].copy_from_slice(&4u32.to_le_bytes());
+    assert_eq!(
+        problem(SceneRrf::from_bytes(&b, "m").unwrap_err()),
+        FormatProblem::LayoutMismatch { header: 4, payload: 3 }
+    );
+    let mut b = good.clone();
+    b[16..24].copy_from_slice(&u64::MAX.to_le_bytes());
+    assert!(matches!(problem(SceneRrf::from_bytes(&b, "m").unwrap_err()), FormatProblem::Length { .. }));
+    let mut b = good.clone();
+    let last = b.len() - 1;
+    b[last] ^= 1;
+    assert!(matches!(problem(SceneRrf::from_bytes(&b, "m").unwrap_err()), FormatProblem::Checksum { .. }));
+    let mut b = good.clone();
+    b[30] = 1;
+    assert_eq!(problem(SceneRrf::from_bytes(&b, "m").unwrap_err()), FormatProblem::Reserved);
+    // A binary sample file is not a model file, and text is not either.
+    let samples = common::random_dataset(1, 3, 5, None).to_bytes().unwrap();
+    assert!(matches!(problem(SceneRrf::from_bytes(&samples, "m").unwrap_err()), FormatProblem::WrongMagic { .. }));
+    assert!(matches!(
+        problem(SceneRrf::from_bytes(b"px,py,pz\n1,2,3\n", "m").unwrap_err()),
+        FormatProblem::WrongMagic { .. }
+    ));
+}
+
+/// A payload that passes the checksum but claims a huge vector must fail
+/// without trying to reserve memory for it.
+#[test]
+fn a_valid_checksum_over_a_lying_length_is_an_error() {
+    let good = random_scene(9, 0, 1).to_bytes().unwrap();
+    let mut payload = good[HEADER_BYTES..].to_vec();
+    // The payload starts with the layout (u32 n_p), then the object vector's
+    // u64 length.
+    payload[4..12].copy_from_slice(&(u64::MAX / 2).to_le_bytes());
+    let mut b = good[..HEADER_BYTES].to_vec();
+    b[24..28].copy_from_slice(&crc32(&payload).to_le_bytes());
+    b.extend_from_slice(&payload);
+    let p = problem(SceneRrf::from_bytes(&b, "m").unwrap_err());
+    assert!(matches!(p, FormatProblem::Payload { .. }), "{p}");
+}
+
+/// Reference CRC-32 (bitwise, as zlib) to forge headers in tests.
+fn crc32(bytes: &[u8]) -> u32 {
+    let mut c = !0u32;
+    for &b in bytes {
+        c ^= u32::from(b);
+        for _ in 0..8 {
+            c = if c & 1 != 0 { 0xEDB8_8320 ^ (c >> 1) } else { c >> 1 };
+        }
+    }
+    !c
+}
+
+#[test]
+fn save_and_load_files() {
+    let dir = tmp_dir("save");
+    let path = dir.join("model.rrf");
+    let scene = random_scene(5, 3, 3);
+    scene.save(&path).unwrap();
+    assert_eq!(SceneRrf::load(&path).unwrap(), scene);
+    // No temporary files are left behind.
+    let names: Vec<String> =
+        std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    assert_eq!(names, vec!["model.rrf".to_owned()]);
+    // Overwriting replaces the content.
+    let other = random_scene(6, 3, 1);
+    other.save(&path).unwrap();
+    assert_eq!(SceneRrf::load(&path).unwrap(), other);
+    // Errors name the file.
+    let missing = dir.join("missing.rrf");
+    let e = SceneRrf::load(&missing).unwrap_err();
+    assert!(matches!(e, CoreError::Io { .. }) && e.to_string().contains("missing.rrf"), "{e}");
+    let e = scene.save(dir.join("no-such-dir").join("m.rrf")).unwrap_err();
+    assert!(e.to_string().contains("no-such-dir"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_failed_save_keeps_the_old_file() {
+    let dir = tmp_dir("failed-save");
+    let good = dir.join("good.rrf");
+    let scene = random_scene(8, 1, 1);
+    scene.save(&good).unwrap();
+    // Renaming a file over a non-empty directory fails after the temporary
+    // file is written: the directory and the temporary's removal are checked.
+    let blocked = dir.join("blocked");
+    std::fs::create_dir(&blocked).unwrap();
+    std::fs::write(blocked.join("keep"), b"x").unwrap();
+    assert!(scene.save(&blocked).is_err());
+    assert!(blocked.join("keep").exists());
+    let leftovers = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter(|e| e.as_ref().unwrap().file_name().to_string_lossy().contains(".tmp-"))
+        .count();
+    assert_eq!(leftovers, 0);
+    assert_eq!(SceneRrf::load(&good).unwrap(), scene);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
