@@ -1,0 +1,3 @@
+//! Levenberg-Marquardt training of radiance regression functions.
+//!
+//! Work in progress: see the issue tracker (issues 3, 4, 6).
