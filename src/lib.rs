@@ -33,6 +33,7 @@
 
 pub use rrf_core;
 pub use rrf_kdtree;
+pub use rrf_scene;
 
 pub use rrf_core::{
     Aabb, CoreError, CsvProblem, Dataset, ErrorReport, FormatProblem, InputMask, KdTree, Layout, Leaf, MinMax, Mlp,

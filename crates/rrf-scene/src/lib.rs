@@ -1,3 +1,71 @@
-//! Scenes, BRDFs, ray casting, indirect-only path tracer and training-sample extraction.
+//! Scenes, BRDFs, ray casting, an indirect-only path tracer and reference
+//! renders for radiance regression functions.
 //!
-//! Work in progress: see the issue tracker (issues 3, 4, 6).
+//! This crate is the project's reference data source and reference
+//! renderer (DESIGN §2):
+//! - scene files ([`SceneFile::load`]: JSON + OBJ/MTL, DESIGN §4), point
+//!   lights ([`rrf_core::PointLight`]), materials ([`Bsdf`]: [`Lambert`],
+//!   [`BurleyGgx`]);
+//! - ray casting with a SAH [`Bvh`] and the watertight ray–triangle test;
+//! - cameras ([`PinholeCamera`], DESIGN §3, and [`SphericalCamera`]);
+//! - direct shading ([`direct_light`]), the term a renderer adds to an RRF's
+//!   indirect prediction;
+//! - the path tracer ([`PathTracer`]) in [`Mode::Full`], [`Mode::Direct`] and
+//!   [`Mode::Indirect`], and parallel, seed-reproducible rendering
+//!   ([`render`]);
+//! - images ([`Image`]: `.pfm`, `.exr`, sRGB `.png`) and their relative L2
+//!   error ([`relative_l2`]).
+//!
+//! ```
+//! use rrf_scene::{Mode, RenderSettings, SceneFile, render};
+//!
+//! let file = SceneFile::load("../../../shared/data/scenes/cornell/scene.json")
+//!     .or_else(|_| SceneFile::load("../shared/data/scenes/cornell/scene.json"))?;
+//! let camera = file.camera.with_size(8, 8)?;
+//! let settings = RenderSettings { spp: 4, mode: Mode::Indirect, ..Default::default() };
+//! let image = render(&file.scene, &camera, &settings, &|_| {})?;
+//! assert!(image.pixels().iter().all(|p| p.is_finite() && p.min_element() >= 0.0));
+//! # Ok::<(), rrf_scene::SceneError>(())
+//! ```
+//!
+//! # Conventions
+//! DESIGN §3: right-handed, `v` from the surface toward the viewer, the
+//! shading normal `n` on the viewer's side, point lights of radiant
+//! intensity `I` (irradiance `I cos θ / d²`), Lambert BRDF `albedo / π`.
+//! Materials are two-sided. Path depth counts segments as Mitsuba 3 does.
+//!
+//! # Cargo features
+//! None. Rendering is parallel with rayon.
+
+mod bsdf;
+mod bvh;
+mod camera;
+mod direct;
+mod error;
+mod frame;
+mod image;
+mod integrator;
+mod mesh;
+pub mod microfacet;
+mod obj;
+mod ray;
+mod render;
+pub mod rng;
+mod scene;
+mod scene_file;
+pub mod warp;
+
+pub use bsdf::{BURLEY_GGX_PARAMS, Bsdf, BsdfSample, BurleyGgx, LAMBERT_PARAMS, Lambert, MIN_ROUGHNESS};
+pub use bvh::{Bounds, Bvh, Hit};
+pub use camera::{PinholeCamera, SphericalCamera};
+pub use direct::direct_light;
+pub use error::{Result, SceneError};
+pub use frame::Frame;
+pub use image::{Image, relative_l2, srgb_encode};
+pub use integrator::{Mode, PathTracer};
+pub use mesh::{RAY_EPSILON, SurfacePoint, Triangle};
+pub use obj::{MtlMaterial, ObjMesh, load_obj};
+pub use ray::{Ray, ShearedRay, TriangleHit};
+pub use render::{RenderSettings, coverage, render};
+pub use scene::{Material, Scene};
+pub use scene_file::{Region, SceneFile};

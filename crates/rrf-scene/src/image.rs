@@ -1,0 +1,269 @@
+//! Linear float images: PFM, OpenEXR and tonemapped sRGB PNG files, and the
+//! relative L2 error between images.
+
+use std::fs::{self, File, OpenOptions};
+use std::io::{self, BufRead, BufReader, BufWriter, Read, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use glam::Vec3;
+use rrf_core::RelativeL2;
+
+use crate::error::{Result, SceneError, invalid};
+
+/// A linear-RGB float image, row 0 at the top.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Image {
+    width: u32,
+    height: u32,
+    pixels: Vec<Vec3>,
+}
+
+impl Image {
+    /// A black image.
+    #[must_use]
+    pub fn new(width: u32, height: u32) -> Self {
+        Self { width, height, pixels: vec![Vec3::ZERO; width as usize * height as usize] }
+    }
+
+    /// An image from its pixels, row by row from the top.
+    ///
+    /// # Errors
+    /// [`SceneError::InvalidParameter`] when `pixels.len() != width·height`.
+    pub fn from_pixels(width: u32, height: u32, pixels: Vec<Vec3>) -> Result<Self> {
+        if pixels.len() != width as usize * height as usize {
+            return Err(invalid("pixels", pixels.len(), "must number width x height"));
+        }
+        Ok(Self { width, height, pixels })
+    }
+
+    /// Width in pixels.
+    #[must_use]
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    /// Height in pixels.
+    #[must_use]
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// The pixels, row by row from the top.
+    #[must_use]
+    pub fn pixels(&self) -> &[Vec3] {
+        &self.pixels
+    }
+
+    /// Pixel `(i, j)`, column `i`, row `j` from the top.
+    #[must_use]
+    pub fn get(&self, i: u32, j: u32) -> Option<Vec3> {
+        (i < self.width && j < self.height).then(|| self.pixels[(j * self.width + i) as usize])
+    }
+
+    /// Writes the image; the format follows the extension: `.pfm` and
+    /// `.exr` hold the linear values, `.png` an 8-bit sRGB tonemap
+    /// ([`Image::write_png`] with exposure 1). The file is replaced
+    /// atomically.
+    ///
+    /// # Errors
+    /// [`SceneError::Image`] for another extension or an encoder error,
+    /// [`SceneError::Io`] for a write error.
+    pub fn write(&self, path: impl AsRef<Path>) -> Result<()> {
+        let path = path.as_ref();
+        match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+            Some("pfm") => self.write_pfm(path),
+            Some("exr") => self.write_exr(path),
+            Some("png") => self.write_png(path, 1.0),
+            _ => Err(SceneError::Image {
+                path: path.to_owned(),
+                reason: "unknown extension: use .pfm, .exr or .png".into(),
+            }),
+        }
+    }
+
+    /// Writes a Portable Float Map (little-endian RGB f32, rows bottom to
+    /// top as the format requires).
+    ///
+    /// # Errors
+    /// [`SceneError::Io`].
+    pub fn write_pfm(&self, path: impl AsRef<Path>) -> Result<()> {
+        write_atomic(path.as_ref(), |tmp| {
+            let mut w = BufWriter::new(File::create(tmp)?);
+            write!(w, "PF\n{} {}\n-1.0\n", self.width, self.height)?;
+            for row in self.pixels.chunks(self.width.max(1) as usize).rev() {
+                for p in row {
+                    for c in p.to_array() {
+                        w.write_all(&c.to_le_bytes())?;
+                    }
+                }
+            }
+            w.flush()
+        })
+    }
+
+    /// Reads a colour Portable Float Map of either byte order.
+    ///
+    /// # Errors
+    /// [`SceneError::Io`], or [`SceneError::Image`] for a malformed file.
+    pub fn read_pfm(path: impl AsRef<Path>) -> Result<Self> {
+        let path = path.as_ref();
+        let bad = |reason: &str| SceneError::Image { path: path.to_owned(), reason: reason.to_owned() };
+        let io_err = |source| SceneError::Io { path: path.to_owned(), source };
+        let mut r = BufReader::new(File::open(path).map_err(io_err)?);
+        let mut header = Vec::new();
+        for _ in 0..3 {
+            let mut line = String::new();
+            r.read_line(&mut line).map_err(io_err)?;
+            header.push(line.trim().to_owned());
+        }
+        if header[0] != "PF" {
+            return Err(bad("not a colour PFM file (expected PF)"));
+        }
+        let dims: Vec<u32> = header[1].split_whitespace().filter_map(|s| s.parse().ok()).collect();
+        let scale: f32 = header[2].parse().map_err(|_| bad("bad scale line"))?;
+        let [width, height] = dims[..] else { return Err(bad("bad size line")) };
+        let mut bytes = Vec::new();
+        r.read_to_end(&mut bytes).map_err(io_err)?;
+        let n = width as usize * height as usize;
+        if bytes.len() != 12 * n {
+            return Err(bad("pixel data does not match the size"));
+        }
+        let value = |k: usize| {
+            let b = [bytes[4 * k], bytes[4 * k + 1], bytes[4 * k + 2], bytes[4 * k + 3]];
+            if scale < 0.0 { f32::from_le_bytes(b) } else { f32::from_be_bytes(b) }
+        };
+        let mut pixels = vec![Vec3::ZERO; n];
+        for (k, p) in pixels.iter_mut().enumerate() {
+            let (row, col) = (k / width as usize, k % width as usize);
+            let src = (height as usize - 1 - row) * width as usize + col;
+            *p = Vec3::new(value(3 * src), value(3 * src + 1), value(3 * src + 2));
+        }
+        Ok(Self { width, height, pixels })
+    }
+
+    /// Writes an OpenEXR file (RGB, f32).
+    ///
+    /// # Errors
+    /// [`SceneError::Image`] for an encoder error.
+    pub fn write_exr(&self, path: impl AsRef<Path>) -> Result<()> {
+        let path = path.as_ref();
+        let mut reason = None;
+        write_atomic(path, |tmp| {
+            let w = self.width as usize;
+            exr::prelude::write_rgb_file(tmp, w, self.height as usize, |x, y| {
+                let p = self.pixels[y * w + x];
+                (p.x, p.y, p.z)
+            })
+            .map_err(|e| {
+                reason = Some(e.to_string());
+                io::Error::other("exr")
+            })
+        })
+        .map_err(|e| match reason {
+            Some(reason) => SceneError::Image { path: path.to_owned(), reason },
+            None => e,
+        })
+    }
+
+    /// Writes an 8-bit sRGB PNG of `exposure · value`, clamped to `[0, 1]`
+    /// and encoded with the sRGB transfer function (IEC 61966-2-1).
+    ///
+    /// # Errors
+    /// [`SceneError::Image`] for an encoder error.
+    pub fn write_png(&self, path: impl AsRef<Path>, exposure: f32) -> Result<()> {
+        let path = path.as_ref();
+        let data: Vec<u8> = self
+            .pixels
+            .iter()
+            .flat_map(|p| (*p * exposure).to_array())
+            .map(|c| (srgb_encode(c) * 255.0 + 0.5) as u8)
+            .collect();
+        let mut reason = None;
+        write_atomic(path, |tmp| {
+            let mut enc = png::Encoder::new(BufWriter::new(File::create(tmp)?), self.width, self.height);
+            enc.set_color(png::ColorType::Rgb);
+            enc.set_depth(png::BitDepth::Eight);
+            enc.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
+            let result = enc.write_header().and_then(|mut w| w.write_image_data(&data));
+            result.map_err(|e| {
+                reason = Some(e.to_string());
+                io::Error::other("png")
+            })
+        })
+        .map_err(|e| match reason {
+            Some(reason) => SceneError::Image { path: path.to_owned(), reason },
+            None => e,
+        })
+    }
+}
+
+/// The sRGB transfer function of a linear value, clamped to `[0, 1]`.
+#[inline]
+#[must_use]
+pub fn srgb_encode(x: f32) -> f32 {
+    let x = if x.is_nan() { 0.0 } else { x.clamp(0.0, 1.0) };
+    if x <= 0.003_130_8 { 12.92 * x } else { 1.055 * x.powf(1.0 / 2.4) - 0.055 }
+}
+
+/// The relative L2 error (DESIGN §3) of `image` against `reference`, over
+/// the pixels where `mask` is true (all pixels without a mask).
+///
+/// # Errors
+/// [`SceneError::InvalidParameter`] for images of different sizes or a mask
+/// of the wrong length.
+pub fn relative_l2(image: &Image, reference: &Image, mask: Option<&[bool]>) -> Result<f64> {
+    if (image.width, image.height) != (reference.width, reference.height) {
+        return Err(invalid(
+            "reference size",
+            format!("{}x{}", reference.width, reference.height),
+            "must equal the image size",
+        ));
+    }
+    if let Some(m) = mask
+        && m.len() != image.pixels.len()
+    {
+        return Err(invalid("mask length", m.len(), "must equal the number of pixels"));
+    }
+    let mut acc = RelativeL2::default();
+    for (k, (&p, &r)) in image.pixels.iter().zip(&reference.pixels).enumerate() {
+        if mask.is_none_or(|m| m[k]) {
+            acc.add(p, r);
+        }
+    }
+    Ok(acc.value())
+}
+
+static COUNTER: AtomicU64 = AtomicU64::new(0);
+
+/// Writes `path` through a temporary file in the same directory that is
+/// renamed over it once complete; on error the temporary is removed and
+/// `path` is left as it was. (rrf-core has the same helper but keeps it
+/// private.)
+fn write_atomic(path: &Path, write: impl FnOnce(&Path) -> io::Result<()>) -> Result<()> {
+    let io_err = |source| SceneError::Io { path: path.to_owned(), source };
+    let name = path
+        .file_name()
+        .ok_or_else(|| io_err(io::Error::new(io::ErrorKind::InvalidInput, "the path does not name a file")))?;
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_owned(),
+        _ => PathBuf::from("."),
+    };
+    let tmp = dir.join(format!(
+        ".{}.tmp-{}-{}",
+        name.to_string_lossy(),
+        std::process::id(),
+        COUNTER.fetch_add(1, Ordering::Relaxed)
+    ));
+    let result = (|| {
+        // Create it first so that a failure to create is reported as such.
+        drop(OpenOptions::new().write(true).create_new(true).open(&tmp)?);
+        write(&tmp)?;
+        File::open(&tmp)?.sync_all()?;
+        fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = fs::remove_file(&tmp);
+    }
+    result.map_err(io_err)
+}

@@ -1,0 +1,82 @@
+//! Rendering images with the path tracer, in parallel and reproducibly.
+
+use glam::{DVec3, Vec2, Vec3};
+use rand::RngExt;
+use rayon::prelude::*;
+
+use crate::camera::PinholeCamera;
+use crate::error::{Result, invalid};
+use crate::image::Image;
+use crate::integrator::{Mode, PathTracer};
+use crate::rng::stream;
+use crate::scene::Scene;
+
+/// How to render an image.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RenderSettings {
+    /// Samples (paths) per pixel, at least 1.
+    pub spp: u32,
+    /// What to compute.
+    pub mode: Mode,
+    /// The seed: the same seed gives the same image on any number of
+    /// threads.
+    pub seed: u64,
+    /// The path tracer.
+    pub tracer: PathTracer,
+}
+
+impl Default for RenderSettings {
+    fn default() -> Self {
+        Self { spp: 16, mode: Mode::Full, seed: 0, tracer: PathTracer::default() }
+    }
+}
+
+/// Renders the scene through `camera` with a box pixel filter (each sample
+/// at a uniform position in its pixel). Pixels are spread over the rayon
+/// thread pool and the result does not depend on the number of threads. Each sample (path) draws from its own random stream, keyed
+/// by the seed, the pixel and the sample index: renders in different modes
+/// with the same seed use the same numbers for the same paths (so
+/// `Full = Direct + Indirect` pixel by pixel up to rounding), and a render
+/// with more samples continues one with fewer. `progress(rows)` is called as rows complete, from any thread.
+///
+/// # Errors
+/// [`crate::SceneError::InvalidParameter`] when `spp == 0`.
+pub fn render(
+    scene: &Scene,
+    camera: &PinholeCamera,
+    settings: &RenderSettings,
+    progress: &(dyn Fn(u32) + Sync),
+) -> Result<Image> {
+    if settings.spp == 0 {
+        return Err(invalid("spp", 0, "must be at least 1"));
+    }
+    let (w, h) = (camera.width(), camera.height());
+    let mut pixels = vec![Vec3::ZERO; w as usize * h as usize];
+    pixels.par_chunks_mut(w as usize).enumerate().for_each(|(j, row)| {
+        for (i, out) in row.iter_mut().enumerate() {
+            let pixel = j as u64 * u64::from(w) + i as u64;
+            let mut sum = DVec3::ZERO;
+            for s in 0..settings.spp {
+                let mut rng = stream(settings.seed, (pixel << 32) | u64::from(s));
+                let jitter = Vec2::new(rng.random(), rng.random());
+                let ray = camera.ray(Vec2::new(i as f32, j as f32) + jitter);
+                let l = settings.tracer.radiance(scene, &ray, settings.mode, &mut rng);
+                sum += l.as_dvec3();
+            }
+            *out = (sum / f64::from(settings.spp)).as_vec3();
+        }
+        progress(1);
+    });
+    Image::from_pixels(w, h, pixels)
+}
+
+/// Which pixels see geometry through their centre: the mask for
+/// [`crate::image::relative_l2`] that leaves out the background.
+#[must_use]
+pub fn coverage(scene: &Scene, camera: &PinholeCamera) -> Vec<bool> {
+    let (w, h) = (camera.width(), camera.height());
+    (0..h)
+        .flat_map(|j| (0..w).map(move |i| (i, j)))
+        .map(|(i, j)| scene.intersect(&camera.ray(Vec2::new(i as f32 + 0.5, j as f32 + 0.5))).is_some())
+        .collect()
+}

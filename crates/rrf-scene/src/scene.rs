@@ -1,0 +1,192 @@
+//! Scenes: triangles, materials, point lights and ray queries.
+
+use glam::Vec3;
+use rrf_core::{Layout, PointLight};
+
+use crate::bsdf::Bsdf;
+use crate::bvh::{Bounds, Bvh};
+use crate::error::{Result, invalid};
+use crate::mesh::{SurfacePoint, Triangle};
+use crate::ray::Ray;
+
+/// A named material.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Material {
+    /// Its name (the MTL `newmtl` name for loaded scenes).
+    pub name: String,
+    /// Its BRDF.
+    pub bsdf: Bsdf,
+}
+
+/// Geometry, materials and point lights, ready for ray queries.
+///
+/// The RRF layout of a scene has `n_p = 3` (the albedo) when every material
+/// is Lambertian, and `n_p = 7` when any material is
+/// [`crate::BurleyGgx`]; then Lambertian materials' parameters are
+/// their albedo padded with zeros.
+#[derive(Debug, Clone)]
+pub struct Scene {
+    triangles: Vec<Triangle>,
+    bvh: Bvh,
+    materials: Vec<Material>,
+    params: Vec<Vec<f32>>,
+    objects: Vec<String>,
+    lights: Vec<PointLight>,
+    layout: Layout,
+    degenerate: usize,
+}
+
+impl Scene {
+    /// A scene. Degenerate triangles are skipped and counted
+    /// ([`Scene::degenerate_triangles`]); `objects` names the object ids the
+    /// triangles use.
+    ///
+    /// # Errors
+    /// [`crate::SceneError::InvalidParameter`] for a triangle whose material
+    /// or object index is out of range, a non-finite or negative light.
+    pub fn new(
+        triangles: Vec<Triangle>,
+        materials: Vec<Material>,
+        objects: Vec<String>,
+        lights: Vec<PointLight>,
+    ) -> Result<Self> {
+        check_lights(&lights)?;
+        let mut degenerate = 0;
+        let mut kept = Vec::with_capacity(triangles.len());
+        for (k, t) in triangles.into_iter().enumerate() {
+            if t.material as usize >= materials.len() {
+                return Err(invalid(format!("triangles[{k}].material"), t.material, "no such material"));
+            }
+            if t.object as usize >= objects.len() {
+                return Err(invalid(format!("triangles[{k}].object"), t.object, "no such object"));
+            }
+            if t.is_degenerate() {
+                degenerate += 1;
+            } else {
+                kept.push(t);
+            }
+        }
+        let n_p = materials.iter().map(|m| m.bsdf.n_params()).max().unwrap_or(3);
+        let layout = Layout::new(n_p)?;
+        let params = materials
+            .iter()
+            .map(|m| {
+                let mut a = m.bsdf.params();
+                a.resize(n_p, 0.0);
+                a
+            })
+            .collect();
+        let positions: Vec<[Vec3; 3]> = kept.iter().map(|t| t.positions).collect();
+        let bvh = Bvh::build(&positions);
+        Ok(Self { triangles: kept, bvh, materials, params, objects, lights, layout, degenerate })
+    }
+
+    /// The closest surface point along `ray` (any direction length).
+    #[inline]
+    #[must_use]
+    pub fn intersect(&self, ray: &Ray) -> Option<SurfacePoint> {
+        let hit = self.bvh.intersect(ray, f32::INFINITY)?;
+        Some(SurfacePoint::new(&self.triangles[hit.triangle as usize], &hit, ray.dir))
+    }
+
+    /// Whether the segment from just off `from` to `to` is free of geometry
+    /// (a shadow ray).
+    #[inline]
+    #[must_use]
+    pub fn unoccluded(&self, from: &SurfacePoint, to: Vec3) -> bool {
+        let origin = from.spawn_origin(to - from.p);
+        // The ray runs from the offset origin to 1 − 1e-4 of the way to `to`
+        // so that a surface through `to` itself does not count.
+        !self.bvh.occluded(&Ray::new(origin, to - origin), 1.0 - 1e-4)
+    }
+
+    /// The triangles (degenerate ones removed).
+    #[must_use]
+    pub fn triangles(&self) -> &[Triangle] {
+        &self.triangles
+    }
+
+    /// The materials.
+    #[must_use]
+    pub fn materials(&self) -> &[Material] {
+        &self.materials
+    }
+
+    /// The BRDF of material `id`.
+    #[inline]
+    #[must_use]
+    pub fn bsdf(&self, id: u32) -> &Bsdf {
+        &self.materials[id as usize].bsdf
+    }
+
+    /// The RRF parameter vector `a` of material `id`, `layout().n_p()` long.
+    #[inline]
+    #[must_use]
+    pub fn params(&self, id: u32) -> &[f32] {
+        &self.params[id as usize]
+    }
+
+    /// Object names; object id `k` is `objects()[k]`.
+    #[must_use]
+    pub fn objects(&self) -> &[String] {
+        &self.objects
+    }
+
+    /// The point lights.
+    #[must_use]
+    pub fn lights(&self) -> &[PointLight] {
+        &self.lights
+    }
+
+    /// Replaces the point lights.
+    ///
+    /// # Errors
+    /// As [`Scene::new`] for the lights.
+    pub fn set_lights(&mut self, lights: Vec<PointLight>) -> Result<()> {
+        check_lights(&lights)?;
+        self.lights = lights;
+        Ok(())
+    }
+
+    /// The RRF attribute layout of the scene's samples.
+    #[must_use]
+    pub fn layout(&self) -> Layout {
+        self.layout
+    }
+
+    /// The bounding box of the geometry.
+    #[must_use]
+    pub fn bounds(&self) -> Bounds {
+        self.bvh.bounds()
+    }
+
+    /// How many degenerate triangles were skipped.
+    #[must_use]
+    pub fn degenerate_triangles(&self) -> usize {
+        self.degenerate
+    }
+
+    pub(crate) fn add_degenerate(&mut self, n: usize) {
+        self.degenerate += n;
+    }
+}
+
+fn check_lights(lights: &[PointLight]) -> Result<()> {
+    for (k, l) in lights.iter().enumerate() {
+        if !l.position.is_finite() {
+            return Err(invalid(
+                format!("lights[{k}].position"),
+                format!("{:?}", l.position.to_array()),
+                "must be finite",
+            ));
+        }
+        if !l.intensity.is_finite() || l.intensity.min_element() < 0.0 {
+            return Err(invalid(
+                format!("lights[{k}].intensity"),
+                format!("{:?}", l.intensity.to_array()),
+                "must be finite and non-negative",
+            ));
+        }
+    }
+    Ok(())
+}

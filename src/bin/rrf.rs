@@ -1,0 +1,171 @@
+//! The `rrf` command-line tool: reference renders and training-sample
+//! extraction.
+//!
+//! ```text
+//! rrf render --scene S.json [--light x,y,z]… [--intensity r,g,b] [--spp N]
+//!            [--mode full|direct|indirect] [--width W --height H] [--seed s] --out IMG.{pfm,exr,png}
+//! rrf extract --scene S.json --configs C --dirs D --spp K [--seed s] --out samples.csv
+//! ```
+#![allow(clippy::print_stdout, clippy::print_stderr)]
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use clap::{Parser, Subcommand, ValueEnum};
+use glam::Vec3;
+use indicatif::{ProgressBar, ProgressStyle};
+use rrf_core::PointLight;
+use rrf_scene::{Mode, PathTracer, RenderSettings, SceneFile, render};
+
+#[derive(Parser)]
+#[command(name = "rrf", version, about = "Radiance regression functions: reference renders and training data")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render a scene with the path tracer (full, direct-only or indirect-only light).
+    Render(RenderArgs),
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum ModeArg {
+    Full,
+    Direct,
+    Indirect,
+}
+
+#[derive(clap::Args)]
+struct RenderArgs {
+    /// Scene file (JSON, DESIGN §4).
+    #[arg(long)]
+    scene: PathBuf,
+    /// A point light position `x,y,z`; repeat for several. Replaces the scene's lights.
+    #[arg(long = "light", value_parser = parse_vec3, allow_hyphen_values = true)]
+    lights: Vec<Vec3>,
+    /// Radiant intensity `r,g,b` of the lights (default: the scene's first light's, else 1,1,1).
+    #[arg(long, value_parser = parse_vec3)]
+    intensity: Option<Vec3>,
+    /// Paths per pixel.
+    #[arg(long, default_value_t = 64)]
+    spp: u32,
+    /// What to render.
+    #[arg(long, value_enum, default_value_t = ModeArg::Full)]
+    mode: ModeArg,
+    /// Image width (default: the scene camera's).
+    #[arg(long)]
+    width: Option<u32>,
+    /// Image height (default: the scene camera's).
+    #[arg(long)]
+    height: Option<u32>,
+    /// Random seed; the same seed gives the same image on any number of threads.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Maximum path depth in segments (Mitsuba 3's convention: 2 = direct light only).
+    #[arg(long, default_value_t = 32)]
+    max_depth: u32,
+    /// Depth from which Russian roulette applies.
+    #[arg(long, default_value_t = 4)]
+    rr_depth: u32,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Exposure multiplier for `.png` output.
+    #[arg(long, default_value_t = 1.0)]
+    exposure: f32,
+    /// Output image: `.pfm` or `.exr` (linear float) or `.png` (sRGB tonemap).
+    #[arg(long)]
+    out: PathBuf,
+}
+
+fn parse_vec3(s: &str) -> Result<Vec3, String> {
+    let v: Vec<f32> =
+        s.split(',').map(|c| c.trim().parse::<f32>().map_err(|e| format!("{c:?}: {e}"))).collect::<Result<_, _>>()?;
+    match v[..] {
+        [x, y, z] if x.is_finite() && y.is_finite() && z.is_finite() => Ok(Vec3::new(x, y, z)),
+        [_, _, _] => Err("components must be finite".into()),
+        _ => Err(format!("expected three comma-separated numbers, got {}", v.len())),
+    }
+}
+
+fn progress_bar(len: u64, what: &str) -> ProgressBar {
+    let bar = ProgressBar::new(len);
+    bar.set_style(
+        ProgressStyle::with_template(&format!(
+            "{what} [{{elapsed_precise}}] {{wide_bar}} {{pos}}/{{len}} (ETA {{eta}})"
+        ))
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    bar
+}
+
+fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool, String> {
+    let mut b = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = threads {
+        b = b.num_threads(n);
+    }
+    b.build().map_err(|e| format!("thread pool: {e}"))
+}
+
+fn run_render(a: &RenderArgs) -> Result<(), String> {
+    let mut file = SceneFile::load(&a.scene).map_err(|e| e.to_string())?;
+    let default_intensity = file.scene.lights().first().map_or(Vec3::ONE, |l| l.intensity);
+    let intensity = a.intensity.unwrap_or(default_intensity);
+    let lights: Vec<PointLight> = if a.lights.is_empty() {
+        file.scene.lights().iter().map(|l| PointLight { intensity: a.intensity.unwrap_or(l.intensity), ..*l }).collect()
+    } else {
+        a.lights.iter().map(|&position| PointLight { position, intensity }).collect()
+    };
+    file.scene.set_lights(lights).map_err(|e| e.to_string())?;
+    let camera = file
+        .camera
+        .with_size(a.width.unwrap_or(file.camera.width()), a.height.unwrap_or(file.camera.height()))
+        .map_err(|e| e.to_string())?;
+    let mode = match a.mode {
+        ModeArg::Full => Mode::Full,
+        ModeArg::Direct => Mode::Direct,
+        ModeArg::Indirect => Mode::Indirect,
+    };
+    let tracer = PathTracer::new(a.max_depth, a.rr_depth).map_err(|e| e.to_string())?;
+    let settings = RenderSettings { spp: a.spp, mode, seed: a.seed, tracer };
+    let bar = progress_bar(u64::from(camera.height()), "rendering");
+    let pool = pool(a.threads)?;
+    let start = Instant::now();
+    let image = pool
+        .install(|| render(&file.scene, &camera, &settings, &|rows| bar.inc(u64::from(rows))))
+        .map_err(|e| e.to_string())?;
+    let seconds = start.elapsed().as_secs_f64();
+    bar.finish_and_clear();
+    let ext = a.out.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    if ext == "png" { image.write_png(&a.out, a.exposure) } else { image.write(&a.out) }.map_err(|e| e.to_string())?;
+    let paths = f64::from(camera.width()) * f64::from(camera.height()) * f64::from(a.spp);
+    println!(
+        "{}: {}x{} {} spp, {:?}, {} threads, {:.3} s ({:.1} ns per path)",
+        a.out.display(),
+        camera.width(),
+        camera.height(),
+        a.spp,
+        mode,
+        pool.current_num_threads(),
+        seconds,
+        seconds * 1e9 / paths
+    );
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Render(a) => run_render(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
