@@ -10,7 +10,7 @@
 //! layout and traversal after pbrt-v4 §7.3 (depth-first flattened nodes,
 //! near child first).
 
-use glam::Vec3;
+use glam::{Vec3, Vec3A};
 
 use crate::ray::{Ray, ShearedRay, TriangleHit};
 
@@ -60,9 +60,19 @@ impl Bounds {
         0.5 * (self.min + self.max)
     }
 
+}
+
+/// A node's box in SIMD form for traversal.
+#[derive(Debug, Clone, Copy)]
+struct Slab {
+    min: Vec3A,
+    max: Vec3A,
+}
+
+impl Slab {
     /// Slab test: whether the ray enters the box before `t_max`.
     #[inline]
-    fn hit(&self, o: Vec3, inv_dir: Vec3, t_max: f32) -> bool {
+    fn hit(&self, o: Vec3A, inv_dir: Vec3A, t_max: f32) -> bool {
         let t0 = (self.min - o) * inv_dir;
         let t1 = (self.max - o) * inv_dir;
         // min/max written so that a NaN from 0·∞ (ray in a slab plane)
@@ -77,7 +87,7 @@ impl Bounds {
 
 #[derive(Debug, Clone, Copy)]
 struct Node {
-    bounds: Bounds,
+    bounds: Slab,
     /// Leaf: first triangle; interior: index of the second child (the first
     /// follows the node).
     offset: u32,
@@ -132,7 +142,8 @@ impl Bvh {
     fn build_node(&mut self, items: &mut [Item], depth: usize) -> usize {
         let index = self.nodes.len();
         let bounds = items.iter().fold(Bounds::EMPTY, |b, it| b.union(it.bounds));
-        self.nodes.push(Node { bounds, offset: 0, count: 0, axis: 0 });
+        let slab = Slab { min: bounds.min.into(), max: bounds.max.into() };
+        self.nodes.push(Node { bounds: slab, offset: 0, count: 0, axis: 0 });
         let split = if items.len() <= MAX_LEAF || depth + 1 >= STACK { None } else { sah_split(items, &bounds) };
         match split {
             None => {
@@ -166,7 +177,7 @@ impl Bvh {
     /// The box around everything.
     #[must_use]
     pub fn bounds(&self) -> Bounds {
-        self.nodes.first().map_or(Bounds::EMPTY, |n| n.bounds)
+        self.nodes.first().map_or(Bounds::EMPTY, |n| Bounds { min: n.bounds.min.into(), max: n.bounds.max.into() })
     }
 
     /// The closest hit with `0 < t < t_max`.
@@ -203,7 +214,8 @@ impl Bvh {
             return;
         }
         let sheared = ShearedRay::new(ray);
-        let inv_dir = ray.dir.recip();
+        let inv_dir = Vec3A::from(ray.dir.recip());
+        let origin = Vec3A::from(ray.origin);
         let negative = [inv_dir.x < 0.0, inv_dir.y < 0.0, inv_dir.z < 0.0];
         let mut t_max = f32::INFINITY;
         let mut stack = [0u32; STACK];
@@ -211,7 +223,7 @@ impl Bvh {
         let mut current = 0usize;
         loop {
             let node = &self.nodes[current];
-            if node.bounds.hit(ray.origin, inv_dir, t_max) {
+            if node.bounds.hit(origin, inv_dir, t_max) {
                 if node.count > 0 {
                     let start = node.offset as usize;
                     for slot in start..start + usize::from(node.count) {

@@ -47,8 +47,14 @@ pub struct TriangleHit {
 #[derive(Debug, Clone, Copy)]
 pub struct ShearedRay {
     origin: Vec3,
-    k: [usize; 3],
-    shear: Vec3,
+    /// Rows of the permute-and-shear map: `x' = q·ax`, `y' = q·ay`,
+    /// `z' = q·az` for `q = p − origin`. Written as dot products with
+    /// 0/1 entries, which are exact, so the result equals the permuted
+    /// form bit for bit, without branches on the permutation.
+    ax: Vec3,
+    ay: Vec3,
+    az: Vec3,
+    sz: f32,
 }
 
 impl ShearedRay {
@@ -67,8 +73,10 @@ impl ShearedRay {
         let kx = (kz + 1) % 3;
         let ky = (kx + 1) % 3;
         let d = ray.dir;
-        let shear = Vec3::new(-d[kx] / d[kz], -d[ky] / d[kz], 1.0 / d[kz]);
-        Self { origin: ray.origin, k: [kx, ky, kz], shear }
+        let unit = |k: usize| Vec3::AXES[k];
+        let ax = unit(kx) + unit(kz) * (-d[kx] / d[kz]);
+        let ay = unit(ky) + unit(kz) * (-d[ky] / d[kz]);
+        Self { origin: ray.origin, ax, ay, az: unit(kz), sz: 1.0 / d[kz] }
     }
 
     /// The watertight ray–triangle test: a hit with `0 < t < t_max`, never
@@ -78,11 +86,9 @@ impl ShearedRay {
     #[inline]
     #[must_use]
     pub fn intersect(&self, p: &[Vec3; 3], t_max: f32) -> Option<TriangleHit> {
-        let [kx, ky, kz] = self.k;
-        let s = self.shear;
         let tr = |q: Vec3| {
             let q = q - self.origin;
-            Vec3::new(q[kx] + s.x * q[kz], q[ky] + s.y * q[kz], q[kz])
+            Vec3::new(q.dot(self.ax), q.dot(self.ay), q.dot(self.az))
         };
         let (p0, p1, p2) = (tr(p[0]), tr(p[1]), tr(p[2]));
         let mut e0 = p1.x * p2.y - p1.y * p2.x;
@@ -102,7 +108,7 @@ impl ShearedRay {
         if det == 0.0 {
             return None;
         }
-        let (z0, z1, z2) = (p0.z * s.z, p1.z * s.z, p2.z * s.z);
+        let (z0, z1, z2) = (p0.z * self.sz, p1.z * self.sz, p2.z * self.sz);
         let t_scaled = e0 * z0 + e1 * z1 + e2 * z2;
         if (det < 0.0 && (t_scaled >= 0.0 || t_scaled < t_max * det))
             || (det > 0.0 && (t_scaled <= 0.0 || t_scaled > t_max * det))
