@@ -1,0 +1,100 @@
+//! Rendering the Cornell box: decomposition into direct and indirect light,
+//! reproducibility, and the checks of the three modes.
+//!
+//! The statistical check uses 4.5 standard errors per pixel over 12 pixels:
+//! a false-failure rate below 1e-4 for normally distributed means.
+
+mod common;
+
+use common::{cornell_path, mean_and_error};
+use glam::{Vec2, Vec3};
+use rand::rngs::SmallRng;
+use rand::{RngExt, SeedableRng};
+use rrf_scene::rng::stream;
+use rrf_scene::{Image, Mode, PathTracer, RenderSettings, SceneFile, coverage, relative_l2, render};
+
+fn small(mode: Mode, seed: u64) -> (SceneFile, Image) {
+    let file = SceneFile::load(cornell_path()).unwrap();
+    let camera = file.camera.with_size(24, 24).unwrap();
+    let settings = RenderSettings { spp: 4, mode, seed, tracer: PathTracer::default() };
+    let image = render(&file.scene, &camera, &settings, &|_| {}).unwrap();
+    (file, image)
+}
+
+/// With the same seed the three modes trace the same paths, so the
+/// decomposition holds pixel by pixel up to rounding.
+#[test]
+fn full_is_direct_plus_indirect_for_the_same_paths() {
+    let (_, full) = small(Mode::Full, 3);
+    let (_, direct) = small(Mode::Direct, 3);
+    let (_, indirect) = small(Mode::Indirect, 3);
+    let sum: Vec<Vec3> = direct.pixels().iter().zip(indirect.pixels()).map(|(d, i)| *d + *i).collect();
+    let sum = Image::from_pixels(24, 24, sum).unwrap();
+    let err = relative_l2(&sum, &full, None).unwrap();
+    assert!(err < 1e-5, "relative difference {err}");
+    let mean = |img: &Image| img.pixels().iter().map(|p| p.element_sum()).sum::<f32>();
+    assert!(mean(&direct) > 0.0 && mean(&indirect) > 0.0);
+    assert!(mean(&indirect) < mean(&full));
+}
+
+/// With independent paths the decomposition holds in expectation: at random
+/// pixels, `E[full] − E[direct] − E[indirect]` is zero within the noise.
+#[test]
+fn full_is_direct_plus_indirect_within_noise_on_random_pixels() {
+    let file = SceneFile::load(cornell_path()).unwrap();
+    let camera = file.camera.with_size(32, 32).unwrap();
+    let tracer = PathTracer::default();
+    let mut pick = SmallRng::seed_from_u64(1);
+    for p in 0..12u64 {
+        let px = Vec2::new(pick.random_range(4.0..28.0), pick.random_range(4.0..28.0));
+        let ray = camera.ray(px);
+        let n = 4000;
+        let mut diff = Vec::with_capacity(n);
+        for k in 0..n as u64 {
+            // Three independent streams per sample.
+            let f = tracer.radiance(&file.scene, &ray, Mode::Full, &mut stream(100 + p, 3 * k));
+            let d = tracer.radiance(&file.scene, &ray, Mode::Direct, &mut stream(100 + p, 3 * k + 1));
+            let i = tracer.radiance(&file.scene, &ray, Mode::Indirect, &mut stream(100 + p, 3 * k + 2));
+            diff.push(f64::from((f - d - i).element_sum()));
+        }
+        let (mean, err) = mean_and_error(&diff);
+        assert!(mean.abs() < 4.5 * err.max(1e-9), "pixel {px}: {mean} ± {err}");
+    }
+}
+
+/// The same seed gives the same image whatever the number of threads.
+#[test]
+fn renders_are_identical_on_one_and_two_threads() {
+    let file = SceneFile::load(cornell_path()).unwrap();
+    let camera = file.camera.with_size(16, 12).unwrap();
+    let settings = RenderSettings { spp: 3, mode: Mode::Indirect, seed: 9, tracer: PathTracer::default() };
+    let run = |threads| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| render(&file.scene, &camera, &settings, &|_| {}).unwrap())
+    };
+    assert_eq!(run(1), run(2));
+    let other = render(&file.scene, &camera, &RenderSettings { seed: 10, ..settings }, &|_| {}).unwrap();
+    assert_ne!(run(2), other);
+}
+
+/// The Cornell box renders as the README says: red wall on the left, green on
+/// the right, indirect light everywhere in the box.
+#[test]
+fn cornell_box_looks_right_in_all_modes() {
+    let (file, full) = small(Mode::Full, 1);
+    let (_, indirect) = small(Mode::Indirect, 1);
+    let camera = file.camera.with_size(24, 24).unwrap();
+    let covered = coverage(&file.scene, &camera);
+    assert!(covered.iter().filter(|&&c| c).count() > 24 * 24 * 8 / 10);
+    let left = full.get(2, 12).unwrap();
+    let right = full.get(21, 12).unwrap();
+    assert!(left.x > 2.0 * left.y, "red wall on the left: {left}");
+    assert!(right.y > 2.0 * right.x, "green wall on the right: {right}");
+    for (k, p) in indirect.pixels().iter().enumerate() {
+        assert!(p.is_finite() && p.min_element() >= 0.0);
+        if covered[k] {
+            assert!(p.element_sum() > 0.0, "pixel {k} gets indirect light");
+        }
+    }
+    assert_eq!(full.get(24, 0), None);
+}
