@@ -212,7 +212,7 @@ impl Bsdf {
             Self::BurleyGgx(b) => {
                 let wi = b.sample(wo, u_lobe, u)?;
                 let pdf = b.pdf(wo, wi);
-                if !(pdf > 0.0) {
+                if pdf.is_nan() || pdf <= 0.0 {
                     return None;
                 }
                 let weight = b.eval(wo, wi) * (wi.z / pdf);

@@ -59,7 +59,6 @@ impl Bounds {
     pub fn centre(&self) -> Vec3 {
         0.5 * (self.min + self.max)
     }
-
 }
 
 /// A node's box in SIMD form for traversal.

@@ -104,7 +104,7 @@ impl PinholeCamera {
     #[must_use]
     pub fn project(&self, dir: Vec3) -> Option<Vec2> {
         let z = dir.dot(self.forward);
-        if !(z > 0.0) {
+        if z.is_nan() || z <= 0.0 {
             return None;
         }
         let (w, h) = (self.width as f32, self.height as f32);

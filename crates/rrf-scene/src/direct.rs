@@ -24,7 +24,7 @@ pub fn direct_light(scene: &Scene, sp: &SurfacePoint, wo: Vec3, lights: &[PointL
     for light in lights {
         let d = light.position - sp.p;
         let dist2 = d.length_squared();
-        if !(dist2 > 0.0) || light.intensity == Vec3::ZERO {
+        if dist2.is_nan() || dist2 <= 0.0 || light.intensity == Vec3::ZERO {
             continue;
         }
         let wi = d / dist2.sqrt();

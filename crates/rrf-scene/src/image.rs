@@ -267,3 +267,72 @@ fn write_atomic(path: &Path, write: impl FnOnce(&Path) -> io::Result<()>) -> Res
     }
     result.map_err(io_err)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn temp(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("rrf-scene-image-{}", std::process::id()));
+        fs::create_dir_all(&dir).unwrap();
+        dir.join(name)
+    }
+
+    fn gradient() -> Image {
+        let pixels = (0..12).map(|k| Vec3::new(k as f32 * 0.25, 1.0 / (k as f32 + 1.0), -0.5 + k as f32)).collect();
+        Image::from_pixels(4, 3, pixels).unwrap()
+    }
+
+    #[test]
+    fn pfm_round_trips_with_rows_in_order() {
+        let img = gradient();
+        let path = temp("g.pfm");
+        img.write(&path).unwrap();
+        let back = Image::read_pfm(&path).unwrap();
+        assert_eq!(back, img);
+        assert_eq!(back.get(1, 0), Some(Vec3::new(0.25, 0.5, 0.5)));
+    }
+
+    #[test]
+    fn exr_and_png_are_written() {
+        let img = gradient();
+        for name in ["g.exr", "g.png"] {
+            let path = temp(name);
+            img.write(&path).unwrap();
+            let bytes = fs::read(&path).unwrap();
+            let magic: &[u8] = if name.ends_with("exr") { &[0x76, 0x2f, 0x31, 0x01] } else { b"\x89PNG" };
+            assert_eq!(&bytes[..4], magic, "{name}");
+        }
+        let e = img.write(temp("g.jpg")).unwrap_err();
+        assert!(e.to_string().contains("g.jpg"), "{e}");
+    }
+
+    #[test]
+    fn failed_writes_keep_the_old_file() {
+        let path = temp("keep.pfm");
+        gradient().write(&path).unwrap();
+        let before = fs::read(&path).unwrap();
+        let e = write_atomic(&path, |_| Err(io::Error::other("disk full")));
+        assert!(e.is_err());
+        assert_eq!(fs::read(&path).unwrap(), before);
+        let leftovers = fs::read_dir(path.parent().unwrap())
+            .unwrap()
+            .filter(|e| e.as_ref().unwrap().file_name().to_string_lossy().contains(".keep.pfm.tmp"))
+            .count();
+        assert_eq!(leftovers, 0);
+    }
+
+    #[test]
+    fn relative_l2_and_mask() {
+        let a = Image::from_pixels(2, 1, vec![Vec3::ONE, Vec3::splat(2.0)]).unwrap();
+        let b = Image::from_pixels(2, 1, vec![Vec3::ONE, Vec3::splat(4.0)]).unwrap();
+        let expected = (12.0f64 / 51.0).sqrt();
+        assert!((relative_l2(&a, &b, None).unwrap() - expected).abs() < 1e-12);
+        assert_eq!(relative_l2(&a, &b, Some(&[true, false])).unwrap(), 0.0);
+        assert!(relative_l2(&a, &b, Some(&[true])).is_err());
+        assert!(relative_l2(&a, &Image::new(1, 2), None).is_err());
+        assert!((srgb_encode(1.0) - 1.0).abs() < 1e-6);
+        assert_eq!(srgb_encode(f32::NAN), 0.0);
+        assert!((srgb_encode(0.5) - 0.735_356_6).abs() < 1e-6);
+    }
+}

@@ -131,7 +131,7 @@ impl PathTracer {
             beta *= s.weight;
             if depth >= self.rr_depth {
                 let q = beta.max_element().min(1.0);
-                if !(rng.random::<f32>() < q) {
+                if rng.random::<f32>() >= q {
                     break;
                 }
                 beta /= q;

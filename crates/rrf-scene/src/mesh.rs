@@ -41,7 +41,7 @@ impl Triangle {
     pub fn is_degenerate(&self) -> bool {
         let c = self.cross();
         let scale = self.positions.iter().map(|p| p.abs().max_element()).fold(0.0f32, f32::max);
-        !c.is_finite() || !(c.length() > 1e-10 * scale * scale) || !(self.area() > 0.0)
+        !c.is_finite() || c.length() <= 1e-10 * scale * scale || self.area() <= 0.0
     }
 }
 

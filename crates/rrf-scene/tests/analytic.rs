@@ -69,7 +69,8 @@ fn closed_sphere_matches_the_interreflection_series() {
     let unit = f64::from(light.intensity.x) / (PI * f64::from(r * r));
     let rho = f64::from(rho);
     // max_depth 4 (orders 2 and 3, no roulette) and 200 (with roulette from depth 2).
-    for (depth, rr, expected) in [(4u32, 4u32, unit * (rho.powi(2) + rho.powi(3))), (200, 2, unit * rho * rho / (1.0 - rho))]
+    for (depth, rr, expected) in
+        [(4u32, 4u32, unit * (rho.powi(2) + rho.powi(3))), (200, 2, unit * rho * rho / (1.0 - rho))]
     {
         let tracer = PathTracer::new(depth, rr).unwrap();
         let mut dirs = SmallRng::seed_from_u64(11);

@@ -28,7 +28,7 @@ fn dir(theta: f32, phi: f32) -> Vec3 {
 }
 
 fn cell_of(w: Vec3) -> Option<usize> {
-    if !(w.z > 0.0) {
+    if w.z.is_nan() || w.z <= 0.0 {
         return None;
     }
     let i = ((w.z * THETA_BINS as f32) as usize).min(THETA_BINS - 1);
@@ -70,12 +70,6 @@ fn chi2(sample: impl Fn(&mut SmallRng) -> Option<Vec3>, pdf: impl Fn(Vec3) -> f3
         *e = sum * SAMPLES as f64;
     }
     let total: f64 = expected.iter().sum();
-    if std::env::var("CHI2_DEBUG").is_ok() {
-        let mut worst: Vec<(f64, usize, f64, f64)> =
-            (0..expected.len()).map(|c| ((observed[c] - expected[c]).powi(2) / expected[c].max(1e-9), c, observed[c], expected[c])).collect();
-        worst.sort_by(|a, b| b.0.total_cmp(&a.0));
-        eprintln!("total {total} missed {missed} worst {:?}", &worst[..6]);
-    }
     let mut cells: Vec<(f64, f64)> = expected.into_iter().zip(observed).collect();
     cells.push(((SAMPLES as f64 - total).max(0.0), missed));
     cells.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -150,7 +144,8 @@ fn chi2_test_rejects_a_wrong_pdf() {
 fn energy_is_conserved() {
     let mut rng = SmallRng::seed_from_u64(5);
     let lambert = Bsdf::lambert("w", Vec3::ONE).unwrap();
-    for bsdf in [lambert, burley(1.0, 0.04, 0.05), burley(1.0, 0.04, 1.0), burley(1.0, 1.0, 0.3), burley(1.0, 0.0, 1.0)] {
+    for bsdf in [lambert, burley(1.0, 0.04, 0.05), burley(1.0, 0.04, 1.0), burley(1.0, 1.0, 0.3), burley(1.0, 0.0, 1.0)]
+    {
         for theta_o in [0.0f32, 0.7, 1.2, 1.5, 1.565] {
             let wo = dir(theta_o, 0.3);
             let n = 40_000;
@@ -182,7 +177,7 @@ fn unit(theta: f32, phi: f32) -> Vec3 {
 proptest! {
     /// Helmholtz reciprocity `f(wo, wi) = f(wi, wo)`.
     #[test]
-    fn brdfs_are_reciprocal(t1 in 0.0f32..1.57, p1 in 0.0f32..6.28, t2 in 0.0f32..1.57, p2 in 0.0f32..6.28,
+    fn brdfs_are_reciprocal(t1 in 0.0f32..1.57, p1 in 0.0f32..TAU, t2 in 0.0f32..1.57, p2 in 0.0f32..TAU,
                             albedo in 0.0f32..1.0, specular in 0.0f32..1.0, roughness in 0.01f32..1.0) {
         let (wo, wi) = (unit(t1, p1), unit(t2, p2));
         for bsdf in [Bsdf::lambert("l", Vec3::splat(albedo)).unwrap(), burley(albedo, specular, roughness)] {
@@ -194,7 +189,7 @@ proptest! {
 
     /// Below the horizon nothing is reflected and nothing is sampled.
     #[test]
-    fn nothing_below_the_horizon(t in 0.0f32..1.5, p in 0.0f32..6.28, u in 0.0f32..1.0, v in 0.0f32..1.0) {
+    fn nothing_below_the_horizon(t in 0.0f32..1.5, p in 0.0f32..TAU, u in 0.0f32..1.0, v in 0.0f32..1.0) {
         let up = unit(t, p);
         let down = Vec3::new(up.x, up.y, -up.z);
         for bsdf in materials() {
@@ -210,10 +205,14 @@ proptest! {
 
 #[test]
 fn material_parameters_are_validated_and_laid_out() {
-    assert!(BurleyGgx::new("m", Vec3::ONE, Vec3::splat(0.04), 0.005).unwrap_err().to_string().contains("materials.m.roughness"));
+    assert!(
+        BurleyGgx::new("m", Vec3::ONE, Vec3::splat(0.04), 0.005)
+            .unwrap_err()
+            .to_string()
+            .contains("materials.m.roughness")
+    );
     assert!(BurleyGgx::new("m", Vec3::splat(1.5), Vec3::ZERO, 0.5).is_err());
     assert!(Bsdf::lambert("m", Vec3::new(f32::NAN, 0.0, 0.0)).is_err());
     assert_eq!(burley(0.5, 0.04, 0.3).params(), vec![0.5, 0.5, 0.5, 0.04, 0.04, 0.04, 0.3]);
     assert_eq!(Bsdf::lambert("m", Vec3::new(0.1, 0.2, 0.3)).unwrap().params(), vec![0.1, 0.2, 0.3]);
 }
-

@@ -46,7 +46,10 @@ fn load_err(name: &str, obj: &str, mtl: &str, json: &str) -> SceneError {
 fn cornell_box_loads() {
     let f = SceneFile::load(cornell_path()).unwrap();
     let s = &f.scene;
-    assert_eq!(s.objects(), ["floor", "ceiling", "back", "red-wall", "green-wall", "large-box", "small-box"].map(String::from));
+    assert_eq!(
+        s.objects(),
+        ["floor", "ceiling", "back", "red-wall", "green-wall", "large-box", "small-box"].map(String::from)
+    );
     assert_eq!(s.triangles().len(), 34);
     assert_eq!(s.degenerate_triangles(), 0);
     assert_eq!(s.materials().len(), 3);
@@ -158,7 +161,9 @@ fn degenerate_triangles_are_skipped_and_counted() {
 
 #[test]
 fn groups_and_objects_become_object_ids() {
-    let obj = format!("{OBJ}g second\nusemtl red\nv 0 0 1\nv 1 0 1\nv 1 1 1\nf 5 6 7\nusemtl white\nf 7 6 1\no quad\nf 1 2 6\n");
+    let obj = format!(
+        "{OBJ}g second\nusemtl red\nv 0 0 1\nv 1 0 1\nv 1 1 1\nf 5 6 7\nusemtl white\nf 7 6 1\no quad\nf 1 2 6\n"
+    );
     let f = SceneFile::load(write_scene("groups", &obj, MTL, &scene_json(""))).unwrap();
     assert_eq!(f.scene.objects(), ["quad", "second"].map(String::from));
     let ids: Vec<u32> = f.scene.triangles().iter().map(|t| t.object).collect();
