@@ -210,6 +210,7 @@ def main():
     p.add_argument("--pass-spp", type=int, default=1024, help="Mitsuba spp per pass (memory of llvm)")
     p.add_argument("--reference-variant", default="llvm_ad_rgb")
     p.add_argument("--speed-spp", type=int, default=256)
+    p.add_argument("--speed-reps", type=int, default=5)
     p.add_argument("--max-depth", type=int, default=32)
     p.add_argument("--threads", type=int, default=os.cpu_count())
     p.add_argument("--skip-speed", action="store_true")
@@ -268,23 +269,39 @@ def main():
     if not args.skip_speed:
         s = args.speed_spp
         pixels = 96 * 96
-        rows = []
-        _, t_ours, wall_ours = rrf_render(rrf, s, 3, args.max_depth, args.threads, out / "rrf_speed.pfm")
-        rows.append(("rrf (indirect mode, one render)", t_ours, t_ours))
-        for variant in ["scalar_rgb", "llvm_ad_rgb"]:
-            try:
-                t_full, t_direct = mitsuba_time(variant, s, args.max_depth, args.threads, work)
-                rows.append((f"Mitsuba {variant}: path(max_depth) / + path(2)", t_full, t_full + t_direct))
-            except Exception as e:  # llvm needs libLLVM; report rather than fail
-                lines.append(f"Mitsuba {variant} could not run: {e}")
+        # Interleaved repetitions; the minimum is the least disturbed run on a shared machine.
+        times = {"rrf": [], "scalar_rgb": [], "llvm_ad_rgb": []}
+        failed = {}
+        for rep in range(args.speed_reps):
+            _, t_ours, _ = rrf_render(rrf, s, 3 + rep, args.max_depth, args.threads, out / "rrf_speed.pfm")
+            times["rrf"].append((t_ours, t_ours))
+            for variant in ["scalar_rgb", "llvm_ad_rgb"]:
+                if variant in failed:
+                    continue
+                try:
+                    t_full, t_direct = mitsuba_time(variant, s, args.max_depth, args.threads, work)
+                    times[variant].append((t_full, t_full + t_direct))
+                except Exception as e:  # llvm needs libLLVM; report rather than fail
+                    failed[variant] = str(e)
+        for variant, e in failed.items():
+            lines.append(f"Mitsuba {variant} could not run: {e}")
+        per = lambda t: 1e9 * t / (s * pixels)
+        best_ours = min(t for t, _ in times["rrf"])
         lines += ["## Speed", "",
-                  f"{s} spp, indirect only, {args.threads} threads. ns per sample per pixel; Mitsuba's indirect "
-                  "needs path(max_depth) and path(2), both columns shown.", "",
-                  "| renderer | ns/sample/pixel, path(D) only | ns/sample/pixel, indirect | rrf speed-up (indirect) |",
-                  "| --- | --- | --- | --- |"]
-        for name, t1, t2 in rows:
-            lines.append(f"| {name} | {1e9 * t1 / (s * pixels):.1f} | {1e9 * t2 / (s * pixels):.1f} | "
-                         f"{t2 / t_ours:.2f} |")
+                  f"{s} spp, indirect only, {args.threads} threads, best of {args.speed_reps} interleaved runs "
+                  "(median in brackets). ns per sample per pixel; Mitsuba's indirect needs path(max_depth) and "
+                  "path(2), both columns shown.", "",
+                  "| renderer | path(D) only | indirect | rrf speed-up, indirect | rrf speed-up, path(D) only |",
+                  "| --- | --- | --- | --- | --- |"]
+        for name, ts in times.items():
+            if not ts:
+                continue
+            one = sorted(t for t, _ in ts)
+            both = sorted(t for _, t in ts)
+            label = "rrf (indirect mode, one render)" if name == "rrf" else f"Mitsuba {name}"
+            lines.append(f"| {label} | {per(one[0]):.1f} ({per(one[len(one) // 2]):.1f}) | "
+                         f"{per(both[0]):.1f} ({per(both[len(both) // 2]):.1f}) | "
+                         f"{both[0] / best_ours:.2f} | {one[0] / best_ours:.2f} |")
         lines.append("")
     report = "\n".join(lines)
     (out / "report.md").write_text(report)

@@ -15,7 +15,7 @@ use glam::{Vec3, Vec3A};
 use crate::ray::{Ray, ShearedRay, TriangleHit};
 
 const BINS: usize = 12;
-const MAX_LEAF: usize = 4;
+const MAX_LEAF: usize = 2;
 const STACK: usize = 64;
 
 /// An axis-aligned box.
