@@ -34,6 +34,39 @@
 //! intensity `I` (irradiance `I cos θ / d²`), Lambert BRDF `albedo / π`.
 //! Materials are two-sided. Path depth counts segments as Mitsuba 3 does.
 //!
+//! # Validation
+//! - Analytic (`tests/analytic.rs`): a point-light white furnace (closed
+//!   box of albedo 1: every bounce order carries the light's whole power,
+//!   `∫ L_ind dA = (D − 2)·4I` for `max_depth = D`); a point light in a
+//!   closed Lambertian sphere (uniform indirect radiance
+//!   `Σ_k ρ^k I / (π R²)`, with and without Russian roulette); exact direct
+//!   light. `tests/render.rs`: `Full = Direct + Indirect` path by path and,
+//!   with independent paths, within noise; identical images on 1 and 2
+//!   threads.
+//! - BRDFs (`tests/bsdf.rs`): reciprocity, directional albedo ≤ 1, χ² tests
+//!   of every importance sampler against its pdf.
+//! - Against Mitsuba 3.9.1 (`tools/compare_mitsuba.py`, Cornell box of
+//!   `shared/data/scenes/cornell`, point light, 96×96, max_depth 32, box
+//!   filter; Mitsuba's indirect = `path(32) − path(2)` with equal seeds).
+//!   Each reference is the mean of two seeds of 16384 spp:
+//!
+//!   | quantity | value |
+//!   | --- | --- |
+//!   | relative noise of the rrf reference | 0.883 % |
+//!   | relative noise of the Mitsuba (`llvm_ad_rgb`) reference | 0.861 % |
+//!   | relative L2 difference rrf vs Mitsuba | **1.214 %** |
+//!   | difference expected from the noise alone | 1.233 % |
+//!   | mean rrf / mean Mitsuba (R, G, B) | 1.0000, 1.0000, 0.9999 |
+//!
+//!   The difference is below 2 % and entirely explained by the noise (no
+//!   measurable bias).
+//! - Speed, same script, indirect only, 256 spp, 2 threads on a shared
+//!   2-core machine, best of 5 interleaved runs, ns per sample per pixel:
+//!   rrf 869; Mitsuba `scalar_rgb` 1232 for `path(32)` alone and 1792 for the
+//!   indirect image (`path(32)` + `path(2)`), so rrf is 1.42× (2.06×)
+//!   faster; Mitsuba `llvm_ad_rgb` 460 (587), so rrf takes 1.9× (1.5×) its
+//!   time.
+//!
 //! # Cargo features
 //! None. Rendering is parallel with rayon.
 

@@ -14,9 +14,13 @@ use rrf_scene::rng::stream;
 use rrf_scene::{Image, Mode, PathTracer, RenderSettings, SceneFile, coverage, relative_l2, render};
 
 fn small(mode: Mode, seed: u64) -> (SceneFile, Image) {
+    small_spp(mode, seed, 4)
+}
+
+fn small_spp(mode: Mode, seed: u64, spp: u32) -> (SceneFile, Image) {
     let file = SceneFile::load(cornell_path()).unwrap();
     let camera = file.camera.with_size(24, 24).unwrap();
-    let settings = RenderSettings { spp: 4, mode, seed, tracer: PathTracer::default() };
+    let settings = RenderSettings { spp, mode, seed, tracer: PathTracer::default() };
     let image = render(&file.scene, &camera, &settings, &|_| {}).unwrap();
     (file, image)
 }
@@ -82,7 +86,7 @@ fn renders_are_identical_on_one_and_two_threads() {
 #[test]
 fn cornell_box_looks_right_in_all_modes() {
     let (file, full) = small(Mode::Full, 1);
-    let (_, indirect) = small(Mode::Indirect, 1);
+    let (_, indirect) = small_spp(Mode::Indirect, 1, 32);
     let camera = file.camera.with_size(24, 24).unwrap();
     let covered = coverage(&file.scene, &camera);
     assert!(covered.iter().filter(|&&c| c).count() > 24 * 24 * 8 / 10);
@@ -90,11 +94,14 @@ fn cornell_box_looks_right_in_all_modes() {
     let right = full.get(21, 12).unwrap();
     assert!(left.x > 2.0 * left.y, "red wall on the left: {left}");
     assert!(right.y > 2.0 * right.x, "green wall on the right: {right}");
+    let mut lit = 0;
     for (k, p) in indirect.pixels().iter().enumerate() {
         assert!(p.is_finite() && p.min_element() >= 0.0);
-        if covered[k] {
-            assert!(p.element_sum() > 0.0, "pixel {k} gets indirect light");
-        }
+        lit += usize::from(covered[k] && p.element_sum() > 0.0);
     }
+    // A path from near the open front often escapes or ends in shadow; with
+    // 32 of them nearly every pixel gets some indirect light.
+    let n_covered = covered.iter().filter(|&&c| c).count();
+    assert!(lit as f64 > 0.99 * n_covered as f64, "{lit} of {n_covered} covered pixels get indirect light");
     assert_eq!(full.get(24, 0), None);
 }
