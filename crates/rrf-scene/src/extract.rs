@@ -1,0 +1,211 @@
+//! Extraction of training samples (the seed's §2.1): spherical cameras and
+//! point lights at given positions, directions around each camera, and the
+//! indirect radiance at each visible point.
+
+use glam::Vec3;
+use rand::distr::Distribution;
+use rand::{Rng, RngExt};
+use rayon::prelude::*;
+use rrf_core::{Dataset, PointLight, Sample};
+
+use crate::camera::SphericalCamera;
+use crate::error::{Result, invalid};
+use crate::integrator::{Mode, PathTracer};
+use crate::rng::stream;
+use crate::scene::Scene;
+use crate::scene_file::Region;
+
+/// One camera/light configuration.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Configuration {
+    /// The spherical camera's position.
+    pub camera: Vec3,
+    /// The point light's position (unit intensity).
+    pub light: Vec3,
+}
+
+/// How to tell a position inside closed geometry: from inside a closed
+/// object (the Cornell box's blocks) rays hit back faces. A position is
+/// inside when more than `max_back_fraction` of `rays` rays that hit
+/// something hit a back face, or when none hits anything from the front.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InsideTest {
+    /// Rays cast from a position.
+    pub rays: usize,
+    /// The largest fraction of back-face hits of a valid position.
+    pub max_back_fraction: f32,
+    /// Replacement positions tried before giving up.
+    pub max_tries: usize,
+}
+
+impl Default for InsideTest {
+    /// 64 rays, at most half of the hits on back faces, 1000 tries.
+    fn default() -> Self {
+        Self { rays: 64, max_back_fraction: 0.5, max_tries: 1000 }
+    }
+}
+
+/// How to extract samples.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ExtractSettings {
+    /// Directions (samples) per configuration, `M`.
+    pub dirs: usize,
+    /// Paths per sample, `K`.
+    pub spp: u32,
+    /// The seed; the result does not depend on the number of threads.
+    pub seed: u64,
+    /// The path tracer (its indirect mode gives the targets).
+    pub tracer: PathTracer,
+    /// The test for positions inside closed geometry.
+    pub inside: InsideTest,
+}
+
+impl Default for ExtractSettings {
+    fn default() -> Self {
+        Self { dirs: 256, spp: 64, seed: 0, tracer: PathTracer::default(), inside: InsideTest::default() }
+    }
+}
+
+/// What extraction did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct ExtractReport {
+    /// Samples written.
+    pub samples: usize,
+    /// Directions that hit no geometry (no sample).
+    pub misses: usize,
+    /// Camera positions found inside closed geometry and replaced.
+    pub replaced_cameras: usize,
+    /// Light positions found inside closed geometry and replaced.
+    pub replaced_lights: usize,
+}
+
+/// Whether `p` lies inside closed geometry by [`InsideTest`], casting rays in
+/// directions drawn from `directions`.
+pub fn is_inside<D, R>(scene: &Scene, p: Vec3, test: &InsideTest, directions: &D, rng: &mut R) -> bool
+where
+    D: Distribution<Vec3> + ?Sized,
+    R: Rng + ?Sized,
+{
+    let camera = SphericalCamera { position: p };
+    let (mut front, mut back) = (0usize, 0usize);
+    for _ in 0..test.rays {
+        if let Some(sp) = scene.intersect(&camera.ray(directions, rng)) {
+            if sp.front_face {
+                front += 1;
+            } else {
+                back += 1;
+            }
+        }
+    }
+    front == 0 || back as f32 > test.max_back_fraction * (front + back) as f32
+}
+
+/// Replaces the positions that lie inside closed geometry by uniform random
+/// positions of `region` that do not; returns how many were replaced.
+/// Position `k` uses the random stream `(seed, k)`.
+///
+/// # Errors
+/// [`crate::SceneError::InvalidParameter`] (naming `what`) when no valid
+/// position is found in `test.max_tries` tries.
+pub fn replace_inside<D: Distribution<Vec3> + Sync + ?Sized>(
+    scene: &Scene,
+    what: &str,
+    region: &Region,
+    positions: &mut [Vec3],
+    test: &InsideTest,
+    directions: &D,
+    seed: u64,
+) -> Result<usize> {
+    let results: Vec<Option<bool>> = positions
+        .par_iter_mut()
+        .enumerate()
+        .map(|(k, p)| {
+            let mut rng = stream(seed, k as u64);
+            if !is_inside(scene, *p, test, directions, &mut rng) {
+                return Some(false);
+            }
+            for _ in 0..test.max_tries {
+                let candidate = region.lerp(Vec3::new(rng.random(), rng.random(), rng.random()));
+                if !is_inside(scene, candidate, test, directions, &mut rng) {
+                    *p = candidate;
+                    return Some(true);
+                }
+            }
+            None
+        })
+        .collect();
+    if results.iter().any(Option::is_none) {
+        return Err(invalid(
+            what.to_owned(),
+            format!("min {:?}, max {:?}", region.min.to_array(), region.max.to_array()),
+            "no position outside closed geometry found in the region",
+        ));
+    }
+    Ok(results.iter().filter(|r| **r == Some(true)).count())
+}
+
+/// Extracts samples: for configuration `c` and direction `m`, a ray from
+/// `c.camera` in a direction drawn from `directions` finds the visible point
+/// `x_p` (shading normal `n`, material parameters `a`, object id), and the
+/// sample's target is the mean of `spp` estimates of the indirect radiance
+/// leaving `x_p` toward the camera (`v`) under a unit-intensity point light at
+/// `c.light` (`l`). Directions that hit nothing give no sample.
+///
+/// Sample `c · dirs + m` draws from the random stream `(seed, c · dirs + m)`,
+/// so the result does not depend on the number of threads; samples are in
+/// that order. `progress(n)` reports `n` more directions done.
+///
+/// # Errors
+/// [`crate::SceneError::InvalidParameter`] for `dirs == 0` or `spp == 0`.
+pub fn extract<D: Distribution<Vec3> + Sync + ?Sized>(
+    scene: &Scene,
+    configurations: &[Configuration],
+    directions: &D,
+    settings: &ExtractSettings,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<(Dataset, ExtractReport)> {
+    if settings.dirs == 0 {
+        return Err(invalid("dirs", 0, "must be at least 1"));
+    }
+    if settings.spp == 0 {
+        return Err(invalid("spp", 0, "must be at least 1"));
+    }
+    let total = configurations.len() * settings.dirs;
+    let samples: Vec<Option<Sample>> = (0..total)
+        .into_par_iter()
+        .map(|index| {
+            let c = configurations[index / settings.dirs];
+            let mut rng = stream(settings.seed, index as u64);
+            let ray = SphericalCamera { position: c.camera }.ray(directions, &mut rng);
+            let sample = scene.intersect(&ray).map(|sp| {
+                let v = -ray.dir.normalize();
+                let light = [PointLight { position: c.light, intensity: Vec3::ONE }];
+                let mut sum = glam::DVec3::ZERO;
+                for _ in 0..settings.spp {
+                    sum += settings.tracer.radiance_at(scene, &sp, v, &light, Mode::Indirect, &mut rng).as_dvec3();
+                }
+                Sample {
+                    object: sp.object,
+                    x_p: sp.p,
+                    v,
+                    l: c.light,
+                    n: sp.ns,
+                    a: scene.params(sp.material).to_vec(),
+                    rgb: (sum / f64::from(settings.spp)).as_vec3(),
+                }
+            });
+            progress(1);
+            sample
+        })
+        .collect();
+    let mut data = Dataset::new(scene.layout(), true);
+    let mut report = ExtractReport::default();
+    for s in samples {
+        match s {
+            Some(s) => data.push(&s)?,
+            None => report.misses += 1,
+        }
+    }
+    report.samples = data.len();
+    Ok((data, report))
+}

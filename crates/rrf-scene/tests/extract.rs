@@ -1,0 +1,107 @@
+//! Extraction of training samples.
+//!
+//! The statistical check compares a mean with its closed form within 4.5
+//! standard errors plus 0.5 % for the tessellation (false-failure rate 7e-6
+//! for a normal mean).
+
+mod common;
+
+use std::f64::consts::PI;
+
+use common::{Uniform, closed_sphere, cornell_path, mean_and_error};
+use glam::Vec3;
+use rrf_core::{Dataset, PointLight};
+use rrf_scene::rng::stream;
+use rrf_scene::{
+    Configuration, ExtractSettings, InsideTest, PathTracer, SceneFile, extract, is_inside, replace_inside,
+};
+
+/// Inside the Cornell box's large and small blocks.
+const IN_LARGE_BOX: Vec3 = Vec3::new(-0.33, -0.4, -0.28);
+const IN_SMALL_BOX: Vec3 = Vec3::new(0.335, -0.7, 0.38);
+
+#[test]
+fn positions_inside_the_blocks_are_detected_and_replaced() {
+    let f = SceneFile::load(cornell_path()).unwrap();
+    let test = InsideTest::default();
+    let mut rng = stream(1, 0);
+    assert!(is_inside(&f.scene, IN_LARGE_BOX, &test, &Uniform, &mut rng));
+    assert!(is_inside(&f.scene, IN_SMALL_BOX, &test, &Uniform, &mut rng));
+    assert!(!is_inside(&f.scene, Vec3::new(0.2, 0.55, 0.1), &test, &Uniform, &mut rng));
+    assert!(!is_inside(&f.scene, Vec3::new(0.5, 0.0, 0.9), &test, &Uniform, &mut rng));
+    let mut cameras = vec![Vec3::new(0.0, 0.0, 0.5), IN_LARGE_BOX, Vec3::new(-0.5, 0.5, 0.0), IN_SMALL_BOX];
+    let replaced =
+        replace_inside(&f.scene, "camera_region", &f.camera_region, &mut cameras, &test, &Uniform, 7).unwrap();
+    assert_eq!(replaced, 2);
+    assert_eq!(cameras[0], Vec3::new(0.0, 0.0, 0.5));
+    for c in &cameras {
+        assert!(!is_inside(&f.scene, *c, &test, &Uniform, &mut rng), "{c}");
+        assert!(c.cmpge(f.camera_region.min).all() && c.cmple(f.camera_region.max).all());
+    }
+    // A region entirely inside a block has no valid position.
+    let block = rrf_scene::Region::new("light_region", IN_LARGE_BOX - 0.05, IN_LARGE_BOX + 0.05).unwrap();
+    let few = InsideTest { max_tries: 20, ..test };
+    let e = replace_inside(&f.scene, "light_region", &block, &mut [IN_LARGE_BOX], &few, &Uniform, 1).unwrap_err();
+    assert!(e.to_string().contains("light_region"), "{e}");
+}
+
+#[test]
+fn samples_describe_the_visible_points_and_read_back() {
+    let f = SceneFile::load(cornell_path()).unwrap();
+    let configs = [
+        Configuration { camera: Vec3::new(0.0, 0.0, 0.5), light: Vec3::new(0.2, 0.55, 0.1) },
+        Configuration { camera: Vec3::new(-0.5, 0.3, -0.2), light: Vec3::new(0.5, -0.5, 0.6) },
+    ];
+    let settings = ExtractSettings { dirs: 40, spp: 4, seed: 3, ..Default::default() };
+    let (data, report) = extract(&f.scene, &configs, &Uniform, &settings, &|_| {}).unwrap();
+    assert_eq!(report.samples + report.misses, 80);
+    assert_eq!(data.len(), report.samples);
+    // From inside the box only the open front lets rays escape.
+    assert!(report.samples > 60, "{report:?}");
+    for i in 0..data.len() {
+        let s = data.sample(i).unwrap();
+        assert!((s.v.length() - 1.0).abs() < 1e-5 && (s.n.length() - 1.0).abs() < 1e-5);
+        assert!(s.n.dot(s.v) > -1e-6, "n faces the viewer");
+        assert!(configs.iter().any(|c| c.light == s.l));
+        assert!((s.object as usize) < f.scene.objects().len());
+        assert!(f.scene.materials().iter().any(|m| m.bsdf.params() == s.a));
+        assert!(s.rgb.is_finite() && s.rgb.min_element() >= 0.0);
+        // The camera lies on the ray back from the point.
+        let c = configs.iter().find(|c| c.light == s.l).unwrap().camera;
+        assert!((c - s.x_p).normalize().dot(s.v) > 0.9999);
+    }
+    assert!(data.objects().is_some());
+    let path = std::env::temp_dir().join(format!("rrf-extract-{}.csv", std::process::id()));
+    data.write_csv(&path).unwrap();
+    let back = Dataset::read_csv(&path).unwrap();
+    assert_eq!(back, data);
+    // Deterministic whatever the thread count.
+    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    let (again, _) = one.install(|| extract(&f.scene, &configs, &Uniform, &settings, &|_| {}).unwrap());
+    assert_eq!(again, data);
+    assert!(extract(&f.scene, &configs, &Uniform, &ExtractSettings { dirs: 0, ..settings }, &|_| {}).is_err());
+}
+
+/// In a closed Lambertian sphere the indirect radiance of a unit light is
+/// `ρ² / (π R² (1 − ρ))` everywhere: the extracted targets average to it.
+#[test]
+fn targets_match_the_closed_sphere() {
+    let rho = 0.5f32;
+    let scene = closed_sphere(1.0, 48, rho, PointLight { position: Vec3::ZERO, intensity: Vec3::splat(5.0) });
+    let configs: Vec<Configuration> = (0..8)
+        .map(|k| {
+            let t = k as f32;
+            Configuration { camera: Vec3::new(0.3 * t.sin(), 0.2, -0.1), light: Vec3::new(-0.2, 0.4 * t.cos(), 0.3) }
+        })
+        .collect();
+    let settings =
+        ExtractSettings { dirs: 1000, spp: 8, seed: 1, tracer: PathTracer::new(100, 2).unwrap(), ..Default::default() };
+    let (data, report) = extract(&scene, &configs, &Uniform, &settings, &|_| {}).unwrap();
+    assert_eq!(report.misses, 0);
+    let xs: Vec<f64> = data.target(1).unwrap().iter().map(|&g| f64::from(g)).collect();
+    let (mean, err) = mean_and_error(&xs);
+    let rho = f64::from(rho);
+    let expected = rho * rho / (PI * (1.0 - rho));
+    assert!((mean - expected).abs() < 4.5 * err + 0.005 * expected, "{mean} ± {err}, expected {expected}");
+    assert!(err < 0.01 * expected);
+}
