@@ -70,6 +70,38 @@ impl Aabb {
         Self::new(min, max).ok()
     }
 
+    /// The smallest box holding the points `columns[d][i]` (structure of
+    /// arrays).
+    ///
+    /// # Errors
+    /// As [`Aabb::new`]; [`KdTreeError::InvalidBounds`] also when a column
+    /// is empty or holds a non-finite value.
+    pub fn enclosing_columns(columns: &[&[f32]]) -> Result<Self, KdTreeError> {
+        let mut min = Vec::with_capacity(columns.len());
+        let mut max = Vec::with_capacity(columns.len());
+        for c in columns {
+            let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+            for &x in c.iter() {
+                // NaN must poison the bound rather than be skipped by min/max.
+                lo = if x.is_nan() { x } else { lo.min(x) };
+                hi = if x.is_nan() { x } else { hi.max(x) };
+            }
+            min.push(lo);
+            max.push(hi);
+        }
+        Self::new(min, max)
+    }
+
+    /// Moves the upper bound of `axis` (used by the build on valid values).
+    pub(crate) fn set_max(&mut self, axis: usize, value: f32) {
+        self.max[axis] = value;
+    }
+
+    /// Moves the lower bound of `axis`.
+    pub(crate) fn set_min(&mut self, axis: usize, value: f32) {
+        self.min[axis] = value;
+    }
+
     /// Number of dimensions.
     #[inline]
     #[must_use]

@@ -31,15 +31,27 @@
 //! # Ok::<(), rrf_kdtree::KdTreeError>(())
 //! ```
 //!
+//! [`build`] makes such a tree from data with the RRF method's stop rule:
+//! fit every node, keep it when its training and validation errors are both
+//! below a threshold (5 %), otherwise split its box at the midpoint of its
+//! longest side. The fitter is any [`Fitter`]; the crate knows nothing of
+//! networks.
+//!
 //! # Cargo features
-//! None. The crate depends only on `serde` and `thiserror`.
+//! - `rayon` (off by default): [`build`] fits sibling subtrees in parallel.
+//!   The result does not depend on the number of threads.
+//!
+//! Without features the crate depends only on `serde` and `thiserror`, so a
+//! renderer that only looks trees up links nothing else.
 
 mod bounds;
+mod build;
 mod error;
 mod partition;
 mod tree;
 
 pub use bounds::{Aabb, Cell};
+pub use build::{BuildConfig, BuildError, BuildReport, BuildResult, FitOutcome, Fitter, LeafReport, StopReason, build};
 pub use error::KdTreeError;
 pub use partition::Partition;
 pub use tree::{KdTree, LeafInfo, Node};

@@ -1,0 +1,308 @@
+//! The stop-rule build, with a cheap fitter (the mean of the targets) on
+//! synthetic piecewise-constant data.
+
+use proptest::prelude::*;
+use rrf_kdtree::{BuildConfig, BuildError, FitOutcome, Fitter, KdTree, Node, StopReason, build};
+
+/// Fits a constant: the mean target of the node's even-indexed samples
+/// (training), scored on those and on the odd-indexed ones (validation).
+/// The fit records the node's seed so that seed derivation is tested too.
+struct MeanFitter<'a> {
+    targets: &'a [f64],
+    min: usize,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Constant {
+    value: f64,
+    seed: u64,
+}
+
+#[derive(Debug, thiserror::Error)]
+#[error("no samples")]
+struct NoSamples;
+
+fn rel_err(values: impl Iterator<Item = f64> + Clone, c: f64) -> f64 {
+    let num: f64 = values.clone().map(|y| (y - c) * (y - c)).sum();
+    let den: f64 = values.map(|y| y * y).sum();
+    if den > 0.0 { (num / den).sqrt() } else { 0.0 }
+}
+
+impl Fitter for MeanFitter<'_> {
+    type Fit = Constant;
+    type Error = NoSamples;
+    fn min_samples(&self) -> usize {
+        self.min
+    }
+    fn fit(&self, indices: &[usize], seed: u64) -> Result<FitOutcome<Constant>, NoSamples> {
+        let train = indices.iter().step_by(2).map(|&i| self.targets[i]);
+        let valid = indices.iter().skip(1).step_by(2).map(|&i| self.targets[i]);
+        let n = train.clone().count();
+        if n == 0 {
+            return Err(NoSamples);
+        }
+        let value = train.clone().sum::<f64>() / n as f64;
+        Ok(FitOutcome {
+            fit: Constant { value, seed },
+            train_error: rel_err(train, value),
+            validation_error: rel_err(valid, value),
+        })
+    }
+}
+
+/// A `side × side` grid of cell centres in the unit square.
+fn grid(side: usize) -> Vec<Vec<f32>> {
+    let c = |k: usize| (k as f32 + 0.5) / side as f32;
+    let x0 = (0..side * side).map(|i| c(i % side)).collect();
+    let x1 = (0..side * side).map(|i| c(i / side)).collect();
+    vec![x0, x1]
+}
+
+fn refs(cols: &[Vec<f32>]) -> Vec<&[f32]> {
+    cols.iter().map(Vec::as_slice).collect()
+}
+
+fn two_d_config() -> BuildConfig {
+    BuildConfig { split_dims: vec![0, 1], ..BuildConfig::default() }
+}
+
+fn split_of(tree: &KdTree<Constant>, node: usize) -> Option<(u32, f32)> {
+    match tree.nodes()[node] {
+        Node::Split { dim, value, .. } => Some((dim, value)),
+        Node::Leaf { .. } => None,
+    }
+}
+
+#[test]
+fn splits_exactly_where_the_data_need_it() {
+    let cols = grid(16);
+    // A step in x0 at the root box's midpoint.
+    let targets: Vec<f64> = cols[0].iter().map(|&x| if x < 0.5 { 1.0 } else { 3.0 }).collect();
+    let fitter = MeanFitter { targets: &targets, min: 4 };
+    let (tree, report) = build(&refs(&cols), &fitter, &two_d_config()).unwrap();
+    assert_eq!(tree.leaf_count(), 2);
+    assert_eq!(split_of(&tree, 0), Some((0, 0.5)));
+    assert!(report.leaves.iter().all(|l| l.stop == StopReason::Converged && l.samples == 128));
+    assert_eq!(report.nodes_fitted, 3);
+
+    // A second step in x1 only in the right half: the right child's box is
+    // taller than wide, so it is cut across x1, and the left half stays whole.
+    let targets: Vec<f64> = cols[0]
+        .iter()
+        .zip(&cols[1])
+        .map(|(&x, &y)| {
+            if x < 0.5 {
+                1.0
+            } else if y < 0.5 {
+                3.0
+            } else {
+                5.0
+            }
+        })
+        .collect();
+    let fitter = MeanFitter { targets: &targets, min: 4 };
+    let (tree, report) = build(&refs(&cols), &fitter, &two_d_config()).unwrap();
+    assert_eq!(tree.leaf_count(), 3);
+    assert_eq!(split_of(&tree, 0), Some((0, 0.5)));
+    assert_eq!(split_of(&tree, 1), None);
+    assert_eq!(split_of(&tree, 2), Some((1, 0.5)));
+    let depths: Vec<usize> = report.leaves.iter().map(|l| l.depth).collect();
+    assert_eq!(depths, vec![1, 2, 2]);
+    assert_eq!(report.leaves[0].bounds.max()[0], 0.5);
+    assert_eq!(report.leaves[2].bounds.min(), &[0.5, 0.5]);
+}
+
+#[test]
+fn each_stop_rule_stops_where_it_should() {
+    let cols = grid(16);
+    let targets: Vec<f64> = cols[0]
+        .iter()
+        .zip(&cols[1])
+        .map(|(&x, &y)| {
+            if x < 0.5 {
+                1.0
+            } else if y < 0.5 {
+                3.0
+            } else {
+                5.0
+            }
+        })
+        .collect();
+    let fitter = MeanFitter { targets: &targets, min: 4 };
+    let r = refs(&cols);
+
+    // Threshold: a loose one accepts the root.
+    let (tree, report) = build(&r, &fitter, &BuildConfig { error_threshold: 0.9, ..two_d_config() }).unwrap();
+    assert_eq!(tree.leaf_count(), 1);
+    assert_eq!(report.leaves[0].stop, StopReason::Converged);
+
+    // Depth: at most one split.
+    let (tree, report) = build(&r, &fitter, &BuildConfig { max_depth: 1, ..two_d_config() }).unwrap();
+    assert_eq!(tree.leaf_count(), 2);
+    assert_eq!(report.leaves[0].stop, StopReason::Converged);
+    assert_eq!(report.leaves[1].stop, StopReason::MaxDepth);
+    assert!(report.leaves[1].validation_error > 0.05);
+
+    // Minimum samples: the right half (128 samples) cannot be cut into two
+    // halves of 65.
+    let (tree, report) = build(&r, &fitter, &BuildConfig { min_samples: Some(65), ..two_d_config() }).unwrap();
+    assert_eq!(tree.leaf_count(), 2);
+    assert_eq!(report.leaves[1].stop, StopReason::MinSamples);
+    // ... and the fitter's own minimum is the default.
+    let strict = MeanFitter { targets: &targets, min: 129 };
+    let (tree, report) = build(&r, &strict, &two_d_config()).unwrap();
+    assert_eq!(tree.leaf_count(), 1);
+    assert_eq!(report.leaves[0].stop, StopReason::MinSamples);
+
+    // Split dimensions: only x1 may be cut, so the x0 step is never isolated.
+    let (tree, report) =
+        build(&r, &fitter, &BuildConfig { split_dims: vec![1], max_depth: 3, ..two_d_config() }).unwrap();
+    assert!(tree.nodes().iter().all(|n| !matches!(n, Node::Split { dim: 0, .. })));
+    assert!(report.leaves.iter().any(|l| l.stop != StopReason::Converged));
+
+    // A spent time budget keeps the root.
+    let (tree, report) =
+        build(&r, &fitter, &BuildConfig { time_budget: Some(std::time::Duration::ZERO), ..two_d_config() }).unwrap();
+    assert_eq!(tree.leaf_count(), 1);
+    assert_eq!(report.leaves[0].stop, StopReason::TimeBudget);
+}
+
+#[test]
+fn empty_halves_and_duplicate_points_do_not_panic() {
+    // All points but one in a corner: the first cuts leave nearly empty
+    // halves, so other sides are tried.
+    let mut x0: Vec<f32> = (0..50).map(|i| i as f32 * 0.001).collect();
+    let mut x1: Vec<f32> = (0..50).map(|i| (i % 7) as f32 * 0.001).collect();
+    x0.push(1.0);
+    x1.push(1.0);
+    let targets: Vec<f64> = (0..51).map(|i| 1.0 + i as f64).collect();
+    let cols = vec![x0, x1];
+    let fitter = MeanFitter { targets: &targets, min: 3 };
+    let (tree, report) = build(&refs(&cols), &fitter, &two_d_config()).unwrap();
+    assert!(report.leaves.iter().all(|l| l.samples >= 3));
+    assert_eq!(report.leaves.iter().map(|l| l.samples).sum::<usize>(), 51);
+    assert_eq!(tree.leaf_count(), report.leaves.len());
+
+    // Identical points cannot be split at all.
+    let same = vec![vec![0.25f32; 40], vec![0.75f32; 40]];
+    let t: Vec<f64> = (0..40).map(|i| i as f64).collect();
+    let fitter = MeanFitter { targets: &t, min: 2 };
+    let (tree, report) = build(&refs(&same), &fitter, &two_d_config()).unwrap();
+    assert_eq!(tree.leaf_count(), 1);
+    assert_eq!(report.leaves[0].stop, StopReason::MinSamples);
+
+    // Two clusters of duplicates with different targets are separated.
+    let pts = vec![(0..40).map(|i| if i < 20 { 0.0 } else { 1.0 }).collect::<Vec<f32>>(), vec![0.0; 40]];
+    let t: Vec<f64> = (0..40).map(|i| if i < 20 { 2.0 } else { 7.0 }).collect();
+    let fitter = MeanFitter { targets: &t, min: 2 };
+    let (tree, report) = build(&refs(&pts), &fitter, &two_d_config()).unwrap();
+    assert_eq!(tree.leaf_count(), 2);
+    assert!(report.leaves.iter().all(|l| l.stop == StopReason::Converged));
+}
+
+#[test]
+fn bad_input_is_an_error() {
+    let t = [1.0f64; 4];
+    let fitter = MeanFitter { targets: &t, min: 1 };
+    let ok = vec![vec![0.0f32, 1.0, 2.0, 3.0]];
+    assert!(build(&refs(&[]), &fitter, &BuildConfig::default()).is_err());
+    assert!(matches!(
+        build(&refs(&ok), &fitter, &BuildConfig::default()),
+        Err(BuildError::Config { parameter: "split_dims", .. })
+    ));
+    let one_d = BuildConfig { split_dims: vec![0], ..BuildConfig::default() };
+    assert!(build(&refs(&ok), &fitter, &one_d).is_ok());
+    let nan = vec![vec![0.0f32, f32::NAN, 2.0, 3.0]];
+    assert!(matches!(build(&refs(&nan), &fitter, &one_d), Err(BuildError::Tree(_))));
+    let ragged = vec![vec![0.0f32; 4], vec![0.0; 3]];
+    assert!(build(&refs(&ragged), &fitter, &BuildConfig { split_dims: vec![0, 1], ..BuildConfig::default() }).is_err());
+    let empty = vec![Vec::<f32>::new()];
+    assert!(build(&refs(&empty), &fitter, &one_d).is_err());
+    assert!(build(&refs(&ok), &fitter, &BuildConfig { error_threshold: f64::NAN, ..one_d.clone() }).is_err());
+    // A fitter error names the node.
+    let t1 = [1.0f64; 1];
+    let fitter = MeanFitter { targets: &t1, min: 1 };
+    let e = build(&refs(&[vec![0.5f32]]), &fitter, &one_d);
+    assert!(e.is_ok(), "one sample is enough for the mean fitter");
+    let e = build(&refs(&[vec![]; 1]), &fitter, &one_d).unwrap_err();
+    assert!(e.to_string().contains("no points"), "{e}");
+}
+
+/// Random points with a random piecewise-constant target of a few steps.
+fn random_problem() -> impl Strategy<Value = (Vec<Vec<f32>>, Vec<f64>)> {
+    (10usize..300, prop::collection::vec((0usize..3, 0.0f32..1.0, 0.5f64..5.0), 0..4)).prop_flat_map(|(n, steps)| {
+        prop::collection::vec(
+            prop::collection::vec(prop_oneof![3 => 0.0f32..1.0, 1 => (0u8..4).prop_map(|k| f32::from(k) / 4.0)], n),
+            3,
+        )
+        .prop_map(move |cols| {
+            let targets = (0..cols[0].len())
+                .map(|i| 1.0 + steps.iter().map(|&(d, t, h)| if cols[d][i] < t { h } else { 0.0 }).sum::<f64>())
+                .collect();
+            (cols, targets)
+        })
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 96, ..ProptestConfig::default() })]
+
+    /// Lookups on the built tree agree with a scan of the leaf cells, and
+    /// each leaf's reported samples are exactly the training points that a
+    /// lookup sends to it.
+    #[test]
+    fn built_trees_route_like_a_brute_force_scan((cols, targets) in random_problem(), min in 1usize..6, queries in prop::collection::vec(prop::collection::vec(-0.5f32..1.5, 3), 20)) {
+        let fitter = MeanFitter { targets: &targets, min };
+        let config = BuildConfig { split_dims: vec![0, 1, 2], max_depth: 8, ..BuildConfig::default() };
+        let (tree, report) = build(&refs(&cols), &fitter, &config).unwrap();
+        let leaves = tree.leaves();
+        prop_assert_eq!(leaves.len(), report.leaves.len());
+        let mut counts = vec![0usize; leaves.len()];
+        for ((&a, &b), &c) in cols[0].iter().zip(&cols[1]).zip(&cols[2]) {
+            let p = [a, b, c];
+            let leaf = tree.find_index(&p).unwrap();
+            counts[leaf] += 1;
+            prop_assert!(report.leaves[leaf].bounds.contains(&p));
+        }
+        for (leaf, rep) in report.leaves.iter().enumerate() {
+            prop_assert_eq!(rep.samples, counts[leaf]);
+            prop_assert!(rep.samples >= min);
+            prop_assert_eq!(rep.depth, leaves[leaf].depth);
+        }
+        for q in &queries {
+            let hits: Vec<usize> = leaves.iter().filter(|l| l.cell.contains(q)).map(|l| l.payload).collect();
+            prop_assert_eq!(hits.len(), 1);
+            prop_assert_eq!(tree.find_index(q).unwrap(), hits[0]);
+        }
+    }
+}
+
+#[cfg(feature = "rayon")]
+#[test]
+fn the_tree_does_not_depend_on_the_thread_count() {
+    let cols = grid(32);
+    let targets: Vec<f64> = cols[0]
+        .iter()
+        .zip(&cols[1])
+        .map(|(&x, &y)| 1.0 + (7.0 * x).floor() as f64 + (5.0 * y * y).floor() as f64)
+        .collect();
+    let fitter = MeanFitter { targets: &targets, min: 4 };
+    let config = BuildConfig { seed: 99, ..two_d_config() };
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| build(&refs(&cols), &fitter, &config).unwrap())
+    };
+    let (t1, r1) = run(1);
+    let (t2, r2) = run(2);
+    assert!(t1.leaf_count() > 8);
+    assert_eq!(t1, t2);
+    let strip = |r: &rrf_kdtree::BuildReport| {
+        r.leaves.iter().map(|l| (l.depth, l.samples, l.stop, l.bounds.clone())).collect::<Vec<_>>()
+    };
+    assert_eq!(strip(&r1), strip(&r2));
+    // Every leaf got its own seed.
+    let mut seeds: Vec<u64> = t1.payloads().iter().map(|c| c.seed).collect();
+    seeds.sort_unstable();
+    seeds.dedup();
+    assert_eq!(seeds.len(), t1.leaf_count());
+}
