@@ -1,15 +1,17 @@
 //! Evaluation speed of one leaf, 15 → 20 → 10 → 3 (the paper's network on
 //! the Lambertian layout): `Rrf::eval` one sample at a time against
-//! `Rrf::eval_batch` over the same samples. Criterion reports throughput in
-//! samples per second ("elem/s").
+//! `Rrf::eval_batch` over the same samples, with the fast and the exact
+//! `tanh`, and the batch kernel on every instruction set the CPU has.
+//! Criterion reports throughput in samples per second ("elem/s").
 //!
-//! Run: `cargo bench -p rrf-core --bench eval`
+//! Run: `cargo bench -p rrf-core --bench eval`. The example
+//! `cargo run --release --example eval_speed` compares with GEMM and sgemm.
 
 use std::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use rrf_core::glam::Vec3;
-use rrf_core::{Aabb, InputMask, Layout, Leaf, MinMax, Mlp, Rrf};
+use rrf_core::{Aabb, InputMask, Isa, Layout, Leaf, MinMax, Mlp, Rrf, Tanh};
 
 const SAMPLES: usize = 4096;
 
@@ -34,28 +36,32 @@ fn columns(dim: usize) -> Vec<Vec<f32>> {
 }
 
 fn bench(c: &mut Criterion) {
-    let rrf = model();
-    let cols = columns(rrf.layout().dim());
+    let cols = columns(15);
     let refs: Vec<&[f32]> = cols.iter().map(Vec::as_slice).collect();
     let mut out = vec![Vec3::ZERO; SAMPLES];
     let mut group = c.benchmark_group("eval_15_20_10_3");
     group.throughput(Throughput::Elements(SAMPLES as u64));
-    group.bench_function("scalar", |b| {
-        b.iter(|| {
-            for (i, o) in out.iter_mut().enumerate() {
-                let v = |k: usize| Vec3::new(refs[k][i], refs[k + 1][i], refs[k + 2][i]);
-                let a = [refs[12][i], refs[13][i], refs[14][i]];
-                *o = rrf.eval(v(0), v(3), v(6), v(9), black_box(&a));
-            }
-            black_box(&out);
+    for tanh in [Tanh::Fast, Tanh::Exact] {
+        let rrf = model().with_tanh(tanh);
+        group.bench_function(format!("scalar_{tanh:?}"), |b| {
+            b.iter(|| {
+                for (i, o) in out.iter_mut().enumerate() {
+                    let v = |k: usize| Vec3::new(refs[k][i], refs[k + 1][i], refs[k + 2][i]);
+                    let a = [refs[12][i], refs[13][i], refs[14][i]];
+                    *o = rrf.eval(v(0), v(3), v(6), v(9), black_box(&a));
+                }
+                black_box(&out);
+            });
         });
-    });
-    group.bench_function("batch", |b| {
-        b.iter(|| {
-            rrf.eval_batch(black_box(&refs), &mut out).unwrap();
-            black_box(&out);
-        });
-    });
+        for isa in Isa::available() {
+            group.bench_function(format!("batch_{tanh:?}_{isa:?}"), |b| {
+                b.iter(|| {
+                    rrf.eval_batch_on(isa, black_box(&refs), &mut out).unwrap();
+                    black_box(&out);
+                });
+            });
+        }
+    }
     group.finish();
 }
 

@@ -4,7 +4,8 @@ use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
 use crate::minmax::{self, YMAX, YMIN};
-use crate::mlp::{Activations, LANES, LaneActivations, check_len};
+use crate::mlp::{Activations, check_len};
+use crate::tanh::Tanh;
 use crate::{CoreError, InputMask, MAX_WIDTH, MinMax, Mlp, Result};
 
 /// Bound on any output a valid leaf can produce, after de-normalisation.
@@ -106,25 +107,34 @@ impl Leaf {
         &self.mlp
     }
 
-    /// Evaluates the leaf on a raw input vector of length `mask().dim()`.
+    /// Evaluates the leaf on a raw input vector of length `mask().dim()`,
+    /// with the exact `tanh` (the reference for training).
     ///
     /// # Errors
     /// [`CoreError::DimensionMismatch`] for a vector of the wrong length.
     pub fn eval_raw(&self, raw: &[f32]) -> Result<Vec3> {
-        check_len("raw input vector", self.mask.dim(), raw.len())?;
-        Ok(self.eval_raw_unchecked(raw))
+        self.eval_raw_with(Tanh::Exact, raw)
     }
 
-    /// As [`Leaf::eval_raw`]; `raw` must be at least `mask().dim()` long.
+    /// [`Leaf::eval_raw`] with the given `tanh`.
+    ///
+    /// # Errors
+    /// As [`Leaf::eval_raw`].
+    pub fn eval_raw_with(&self, tanh: Tanh, raw: &[f32]) -> Result<Vec3> {
+        check_len("raw input vector", self.mask.dim(), raw.len())?;
+        Ok(self.eval_raw_unchecked(tanh, raw))
+    }
+
+    /// As [`Leaf::eval_raw_with`]; `raw` must be at least `mask().dim()` long.
     #[inline]
-    pub(crate) fn eval_raw_unchecked(&self, raw: &[f32]) -> Vec3 {
+    pub(crate) fn eval_raw_unchecked(&self, tanh: Tanh, raw: &[f32]) -> Vec3 {
         let mut a: Activations = [0.0; MAX_WIDTH];
         let mut b: Activations = [0.0; MAX_WIDTH];
         for (slot, (&k, (gain, xoffset))) in a.iter_mut().zip(self.mask.kept_raw().iter().zip(self.input.columns())) {
             *slot = clamp_unit(minmax::apply(gain, xoffset, raw[usize::from(k)]));
         }
         let mut y = [0.0; 3];
-        self.mlp.forward_in_place(&mut a, &mut b, &mut y);
+        self.mlp.forward_in_place(tanh, &mut a, &mut b, &mut y);
         self.denormalise(y)
     }
 
@@ -137,28 +147,5 @@ impl Leaf {
             minmax::reverse(g[1], o[1], y[1]),
             minmax::reverse(g[2], o[2], y[2]),
         )
-    }
-
-    /// Evaluates [`LANES`] samples at once: `raw(k, lane)` gives raw column
-    /// `k` of the sample in `lane`. Bit-identical to
-    /// [`Leaf::eval_raw_unchecked`] per lane.
-    #[inline]
-    pub(crate) fn eval_lanes(
-        &self,
-        raw: impl Fn(usize, usize) -> f32,
-        a: &mut LaneActivations,
-        b: &mut LaneActivations,
-        out: &mut [Vec3; LANES],
-    ) {
-        for (slot, (&k, (gain, xoffset))) in a.iter_mut().zip(self.mask.kept_raw().iter().zip(self.input.columns())) {
-            for (lane, v) in slot.iter_mut().enumerate() {
-                *v = clamp_unit(minmax::apply(gain, xoffset, raw(usize::from(k), lane)));
-            }
-        }
-        let mut y = [[0.0; LANES]; 3];
-        self.mlp.forward_lanes(a, b, &mut y);
-        for (lane, o) in out.iter_mut().enumerate() {
-            *o = self.denormalise([y[0][lane], y[1][lane], y[2][lane]]);
-        }
     }
 }

@@ -66,11 +66,13 @@
 //! `rrf-kdtree`, nothing else: no RNG, linear algebra or thread pool.
 
 mod atomic;
+mod batch;
 pub mod container;
 mod crc32;
 mod csv;
 mod dataset;
 mod error;
+mod kernel;
 mod layout;
 mod leaf;
 mod metric;
@@ -79,6 +81,8 @@ pub mod mlp;
 mod model_file;
 mod rrf;
 mod scene;
+mod simd;
+mod tanh;
 
 pub use glam;
 pub use rrf_kdtree;
@@ -87,6 +91,7 @@ pub use rrf_kdtree::{Aabb, KdTree, Partition};
 pub use csv::MAX_LINE_BYTES;
 pub use dataset::{Dataset, Sample, TARGET_NAMES};
 pub use error::{CoreError, CsvProblem, FormatProblem, Result};
+pub use kernel::Isa;
 pub use layout::{Attribute, GEOMETRY_ATTRIBUTES, InputMask, Layout, MAX_PARAMS, MAX_WIDTH};
 pub use leaf::{Leaf, OUTPUT_LIMIT};
 pub use metric::{ErrorReport, RelativeL2, relative_l2, relative_l2_by_object};
@@ -95,3 +100,4 @@ pub use mlp::{Dense, Mlp};
 pub use model_file::{MAX_MODEL_BYTES, MAX_SAMPLE_BYTES};
 pub use rrf::{PointLight, Rrf};
 pub use scene::SceneRrf;
+pub use tanh::{FAST_TANH_MAX_ABS_ERROR, FAST_TANH_MAX_ULPS, Tanh, fast_tanh};

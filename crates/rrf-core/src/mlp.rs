@@ -2,14 +2,10 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::kernel::Isa;
 use crate::minmax::check_finite;
+use crate::tanh::Tanh;
 use crate::{CoreError, MAX_WIDTH, Result};
-
-/// Samples evaluated together by the batch kernel.
-///
-/// Eight f32 lanes fill one AVX register; on SSE2-only builds the compiler
-/// uses two registers per lane group.
-pub const LANES: usize = 8;
 
 /// Bound on any pre-activation (partial sums included) that a valid network
 /// can produce from inputs in `[−1, 1]`. Rejecting larger weights at
@@ -136,40 +132,26 @@ impl Dense {
         bounds
     }
 
-    /// One sample: `y = act(W x + b)`, `y.len() == n_out`.
+    /// The weights input-major: `[k * n_out + j]` is `W[j][k]`.
     #[inline]
-    fn forward_one(&self, x: &[f32], y: &mut [f32], hidden: bool) {
+    pub(crate) fn weights_by_input(&self) -> &[f32] {
+        &self.weights_by_input
+    }
+
+    /// One sample: `y = act(W x + b)`, `y.len() == n_out`; `act` is `None`
+    /// for the linear output layer.
+    #[inline]
+    fn forward_one(&self, x: &[f32], y: &mut [f32], act: Option<Tanh>) {
         y.copy_from_slice(&self.bias);
         for (col, &xk) in self.weights_by_input.chunks_exact(self.n_out()).zip(x) {
             for (acc, &w) in y.iter_mut().zip(col) {
                 *acc += w * xk;
             }
         }
-        if hidden {
+        if let Some(t) = act {
             for acc in y {
-                *acc = acc.tanh();
+                *acc = t.apply(*acc);
             }
-        }
-    }
-
-    /// [`LANES`] samples at once, structure of arrays: `x[k][lane]`.
-    #[inline]
-    fn forward_lanes(&self, x: &[[f32; LANES]], y: &mut [[f32; LANES]], hidden: bool) {
-        let n_out = self.n_out();
-        for (j, (out, &b)) in y.iter_mut().zip(&self.bias).enumerate() {
-            let mut acc = [b; LANES];
-            for (k, xk) in x.iter().enumerate() {
-                let w = self.weights_by_input[k * n_out + j];
-                for (a, &xl) in acc.iter_mut().zip(xk) {
-                    *a += w * xl;
-                }
-            }
-            if hidden {
-                for a in &mut acc {
-                    *a = a.tanh();
-                }
-            }
-            *out = acc;
         }
     }
 }
@@ -200,8 +182,6 @@ impl TryFrom<RawMlp> for Mlp {
 
 /// Stack buffers for one sample's activations.
 pub(crate) type Activations = [f32; MAX_WIDTH];
-/// Stack buffers for [`LANES`] samples' activations.
-pub(crate) type LaneActivations = [[f32; LANES]; MAX_WIDTH];
 
 impl Mlp {
     /// Hidden layer sizes of the RRF paper's network.
@@ -358,7 +338,8 @@ impl Mlp {
         self.layers[self.layers.len() - 1].row_bounds().get(j).copied().unwrap_or(0.0)
     }
 
-    /// Evaluates one sample without allocating.
+    /// Evaluates one sample without allocating, with the exact `tanh`
+    /// ([`Mlp::forward_with`] chooses).
     ///
     /// The result is finite for inputs in `[−1, 1]` (the normalised range);
     /// see [`ACTIVATION_LIMIT`].
@@ -367,45 +348,41 @@ impl Mlp {
     /// [`CoreError::DimensionMismatch`] when `input.len() != n_in()` or
     /// `output.len() != n_out()`.
     pub fn forward(&self, input: &[f32], output: &mut [f32]) -> Result<()> {
+        self.forward_with(Tanh::Exact, input, output)
+    }
+
+    /// [`Mlp::forward`] with the given `tanh`.
+    ///
+    /// # Errors
+    /// As [`Mlp::forward`].
+    pub fn forward_with(&self, tanh: Tanh, input: &[f32], output: &mut [f32]) -> Result<()> {
         check_len("network input", self.n_in(), input.len())?;
         check_len("network output", self.n_out(), output.len())?;
         let mut a = [0.0; MAX_WIDTH];
         let mut b = [0.0; MAX_WIDTH];
         a[..input.len()].copy_from_slice(input);
-        self.forward_in_place(&mut a, &mut b, output);
+        self.forward_in_place(tanh, &mut a, &mut b, output);
         Ok(())
     }
 
     /// Evaluates one sample whose input is in `a[..n_in()]`; `b` is scratch
     /// and `y` receives `n_out()` values.
     #[inline]
-    pub(crate) fn forward_in_place(&self, a: &mut Activations, b: &mut Activations, y: &mut [f32]) {
+    pub(crate) fn forward_in_place(&self, tanh: Tanh, a: &mut Activations, b: &mut Activations, y: &mut [f32]) {
         let (mut cur, mut next) = (a, b);
         let last = self.layers.len() - 1;
         for layer in &self.layers[..last] {
-            layer.forward_one(&cur[..layer.n_in()], &mut next[..layer.n_out()], true);
+            layer.forward_one(&cur[..layer.n_in()], &mut next[..layer.n_out()], Some(tanh));
             std::mem::swap(&mut cur, &mut next);
         }
         let out = &self.layers[last];
-        out.forward_one(&cur[..out.n_in()], y, false);
+        out.forward_one(&cur[..out.n_in()], y, None);
     }
 
-    /// Evaluates [`LANES`] samples whose inputs are in `a[..n_in()]`.
-    #[inline]
-    pub(crate) fn forward_lanes(&self, a: &mut LaneActivations, b: &mut LaneActivations, y: &mut [[f32; LANES]]) {
-        let (mut cur, mut next) = (a, b);
-        let last = self.layers.len() - 1;
-        for layer in &self.layers[..last] {
-            layer.forward_lanes(&cur[..layer.n_in()], &mut next[..layer.n_out()], true);
-            std::mem::swap(&mut cur, &mut next);
-        }
-        let out = &self.layers[last];
-        out.forward_lanes(&cur[..out.n_in()], y, false);
-    }
-
-    /// Evaluates many samples, structure of arrays: `inputs[k][i]` is input
-    /// `k` of sample `i`, `outputs[j][i]` receives output `j`. The results
-    /// are bit-identical to [`Mlp::forward`] on each sample.
+    /// Evaluates many samples with the exact `tanh`, structure of arrays:
+    /// `inputs[k][i]` is input `k` of sample `i`, `outputs[j][i]` receives
+    /// output `j`. The results are bit-identical to [`Mlp::forward`] on each
+    /// sample; the batch kernel of [`crate::Rrf::eval_batch`] does the work.
     ///
     /// # Errors
     /// [`CoreError::DimensionMismatch`] when the numbers of columns differ
@@ -420,23 +397,7 @@ impl Mlp {
         for c in outputs.iter() {
             check_len("output column length", n, c.len())?;
         }
-        let mut a = [[0.0; LANES]; MAX_WIDTH];
-        let mut b = [[0.0; LANES]; MAX_WIDTH];
-        let mut y = [[0.0; LANES]; MAX_WIDTH];
-        for start in (0..n).step_by(LANES) {
-            let m = LANES.min(n - start);
-            for (slot, col) in a.iter_mut().zip(inputs) {
-                for lane in 0..LANES {
-                    // Short final chunks repeat the first sample in the
-                    // unused lanes; their results are discarded.
-                    slot[lane] = col[start + if lane < m { lane } else { 0 }];
-                }
-            }
-            self.forward_lanes(&mut a, &mut b, &mut y[..self.n_out()]);
-            for (col, lanes) in outputs.iter_mut().zip(&y) {
-                col[start..start + m].copy_from_slice(&lanes[..m]);
-            }
-        }
+        crate::kernel::mlp_batch(Isa::best(), self, Tanh::Exact, inputs, outputs, n);
         Ok(())
     }
 }

@@ -4,8 +4,25 @@ use glam::Vec3;
 use rrf_kdtree::{Aabb, KdTree};
 use serde::{Deserialize, Serialize};
 
-use crate::mlp::{LANES, LaneActivations, check_len};
+use crate::mlp::check_len;
+use crate::tanh::Tanh;
 use crate::{CoreError, Layout, Leaf, MAX_WIDTH, Result};
+
+/// The f64 light sum as f32, saturating at `±f32::MAX` (NaN, impossible for
+/// finite intensities, reads as 0).
+#[inline]
+pub(crate) fn saturate(sum: [f64; 3]) -> Vec3 {
+    let sat = |x: f64| if x.is_nan() { 0.0 } else { x.clamp(-f64::from(f32::MAX), f64::from(f32::MAX)) as f32 };
+    Vec3::new(sat(sum[0]), sat(sum[1]), sat(sum[2]))
+}
+
+/// Adds `intensity ⊙ phi` to an f64 light sum.
+#[inline]
+pub(crate) fn accumulate(sum: &mut [f64; 3], intensity: Vec3, phi: Vec3) {
+    for c in 0..3 {
+        sum[c] += f64::from(intensity[c]) * f64::from(phi[c]);
+    }
+}
 
 /// A point light: position and RGB radiant intensity (per steradian).
 ///
@@ -36,6 +53,9 @@ pub struct PointLight {
 pub struct Rrf {
     layout: Layout,
     tree: KdTree<Leaf>,
+    /// An evaluation setting, not part of the model file.
+    #[serde(skip)]
+    tanh: Tanh,
 }
 
 #[derive(Deserialize)]
@@ -62,7 +82,7 @@ impl Rrf {
         for (i, leaf) in tree.payloads().iter().enumerate() {
             check_len(&format!("input mask dimension of leaf {i}"), layout.dim(), leaf.mask().dim())?;
         }
-        Ok(Self { layout, tree })
+        Ok(Self { layout, tree, tanh: Tanh::default() })
     }
 
     /// An RRF with a single leaf; `bounds` is the box of raw inputs it was
@@ -72,6 +92,25 @@ impl Rrf {
     /// As [`Rrf::new`].
     pub fn single(layout: Layout, bounds: Aabb, leaf: Leaf) -> Result<Self> {
         Self::new(layout, KdTree::single(bounds, leaf))
+    }
+
+    /// The `tanh` evaluation uses (default [`Tanh::Fast`]; it is a setting
+    /// of this value, not stored in the model file).
+    #[must_use]
+    pub fn tanh(&self) -> Tanh {
+        self.tanh
+    }
+
+    /// Chooses the `tanh` evaluation uses.
+    pub fn set_tanh(&mut self, tanh: Tanh) {
+        self.tanh = tanh;
+    }
+
+    /// The same model evaluating with `tanh`.
+    #[must_use]
+    pub fn with_tanh(mut self, tanh: Tanh) -> Self {
+        self.tanh = tanh;
+        self
     }
 
     /// The attribute layout.
@@ -110,7 +149,7 @@ impl Rrf {
     #[inline]
     fn eval_assembled(&self, raw: &[f32; MAX_WIDTH]) -> Vec3 {
         let leaf = self.tree.find_index_by(|d| raw[d]);
-        self.tree.payloads()[leaf].eval_raw_unchecked(raw)
+        self.tree.payloads()[leaf].eval_raw_unchecked(self.tanh, raw)
     }
 
     /// Indirect radiance for several point lights, `Σ_k I_k ⊙ Φ(x_p, v, l_k, n, a)`
@@ -123,60 +162,8 @@ impl Rrf {
         let mut sum = [0.0f64; 3];
         for light in lights {
             raw[Layout::LIGHT..Layout::LIGHT + 3].copy_from_slice(&light.position.to_array());
-            let phi = self.eval_assembled(&raw);
-            for c in 0..3 {
-                sum[c] += f64::from(light.intensity[c]) * f64::from(phi[c]);
-            }
+            accumulate(&mut sum, light.intensity, self.eval_assembled(&raw));
         }
-        let sat = |x: f64| {
-            if x.is_nan() { 0.0 } else { x.clamp(-f64::from(f32::MAX), f64::from(f32::MAX)) as f32 }
-        };
-        Vec3::new(sat(sum[0]), sat(sum[1]), sat(sum[2]))
-    }
-
-    /// Evaluates many samples given as structure of arrays: `columns[k][i]` is
-    /// raw attribute `k` (layout order) of sample `i`; `out[i]` receives its
-    /// radiance. Bit-identical to [`Rrf::eval`] per sample.
-    ///
-    /// Runs of [`LANES`] consecutive samples that fall in the same leaf are
-    /// evaluated together in SIMD-friendly loops; mixed runs fall back to one
-    /// sample at a time. No allocation.
-    ///
-    /// # Errors
-    /// [`CoreError::DimensionMismatch`] when there are not `layout().dim()`
-    /// columns or a column's length differs from `out.len()`.
-    pub fn eval_batch(&self, columns: &[&[f32]], out: &mut [Vec3]) -> Result<()> {
-        check_len("input columns", self.layout.dim(), columns.len())?;
-        for (k, c) in columns.iter().enumerate() {
-            check_len(&format!("length of input column {k}"), out.len(), c.len())?;
-        }
-        let mut a: LaneActivations = [[0.0; LANES]; MAX_WIDTH];
-        let mut b: LaneActivations = [[0.0; LANES]; MAX_WIDTH];
-        let mut lanes_out = [Vec3::ZERO; LANES];
-        let mut leaves = [0usize; LANES];
-        let leaf_of = |i: usize| self.tree.find_index_by(|d| columns[d][i]);
-        for (chunk, out_chunk) in out.chunks_mut(LANES).enumerate() {
-            let start = chunk * LANES;
-            let m = out_chunk.len();
-            for (lane, slot) in leaves.iter_mut().take(m).enumerate() {
-                *slot = leaf_of(start + lane);
-            }
-            if leaves[..m].iter().all(|&l| l == leaves[0]) {
-                let leaf = &self.tree.payloads()[leaves[0]];
-                // Unused lanes of a short final chunk repeat the first sample.
-                let raw = |k: usize, lane: usize| columns[k][start + if lane < m { lane } else { 0 }];
-                leaf.eval_lanes(raw, &mut a, &mut b, &mut lanes_out);
-                out_chunk.copy_from_slice(&lanes_out[..m]);
-            } else {
-                let mut raw = [0.0; MAX_WIDTH];
-                for (lane, o) in out_chunk.iter_mut().enumerate() {
-                    for (r, c) in raw.iter_mut().zip(columns) {
-                        *r = c[start + lane];
-                    }
-                    *o = self.tree.payloads()[leaves[lane]].eval_raw_unchecked(&raw);
-                }
-            }
-        }
-        Ok(())
+        saturate(sum)
     }
 }

@@ -6,7 +6,7 @@ mod common;
 use common::{Gen, random_rrf};
 use proptest::prelude::*;
 use rrf_core::glam::Vec3;
-use rrf_core::{Layout, PointLight};
+use rrf_core::{Isa, Layout, PointLight, Rrf, Tanh};
 
 fn raw_vec(g: &mut Gen, dim: usize) -> Vec<f32> {
     (0..dim).map(|_| g.range(-2.0, 2.0)).collect()
@@ -26,34 +26,83 @@ fn any_f32() -> impl Strategy<Value = f32> {
     ]
 }
 
+/// Random samples as rows and as columns: `clustered` samples mostly share a
+/// leaf (contiguous kernel runs), scattered ones mostly do not (grouping).
+fn samples(rrf: &Rrf, seed: u64, len: usize, clustered: bool) -> (Vec<Vec<f32>>, Vec<Vec<f32>>) {
+    let dim = rrf.layout().dim();
+    let mut g = Gen::new(seed ^ 0x5555);
+    // Clustered samples mostly share leaves (the SIMD path); scattered
+    // ones mostly do not (the per-sample fallback).
+    let base = raw_vec(&mut g, dim);
+    let rows: Vec<Vec<f32>> =
+        (0..len)
+            .map(|_| {
+                if clustered { base.iter().map(|&b| b + g.range(-0.01, 0.01)).collect() } else { raw_vec(&mut g, dim) }
+            })
+            .collect();
+    let columns: Vec<Vec<f32>> = (0..dim).map(|k| rows.iter().map(|r| r[k]).collect()).collect();
+    (rows, columns)
+}
+
+fn bits(v: Vec3) -> [u32; 3] {
+    v.to_array().map(f32::to_bits)
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 128, ..ProptestConfig::default() })]
 
+    /// Every instruction set and both `tanh`s: the batch kernel gives the
+    /// scalar path's bits. Lengths up to 2100 cross the 1024-sample grouping
+    /// chunks; depth-6 trees give up to 64 leaves.
     #[test]
-    fn eval_batch_equals_eval_bit_for_bit(seed in any::<u64>(), n_p in 0usize..4, len in 0usize..70, clustered in any::<bool>()) {
-        let rrf = random_rrf(seed, n_p, 3);
-        let dim = rrf.layout().dim();
-        let mut g = Gen::new(seed ^ 0x5555);
-        // Clustered samples mostly share leaves (the SIMD path); scattered
-        // ones mostly do not (the per-sample fallback).
-        let base = raw_vec(&mut g, dim);
-        let rows: Vec<Vec<f32>> = (0..len)
-            .map(|_| {
-                if clustered {
-                    base.iter().map(|&b| b + g.range(-0.01, 0.01)).collect()
-                } else {
-                    raw_vec(&mut g, dim)
-                }
+    fn eval_batch_equals_eval_bit_for_bit(
+        seed in any::<u64>(),
+        n_p in 0usize..4,
+        len in prop_oneof![0usize..70, 1000usize..2100],
+        clustered in any::<bool>(),
+        exact in any::<bool>(),
+        depth in prop_oneof![0usize..4, Just(6)],
+    ) {
+        let tanh = if exact { Tanh::Exact } else { Tanh::Fast };
+        let rrf = random_rrf(seed, n_p, depth).with_tanh(tanh);
+        let (rows, columns) = samples(&rrf, seed, len, clustered);
+        let refs: Vec<&[f32]> = columns.iter().map(Vec::as_slice).collect();
+        let want: Vec<[u32; 3]> = rows
+            .iter()
+            .map(|row| {
+                let (x, v, l, n, a) = split(row);
+                bits(rrf.eval(x, v, l, n, a))
             })
             .collect();
-        let columns: Vec<Vec<f32>> = (0..dim).map(|k| rows.iter().map(|r| r[k]).collect()).collect();
+        for isa in Isa::available() {
+            let mut out = vec![Vec3::NAN; len];
+            rrf.eval_batch_on(isa, &refs, &mut out).unwrap();
+            for (i, (w, got)) in want.iter().zip(&out).enumerate() {
+                prop_assert_eq!(*w, bits(*got), "{:?}, sample {}", isa, i);
+            }
+        }
+    }
+
+    #[test]
+    fn eval_lights_batch_equals_eval_lights(seed in any::<u64>(), len in 0usize..1100, k in 0usize..4) {
+        let rrf = random_rrf(seed, 3, 3);
+        let (rows, mut columns) = samples(&rrf, seed, len, false);
+        for c in &mut columns[Layout::LIGHT..Layout::LIGHT + 3] {
+            c.clear();
+        }
+        let mut g = Gen::new(seed);
+        let lights: Vec<PointLight> = (0..k)
+            .map(|_| PointLight {
+                position: Vec3::new(g.range(-1.0, 1.0), g.range(-1.0, 1.0), g.range(-1.0, 1.0)),
+                intensity: Vec3::new(g.range(0.0, 9.0), g.range(0.0, 9.0), g.range(0.0, 9.0)),
+            })
+            .collect();
         let refs: Vec<&[f32]> = columns.iter().map(Vec::as_slice).collect();
         let mut out = vec![Vec3::NAN; len];
-        rrf.eval_batch(&refs, &mut out).unwrap();
+        rrf.eval_lights_batch(&refs, &lights, &mut out).unwrap();
         for (row, got) in rows.iter().zip(&out) {
-            let (x, v, l, n, a) = split(row);
-            let want = rrf.eval(x, v, l, n, a);
-            prop_assert_eq!(want.to_array().map(f32::to_bits), got.to_array().map(f32::to_bits));
+            let (x, v, _, n, a) = split(row);
+            prop_assert_eq!(bits(rrf.eval_lights(x, v, n, a, &lights)), bits(*got));
         }
     }
 
@@ -138,7 +187,7 @@ fn inputs_outside_the_training_range_are_clamped_to_it() {
     let at_edge = rrf.eval(x, v, l, n, a);
     let (x, v, l, n, a) = split(&beyond);
     assert_eq!(rrf.eval(x, v, l, n, a), at_edge);
-    assert_eq!(leaf.eval_raw(&beyond).unwrap(), at_edge);
+    assert_eq!(leaf.eval_raw_with(rrf.tanh(), &beyond).unwrap(), at_edge);
     assert!(leaf.eval_raw(&beyond[1..]).is_err());
 }
 
@@ -154,4 +203,35 @@ fn batch_rejects_bad_shapes() {
     let e = rrf.eval_batch(&cols, &mut out).unwrap_err();
     assert!(e.to_string().contains("column 5"), "{e}");
     assert_eq!(rrf.layout(), Layout::new(1).unwrap());
+}
+
+/// Fast `tanh` changes the model's output by far less than 1e-5 relative
+/// (over a batch, relative L2), on random networks of the paper's shape.
+#[test]
+fn fast_tanh_changes_outputs_by_less_than_1e_5() {
+    let mut worst = 0.0f64;
+    for seed in 0..40 {
+        let rrf = random_rrf(seed, 3, 2);
+        let (_, columns) = samples(&rrf, seed, 512, false);
+        let refs: Vec<&[f32]> = columns.iter().map(Vec::as_slice).collect();
+        let mut fast = vec![Vec3::ZERO; 512];
+        let mut exact = vec![Vec3::ZERO; 512];
+        rrf.clone().with_tanh(Tanh::Fast).eval_batch(&refs, &mut fast).unwrap();
+        rrf.with_tanh(Tanh::Exact).eval_batch(&refs, &mut exact).unwrap();
+        worst = worst.max(rrf_core::relative_l2(&fast, &exact).unwrap());
+    }
+    assert!(worst < 1e-5, "worst relative change {worst:e}");
+}
+
+#[cfg(feature = "rayon")]
+#[test]
+fn parallel_batch_equals_serial() {
+    let rrf = random_rrf(5, 3, 4);
+    let (_, columns) = samples(&rrf, 5, 40_000, false);
+    let refs: Vec<&[f32]> = columns.iter().map(Vec::as_slice).collect();
+    let mut serial = vec![Vec3::ZERO; 40_000];
+    let mut par = vec![Vec3::NAN; 40_000];
+    rrf.eval_batch(&refs, &mut serial).unwrap();
+    rrf.eval_batch_par(&refs, &mut par).unwrap();
+    assert!(serial.iter().zip(&par).all(|(a, b)| bits(*a) == bits(*b)));
 }

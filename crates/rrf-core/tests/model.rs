@@ -5,7 +5,7 @@ mod common;
 
 use rrf_core::glam::Vec3;
 use rrf_core::{
-    Aabb, CoreError, Dataset, InputMask, KdTree, Layout, Leaf, MinMax, Mlp, Partition, Rrf, Sample, SceneRrf,
+    Aabb, CoreError, Dataset, InputMask, KdTree, Layout, Leaf, MinMax, Mlp, Partition, Rrf, Sample, SceneRrf, Tanh,
     relative_l2,
 };
 
@@ -39,28 +39,30 @@ fn ulps(a: f32, b: f32) -> u32 {
 /// against an f64 evaluation (below).
 #[test]
 fn value_stability() {
-    let rrf = fixed_rrf();
+    let rrf = fixed_rrf().with_tanh(Tanh::Exact);
     let inputs = [
         (Vec3::new(0.1, -0.2, 0.3), Vec3::new(0.0, 0.6, 0.8), Vec3::new(0.2, 0.55, 0.1), Vec3::Y, [0.7, 0.6, 0.5]),
         (Vec3::new(-0.9, 0.9, 0.0), Vec3::Z, Vec3::new(-0.5, 0.0, 0.4), Vec3::X, [0.1, 0.9, 0.2]),
         (Vec3::splat(5.0), -Vec3::Z, Vec3::splat(-5.0), -Vec3::Y, [2.0, -2.0, 0.0]),
     ];
-    let pinned: [[u32; 3]; 3] = PINNED;
-    for ((x, v, l, n, a), want) in inputs.iter().zip(pinned) {
-        let got = rrf.eval(*x, *v, *l, *n, a);
-        for c in 0..3 {
-            assert!(
-                ulps(got[c], f32::from_bits(want[c])) <= 2,
-                "channel {c}: got {} ({:#x}), pinned {} ({:#x})",
-                got[c],
-                got[c].to_bits(),
-                f32::from_bits(want[c]),
-                want[c]
-            );
-        }
-        let reference = f64_eval(&rrf, &[x.to_array(), v.to_array(), l.to_array(), n.to_array(), *a].concat());
-        for c in 0..3 {
-            assert!((f64::from(got[c]) - reference[c]).abs() < 1e-5, "{} vs {}", got[c], reference[c]);
+    for (tanh, pinned) in [(Tanh::Exact, PINNED), (Tanh::Fast, PINNED_FAST)] {
+        let rrf = rrf.clone().with_tanh(tanh);
+        for ((x, v, l, n, a), want) in inputs.iter().zip(pinned) {
+            let got = rrf.eval(*x, *v, *l, *n, a);
+            for c in 0..3 {
+                assert!(
+                    ulps(got[c], f32::from_bits(want[c])) <= 2,
+                    "channel {c}: got {} ({:#x}), pinned {} ({:#x})",
+                    got[c],
+                    got[c].to_bits(),
+                    f32::from_bits(want[c]),
+                    want[c]
+                );
+            }
+            let reference = f64_eval(&rrf, &[x.to_array(), v.to_array(), l.to_array(), n.to_array(), *a].concat());
+            for c in 0..3 {
+                assert!((f64::from(got[c]) - reference[c]).abs() < 1e-5, "{} vs {}", got[c], reference[c]);
+            }
         }
     }
 }
@@ -72,6 +74,14 @@ const PINNED: [[u32; 3]; 3] = [
     [0x3ead_9291, 0x3dd7_4f72, 0xbc2f_294d],
     [0x3e99_6540, 0x3dd5_a9ae, 0x3c45_5527],
     [0x3f06_57ae, 0x3e47_304b, 0xbcac_92a3],
+];
+
+/// The same with [`Tanh::Fast`] (0.3390088, 0.10513197, -0.010690999;
+/// 0.29960054, 0.10432752, 0.01204421; 0.52477545, 0.19452015, -0.021066053).
+const PINNED_FAST: [[u32; 3]; 3] = [
+    [0x3ead_9290, 0x3dd7_4f6e, 0xbc2f_294d],
+    [0x3e99_653e, 0x3dd5_a9ab, 0x3c45_5514],
+    [0x3f06_57af, 0x3e47_304a, 0xbcac_92b7],
 ];
 
 /// The leaf evaluated in f64 from its stored f32 parameters.
@@ -193,7 +203,7 @@ fn a_partitioned_rrf_routes_to_the_right_leaf() {
     };
     for lx in [-0.5f32, 0.0, 0.5] {
         let r = raw(lx);
-        let want = if lx < 0.0 { &left } else { &right }.eval_raw(&r).unwrap();
+        let want = if lx < 0.0 { &left } else { &right }.eval_raw_with(rrf.tanh(), &r).unwrap();
         let v = |k: usize| Vec3::from_slice(&r[k..k + 3]);
         assert_eq!(rrf.eval(v(0), v(3), v(6), v(9), &[]), want);
     }

@@ -1,0 +1,228 @@
+//! Batch evaluation: samples grouped by leaf and fed to the SIMD kernel.
+
+use glam::Vec3;
+
+use crate::kernel::{Isa, LeafRun, Rows, Scratch, dispatch};
+use crate::mlp::check_len;
+use crate::rrf::{PointLight, accumulate, saturate};
+use crate::{CoreError, Layout, MAX_WIDTH, Result, Rrf};
+
+/// Samples grouped by leaf at a time; the grouping tables live on the stack.
+const CHUNK: usize = 1024;
+/// Distinct leaves a chunk may have for the counting sort; beyond, the
+/// chunk is sorted by comparison.
+const MAX_BUCKETS: usize = 64;
+const TABLE: usize = 2 * MAX_BUCKETS;
+const EMPTY: u32 = u32::MAX;
+
+/// Reusable stack tables for grouping one chunk.
+struct Groups {
+    leaf_of: [u32; CHUNK],
+    slot_of: [u8; CHUNK],
+    order: [u32; CHUNK],
+    keys: [u64; CHUNK],
+}
+
+impl Rrf {
+    /// Evaluates many samples given as structure of arrays: `columns[k][i]` is
+    /// raw attribute `k` (layout order) of sample `i`; `out[i]` receives its
+    /// radiance. Bit-identical to [`Rrf::eval`] per sample, with the same
+    /// [`Rrf::tanh`].
+    ///
+    /// Samples are grouped by leaf (per chunk of 1024 consecutive samples) so
+    /// that the kernel runs on full blocks of 16; it runs on the fastest
+    /// instruction set of the CPU ([`Isa::best`]). No heap allocation.
+    ///
+    /// # Errors
+    /// [`CoreError::DimensionMismatch`] when there are not `layout().dim()`
+    /// columns or a column's length differs from `out.len()`.
+    pub fn eval_batch(&self, columns: &[&[f32]], out: &mut [Vec3]) -> Result<()> {
+        self.eval_batch_on(Isa::best(), columns, out)
+    }
+
+    /// [`Rrf::eval_batch`] on a chosen instruction set (every one gives the
+    /// same bits; this exists for measurement and testing).
+    ///
+    /// # Errors
+    /// As [`Rrf::eval_batch`], and [`CoreError::InvalidParameter`] when the
+    /// CPU lacks `isa`.
+    pub fn eval_batch_on(&self, isa: Isa, columns: &[&[f32]], out: &mut [Vec3]) -> Result<()> {
+        self.check_batch(isa, columns, out.len(), &[])?;
+        let mut scratch = Scratch::new();
+        self.eval_rows(isa, columns, out, &mut scratch);
+        Ok(())
+    }
+
+    /// Indirect radiance of many samples under several point lights:
+    /// [`Rrf::eval_lights`] per sample, bit for bit. `columns` are as in
+    /// [`Rrf::eval_batch`] except that the three light-position columns are
+    /// not read (pass empty slices); each light's position takes their place.
+    ///
+    /// # Errors
+    /// As [`Rrf::eval_batch`], for the columns other than the light's.
+    pub fn eval_lights_batch(&self, columns: &[&[f32]], lights: &[PointLight], out: &mut [Vec3]) -> Result<()> {
+        let isa = Isa::best();
+        let light_cols = [Layout::LIGHT, Layout::LIGHT + 1, Layout::LIGHT + 2];
+        self.check_batch(isa, columns, out.len(), &light_cols)?;
+        let mut scratch = Scratch::new();
+        let mut phi = [Vec3::ZERO; CHUNK];
+        let mut sums = [[0.0f64; 3]; CHUNK];
+        let mut light_pos = [[0.0f32; CHUNK]; 3];
+        for (c, out_chunk) in out.chunks_mut(CHUNK).enumerate() {
+            let (start, m) = (c * CHUNK, out_chunk.len());
+            sums[..m].fill([0.0; 3]);
+            for light in lights {
+                for (axis, col) in light_pos.iter_mut().enumerate() {
+                    col[..m].fill(light.position[axis]);
+                }
+                let mut view: [&[f32]; MAX_WIDTH] = [&[]; MAX_WIDTH];
+                for (k, v) in view.iter_mut().enumerate().take(columns.len()) {
+                    *v = match light_cols.iter().position(|&lc| lc == k) {
+                        Some(axis) => &light_pos[axis][..m],
+                        None => &columns[k][start..start + m],
+                    };
+                }
+                self.eval_rows(isa, &view[..columns.len()], &mut phi[..m], &mut scratch);
+                for (s, &p) in sums[..m].iter_mut().zip(&phi[..m]) {
+                    accumulate(s, light.intensity, p);
+                }
+            }
+            for (o, s) in out_chunk.iter_mut().zip(&sums[..m]) {
+                *o = saturate(*s);
+            }
+        }
+        Ok(())
+    }
+
+    /// [`Rrf::eval_batch`] split over the threads of the current rayon pool,
+    /// in blocks of 16384 samples. Same results; worth it for batches of
+    /// about 50 000 samples and more.
+    ///
+    /// # Errors
+    /// As [`Rrf::eval_batch`].
+    #[cfg(feature = "rayon")]
+    pub fn eval_batch_par(&self, columns: &[&[f32]], out: &mut [Vec3]) -> Result<()> {
+        use rayon::prelude::*;
+        const PAR: usize = 16 * CHUNK;
+        let isa = Isa::best();
+        self.check_batch(isa, columns, out.len(), &[])?;
+        out.par_chunks_mut(PAR).enumerate().for_each(|(c, out_chunk)| {
+            let start = c * PAR;
+            let mut view: [&[f32]; MAX_WIDTH] = [&[]; MAX_WIDTH];
+            for (v, col) in view.iter_mut().zip(columns) {
+                *v = &col[start..start + out_chunk.len()];
+            }
+            let mut scratch = Scratch::new();
+            self.eval_rows(isa, &view[..columns.len()], out_chunk, &mut scratch);
+        });
+        Ok(())
+    }
+
+    fn check_batch(&self, isa: Isa, columns: &[&[f32]], n: usize, skip: &[usize]) -> Result<()> {
+        if !isa.is_available() {
+            return Err(CoreError::InvalidParameter {
+                parameter: "isa",
+                value: format!("{isa:?}"),
+                reason: "this CPU does not support the instruction set",
+            });
+        }
+        check_len("input columns", self.layout().dim(), columns.len())?;
+        for (k, c) in columns.iter().enumerate().filter(|(k, _)| !skip.contains(k)) {
+            check_len(&format!("length of input column {k}"), n, c.len())?;
+        }
+        Ok(())
+    }
+
+    /// Evaluates `out.len()` samples of `columns` (shapes checked).
+    fn eval_rows(&self, isa: Isa, columns: &[&[f32]], out: &mut [Vec3], scratch: &mut Scratch) {
+        let tree = self.tree();
+        let leaves = tree.payloads();
+        let tanh = self.tanh();
+        if leaves.len() == 1 {
+            let rows = Rows::Range { start: 0, len: out.len() };
+            dispatch(isa, LeafRun { leaf: &leaves[0], tanh, columns, rows, out, scratch });
+            return;
+        }
+        let mut g = Groups { leaf_of: [0; CHUNK], slot_of: [0; CHUNK], order: [0; CHUNK], keys: [0; CHUNK] };
+        let n = out.len();
+        for start in (0..n).step_by(CHUNK) {
+            let m = CHUNK.min(n - start);
+            for (i, l) in g.leaf_of[..m].iter_mut().enumerate() {
+                *l = tree.find_index_by(|d| columns[d][start + i]) as u32;
+            }
+            let first = g.leaf_of[0];
+            if g.leaf_of[..m].iter().all(|&l| l == first) {
+                let rows = Rows::Range { start, len: m };
+                dispatch(isa, LeafRun { leaf: &leaves[first as usize], tanh, columns, rows, out, scratch });
+                continue;
+            }
+            group(&mut g, start, m, |leaf, rows| {
+                let rows = Rows::Indices(rows);
+                dispatch(isa, LeafRun { leaf: &leaves[leaf as usize], tanh, columns, rows, out, scratch });
+            });
+        }
+    }
+}
+
+/// Groups the `m` samples of a chunk by leaf and calls `f(leaf, sample
+/// indices)` once per leaf. A counting sort over a small open-addressing
+/// table when the chunk has at most [`MAX_BUCKETS`] distinct leaves, a
+/// comparison sort otherwise.
+fn group(g: &mut Groups, start: usize, m: usize, mut f: impl FnMut(u32, &[u32])) {
+    let mut table_leaf = [EMPTY; TABLE];
+    let mut count = [0u32; TABLE];
+    let mut distinct = 0;
+    let mut overflow = false;
+    'samples: for i in 0..m {
+        let leaf = g.leaf_of[i];
+        let mut h = (leaf.wrapping_mul(0x9E37_79B1) >> 25) as usize % TABLE;
+        while table_leaf[h] != leaf {
+            if table_leaf[h] == EMPTY {
+                if distinct == MAX_BUCKETS {
+                    overflow = true;
+                    break 'samples;
+                }
+                table_leaf[h] = leaf;
+                distinct += 1;
+                break;
+            }
+            h = (h + 1) % TABLE;
+        }
+        count[h] += 1;
+        g.slot_of[i] = h as u8;
+    }
+    if overflow {
+        for (i, k) in g.keys[..m].iter_mut().enumerate() {
+            *k = (u64::from(g.leaf_of[i]) << 32) | (start + i) as u64;
+        }
+        g.keys[..m].sort_unstable();
+        for (o, &k) in g.order[..m].iter_mut().zip(&g.keys[..m]) {
+            *o = k as u32;
+        }
+        let mut s = 0;
+        while s < m {
+            let leaf = (g.keys[s] >> 32) as u32;
+            let e = s + g.keys[s..m].iter().take_while(|&&k| (k >> 32) as u32 == leaf).count();
+            f(leaf, &g.order[s..e]);
+            s = e;
+        }
+        return;
+    }
+    let mut offset = [0u32; TABLE];
+    let mut acc = 0;
+    for h in 0..TABLE {
+        offset[h] = acc;
+        acc += count[h];
+    }
+    for i in 0..m {
+        let h = usize::from(g.slot_of[i]);
+        g.order[offset[h] as usize] = (start + i) as u32;
+        offset[h] += 1;
+    }
+    for h in 0..TABLE {
+        if count[h] > 0 {
+            let e = offset[h] as usize;
+            f(table_leaf[h], &g.order[e - count[h] as usize..e]);
+        }
+    }
+}

@@ -1,0 +1,423 @@
+//! How fast an RRF evaluates, against the baselines that bound it: the
+//! scalar `eval`, the fused SIMD batch evaluator on each instruction set,
+//! the same network layer by layer through a GEMM library (the `gemm`
+//! crate) on batches of 4096, and that library's sgemm throughput on this
+//! machine. For 1 leaf and 64 leaves, random and image-coherent inputs, 1
+//! and 2 threads, and a 1920×1080 frame with 1 and 4 lights.
+//!
+//! Run: `cargo run --release --example eval_speed` (add `-- --quick` for a
+//! shorter run). It also writes `out/eval_speed/leaf.json` (the 1-leaf
+//! model's weights and inputs) for `tools/eval_speed_peers.py`, which runs
+//! ONNX Runtime and numpy on the same network.
+
+#![allow(clippy::print_stdout)]
+
+use std::time::Instant;
+
+use rrf::glam::Vec3;
+use rrf::rrf_core::{Isa, Tanh, fast_tanh};
+use rrf::{Aabb, InputMask, KdTree, Layout, Leaf, MinMax, Mlp, Partition, PointLight, Rrf};
+
+const HIDDEN: [usize; 2] = [20, 10];
+const GEMM_BATCH: usize = 4096;
+
+/// SplitMix64, so the example needs no RNG crate.
+struct Gen(u64);
+impl Gen {
+    fn unit(&mut self) -> f32 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32
+    }
+    fn sym(&mut self) -> f32 {
+        2.0 * self.unit() - 1.0
+    }
+}
+
+fn leaf(layout: Layout, g: &mut Gen) -> Leaf {
+    let dim = layout.dim();
+    let n = Mlp::parameter_count(dim, &HIDDEN, 3);
+    let params: Vec<f32> = (0..n).map(|_| g.sym()).collect();
+    Leaf::new(
+        InputMask::all(layout),
+        MinMax::from_ranges(&vec![-1.0; dim], &vec![1.0; dim]).unwrap(),
+        MinMax::from_ranges(&[0.0; 3], &[0.5; 3]).unwrap(),
+        Mlp::from_parameters(dim, &HIDDEN, 3, &params).unwrap(),
+    )
+    .unwrap()
+}
+
+/// 2^depth leaves: midpoint splits of x_p over [-1, 1]^3, cycling x, y, z.
+fn partition(layout: Layout, g: &mut Gen, depth: usize, level: usize, lo: [f32; 3], hi: [f32; 3]) -> Partition<Leaf> {
+    if level == depth {
+        return Partition::Leaf(leaf(layout, g));
+    }
+    let d = level % 3;
+    let mid = 0.5 * (lo[d] + hi[d]);
+    let (mut h, mut l) = (hi, lo);
+    h[d] = mid;
+    l[d] = mid;
+    let below = partition(layout, g, depth, level + 1, lo, h);
+    let above = partition(layout, g, depth, level + 1, l, hi);
+    Partition::split(d, mid, below, above)
+}
+
+fn model(leaves: usize) -> Rrf {
+    let layout = Layout::new(3).unwrap();
+    let dim = layout.dim();
+    let mut g = Gen(7);
+    let depth = leaves.trailing_zeros() as usize;
+    let p = partition(layout, &mut g, depth, 0, [-1.0; 3], [1.0; 3]);
+    Rrf::new(layout, KdTree::from_partition(Aabb::new(vec![-1.0; dim], vec![1.0; dim]).unwrap(), p).unwrap()).unwrap()
+}
+
+/// Independent uniform attributes in [-1, 1].
+fn random_inputs(n: usize, dim: usize) -> Vec<Vec<f32>> {
+    let mut g = Gen(99);
+    (0..dim).map(|_| (0..n).map(|_| g.sym()).collect()).collect()
+}
+
+/// A 1920×1080 G-buffer: positions sweep the image smoothly, one material,
+/// a fixed light; neighbouring pixels share leaves.
+fn coherent_inputs(w: usize, h: usize, dim: usize) -> Vec<Vec<f32>> {
+    let mut c = vec![vec![0.0f32; w * h]; dim];
+    for j in 0..h {
+        for i in 0..w {
+            let p = j * w + i;
+            let (x, y) = (2.0 * (i as f32 + 0.5) / w as f32 - 1.0, 1.0 - 2.0 * (j as f32 + 0.5) / h as f32);
+            let z = 0.6 * (3.0 * x).sin() * (2.0 * y).cos();
+            let v = Vec3::new(-x, -y, 2.0).normalize();
+            let vals = [x, y, z, v.x, v.y, v.z, 0.2, 0.55, 0.1, 0.0, 0.0, 1.0, 0.7, 0.6, 0.5];
+            for (k, &val) in vals.iter().enumerate() {
+                c[k][p] = val;
+            }
+        }
+    }
+    c
+}
+
+/// Seconds per call: the best of 3 rounds of enough calls to last 0.2 s
+/// (0.05 s with --quick).
+fn time(quick: bool, mut f: impl FnMut()) -> f64 {
+    f();
+    let target = if quick { 0.05 } else { 0.2 };
+    let t = Instant::now();
+    let mut calls = 0;
+    while t.elapsed().as_secs_f64() < target {
+        f();
+        calls += 1;
+    }
+    let calls = calls.max(1);
+    (0..3)
+        .map(|_| {
+            let t = Instant::now();
+            for _ in 0..calls {
+                f();
+            }
+            t.elapsed().as_secs_f64() / calls as f64
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+fn refs(c: &[Vec<f32>]) -> Vec<&[f32]> {
+    c.iter().map(Vec::as_slice).collect()
+}
+
+fn macs_per_sample(dim: usize) -> usize {
+    let mut prev = dim;
+    let mut m = 0;
+    for &h in HIDDEN.iter().chain(&[3]) {
+        m += prev * h;
+        prev = h;
+    }
+    m
+}
+
+/// Row-major `c (m×n) = a (m×k) · b (k×n)` through the `gemm` crate.
+fn sgemm(m: usize, k: usize, n: usize, a: &[f32], b: &[f32], c: &mut [f32]) {
+    assert!(a.len() >= m * k && b.len() >= k * n && c.len() >= m * n);
+    #[allow(unsafe_code)]
+    // SAFETY: the asserts above bound every access the strides describe.
+    unsafe {
+        gemm::gemm(
+            m,
+            n,
+            k,
+            c.as_mut_ptr(),
+            1,
+            n as isize,
+            false,
+            a.as_ptr(),
+            1,
+            k as isize,
+            b.as_ptr(),
+            1,
+            n as isize,
+            0.0f32,
+            1.0f32,
+            false,
+            false,
+            false,
+            gemm::Parallelism::None,
+        );
+    }
+}
+
+/// The 1-leaf model evaluated layer by layer with GEMM on a batch:
+/// normalise (sample-major matrix), then per layer `H = X Wᵀ`, add bias,
+/// `tanh`; de-normalise.
+struct GemmEval {
+    layers: Vec<(usize, usize, Vec<f32>, Vec<f32>)>, // (n_in, n_out, Wᵀ row-major n_in×n_out, bias)
+    bufs: [Vec<f32>; 2],
+    x: Vec<f32>,
+}
+
+impl GemmEval {
+    fn new(leaf: &Leaf) -> Self {
+        let layers = leaf
+            .mlp()
+            .layers()
+            .iter()
+            .map(|d| {
+                let w = d.weights_row_major();
+                let mut wt = vec![0.0; d.n_in() * d.n_out()];
+                for j in 0..d.n_out() {
+                    for k in 0..d.n_in() {
+                        wt[k * d.n_out() + j] = w[j * d.n_in() + k];
+                    }
+                }
+                (d.n_in(), d.n_out(), wt, d.bias().to_vec())
+            })
+            .collect();
+        Self { layers, bufs: [vec![0.0; GEMM_BATCH * 32], vec![0.0; GEMM_BATCH * 32]], x: vec![0.0; GEMM_BATCH * 16] }
+    }
+
+    fn run(&mut self, leaf: &Leaf, cols: &[&[f32]], out: &mut [Vec3]) {
+        let norm = leaf.input_normalisation();
+        let dim = cols.len();
+        for (s, chunk) in out.chunks_mut(GEMM_BATCH).enumerate() {
+            let m = chunk.len();
+            let start = s * GEMM_BATCH;
+            for (k, col) in cols.iter().enumerate() {
+                let (g, o) = (norm.gain()[k], norm.xoffset()[k]);
+                for i in 0..m {
+                    self.x[i * dim + k] = (g * (col[start + i] - o) - 1.0).clamp(-1.0, 1.0);
+                }
+            }
+            let last = self.layers.len() - 1;
+            for (li, (n_in, n_out, wt, b)) in self.layers.iter().enumerate() {
+                let [b0, b1] = &mut self.bufs;
+                let (src, dst): (&[f32], &mut [f32]) = if li == 0 {
+                    (&self.x, b0)
+                } else if li % 2 == 1 {
+                    (b0, b1)
+                } else {
+                    (b1, b0)
+                };
+                sgemm(m, *n_in, *n_out, src, wt, dst);
+                for row in dst[..m * n_out].chunks_exact_mut(*n_out) {
+                    for (v, &bias) in row.iter_mut().zip(b) {
+                        *v += bias;
+                        if li < last {
+                            *v = fast_tanh(*v);
+                        }
+                    }
+                }
+            }
+            let res = if last.is_multiple_of(2) { &self.bufs[0] } else { &self.bufs[1] };
+            let on = leaf.output_normalisation();
+            for (i, o) in chunk.iter_mut().enumerate() {
+                let r = |c: usize| (res[i * 3 + c] + 1.0) / on.gain()[c] + on.xoffset()[c];
+                *o = Vec3::new(r(0), r(1), r(2));
+            }
+        }
+    }
+}
+
+fn scalar_pass(rrf: &Rrf, cols: &[&[f32]], out: &mut [Vec3]) {
+    for (i, o) in out.iter_mut().enumerate() {
+        let v = |k: usize| Vec3::new(cols[k][i], cols[k + 1][i], cols[k + 2][i]);
+        *o = rrf.eval(v(0), v(3), v(6), v(9), &[cols[12][i], cols[13][i], cols[14][i]]);
+    }
+}
+
+fn pool(threads: usize) -> rayon::ThreadPool {
+    rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap()
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let quick = std::env::args().any(|a| a == "--quick");
+    let layout = Layout::new(3)?;
+    let dim = layout.dim();
+    let macs = macs_per_sample(dim) as f64;
+    let n = 1 << 16;
+    let (w, h) = (1920, 1080);
+    let random = random_inputs(n, dim);
+    let coherent = coherent_inputs(w, h, dim);
+    let models = [(1usize, model(1)), (64, model(64))];
+    println!("RRF evaluation speed, 15 → 20 → 10 → 3 ({macs} multiply-adds per sample), best ISA {:?}", Isa::best());
+    println!("CPU instruction sets available: {:?}\n", Isa::available());
+
+    // (d) sgemm throughput of the GEMM library.
+    let big = 1024;
+    let a = vec![0.5f32; big * big];
+    let mut c = vec![0.0f32; big * big];
+    let t_big = time(quick, || sgemm(big, big, big, &a, &a, &mut c));
+    let sgemm_rate = (big * big * big) as f64 / t_big;
+    let layer_rates: Vec<(String, f64)> = [(dim, 20), (20, 10), (10, 3)]
+        .iter()
+        .map(|&(k, nn)| {
+            let a = vec![0.5f32; GEMM_BATCH * k];
+            let b = vec![0.5f32; k * nn];
+            let mut c = vec![0.0f32; GEMM_BATCH * nn];
+            let t = time(quick, || sgemm(GEMM_BATCH, k, nn, &a, &b, &mut c));
+            (format!("{GEMM_BATCH}x{k}x{nn}"), (GEMM_BATCH * k * nn) as f64 / t)
+        })
+        .collect();
+    println!("sgemm (gemm crate, 1 thread): {:.1} GMAC/s at 1024³", sgemm_rate / 1e9);
+    for (shape, r) in &layer_rates {
+        println!("  on the network's layer shape {shape}: {:.1} GMAC/s", r / 1e9);
+    }
+    println!();
+
+    println!("{:<44} {:>12} {:>10} {:>12}", "evaluator (1 thread unless stated)", "Msamples/s", "GMAC/s", "% of sgemm");
+    let row = |name: &str, sps: f64| {
+        println!(
+            "{name:<44} {:>12.2} {:>10.2} {:>11.1}%",
+            sps / 1e6,
+            sps * macs / 1e9,
+            100.0 * sps * macs / sgemm_rate
+        );
+    };
+    let mut batch_1leaf = 0.0;
+    let mut scalar_1leaf = 0.0;
+    let mut gemm_1leaf = 0.0;
+    let mut out = vec![Vec3::ZERO; w * h];
+    for (leaves, rrf) in &models {
+        for (input_name, cols) in [("random", &random), ("coherent", &coherent)] {
+            let r = refs(cols);
+            let len = r[0].len();
+            let o = &mut out[..len];
+            let tag = format!("{leaves} leaf{}, {input_name}", if *leaves == 1 { "" } else { "s" });
+            for tanh in [Tanh::Fast, Tanh::Exact] {
+                let m = rrf.clone().with_tanh(tanh);
+                let t = time(quick, || scalar_pass(&m, &r, o));
+                row(&format!("(a) eval, {tanh:?} tanh, {tag}"), len as f64 / t);
+                if *leaves == 1 && tanh == Tanh::Fast && input_name == "random" {
+                    scalar_1leaf = len as f64 / t;
+                }
+            }
+            for isa in Isa::available() {
+                let t = time(quick, || rrf.eval_batch_on(isa, &r, o).unwrap());
+                row(&format!("(b) eval_batch {isa:?}, {tag}"), len as f64 / t);
+                if *leaves == 1 && isa == Isa::best() && input_name == "random" {
+                    batch_1leaf = len as f64 / t;
+                }
+            }
+            let exact = rrf.clone().with_tanh(Tanh::Exact);
+            let t = time(quick, || exact.eval_batch(&r, o).unwrap());
+            row(&format!("(b) eval_batch, Exact tanh, {tag}"), len as f64 / t);
+            for threads in [1, 2] {
+                let p = pool(threads);
+                let t = time(quick, || p.install(|| rrf.eval_batch_par(&r, o).unwrap()));
+                row(&format!("(b) eval_batch_par, {threads} thread(s), {tag}"), len as f64 / t);
+            }
+            if *leaves == 1 {
+                let mut g = GemmEval::new(&rrf.tree().payloads()[0]);
+                let leaf = &rrf.tree().payloads()[0];
+                let t = time(quick, || g.run(leaf, &r, o));
+                row(&format!("(c) layer-by-layer gemm, batch {GEMM_BATCH}, {tag}"), len as f64 / t);
+                if input_name == "random" {
+                    gemm_1leaf = len as f64 / t;
+                }
+            }
+        }
+    }
+
+    // The cost of grouping samples by leaf: random inputs over 64 leaves,
+    // as given and sorted by leaf beforehand.
+    let rrf64 = &models[1].1;
+    let r = refs(&random);
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by_key(|&i| rrf64.tree().find_index_by(|d| random[d][i]));
+    let sorted: Vec<Vec<f32>> = random.iter().map(|c| order.iter().map(|&i| c[i]).collect()).collect();
+    let rs = refs(&sorted);
+    let o = &mut out[..n];
+    let t_random = time(quick, || rrf64.eval_batch(&r, o).unwrap());
+    let t_sorted = time(quick, || rrf64.eval_batch(&rs, o).unwrap());
+    println!(
+        "\ngrouping by leaf (64 leaves, random inputs): {:.1} ns/sample as given, {:.1} ns/sample pre-sorted by leaf: \
+         grouping costs {:.1} ns/sample ({:.0} % of the batch time)",
+        t_random / n as f64 * 1e9,
+        t_sorted / n as f64 * 1e9,
+        (t_random - t_sorted) / n as f64 * 1e9,
+        100.0 * (t_random - t_sorted) / t_random
+    );
+
+    // A 1920×1080 frame with 1 and 4 lights, 1 and 2 threads.
+    println!("\n1920×1080 frame (coherent G-buffer), eval_lights_batch:");
+    let mut light_cols = coherent.clone();
+    for c in &mut light_cols[Layout::LIGHT..Layout::LIGHT + 3] {
+        c.clear();
+    }
+    let lr = refs(&light_cols);
+    let lights: Vec<PointLight> = (0..4)
+        .map(|k| PointLight { position: Vec3::new(-0.6 + 0.4 * k as f32, 0.55, 0.1), intensity: Vec3::splat(10.0) })
+        .collect();
+    for (leaves, rrf) in &models {
+        for count in [1usize, 4] {
+            let ls = &lights[..count];
+            let t1 = time(quick, || rrf.eval_lights_batch(&lr, ls, &mut out).unwrap());
+            let half = w * h / 2;
+            let p2 = pool(2);
+            let (lo, hi) = out.split_at_mut(half);
+            let lo_cols: Vec<&[f32]> = lr.iter().map(|c| if c.is_empty() { *c } else { &c[..half] }).collect();
+            let hi_cols: Vec<&[f32]> = lr.iter().map(|c| if c.is_empty() { *c } else { &c[half..] }).collect();
+            let t2 = time(quick, || {
+                p2.install(|| {
+                    rayon::join(
+                        || rrf.eval_lights_batch(&lo_cols, ls, lo).unwrap(),
+                        || rrf.eval_lights_batch(&hi_cols, ls, hi).unwrap(),
+                    )
+                });
+            });
+            println!(
+                "  {leaves:>2} leaf model, {count} light(s): {:>6.1} ms (1 thread), {:>6.1} ms (2 threads)",
+                t1 * 1e3,
+                t2 * 1e3
+            );
+        }
+    }
+
+    println!("\nTargets (issue 8), 1 leaf, random inputs, 1 thread:");
+    println!("  batch MAC rate / sgemm MAC rate: {:.0} % (target >= 50 %)", 100.0 * batch_1leaf * macs / sgemm_rate);
+    println!("  batch / scalar eval: {:.1}x (target >= 4x)", batch_1leaf / scalar_1leaf);
+    println!("  batch / layer-by-layer gemm: {:.1}x", batch_1leaf / gemm_1leaf);
+
+    // Weights and inputs for tools/eval_speed_peers.py.
+    let dir = std::path::Path::new("out/eval_speed");
+    std::fs::create_dir_all(dir)?;
+    let leaf = &models[0].1.tree().payloads()[0];
+    let layers: Vec<serde_json::Value> = leaf
+        .mlp()
+        .layers()
+        .iter()
+        .map(|d| serde_json::json!({ "n_in": d.n_in(), "n_out": d.n_out(), "weights_row_major": d.weights_row_major(), "bias": d.bias() }))
+        .collect();
+    let doc = serde_json::json!({
+        "input_gain": leaf.input_normalisation().gain(),
+        "input_xoffset": leaf.input_normalisation().xoffset(),
+        "output_gain": leaf.output_normalisation().gain(),
+        "output_xoffset": leaf.output_normalisation().xoffset(),
+        "layers": layers,
+        "rrf_batch_samples_per_second": batch_1leaf,
+        "rrf_scalar_samples_per_second": scalar_1leaf,
+        "gemm_samples_per_second": gemm_1leaf,
+        "sgemm_macs_per_second": sgemm_rate,
+    });
+    std::fs::write(dir.join("leaf.json"), serde_json::to_string(&doc)?)?;
+    println!("\nwrote {}", dir.join("leaf.json").display());
+    Ok(())
+}
