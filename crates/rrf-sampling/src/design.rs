@@ -160,6 +160,19 @@ impl Design {
         self.scaled.swap(a * d + col, b * d + col);
     }
 
+    /// Re-pairs the strata: an independent uniform permutation of each
+    /// column (Fisher–Yates on the strided column, which `SliceRandom`
+    /// cannot shuffle in place).
+    pub(crate) fn shuffle_columns<R: rand::Rng + ?Sized>(&mut self, rng: &mut R) {
+        use rand::RngExt;
+        for col in 0..self.dims {
+            for i in (1..self.n).rev() {
+                let j = rng.random_range(0..=i);
+                self.swap(col, i, j);
+            }
+        }
+    }
+
     /// Replaces the coordinates with those of `other` (same shape).
     pub(crate) fn copy_from(&mut self, other: &Design) {
         self.unit.copy_from_slice(&other.unit);

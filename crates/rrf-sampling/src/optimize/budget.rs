@@ -165,6 +165,8 @@ pub struct OptimizationReport {
     pub iterations: u64,
     /// Exchanges accepted.
     pub accepted: u64,
+    /// Restarts after a stall ([`CdOptimizer::with_restarts`](super::CdOptimizer::with_restarts)).
+    pub restarts: u64,
     /// Wall-clock time of the run.
     pub elapsed: Duration,
     /// Why the run stopped.

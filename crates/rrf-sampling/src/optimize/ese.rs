@@ -27,8 +27,8 @@ use crate::metrics::distance::{check_power, inverse_power};
 ///
 /// Defaults (SMT's): `p = 10`, 20 candidates, `inner = min(20·D, 100)`,
 /// `outer = max(1, min(⌊1.5·D⌋, 30))`, improvement tolerance `1e-3` on φ_p.
-/// A try costs O(N) through a stored matrix of squared distances (8·N²
-/// bytes), instead of SMT's O(N·D) `cdist` plus a copy of the design.
+/// A try costs O(N) through stored matrices of squared distances and their
+/// powers (16·N² bytes), instead of SMT's O(N·D) `cdist` plus a copy of the design.
 ///
 /// ```
 /// use rand::SeedableRng;
@@ -152,6 +152,7 @@ impl MaximinOptimizer {
                 best: f64::INFINITY,
                 iterations: 0,
                 accepted: 0,
+                restarts: 0,
                 elapsed: clock.elapsed(),
                 stop: StopReason::Trivial,
             };
@@ -213,6 +214,7 @@ impl MaximinOptimizer {
             best: PhiState::new(design, self.p).phi(),
             iterations,
             accepted,
+            restarts: 0,
             elapsed: clock.elapsed(),
             stop,
         }
@@ -244,6 +246,9 @@ struct PhiState {
     x: Vec<f64>,
     /// `d2[i * n + j]`, symmetric.
     d2: Vec<f64>,
+    /// `f[i * n + j] = d_ij^(−p)` (zero on the diagonal), kept so that a try
+    /// evaluates two powers per row instead of four.
+    f: Vec<f64>,
     /// `Σ_{i<j} d_ij^(−p)`.
     sum: f64,
 }
@@ -262,6 +267,7 @@ impl PhiState {
             p,
             x,
             d2: vec![0.0; n * n],
+            f: vec![0.0; n * n],
             sum: 0.0,
         };
         for i in 0..n {
@@ -285,8 +291,11 @@ impl PhiState {
             }
         }
         for (j, &s) in acc.iter().enumerate() {
+            let f = if j == i { 0.0 } else { inverse_power(s, self.p) };
             self.d2[i * n + j] = s;
             self.d2[j * n + i] = s;
+            self.f[i * n + j] = f;
+            self.f[j * n + i] = f;
         }
     }
 
@@ -294,7 +303,7 @@ impl PhiState {
         let n = self.n;
         self.sum = (0..n)
             .flat_map(|i| (i + 1..n).map(move |j| (i, j)))
-            .map(|(i, j)| inverse_power(self.d2[i * n + j], self.p))
+            .map(|(i, j)| self.f[i * n + j])
             .sum();
     }
 
@@ -305,15 +314,17 @@ impl PhiState {
         let (a, b) = (col[i1], col[i2]);
         let r1 = &self.d2[i1 * n..(i1 + 1) * n];
         let r2 = &self.d2[i2 * n..(i2 + 1) * n];
+        let f1 = &self.f[i1 * n..(i1 + 1) * n];
+        let f2 = &self.f[i2 * n..(i2 + 1) * n];
         let p = self.p;
         let span = |range: std::ops::Range<usize>| -> f64 {
             let mut s = 0.0;
             for j in range {
                 let c = col[j];
                 let shift = (b - c) * (b - c) - (a - c) * (a - c);
-                s += inverse_power((r1[j] + shift).max(0.0), p) - inverse_power(r1[j], p)
+                s += inverse_power((r1[j] + shift).max(0.0), p) - f1[j]
                     + inverse_power((r2[j] - shift).max(0.0), p)
-                    - inverse_power(r2[j], p);
+                    - f2[j];
             }
             s
         };

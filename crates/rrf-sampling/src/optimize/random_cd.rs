@@ -23,10 +23,17 @@ use crate::metrics::discrepancy::{centered_pair, centered_single};
 /// and an accepted exchange O(N·D) to refresh two rows exactly; memory is
 /// 8·N² bytes.
 ///
-/// The run stops at the [`Budget`] or after [`CdOptimizer::with_stall_limit`]
-/// consecutive tries without improvement. The defaults — 200 000 tries, a
-/// stall limit of 20 000 — beat scipy's defaults (10 000 tries, stall 100)
-/// in CD² at every size of the crate's `quality` example, in less time.
+/// A run that goes [`CdOptimizer::with_stall_limit`] consecutive tries
+/// without improvement is a local optimum; by default it then restarts from
+/// a random re-pairing of the columns and the best design of all runs is
+/// kept ([`CdOptimizer::with_restarts`]). Everything stops at the
+/// [`Budget`].
+///
+/// Defaults: a budget of `min(200 000, 1000 · N · D)` tries and a stall limit
+/// of `clamp(4 · D · N(N−1)/2, 1000, 20 000)`, i.e. four times the number of
+/// distinct exchanges. Against scipy's defaults (10 000 tries, stall 100, no
+/// restart) they give a lower mean CD² at every size of the crate's
+/// `quality` example, in less time (see the crate README).
 ///
 /// ```
 /// use rand::SeedableRng;
@@ -41,8 +48,17 @@ use crate::metrics::discrepancy::{centered_pair, centered_single};
 /// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct CdOptimizer {
-    budget: Budget,
-    stall: Option<u64>,
+    /// `None`: the size-dependent default.
+    budget: Option<Budget>,
+    stall: Stall,
+    restart: bool,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Stall {
+    Auto,
+    Fixed(u64),
+    Off,
 }
 
 impl Default for CdOptimizer {
@@ -51,26 +67,33 @@ impl Default for CdOptimizer {
     }
 }
 
-/// Default number of tried exchanges.
-const DEFAULT_ITERATIONS: u64 = 200_000;
-/// Default stall limit.
-const DEFAULT_STALL: u64 = 20_000;
+/// Default budget of tried exchanges for an N × D design.
+fn default_iterations(n: usize, d: usize) -> u64 {
+    (1000 * n as u64 * d as u64).min(200_000)
+}
+
+/// Default stall limit for an N × D design.
+fn default_stall(n: usize, d: usize) -> u64 {
+    let exchanges = d as u64 * n as u64 * (n as u64 - 1) / 2;
+    (4 * exchanges).clamp(1_000, 20_000)
+}
 
 impl CdOptimizer {
-    /// The default optimiser: at most 200 000 tries, stop after 20 000
-    /// without improvement.
+    /// The default optimiser (see the type's documentation).
     #[must_use]
     pub fn new() -> Self {
         Self {
-            budget: Budget::fixed_iterations(DEFAULT_ITERATIONS),
-            stall: Some(DEFAULT_STALL),
+            budget: None,
+            stall: Stall::Auto,
+            restart: true,
         }
     }
 
-    /// Replaces the budget (an iteration counts one tried exchange).
+    /// Replaces the size-dependent default budget (an iteration counts one
+    /// tried exchange).
     #[must_use]
     pub fn with_budget(mut self, budget: Budget) -> Self {
-        self.budget = budget;
+        self.budget = Some(budget);
         self
     }
 
@@ -81,64 +104,97 @@ impl CdOptimizer {
     /// for `n = 0`.
     pub fn with_stall_limit(mut self, n: u64) -> Result<Self> {
         check_count("stall_limit", n, 1)?;
-        self.stall = Some(n);
+        self.stall = Stall::Fixed(n);
         Ok(self)
     }
 
-    /// Runs to the budget whatever the progress.
+    /// Never detects a stall: one run to the budget whatever the progress.
     #[must_use]
     pub fn without_stall_limit(mut self) -> Self {
-        self.stall = None;
+        self.stall = Stall::Off;
+        self
+    }
+
+    /// Whether a run that stalls before its budget is spent starts again
+    /// from a random re-pairing of the design's columns (default `true`;
+    /// the best design of all runs is returned). Without restarts a stall
+    /// ends the optimisation, as in scipy.
+    #[must_use]
+    pub fn with_restarts(mut self, restart: bool) -> Self {
+        self.restart = restart;
         self
     }
 
     /// Optimises `design` in place and reports what happened. Column
     /// exchanges keep the Latin hypercube property and the box.
     pub fn optimize<R: Rng + ?Sized>(&self, design: &mut Design, rng: &mut R) -> OptimizationReport {
-        let clock = self.budget.start();
-        let initial = design.centered_discrepancy();
         let (n, d) = (design.n(), design.dims());
+        let budget = self
+            .budget
+            .unwrap_or(Budget::fixed_iterations(default_iterations(n, d)));
+        let clock = budget.start();
+        let initial = design.centered_discrepancy();
+        let stall_limit = match self.stall {
+            Stall::Auto => Some(default_stall(n, d.max(1))),
+            Stall::Fixed(s) => Some(s),
+            Stall::Off => None,
+        };
+        let mut report = OptimizationReport {
+            initial,
+            best: initial,
+            iterations: 0,
+            accepted: 0,
+            restarts: 0,
+            elapsed: clock.elapsed(),
+            stop: StopReason::Trivial,
+        };
         if n < 2 || d < 2 {
             // CD² is invariant under permutations of runs, so with one
             // column (or one point) no exchange can change it.
-            return OptimizationReport {
-                initial,
-                best: initial,
-                iterations: 0,
-                accepted: 0,
-                elapsed: clock.elapsed(),
-                stop: StopReason::Trivial,
-            };
+            return report;
         }
         let mut state = CdState::new(design);
-        let (mut iterations, mut accepted, mut stalled) = (0u64, 0u64, 0u64);
-        let stop = loop {
-            if let Some(stop) = clock.exhausted(iterations, iterations % 256 == 0) {
+        let mut best = design.clone();
+        let (mut current, mut best_cd) = (initial, initial);
+        let mut stalled = 0u64;
+        report.stop = loop {
+            let done = report.iterations;
+            if let Some(stop) = clock.exhausted(done, done % 256 == 0) {
                 break stop;
             }
-            if let Some(limit) = self.stall.filter(|&s| stalled >= s) {
-                break StopReason::Stalled { iterations: limit };
+            if let Some(limit) = stall_limit.filter(|&s| stalled >= s) {
+                if !self.restart {
+                    break StopReason::Stalled { iterations: limit };
+                }
+                if current < best_cd {
+                    best.copy_from(design);
+                    best_cd = current;
+                }
+                design.shuffle_columns(rng);
+                state = CdState::new(design);
+                current = design.centered_discrepancy();
+                stalled = 0;
+                report.restarts += 1;
             }
-            iterations += 1;
+            report.iterations += 1;
             let col = rng.random_range(0..d);
             let (i1, i2) = distinct_pair(rng, n);
             let delta = state.delta(col, i1, i2);
             if delta < 0.0 {
                 state.apply(design, col, i1, i2);
-                accepted += 1;
+                current += delta;
+                report.accepted += 1;
                 stalled = 0;
             } else {
                 stalled += 1;
             }
         };
-        OptimizationReport {
-            initial,
-            best: design.centered_discrepancy(),
-            iterations,
-            accepted,
-            elapsed: clock.elapsed(),
-            stop,
+        if current >= best_cd {
+            design.copy_from(&best);
         }
+        report.best = design.centered_discrepancy();
+        report.elapsed = clock.elapsed();
+        report
     }
 }
 
@@ -226,7 +282,8 @@ impl CdState {
         let mut sum = 0.0;
         for ((&c, &q1), &q2) in col.iter().zip(p1).zip(p2) {
             let (num, den) = factor(c);
-            sum += (num - den) * (q1 / den - q2 / num);
+            // (gamma − 1) q1 + (1/gamma − 1) q2 with one division.
+            sum += (num - den) * (q1 * num - q2 * den) / (num * den);
         }
         // Remove the j = i1 and j = i2 terms (pair[i, i] = 0 leaves one
         // product in each).
@@ -291,7 +348,7 @@ mod tests {
         let r = opt.optimize(&mut design, &mut rng);
         assert_eq!((r.stop, r.iterations), (StopReason::IterationLimit, 100));
 
-        let opt = CdOptimizer::new().with_stall_limit(50).unwrap();
+        let opt = CdOptimizer::new().with_stall_limit(50).unwrap().with_restarts(false);
         let r = opt.optimize(&mut design, &mut rng);
         assert_eq!(r.stop, StopReason::Stalled { iterations: 50 });
 

@@ -4,9 +4,9 @@
 
 use glam::{DVec3, Vec3};
 use rand::distr::Distribution;
-use rand::{Rng, RngExt};
+use rand::Rng;
 
-use super::{MAX_TRIES, SphereMap};
+use super::{MAX_TRIES, SignedUnit, SphereMap};
 
 /// Cook's method: draw `(x₀, x₁, x₂, x₃)` uniformly in the unit 4-ball by
 /// rejection from `[−1, 1]⁴` (`s = Σ xᵢ² < 1`); the unit quaternion
@@ -37,10 +37,10 @@ macro_rules! cook {
             #[inline]
             fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> $vec {
                 for _ in 0..MAX_TRIES {
-                    let x0 = rng.random::<$float>() * 2.0 - 1.0;
-                    let x1 = rng.random::<$float>() * 2.0 - 1.0;
-                    let x2 = rng.random::<$float>() * 2.0 - 1.0;
-                    let x3 = rng.random::<$float>() * 2.0 - 1.0;
+                    let x0 = <$float as SignedUnit>::draw(rng);
+                    let x1 = <$float as SignedUnit>::draw(rng);
+                    let x2 = <$float as SignedUnit>::draw(rng);
+                    let x3 = <$float as SignedUnit>::draw(rng);
                     let s = x0 * x0 + x1 * x1 + x2 * x2 + x3 * x3;
                     if s < 1.0 && s >= <$float>::MIN_POSITIVE {
                         let inv = 1.0 / s;

@@ -8,8 +8,10 @@ use rand::{Rng, TryRng};
 
 /// Passes through up to `left` words of `inner`, then continues with a
 /// SplitMix64 stream (Steele, Lea, Flood, "Fast splittable pseudorandom
-/// number generators", OOPSLA 2014, doi:10.1145/2660193.2660195) seeded from
-/// the words seen.
+/// number generators", OOPSLA 2014, doi:10.1145/2660193.2660195) from a fixed
+/// seed. Only a counter is kept on the normal path: mixing the words seen
+/// into the seed cost Muller a third of its speed, and the stream only has
+/// to be varied, not unpredictable.
 pub(crate) struct Guard<'a, R: ?Sized> {
     inner: &'a mut R,
     left: u32,
@@ -29,13 +31,11 @@ impl<'a, R: Rng + ?Sized> Guard<'a, R> {
 impl<R: Rng + ?Sized> TryRng for Guard<'_, R> {
     type Error = Infallible;
 
-    #[inline]
+    #[inline(always)]
     fn try_next_u64(&mut self) -> Result<u64, Infallible> {
         if self.left > 0 {
             self.left -= 1;
-            let w = self.inner.next_u64();
-            self.state = self.state.rotate_left(23) ^ w;
-            return Ok(w);
+            return Ok(self.inner.next_u64());
         }
         self.state = self.state.wrapping_add(0x9e37_79b9_7f4a_7c15);
         let mut z = self.state;

@@ -3,9 +3,9 @@
 
 use glam::{DVec3, Vec3};
 use rand::distr::Distribution;
-use rand::{Rng, RngExt};
+use rand::Rng;
 
-use super::{MAX_TRIES, SphereMap};
+use super::{MAX_TRIES, SignedUnit, SphereMap};
 
 /// Marsaglia's method: draw `(x₁, x₂)` uniformly in the unit disc by
 /// rejection from the square (`s = x₁² + x₂² < 1`), then return
@@ -30,8 +30,8 @@ macro_rules! marsaglia {
             #[inline]
             fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> $vec {
                 for _ in 0..MAX_TRIES {
-                    let x1 = rng.random::<$float>() * 2.0 - 1.0;
-                    let x2 = rng.random::<$float>() * 2.0 - 1.0;
+                    let x1 = <$float as SignedUnit>::draw(rng);
+                    let x2 = <$float as SignedUnit>::draw(rng);
                     let s = x1 * x1 + x2 * x2;
                     if s < 1.0 {
                         let f = 2.0 * (1.0 - s).sqrt();

@@ -54,6 +54,29 @@ pub use map::{
 pub use marsaglia::Marsaglia;
 pub use muller::Muller;
 
+/// A uniform value in `[−1, 1)` from one word, built through the exponent
+/// bits (as `rand`'s `UniformFloat` does) because the integer-to-float
+/// conversion of `RngExt::random` costs the rejection samplers about a
+/// quarter of their time.
+pub(crate) trait SignedUnit: Sized {
+    fn draw<R: rand::Rng + ?Sized>(rng: &mut R) -> Self;
+}
+
+impl SignedUnit for f64 {
+    #[inline(always)]
+    fn draw<R: rand::Rng + ?Sized>(rng: &mut R) -> f64 {
+        // [1, 2) from 52 random mantissa bits, then 2v − 3 exactly.
+        f64::from_bits(0x3ff0_0000_0000_0000 | (rng.next_u64() >> 12)) * 2.0 - 3.0
+    }
+}
+
+impl SignedUnit for f32 {
+    #[inline(always)]
+    fn draw<R: rand::Rng + ?Sized>(rng: &mut R) -> f32 {
+        f32::from_bits(0x3f80_0000 | (rng.next_u32() >> 9)) * 2.0 - 3.0
+    }
+}
+
 /// Most rejection tries per sample before the fallback to
 /// [`sample_uniform_sphere`] (see the module documentation).
 pub const MAX_TRIES: u32 = 64;

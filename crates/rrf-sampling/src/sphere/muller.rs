@@ -18,8 +18,8 @@ use super::{MAX_TRIES, MAX_WORDS, SphereMap};
 /// nothing); after [`MAX_TRIES`] such vectors it returns [`SphereMap`] of two
 /// fresh uniforms. The Gaussians are drawn through a guard that bounds the
 /// words taken from the caller's generator to [`MAX_WORDS`] per sample, see
-/// the [module documentation](super). The f32 path draws the same f64
-/// Gaussians (`StandardNormal` has no native f32 form) and normalises in f32.
+/// the [module documentation](super). The f32 path is the f64 direction
+/// rounded to f32 (the same stream of Gaussians).
 ///
 /// ```
 /// use rand::{SeedableRng, distr::Distribution};
@@ -30,27 +30,27 @@ use super::{MAX_TRIES, MAX_WORDS, SphereMap};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Muller;
 
-macro_rules! muller {
-    ($float:ty, $vec:ty) => {
-        impl Distribution<$vec> for Muller {
-            #[inline]
-            fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> $vec {
-                let mut guard = Guard::new(rng, MAX_WORDS);
-                for _ in 0..MAX_TRIES {
-                    let g = |rng: &mut Guard<'_, R>| {
-                        <StandardNormal as Distribution<f64>>::sample(&StandardNormal, rng) as $float
-                    };
-                    let v = <$vec>::new(g(&mut guard), g(&mut guard), g(&mut guard));
-                    let r2 = v.length_squared();
-                    if r2 >= <$float>::MIN_POSITIVE {
-                        return v * (1.0 / r2.sqrt());
-                    }
-                }
-                SphereMap.sample(&mut guard)
+impl Distribution<DVec3> for Muller {
+    #[inline(always)]
+    fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> DVec3 {
+        let mut guard = Guard::new(rng, MAX_WORDS);
+        for _ in 0..MAX_TRIES {
+            let g = |rng: &mut Guard<'_, R>| -> f64 { StandardNormal.sample(rng) };
+            let v = DVec3::new(g(&mut guard), g(&mut guard), g(&mut guard));
+            let r2 = v.length_squared();
+            if r2 >= f64::MIN_POSITIVE {
+                return v * (1.0 / r2.sqrt());
             }
         }
-    };
+        SphereMap.sample(&mut guard)
+    }
 }
 
-muller!(f32, Vec3);
-muller!(f64, DVec3);
+impl Distribution<Vec3> for Muller {
+    /// The f64 direction rounded to f32: `StandardNormal` has no native f32
+    /// form, and normalising in f64 costs no more than in f32 here.
+    #[inline]
+    fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> Vec3 {
+        Distribution::<DVec3>::sample(self, rng).as_vec3()
+    }
+}
