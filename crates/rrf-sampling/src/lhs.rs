@@ -107,7 +107,6 @@ impl LatinHypercube {
         let (n, dims) = (self.n, self.dims());
         let mut unit = vec![0.0; n * dims];
         let mut perm: Vec<usize> = (0..n).collect();
-        let inv_n = 1.0 / n as f64;
         for j in 0..dims {
             perm.shuffle(rng);
             for (row, &k) in unit.chunks_exact_mut(dims).zip(&perm) {
@@ -115,14 +114,29 @@ impl LatinHypercube {
                     Placement::Random => rng.random::<f64>(),
                     Placement::Centred => 0.5,
                 };
-                // (k + u)/N can round up to (k + 1)/N for large N; the
-                // clamp keeps the point in its own stratum.
-                let top = ((k + 1) as f64 * inv_n).next_down();
-                row[j] = ((k as f64 + offset) * inv_n).min(top);
+                row[j] = in_stratum(k, offset, n);
             }
         }
         Design::from_parts(n, unit, self.lo.clone(), self.hi.clone())
     }
+}
+
+/// `(k + u)/n` for `u` in `[0, 1)`, moved by a few ulps where rounding
+/// would put it outside stratum `k` as the floating-point test
+/// `floor(x · n)` sees it: for `u` just below 1, `k + u` rounds up to
+/// `k + 1`, and `fl(k/n) · n` can round below `k`.
+fn in_stratum(k: usize, u: f64, n: usize) -> f64 {
+    let nf = n as f64;
+    let mut x = (k as f64 + u) / nf;
+    // One or two ulps always suffice; the bound only guarantees termination.
+    for _ in 0..16 {
+        match ((x * nf).floor() as usize).cmp(&k) {
+            std::cmp::Ordering::Less => x = x.next_up(),
+            std::cmp::Ordering::Greater => x = x.next_down(),
+            std::cmp::Ordering::Equal => break,
+        }
+    }
+    x
 }
 
 #[cfg(test)]
@@ -183,6 +197,21 @@ mod tests {
             .unwrap()
             .sample(&mut rng);
         assert!(d.rows().all(|p| p[0] == 3.0));
+    }
+
+    #[test]
+    fn stratum_edges_survive_rounding() {
+        let top = 1.0 - f64::EPSILON / 2.0;
+        for n in (1usize..2000).chain([4093, 65_537, 1 << 20, 999_999_937]) {
+            for k in [0, 1, n / 3, n / 2, n.saturating_sub(2), n - 1] {
+                let k = k.min(n - 1);
+                for u in [0.0, top, 0.5] {
+                    let x = in_stratum(k, u, n);
+                    assert_eq!((x * n as f64).floor() as usize, k, "n {n} k {k} u {u}");
+                    assert!((0.0..1.0).contains(&x));
+                }
+            }
+        }
     }
 
     #[test]
