@@ -55,9 +55,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     let args = Args::parse();
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(args.seed);
     let placement = if args.centred { Placement::Centred } else { Placement::Random };
-    let mut design = LatinHypercube::unit(args.n, args.dims)?
-        .with_placement(placement)
-        .sample(&mut rng);
+    let mut design = LatinHypercube::unit(args.n, args.dims)?.with_placement(placement).sample(&mut rng);
     let report = match args.optimize {
         Optimize::None => None,
         Optimize::Cd => Some(CdOptimizer::new().optimize(&mut design, &mut rng)),

@@ -151,7 +151,7 @@ fn designs(args: &Args, md: &mut String) -> Result<bool, Box<dyn Error>> {
                 1e3 * median(&s.time)
             )?;
         }
-        let cd_met = mean(&cd.cd) <= row.scipy_cd && !(median(&cd.time) > row.scipy_time);
+        let cd_met = mean(&cd.cd) <= row.scipy_cd && median(&cd.time) <= row.scipy_time;
         let mm_met = mean(&mm.min_distance) >= 0.95 * row.smt_ese;
         all_met &= cd_met && mm_met;
         writeln!(
@@ -196,14 +196,20 @@ fn sphere_round<R: Rng + SeedableRng>(samples: usize, round: u64) -> Vec<(&'stat
     let mut rng = R::seed_from_u64(round);
     let n = samples;
     vec![
-        ("rand_distr::UnitSphere f64", time_rounds(&mut rng, n, |r| {
-            let [x, y, z]: [f64; 3] = UnitSphere.sample(r);
-            x + y + z
-        })),
-        ("rand_distr::UnitSphere f32", time_rounds(&mut rng, n, |r| {
-            let [x, y, z]: [f32; 3] = UnitSphere.sample(r);
-            f64::from(x + y + z)
-        })),
+        (
+            "rand_distr::UnitSphere f64",
+            time_rounds(&mut rng, n, |r| {
+                let [x, y, z]: [f64; 3] = UnitSphere.sample(r);
+                x + y + z
+            }),
+        ),
+        (
+            "rand_distr::UnitSphere f32",
+            time_rounds(&mut rng, n, |r| {
+                let [x, y, z]: [f32; 3] = UnitSphere.sample(r);
+                f64::from(x + y + z)
+            }),
+        ),
         ("Marsaglia f64", time_rounds(&mut rng, n, |r| sum3d(Marsaglia.sample(r)))),
         ("Marsaglia f32", time_rounds(&mut rng, n, |r| sum3(Marsaglia.sample(r)))),
         ("Muller f64", time_rounds(&mut rng, n, |r| sum3d(Muller.sample(r)))),
@@ -230,9 +236,7 @@ fn sphere(args: &Args, md: &mut String) -> Result<bool, Box<dyn Error>> {
     pb.finish_and_clear();
     // The fastest round: other work on the machine only ever adds time.
     let best = |rounds: &[Vec<(&str, f64)>]| -> Vec<f64> {
-        (0..rounds[0].len())
-            .map(|i| rounds.iter().map(|r| r[i].1).fold(f64::INFINITY, f64::min))
-            .collect()
+        (0..rounds[0].len()).map(|i| rounds.iter().map(|r| r[i].1).fold(f64::INFINITY, f64::min)).collect()
     };
     let (mx, ms) = (best(&xo), best(&sr));
     let mut table = String::from(
@@ -240,14 +244,7 @@ fn sphere(args: &Args, md: &mut String) -> Result<bool, Box<dyn Error>> {
          | --- | --- | --- | --- | --- |\n",
     );
     for (i, (name, _)) in xo[0].iter().enumerate() {
-        writeln!(
-            table,
-            "| {name} | {:.2} | {:.2} | {:.2} | {:.2} |",
-            mx[i],
-            mx[i] / mx[0],
-            ms[i],
-            ms[i] / ms[0]
-        )?;
+        writeln!(table, "| {name} | {:.2} | {:.2} | {:.2} | {:.2} |", mx[i], mx[i] / mx[0], ms[i], ms[i] / ms[0])?;
     }
     let idx = |name: &str| xo[0].iter().position(|(n, _)| *n == name).unwrap_or(0);
     let mut met = true;
@@ -256,7 +253,13 @@ fn sphere(args: &Args, md: &mut String) -> Result<bool, Box<dyn Error>> {
         let i = idx(&format!("{m} f64"));
         let ok = mx[i] / mx[0] <= 1.2 && ms[i] / ms[0] <= 1.2;
         met &= ok;
-        writeln!(checks, "| {m} f64 ≤ 1.2 × UnitSphere f64 | {:.2} | {:.2} | {} |", mx[i] / mx[0], ms[i] / ms[0], if ok { "yes" } else { "NO" })?;
+        writeln!(
+            checks,
+            "| {m} f64 ≤ 1.2 × UnitSphere f64 | {:.2} | {:.2} | {} |",
+            mx[i] / mx[0],
+            ms[i] / ms[0],
+            if ok { "yes" } else { "NO" }
+        )?;
     }
     for m in ["Marsaglia", "Muller", "Cook", "SphereMap"] {
         let (i32_, i64_) = (idx(&format!("{m} f32")), idx(&format!("{m} f64")));

@@ -52,14 +52,7 @@ impl Design {
                 *s = scale(*u, lo[j], hi[j]);
             }
         }
-        Self {
-            n,
-            dims,
-            unit,
-            scaled,
-            lo,
-            hi,
-        }
+        Self { n, dims, unit, scaled, lo, hi }
     }
 
     /// Number of points N.
@@ -199,11 +192,7 @@ fn scale(u: f64, lo: f64, hi: f64) -> f64 {
 pub(crate) fn check_box(lo: &[f64], hi: &[f64]) -> Result<()> {
     crate::error::check_count("dims", lo.len() as u64, 1)?;
     if hi.len() != lo.len() {
-        return Err(SamplingError::DimensionMismatch {
-            what: "hi",
-            expected: lo.len(),
-            found: hi.len(),
-        });
+        return Err(SamplingError::DimensionMismatch { what: "hi", expected: lo.len(), found: hi.len() });
     }
     for (dim, (&l, &h)) in lo.iter().zip(hi).enumerate() {
         if !(l.is_finite() && h.is_finite() && l <= h) {

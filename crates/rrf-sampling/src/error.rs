@@ -101,11 +101,7 @@ pub type Result<T> = std::result::Result<T, SamplingError>;
 /// Checks that a count is at least `minimum`.
 pub(crate) fn check_count(parameter: &'static str, value: u64, minimum: u64) -> Result<()> {
     if value < minimum {
-        return Err(SamplingError::CountTooSmall {
-            parameter,
-            value,
-            minimum,
-        });
+        return Err(SamplingError::CountTooSmall { parameter, value, minimum });
     }
     Ok(())
 }

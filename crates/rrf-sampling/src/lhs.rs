@@ -64,12 +64,7 @@ impl LatinHypercube {
     pub fn new(n: usize, lo: &[f64], hi: &[f64]) -> Result<Self> {
         check_count("n", n as u64, 1)?;
         check_box(lo, hi)?;
-        Ok(Self {
-            n,
-            lo: lo.to_vec(),
-            hi: hi.to_vec(),
-            placement: Placement::Random,
-        })
+        Ok(Self { n, lo: lo.to_vec(), hi: hi.to_vec(), placement: Placement::Random })
     }
 
     /// N points in the unit cube `[0, 1]^dims`.
@@ -148,41 +143,23 @@ mod tests {
 
     #[test]
     fn bad_input_is_an_error() {
-        assert!(matches!(
-            LatinHypercube::unit(0, 2),
-            Err(SamplingError::CountTooSmall { parameter: "n", .. })
-        ));
-        assert!(matches!(
-            LatinHypercube::unit(4, 0),
-            Err(SamplingError::CountTooSmall { parameter: "dims", .. })
-        ));
+        assert!(matches!(LatinHypercube::unit(0, 2), Err(SamplingError::CountTooSmall { parameter: "n", .. })));
+        assert!(matches!(LatinHypercube::unit(4, 0), Err(SamplingError::CountTooSmall { parameter: "dims", .. })));
         assert!(matches!(
             LatinHypercube::new(4, &[0.0, 2.0], &[1.0, 1.0]),
             Err(SamplingError::InvalidBounds { dim: 1, .. })
         ));
         for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
-            assert!(matches!(
-                LatinHypercube::new(4, &[bad], &[1.0]),
-                Err(SamplingError::InvalidBounds { dim: 0, .. })
-            ));
-            assert!(matches!(
-                LatinHypercube::new(4, &[0.0], &[bad]),
-                Err(SamplingError::InvalidBounds { dim: 0, .. })
-            ));
+            assert!(matches!(LatinHypercube::new(4, &[bad], &[1.0]), Err(SamplingError::InvalidBounds { dim: 0, .. })));
+            assert!(matches!(LatinHypercube::new(4, &[0.0], &[bad]), Err(SamplingError::InvalidBounds { dim: 0, .. })));
         }
-        assert!(matches!(
-            LatinHypercube::new(4, &[0.0], &[1.0, 1.0]),
-            Err(SamplingError::DimensionMismatch { .. })
-        ));
+        assert!(matches!(LatinHypercube::new(4, &[0.0], &[1.0, 1.0]), Err(SamplingError::DimensionMismatch { .. })));
     }
 
     #[test]
     fn centred_points_sit_at_stratum_centres() {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
-        let d = LatinHypercube::unit(5, 3)
-            .unwrap()
-            .with_placement(Placement::Centred)
-            .sample(&mut rng);
+        let d = LatinHypercube::unit(5, 3).unwrap().with_placement(Placement::Centred).sample(&mut rng);
         for &x in d.unit_points() {
             let k = (x * 5.0 - 0.5).round();
             assert!((x - (k + 0.5) / 5.0).abs() < 1e-15);
@@ -193,9 +170,7 @@ mod tests {
     #[test]
     fn a_degenerate_axis_is_constant() {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(2);
-        let d = LatinHypercube::new(6, &[3.0, 0.0], &[3.0, 1.0])
-            .unwrap()
-            .sample(&mut rng);
+        let d = LatinHypercube::new(6, &[3.0, 0.0], &[3.0, 1.0]).unwrap().sample(&mut rng);
         assert!(d.rows().all(|p| p[0] == 3.0));
     }
 

@@ -41,14 +41,7 @@ const ALPHA: f64 = 1e-3;
 const TESTS: usize = 6;
 
 /// Names of the six p-values, in order.
-const NAMES: [&str; TESTS] = [
-    "Rayleigh",
-    "Bingham",
-    "KS z",
-    "KS azimuth",
-    "chi2 cells",
-    "chi2 cells rotated",
-];
+const NAMES: [&str; TESTS] = ["Rayleigh", "Bingham", "KS z", "KS azimuth", "chi2 cells", "chi2 cells rotated"];
 
 fn chi2_sf(stat: f64, df: f64) -> f64 {
     ChiSquared::new(df).map(|c| c.sf(stat)).unwrap_or(0.0)
@@ -76,10 +69,7 @@ fn cells(dirs: &[DVec3]) -> f64 {
         counts[band * BINS + bin] += 1;
     }
     let expected = dirs.len() as f64 / (BANDS * BINS) as f64;
-    let stat: f64 = counts
-        .iter()
-        .map(|&c| (f64::from(c) - expected).powi(2) / expected)
-        .sum();
+    let stat: f64 = counts.iter().map(|&c| (f64::from(c) - expected).powi(2) / expected).sum();
     chi2_sf(stat, (BANDS * BINS - 1) as f64)
 }
 
@@ -118,12 +108,7 @@ fn battery(dirs: &[DVec3]) -> [f64; TESTS] {
 
 /// The names of the tests that reject at α/6.
 fn rejections(p: &[f64; TESTS]) -> Vec<&'static str> {
-    NAMES
-        .iter()
-        .zip(p)
-        .filter(|(_, p)| **p < ALPHA / TESTS as f64)
-        .map(|(n, _)| *n)
-        .collect()
+    NAMES.iter().zip(p).filter(|(_, p)| **p < ALPHA / TESTS as f64).map(|(n, _)| *n).collect()
 }
 
 fn draw_f64<D: Distribution<DVec3>>(d: &D, seed: u64) -> Vec<DVec3> {
@@ -145,10 +130,7 @@ fn passes<D: Distribution<DVec3> + Distribution<Vec3>>(name: &str, d: D, seed: u
     assert!(rejections(&p).is_empty(), "{name} f64 rejected by {:?}: {p:?}", rejections(&p));
 
     let b = draw_f32(&d, seed + 1);
-    let worst = b
-        .iter()
-        .map(|v| (v.as_dvec3().length() - 1.0).abs())
-        .fold(0.0, f64::max);
+    let worst = b.iter().map(|v| (v.as_dvec3().length() - 1.0).abs()).fold(0.0, f64::max);
     assert!(worst <= 4.0 * f64::from(f32::EPSILON), "{name} f32: | |v| - 1 | up to {worst:e}");
     let b: Vec<DVec3> = b.iter().map(|v| v.as_dvec3()).collect();
     let p = battery(&b);

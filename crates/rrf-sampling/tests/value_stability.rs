@@ -130,9 +130,7 @@ fn latin_hypercube_stream_is_stable() {
 fn optimised_streams_are_stable() {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(2024);
     let mut d = LatinHypercube::unit(6, 2).unwrap().sample(&mut rng);
-    CdOptimizer::new()
-        .with_budget(Budget::iterations(500).unwrap())
-        .optimize(&mut d, &mut rng);
+    CdOptimizer::new().with_budget(Budget::iterations(500).unwrap()).optimize(&mut d, &mut rng);
     assert_points(
         d.unit_points(),
         &[

@@ -18,11 +18,7 @@ pub fn max_abs_correlation(points: &[f64], dims: usize) -> Result<f64> {
     let n = check_points(points, dims)?;
     crate::error::check_count("dims", dims as u64, 2)?;
     if n < 2 {
-        return Err(SamplingError::TooFewPoints {
-            metric: "correlation",
-            needed: 2,
-            found: n,
-        });
+        return Err(SamplingError::TooFewPoints { metric: "correlation", needed: 2, found: n });
     }
     let mut centred = points.to_vec();
     let mut norms = vec![0.0; dims];
@@ -41,10 +37,7 @@ pub fn max_abs_correlation(points: &[f64], dims: usize) -> Result<f64> {
     let mut worst: f64 = 0.0;
     for j in 0..dims {
         for k in j + 1..dims {
-            let dot: f64 = centred
-                .chunks_exact(dims)
-                .map(|row| row[j] * row[k])
-                .sum();
+            let dot: f64 = centred.chunks_exact(dims).map(|row| row[j] * row[k]).sum();
             worst = worst.max((dot / (norms[j] * norms[k])).abs().min(1.0));
         }
     }
@@ -59,17 +52,9 @@ mod tests {
     #[test]
     fn matches_numpy_on_the_docstring_design() {
         let grid = [[1, 3], [2, 6], [3, 2], [4, 5], [5, 1], [6, 4]];
-        let unit: Vec<f64> = grid
-            .iter()
-            .flatten()
-            .map(|&v| (f64::from(v) - 0.5) / 6.0)
-            .collect();
+        let unit: Vec<f64> = grid.iter().flatten().map(|&v| (f64::from(v) - 0.5) / 6.0).collect();
         // numpy 2.4: abs(corrcoef(space.T))[0, 1]
-        assert_relative_eq!(
-            max_abs_correlation(&unit, 2).unwrap(),
-            0.2,
-            max_relative = 1e-13
-        );
+        assert_relative_eq!(max_abs_correlation(&unit, 2).unwrap(), 0.2, max_relative = 1e-13);
     }
 
     #[test]

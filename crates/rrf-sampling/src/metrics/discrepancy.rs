@@ -57,18 +57,13 @@ pub fn wrap_around_discrepancy(points: &[f64], dims: usize) -> Result<f64> {
 /// centred rows (`z = x − ½`); for `i = j` it is `Π_k (1 + |z_ik|)`.
 #[inline]
 pub(crate) fn centered_pair(zi: &[f64], zj: &[f64]) -> f64 {
-    zi.iter()
-        .zip(zj)
-        .map(|(a, b)| 0.5 * (2.0 + a.abs() + b.abs() - (a - b).abs()))
-        .product()
+    zi.iter().zip(zj).map(|(a, b)| 0.5 * (2.0 + a.abs() + b.abs() - (a - b).abs())).product()
 }
 
 /// The centred single-point term `Π_k (1 + ½|z_k| − ½ z_k²)`.
 #[inline]
 pub(crate) fn centered_single(z: &[f64]) -> f64 {
-    z.iter()
-        .map(|a| 1.0 + 0.5 * a.abs() - 0.5 * a * a)
-        .product()
+    z.iter().map(|a| 1.0 + 0.5 * a.abs() - 0.5 * a * a).product()
 }
 
 /// CD² without validation; uses the symmetry of the double sum.
@@ -118,10 +113,7 @@ mod tests {
     /// scipy's docstring design: a 6 × 6 grid mapped to cell centres.
     fn scipy_docstring_design() -> Vec<f64> {
         let grid = [[1, 3], [2, 6], [3, 2], [4, 5], [5, 1], [6, 4]];
-        grid.iter()
-            .flatten()
-            .map(|&v| (f64::from(v) - 0.5) / 6.0)
-            .collect()
+        grid.iter().flatten().map(|&v| (f64::from(v) - 0.5) / 6.0).collect()
     }
 
     #[test]

@@ -54,11 +54,7 @@ pub(crate) fn check_power(p: f64) -> Result<()> {
 
 fn check_pairs(metric: &'static str, n: usize) -> Result<()> {
     if n < 2 {
-        return Err(SamplingError::TooFewPoints {
-            metric,
-            needed: 2,
-            found: n,
-        });
+        return Err(SamplingError::TooFewPoints { metric, needed: 2, found: n });
     }
     Ok(())
 }
@@ -74,11 +70,7 @@ pub(crate) fn squared_distance(a: &[f64], b: &[f64]) -> f64 {
 #[inline]
 pub(crate) fn inverse_power(d2: f64, p: f64) -> f64 {
     let half = 0.5 * p;
-    if half == half.trunc() && half <= 64.0 {
-        d2.powi(-(half as i32))
-    } else {
-        d2.powf(-half)
-    }
+    if half == half.trunc() && half <= 64.0 { d2.powi(-(half as i32)) } else { d2.powf(-half) }
 }
 
 /// Smallest pairwise distance without validation (needs `n >= 2`).
@@ -101,17 +93,9 @@ mod tests {
     #[test]
     fn matches_scipy_pdist_on_the_docstring_design() {
         let grid = [[1, 3], [2, 6], [3, 2], [4, 5], [5, 1], [6, 4]];
-        let unit: Vec<f64> = grid
-            .iter()
-            .flatten()
-            .map(|&v| (f64::from(v) - 0.5) / 6.0)
-            .collect();
+        let unit: Vec<f64> = grid.iter().flatten().map(|&v| (f64::from(v) - 0.5) / 6.0).collect();
         // scipy 1.17.1: pdist(space).min()
-        assert_relative_eq!(
-            min_distance(&unit, 2).unwrap(),
-            0.3726779962499649,
-            max_relative = 1e-14
-        );
+        assert_relative_eq!(min_distance(&unit, 2).unwrap(), 0.3726779962499649, max_relative = 1e-14);
     }
 
     #[test]
@@ -126,9 +110,6 @@ mod tests {
 
     #[test]
     fn one_point_has_no_pairs() {
-        assert!(matches!(
-            min_distance(&[0.5, 0.5], 2),
-            Err(SamplingError::TooFewPoints { found: 1, .. })
-        ));
+        assert!(matches!(min_distance(&[0.5, 0.5], 2), Err(SamplingError::TooFewPoints { found: 1, .. })));
     }
 }

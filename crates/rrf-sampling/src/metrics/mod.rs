@@ -26,7 +26,7 @@ use crate::error::{Result, SamplingError, check_count};
 /// finite; returns the number of points.
 pub(crate) fn check_points(points: &[f64], dims: usize) -> Result<usize> {
     check_count("dims", dims as u64, 1)?;
-    if points.is_empty() || points.len() % dims != 0 {
+    if points.is_empty() || !points.len().is_multiple_of(dims) {
         return Err(SamplingError::DimensionMismatch {
             what: "points",
             expected: (points.len() / dims).max(1) * dims,
@@ -64,18 +64,9 @@ mod tests {
     #[test]
     fn shapes_and_values_are_checked() {
         assert_eq!(check_points(&[0.1, 0.2, 0.3, 0.4], 2), Ok(2));
-        assert!(matches!(
-            check_points(&[0.1, 0.2, 0.3], 2),
-            Err(SamplingError::DimensionMismatch { found: 3, .. })
-        ));
-        assert!(matches!(
-            check_points(&[], 2),
-            Err(SamplingError::DimensionMismatch { found: 0, .. })
-        ));
-        assert!(matches!(
-            check_points(&[0.1], 0),
-            Err(SamplingError::CountTooSmall { parameter: "dims", .. })
-        ));
+        assert!(matches!(check_points(&[0.1, 0.2, 0.3], 2), Err(SamplingError::DimensionMismatch { found: 3, .. })));
+        assert!(matches!(check_points(&[], 2), Err(SamplingError::DimensionMismatch { found: 0, .. })));
+        assert!(matches!(check_points(&[0.1], 0), Err(SamplingError::CountTooSmall { parameter: "dims", .. })));
         assert!(matches!(
             check_points(&[0.1, f64::NAN], 2),
             Err(SamplingError::InvalidCoordinate { row: 0, column: 1, .. })

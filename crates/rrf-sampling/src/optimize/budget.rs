@@ -30,10 +30,7 @@ impl Budget {
     /// [`SamplingError::CountTooSmall`] for `n = 0`.
     pub fn iterations(n: u64) -> Result<Self> {
         check_count("max_iterations", n, 1)?;
-        Ok(Self {
-            max_iterations: Some(n),
-            max_time: None,
-        })
+        Ok(Self { max_iterations: Some(n), max_time: None })
     }
 
     /// At most `t` of wall-clock time (checked every few iterations).
@@ -42,18 +39,12 @@ impl Budget {
     /// [`SamplingError::ZeroDuration`] for a zero duration.
     pub fn time(t: Duration) -> Result<Self> {
         check_time(t)?;
-        Ok(Self {
-            max_iterations: None,
-            max_time: Some(t),
-        })
+        Ok(Self { max_iterations: None, max_time: Some(t) })
     }
 
     /// An iteration budget from a positive constant.
     pub(crate) const fn fixed_iterations(n: u64) -> Self {
-        Self {
-            max_iterations: Some(if n == 0 { 1 } else { n }),
-            max_time: None,
-        }
+        Self { max_iterations: Some(if n == 0 { 1 } else { n }), max_time: None }
     }
 
     /// Adds a time limit to this budget.
@@ -90,18 +81,13 @@ impl Budget {
 
     /// Starts the clock for one run.
     pub(crate) fn start(&self) -> Clock {
-        Clock {
-            start: Instant::now(),
-            budget: *self,
-        }
+        Clock { start: Instant::now(), budget: *self }
     }
 }
 
 fn check_time(t: Duration) -> Result<()> {
     if t.is_zero() {
-        return Err(SamplingError::ZeroDuration {
-            parameter: "max_time",
-        });
+        return Err(SamplingError::ZeroDuration { parameter: "max_time" });
     }
     Ok(())
 }
@@ -179,14 +165,8 @@ mod tests {
 
     #[test]
     fn zero_budgets_are_errors() {
-        assert!(matches!(
-            Budget::iterations(0),
-            Err(SamplingError::CountTooSmall { parameter: "max_iterations", .. })
-        ));
-        assert!(matches!(
-            Budget::time(Duration::ZERO),
-            Err(SamplingError::ZeroDuration { .. })
-        ));
+        assert!(matches!(Budget::iterations(0), Err(SamplingError::CountTooSmall { parameter: "max_iterations", .. })));
+        assert!(matches!(Budget::time(Duration::ZERO), Err(SamplingError::ZeroDuration { .. })));
         assert!(Budget::iterations(3).unwrap().and_time(Duration::ZERO).is_err());
         assert!(Budget::time(Duration::from_secs(1)).unwrap().and_iterations(0).is_err());
     }

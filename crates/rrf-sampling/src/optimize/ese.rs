@@ -63,14 +63,7 @@ impl MaximinOptimizer {
     /// SMT's settings (see the type's documentation).
     #[must_use]
     pub fn new() -> Self {
-        Self {
-            outer: None,
-            inner: None,
-            candidates: 20,
-            p: 10.0,
-            tolerance: 1e-3,
-            budget: None,
-        }
+        Self { outer: None, inner: None, candidates: 20, p: 10.0, tolerance: 1e-3, budget: None }
     }
 
     /// Number of outer loops (threshold updates).
@@ -262,14 +255,7 @@ impl PhiState {
                 x[k * n + i] = *v;
             }
         }
-        let mut state = Self {
-            n,
-            p,
-            x,
-            d2: vec![0.0; n * n],
-            f: vec![0.0; n * n],
-            sum: 0.0,
-        };
+        let mut state = Self { n, p, x, d2: vec![0.0; n * n], f: vec![0.0; n * n], sum: 0.0 };
         for i in 0..n {
             state.refresh_row(i);
         }
@@ -301,10 +287,7 @@ impl PhiState {
 
     fn resum(&mut self) {
         let n = self.n;
-        self.sum = (0..n)
-            .flat_map(|i| (i + 1..n).map(move |j| (i, j)))
-            .map(|(i, j)| self.f[i * n + j])
-            .sum();
+        self.sum = (0..n).flat_map(|i| (i + 1..n).map(move |j| (i, j))).map(|(i, j)| self.f[i * n + j]).sum();
     }
 
     /// Change of `Σ d^(−p)` when rows `i1` and `i2` exchange column `k`.
@@ -322,8 +305,7 @@ impl PhiState {
             for j in range {
                 let c = col[j];
                 let shift = (b - c) * (b - c) - (a - c) * (a - c);
-                s += inverse_power((r1[j] + shift).max(0.0), p) - f1[j]
-                    + inverse_power((r2[j] - shift).max(0.0), p)
+                s += inverse_power((r1[j] + shift).max(0.0), p) - f1[j] + inverse_power((r2[j] - shift).max(0.0), p)
                     - f2[j];
             }
             s
@@ -386,9 +368,7 @@ mod tests {
         let mut design = LatinHypercube::unit(10, 2).unwrap().sample(&mut rng);
         let r = MaximinOptimizer::new().optimize(&mut design, &mut rng);
         assert_eq!((r.stop, r.iterations), (StopReason::Completed, 3 * 40));
-        let r = MaximinOptimizer::new()
-            .with_budget(Budget::iterations(7).unwrap())
-            .optimize(&mut design, &mut rng);
+        let r = MaximinOptimizer::new().with_budget(Budget::iterations(7).unwrap()).optimize(&mut design, &mut rng);
         assert_eq!((r.stop, r.iterations), (StopReason::IterationLimit, 7));
         assert!(MaximinOptimizer::new().with_candidates(0).is_err());
         assert!(MaximinOptimizer::new().with_outer_loops(0).is_err());

@@ -82,11 +82,7 @@ impl CdOptimizer {
     /// The default optimiser (see the type's documentation).
     #[must_use]
     pub fn new() -> Self {
-        Self {
-            budget: None,
-            stall: Stall::Auto,
-            restart: true,
-        }
+        Self { budget: None, stall: Stall::Auto, restart: true }
     }
 
     /// Replaces the size-dependent default budget (an iteration counts one
@@ -129,9 +125,7 @@ impl CdOptimizer {
     /// exchanges keep the Latin hypercube property and the box.
     pub fn optimize<R: Rng + ?Sized>(&self, design: &mut Design, rng: &mut R) -> OptimizationReport {
         let (n, d) = (design.n(), design.dims());
-        let budget = self
-            .budget
-            .unwrap_or(Budget::fixed_iterations(default_iterations(n, d)));
+        let budget = self.budget.unwrap_or(Budget::fixed_iterations(default_iterations(n, d)));
         let clock = budget.start();
         let initial = design.centered_discrepancy();
         let stall_limit = match self.stall {
@@ -159,7 +153,7 @@ impl CdOptimizer {
         let mut stalled = 0u64;
         report.stop = loop {
             let done = report.iterations;
-            if let Some(stop) = clock.exhausted(done, done % 256 == 0) {
+            if let Some(stop) = clock.exhausted(done, done.is_multiple_of(256)) {
                 break stop;
             }
             if let Some(limit) = stall_limit.filter(|&s| stalled >= s) {
@@ -223,14 +217,7 @@ impl CdState {
                 z[k * n + i] = x - 0.5;
             }
         }
-        let mut state = Self {
-            n,
-            d,
-            z,
-            pair: vec![0.0; n * n],
-            g: vec![0.0; n],
-            h: vec![0.0; n],
-        };
+        let mut state = Self { n, d, z, pair: vec![0.0; n * n], g: vec![0.0; n], h: vec![0.0; n] };
         for i in 0..n {
             state.refresh_row(i);
         }
@@ -296,8 +283,7 @@ impl CdState {
         let alpha = (1.0 + ba) / (1.0 + aa);
         let alpha_beta = alpha * (2.0 - ba) / (2.0 - aa);
         let diag = (self.g[i1] * (alpha - 1.0) + self.g[i2] * (1.0 / alpha - 1.0)) / (nf * nf)
-            - 2.0 / nf
-                * (self.h[i1] * (alpha_beta - 1.0) + self.h[i2] * (1.0 / alpha_beta - 1.0));
+            - 2.0 / nf * (self.h[i1] * (alpha_beta - 1.0) + self.h[i2] * (1.0 / alpha_beta - 1.0));
         diag + 2.0 * sum / (nf * nf)
     }
 

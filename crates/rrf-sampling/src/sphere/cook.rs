@@ -3,8 +3,8 @@
 //! 1957, doi:10.2307/2002015 (after J. von Neumann's method for the circle).
 
 use glam::{DVec3, Vec3};
-use rand::distr::Distribution;
 use rand::Rng;
+use rand::distr::Distribution;
 
 use super::{MAX_TRIES, SignedUnit, SphereMap};
 
@@ -42,7 +42,7 @@ macro_rules! cook {
                     let x2 = <$float as SignedUnit>::draw(rng);
                     let x3 = <$float as SignedUnit>::draw(rng);
                     let s = x0 * x0 + x1 * x1 + x2 * x2 + x3 * x3;
-                    if s < 1.0 && s >= <$float>::MIN_POSITIVE {
+                    if (<$float>::MIN_POSITIVE..1.0).contains(&s) {
                         let inv = 1.0 / s;
                         return <$vec>::new(
                             2.0 * (x1 * x3 + x0 * x2) * inv,

@@ -20,11 +20,7 @@ pub(crate) struct Guard<'a, R: ?Sized> {
 
 impl<'a, R: Rng + ?Sized> Guard<'a, R> {
     pub(crate) fn new(inner: &'a mut R, words: u32) -> Self {
-        Self {
-            inner,
-            left: words,
-            state: 0x853c_49e6_748f_ea9b,
-        }
+        Self { inner, left: words, state: 0x853c_49e6_748f_ea9b }
     }
 }
 

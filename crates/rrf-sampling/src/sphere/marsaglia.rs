@@ -2,8 +2,8 @@
 //! Statist. 43(2), 1972, doi:10.1214/aoms/1177692644.
 
 use glam::{DVec3, Vec3};
-use rand::distr::Distribution;
 use rand::Rng;
+use rand::distr::Distribution;
 
 use super::{MAX_TRIES, SignedUnit, SphereMap};
 

@@ -47,10 +47,7 @@ mod marsaglia;
 mod muller;
 
 pub use cook::Cook;
-pub use map::{
-    SphereMap, invert_uniform_sphere, sample_uniform_sphere, sample_uniform_sphere_f32,
-    uniform_sphere_pdf,
-};
+pub use map::{SphereMap, invert_uniform_sphere, sample_uniform_sphere, sample_uniform_sphere_f32, uniform_sphere_pdf};
 pub use marsaglia::Marsaglia;
 pub use muller::Muller;
 
