@@ -40,7 +40,8 @@
 //! # Cargo features
 //! None. The crate depends on `rand`, `rand_distr`, `glam` and `thiserror`.
 //! The examples `lhs`, `sphere` and `quality` write points for other tools
-//! and print the quality table (see the crate README section).
+//! and print the quality table:
+//! `cargo run --release -p rrf-sampling --example quality`.
 
 mod design;
 mod error;

@@ -51,8 +51,7 @@ mod tests {
 
     #[test]
     fn matches_numpy_on_the_docstring_design() {
-        let grid = [[1, 3], [2, 6], [3, 2], [4, 5], [5, 1], [6, 4]];
-        let unit: Vec<f64> = grid.iter().flatten().map(|&v| (f64::from(v) - 0.5) / 6.0).collect();
+        let unit = crate::metrics::scipy_docstring_design();
         // numpy 2.4: abs(corrcoef(space.T))[0, 1]
         assert_relative_eq!(max_abs_correlation(&unit, 2).unwrap(), 0.2, max_relative = 1e-13);
     }

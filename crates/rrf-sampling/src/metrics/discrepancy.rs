@@ -108,13 +108,8 @@ pub(crate) fn wrap_around_unchecked(points: &[f64], dims: usize) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::metrics::scipy_docstring_design;
     use approx::assert_relative_eq;
-
-    /// scipy's docstring design: a 6 × 6 grid mapped to cell centres.
-    fn scipy_docstring_design() -> Vec<f64> {
-        let grid = [[1, 3], [2, 6], [3, 2], [4, 5], [5, 1], [6, 4]];
-        grid.iter().flatten().map(|&v| (f64::from(v) - 0.5) / 6.0).collect()
-    }
 
     #[test]
     fn centered_matches_scipy_docstring() {

@@ -92,8 +92,7 @@ mod tests {
 
     #[test]
     fn matches_scipy_pdist_on_the_docstring_design() {
-        let grid = [[1, 3], [2, 6], [3, 2], [4, 5], [5, 1], [6, 4]];
-        let unit: Vec<f64> = grid.iter().flatten().map(|&v| (f64::from(v) - 0.5) / 6.0).collect();
+        let unit = crate::metrics::scipy_docstring_design();
         // scipy 1.17.1: pdist(space).min()
         assert_relative_eq!(min_distance(&unit, 2).unwrap(), 0.3726779962499649, max_relative = 1e-14);
     }

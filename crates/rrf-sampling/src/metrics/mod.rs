@@ -57,6 +57,15 @@ pub(crate) fn check_unit_cube(points: &[f64], dims: usize) -> Result<()> {
     }
 }
 
+/// The design of scipy's `discrepancy` docstring: the 6 × 6 grid points
+/// `[[1, 3], [2, 6], [3, 2], [4, 5], [5, 1], [6, 4]]` scaled from
+/// `[0.5, 6.5]²` to the unit square.
+#[cfg(test)]
+pub(crate) fn scipy_docstring_design() -> Vec<f64> {
+    let grid = [[1, 3], [2, 6], [3, 2], [4, 5], [5, 1], [6, 4]];
+    grid.iter().flatten().map(|&v| (f64::from(v) - 0.5) / 6.0).collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

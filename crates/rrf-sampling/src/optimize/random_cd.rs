@@ -33,7 +33,8 @@ use crate::metrics::discrepancy::{centered_pair, centered_single};
 /// of `clamp(4 · D · N(N−1)/2, 1000, 20 000)`, i.e. four times the number of
 /// distinct exchanges. Against scipy's defaults (10 000 tries, stall 100, no
 /// restart) they give a lower mean CD² at every size of the crate's
-/// `quality` example, in less time (see the crate README).
+/// `quality` example, in less time
+/// (`cargo run --release -p rrf-sampling --example quality`).
 ///
 /// ```
 /// use rand::SeedableRng;

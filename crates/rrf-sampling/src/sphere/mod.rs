@@ -45,6 +45,7 @@ mod guard;
 mod map;
 mod marsaglia;
 mod muller;
+mod ziggurat;
 
 pub use cook::Cook;
 pub use map::{SphereMap, invert_uniform_sphere, sample_uniform_sphere, sample_uniform_sphere_f32, uniform_sphere_pdf};

@@ -7,19 +7,22 @@ use rand::distr::Distribution;
 use rand_distr::StandardNormal;
 
 use super::guard::Guard;
-use super::{MAX_TRIES, MAX_WORDS, SphereMap};
+use super::{MAX_TRIES, MAX_WORDS, SphereMap, ziggurat};
 
-/// Muller's method: three independent standard Gaussians (ziggurat,
-/// `rand_distr::StandardNormal`) normalised to unit length. The Gaussian
-/// vector is isotropic, so its direction is uniform.
+/// Muller's method: three independent standard Gaussians normalised to unit
+/// length. The Gaussian vector is isotropic, so its direction is uniform.
+/// The f64 path draws its Gaussians with `rand_distr::StandardNormal` (a
+/// 256-layer ziggurat, one 64-bit word each); the f32 path with the crate's
+/// 128-layer 32-bit ziggurat (Marsaglia & Tsang 2000), half a word each.
 ///
 /// A vector of squared length below the smallest normal float is drawn
 /// again (its direction is independent of its length, so this biases
 /// nothing); after [`MAX_TRIES`] such vectors it returns [`SphereMap`] of two
-/// fresh uniforms. The Gaussians are drawn through a guard that bounds the
-/// words taken from the caller's generator to [`MAX_WORDS`] per sample, see
-/// the [module documentation](super). The f32 path is the f64 direction
-/// rounded to f32 (the same stream of Gaussians).
+/// fresh uniforms. The f64 Gaussians are drawn through a guard that bounds
+/// the words taken from the caller's generator to [`MAX_WORDS`] per sample;
+/// the f32 ziggurat bounds its own slow path (64 words per Gaussian) and
+/// falls back to [`SphereMap`] when a generator exhausts it; see the
+/// [module documentation](super).
 ///
 /// ```
 /// use rand::{SeedableRng, distr::Distribution};
@@ -47,10 +50,27 @@ impl Distribution<DVec3> for Muller {
 }
 
 impl Distribution<Vec3> for Muller {
-    /// The f64 direction rounded to f32: `StandardNormal` has no native f32
-    /// form, and normalising in f64 costs no more than in f32 here.
     #[inline]
     fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> Vec3 {
-        Distribution::<DVec3>::sample(self, rng).as_vec3()
+        let t = ziggurat::tables();
+        for _ in 0..MAX_TRIES {
+            // Two Gaussians from the halves of one word, one from a third
+            // half-word.
+            let w = rng.next_u64();
+            let a = ziggurat::normal(t, w as u32, rng);
+            let b = ziggurat::normal(t, (w >> 32) as u32, rng);
+            let w = rng.next_u32();
+            let c = ziggurat::normal(t, w, rng);
+            let (Some(a), Some(b), Some(c)) = (a, b, c) else {
+                // Only a degenerate generator exhausts the ziggurat.
+                break;
+            };
+            let v = Vec3::new(a, b, c);
+            let r2 = v.length_squared();
+            if r2 >= f32::MIN_POSITIVE {
+                return v * (1.0 / r2.sqrt());
+            }
+        }
+        SphereMap.sample(rng)
     }
 }
