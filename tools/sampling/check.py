@@ -16,8 +16,9 @@ Then, from the repository root:
     /work/venv-sampling/bin/python tools/sampling/check.py lhs --n 64 --dims 6 --optimize cd --seed 3
 
     # Run our `sphere` example and test the directions with scipy
-    # (KS on z and azimuth, Rayleigh, chi-square on equal-area cells).
-    /work/venv-sampling/bin/python tools/sampling/check.py sphere --method muller --n 100000 --seed 1
+    # (KS on z and azimuth, Rayleigh, chi-square on equal-area cells, each
+    # at 1e-3/4; unit norm within 4 ulp).
+    /work/venv-sampling/bin/python tools/sampling/check.py sphere --method muller --n 100000 --seed 1 [--f32]
 
 Exit status 1 when a comparison fails.
 """
@@ -115,7 +116,7 @@ def sphere(args):
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "dirs.csv"
         run_example("sphere", ["--method", args.method, "--n", str(args.n), "--seed", str(args.seed),
-                               "--out", str(path)])
+                               "--out", str(path)] + (["--f32"] if args.f32 else []))
         v = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
     n = len(v)
     norm_err = np.abs(np.linalg.norm(v, axis=1) - 1).max()
@@ -131,7 +132,8 @@ def sphere(args):
     print(f"p-values: KS z {p_z:.3g}, KS azimuth {p_phi:.3g}, Rayleigh {p_rayleigh:.3g}, "
           f"chi-square 10x20 cells {p_cells:.3g}")
     alpha = 1e-3 / 4
-    return 0 if min(p_z, p_phi, p_rayleigh, p_cells) > alpha and norm_err < 1e-5 else 1
+    tol = 4 * np.finfo(np.float32).eps if args.f32 else 4 * np.finfo(np.float64).eps
+    return 0 if min(p_z, p_phi, p_rayleigh, p_cells) > alpha and norm_err <= tol else 1
 
 
 def main():
@@ -148,6 +150,7 @@ def main():
     s.add_argument("--method", default="marsaglia", choices=["marsaglia", "cook", "muller", "map"])
     s.add_argument("--n", type=int, default=100000)
     s.add_argument("--seed", type=int, default=1)
+    s.add_argument("--f32", action="store_true", help="sample glam::Vec3 instead of DVec3")
     args = parser.parse_args()
     return {"baselines": baselines, "lhs": lhs, "sphere": sphere}[args.command](args)
 
