@@ -66,10 +66,10 @@ struct Row {
 }
 
 const ROWS: [Row; 4] = [
-    Row { n: 16, dims: 2, scipy_cd: 1.90e-3, smt_ese: 0.214, scipy_time: 0.0302 },
-    Row { n: 64, dims: 6, scipy_cd: 4.27e-3, smt_ese: 0.564, scipy_time: 0.2659 },
-    Row { n: 256, dims: 6, scipy_cd: 7.15e-4, smt_ese: 0.378, scipy_time: 0.8342 },
-    Row { n: 1024, dims: 9, scipy_cd: 8.04e-4, smt_ese: 0.455, scipy_time: 9.7523 },
+    Row { n: 16, dims: 2, scipy_cd: 1.90e-3, smt_ese: 0.214, scipy_time: 0.0318 },
+    Row { n: 64, dims: 6, scipy_cd: 4.27e-3, smt_ese: 0.564, scipy_time: 0.2880 },
+    Row { n: 256, dims: 6, scipy_cd: 7.15e-4, smt_ese: 0.378, scipy_time: 1.1462 },
+    Row { n: 1024, dims: 9, scipy_cd: 8.04e-4, smt_ese: 0.455, scipy_time: 3.4266 },
 ];
 
 #[derive(Default)]

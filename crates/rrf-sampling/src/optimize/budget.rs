@@ -135,14 +135,15 @@ pub enum StopReason {
     /// The optimiser ran all its scheduled loops.
     Completed,
     /// Nothing to optimise: the criterion cannot change under column
-    /// exchanges (one point, or one dimension for the discrepancy).
+    /// exchanges (one point or one dimension).
     Trivial,
 }
 
 /// The outcome of an optimisation run.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OptimizationReport {
-    /// The criterion of the starting design (CD² or φ_p; lower is better).
+    /// The criterion of the starting design (CD² or φ_p; lower is better;
+    /// φ_p of a single point is 0).
     pub initial: f64,
     /// The criterion of the returned design, recomputed from scratch.
     pub best: f64,

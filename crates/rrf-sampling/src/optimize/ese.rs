@@ -139,10 +139,13 @@ impl MaximinOptimizer {
         let scheduled = (outer * inner) as u64;
         let budget = self.budget.unwrap_or(Budget::fixed_iterations(scheduled));
         let clock = budget.start();
-        if n < 2 {
+        if n < 2 || d < 2 {
+            // One point has no pairs (φ_p = 0); in one dimension an exchange
+            // only relabels the points.
+            let phi = if n < 2 { 0.0 } else { PhiState::new(design, self.p).phi() };
             return OptimizationReport {
-                initial: f64::INFINITY,
-                best: f64::INFINITY,
+                initial: phi,
+                best: phi,
                 iterations: 0,
                 accepted: 0,
                 restarts: 0,
@@ -351,6 +354,20 @@ mod tests {
             state.apply(&mut design, k, i1, i2, delta);
             assert_relative_eq!(state.sum, after, max_relative = 1e-9);
         }
+    }
+
+    #[test]
+    fn one_point_or_one_column_is_trivial() {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
+        let mut one = LatinHypercube::unit(1, 3).unwrap().sample(&mut rng);
+        let r = MaximinOptimizer::new().optimize(&mut one, &mut rng);
+        assert_eq!((r.stop, r.initial, r.best), (StopReason::Trivial, 0.0, 0.0));
+        let mut line = LatinHypercube::unit(9, 1).unwrap().sample(&mut rng);
+        let before = line.clone();
+        let r = MaximinOptimizer::new().optimize(&mut line, &mut rng);
+        assert_eq!(r.stop, StopReason::Trivial);
+        assert!(r.best.is_finite() && r.best > 0.0);
+        assert_eq!(line, before);
     }
 
     #[test]

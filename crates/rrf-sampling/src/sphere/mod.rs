@@ -79,6 +79,6 @@ impl SignedUnit for f32 {
 /// [`sample_uniform_sphere`] (see the module documentation).
 pub const MAX_TRIES: u32 = 64;
 
-/// Most words of the caller's generator that [`Muller`] uses per sample
-/// before it continues on its own SplitMix64 stream.
+/// Most words of the caller's generator that [`Muller`]'s f64 path uses per
+/// sample before it continues on its own SplitMix64 stream.
 pub const MAX_WORDS: u32 = 256;
