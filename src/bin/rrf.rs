@@ -4,7 +4,8 @@
 //! ```text
 //! rrf render --scene S.json [--light x,y,z]… [--intensity r,g,b] [--spp N]
 //!            [--mode full|direct|indirect] [--width W --height H] [--seed s] --out IMG.{pfm,exr,png}
-//! rrf extract --scene S.json --configs C --dirs D --spp K [--seed s] --out samples.csv
+//! rrf extract --scene S.json --configs C --dirs D --spp K [--seed s] [--sphere marsaglia|cook|muller]
+//!             --out samples.csv
 //! ```
 #![allow(clippy::print_stdout, clippy::print_stderr)]
 
@@ -16,7 +17,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 use glam::Vec3;
 use indicatif::{ProgressBar, ProgressStyle};
 use rrf_core::PointLight;
-use rrf_scene::{Mode, PathTracer, RenderSettings, SceneFile, render};
+use rrf_scene::{ExtractSettings, Mode, PathTracer, RenderSettings, SceneFile, SphereMethod, extract_scene, render};
 
 #[derive(Parser)]
 #[command(name = "rrf", version, about = "Radiance regression functions: reference renders and training data")]
@@ -29,6 +30,49 @@ struct Cli {
 enum Command {
     /// Render a scene with the path tracer (full, direct-only or indirect-only light).
     Render(RenderArgs),
+    /// Extract training samples (x_p, v, l, n, a) -> indirect RGB into a sample file (CSV).
+    Extract(ExtractArgs),
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum SphereArg {
+    Marsaglia,
+    Cook,
+    Muller,
+}
+
+#[derive(clap::Args)]
+struct ExtractArgs {
+    /// Scene file (JSON, DESIGN §4); its camera_region and light_region bound the configurations.
+    #[arg(long)]
+    scene: PathBuf,
+    /// Camera/light configurations, drawn with a Latin hypercube.
+    #[arg(long)]
+    configs: usize,
+    /// Directions (samples) per configuration, uniform on the sphere around the camera.
+    #[arg(long)]
+    dirs: usize,
+    /// Paths per sample.
+    #[arg(long)]
+    spp: u32,
+    /// Random seed; the same seed gives the same file on any number of threads.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Uniform sphere sampler for the directions.
+    #[arg(long, value_enum, default_value_t = SphereArg::Marsaglia)]
+    sphere: SphereArg,
+    /// Maximum path depth in segments (Mitsuba 3's convention).
+    #[arg(long, default_value_t = 32)]
+    max_depth: u32,
+    /// Depth from which Russian roulette applies.
+    #[arg(long, default_value_t = 4)]
+    rr_depth: u32,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Output sample file (CSV with an object column), written atomically.
+    #[arg(long)]
+    out: PathBuf,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -156,10 +200,47 @@ fn run_render(a: &RenderArgs) -> Result<(), String> {
     Ok(())
 }
 
+fn run_extract(a: &ExtractArgs) -> Result<(), String> {
+    let file = SceneFile::load(&a.scene).map_err(|e| e.to_string())?;
+    let tracer = PathTracer::new(a.max_depth, a.rr_depth).map_err(|e| e.to_string())?;
+    let settings = ExtractSettings { dirs: a.dirs, spp: a.spp, seed: a.seed, tracer, ..Default::default() };
+    let sphere = match a.sphere {
+        SphereArg::Marsaglia => SphereMethod::Marsaglia,
+        SphereArg::Cook => SphereMethod::Cook,
+        SphereArg::Muller => SphereMethod::Muller,
+    };
+    let total = a.configs.checked_mul(a.dirs).ok_or("--configs x --dirs overflows")?;
+    let bar = progress_bar(total as u64, "extracting");
+    let pool = pool(a.threads)?;
+    let start = Instant::now();
+    let (data, report) = pool
+        .install(|| extract_scene(&file, a.configs, sphere, &settings, &|n| bar.inc(n as u64)))
+        .map_err(|e| e.to_string())?;
+    let seconds = start.elapsed().as_secs_f64();
+    bar.finish_and_clear();
+    data.write_csv(&a.out).map_err(|e| e.to_string())?;
+    println!(
+        "{}: {} samples ({} directions hit nothing), {} camera and {} light positions inside closed geometry replaced, \
+         {} configs x {} dirs x {} spp, {} threads, {:.2} s",
+        a.out.display(),
+        report.samples,
+        report.misses,
+        report.replaced_cameras,
+        report.replaced_lights,
+        a.configs,
+        a.dirs,
+        a.spp,
+        pool.current_num_threads(),
+        seconds
+    );
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Render(a) => run_render(a),
+        Command::Extract(a) => run_extract(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

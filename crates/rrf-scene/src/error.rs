@@ -99,6 +99,10 @@ pub enum SceneError {
         reason: String,
     },
 
+    /// An error from `rrf-sampling` (a design that cannot be drawn).
+    #[error(transparent)]
+    Sampling(#[from] rrf_sampling::SamplingError),
+
     /// An error from `rrf-core` (sample files, datasets).
     #[error(transparent)]
     Core(#[from] rrf_core::CoreError),

@@ -7,13 +7,105 @@ use rand::distr::Distribution;
 use rand::{Rng, RngExt};
 use rayon::prelude::*;
 use rrf_core::{Dataset, PointLight, Sample};
+use rrf_sampling::LatinHypercube;
+use rrf_sampling::sphere::{Cook, Marsaglia, Muller};
 
 use crate::camera::SphericalCamera;
 use crate::error::{Result, invalid};
 use crate::integrator::{Mode, PathTracer};
 use crate::rng::stream;
 use crate::scene::Scene;
-use crate::scene_file::Region;
+use crate::scene_file::{Region, SceneFile};
+
+/// The uniform sphere sampler of the directions around each camera (from
+/// `rrf-sampling`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SphereMethod {
+    /// Marsaglia, "Choosing a Point from the Surface of a Sphere", Ann.
+    /// Math. Statist. 43(2), 1972.
+    #[default]
+    Marsaglia,
+    /// Cook, "Rational formulae for the production of a spherically
+    /// symmetric probability distribution", Math. Comp. 11, 1957.
+    Cook,
+    /// Muller, "A note on a method for generating points uniformly on
+    /// n-dimensional spheres", Comm. ACM 2(4), 1959.
+    Muller,
+}
+
+impl Distribution<Vec3> for SphereMethod {
+    #[inline]
+    fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> Vec3 {
+        match self {
+            Self::Marsaglia => Marsaglia.sample(rng),
+            Self::Cook => Cook.sample(rng),
+            Self::Muller => Muller.sample(rng),
+        }
+    }
+}
+
+/// `n` camera/light configurations from a Latin hypercube over the product
+/// of the two regions (McKay, Beckman and Conover, "A Comparison of Three
+/// Methods for Selecting Values of Input Variables in the Analysis of
+/// Output from a Computer Code", Technometrics 21(2), 1979): every camera
+/// and light coordinate falls once in each of `n` strata.
+///
+/// # Errors
+/// [`crate::SceneError::Sampling`] for `n == 0` or a region of zero extent
+/// on an axis.
+pub fn lhs_configurations<R: Rng + ?Sized>(
+    n: usize,
+    camera_region: &Region,
+    light_region: &Region,
+    rng: &mut R,
+) -> Result<Vec<Configuration>> {
+    let lo: Vec<f64> =
+        camera_region.min.to_array().into_iter().chain(light_region.min.to_array()).map(f64::from).collect();
+    let hi: Vec<f64> =
+        camera_region.max.to_array().into_iter().chain(light_region.max.to_array()).map(f64::from).collect();
+    let design = LatinHypercube::new(n, &lo, &hi)?.sample(rng);
+    Ok(design
+        .rows()
+        .map(|r| {
+            let v = |k: usize| Vec3::new(r[k] as f32, r[k + 1] as f32, r[k + 2] as f32);
+            Configuration { camera: v(0), light: v(3) }
+        })
+        .collect())
+}
+
+/// The whole extraction of a scene file (the seed's §2.1): `n_configs`
+/// configurations from [`lhs_configurations`] over the file's camera and
+/// light regions, positions inside closed geometry replaced
+/// ([`replace_inside`]), then [`extract`] with `settings.dirs` directions
+/// from `sphere` per configuration.
+///
+/// # Errors
+/// As [`lhs_configurations`], [`replace_inside`] and [`extract`].
+pub fn extract_scene(
+    file: &SceneFile,
+    n_configs: usize,
+    sphere: SphereMethod,
+    settings: &ExtractSettings,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<(Dataset, ExtractReport)> {
+    let mut rng = stream(settings.seed, u64::MAX);
+    let mut configs = lhs_configurations(n_configs, &file.camera_region, &file.light_region, &mut rng)?;
+    let mut cameras: Vec<Vec3> = configs.iter().map(|c| c.camera).collect();
+    let mut lights: Vec<Vec3> = configs.iter().map(|c| c.light).collect();
+    let scene = &file.scene;
+    let seed = crate::rng::splitmix64(settings.seed);
+    let replaced_cameras =
+        replace_inside(scene, "camera_region", &file.camera_region, &mut cameras, &settings.inside, &sphere, seed)?;
+    let replaced_lights =
+        replace_inside(scene, "light_region", &file.light_region, &mut lights, &settings.inside, &sphere, seed ^ 1)?;
+    for ((c, camera), light) in configs.iter_mut().zip(cameras).zip(lights) {
+        *c = Configuration { camera, light };
+    }
+    let (data, mut report) = extract(scene, &configs, &sphere, settings, progress)?;
+    report.replaced_cameras = replaced_cameras;
+    report.replaced_lights = replaced_lights;
+    Ok((data, report))
+}
 
 /// One camera/light configuration.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -94,7 +94,10 @@ pub use bvh::{Bounds, Bvh, Hit};
 pub use camera::{PinholeCamera, SphericalCamera};
 pub use direct::direct_light;
 pub use error::{Result, SceneError};
-pub use extract::{Configuration, ExtractReport, ExtractSettings, InsideTest, extract, is_inside, replace_inside};
+pub use extract::{
+    Configuration, ExtractReport, ExtractSettings, InsideTest, SphereMethod, extract, extract_scene, is_inside,
+    lhs_configurations, replace_inside,
+};
 pub use frame::Frame;
 pub use image::{Image, relative_l2, srgb_encode};
 pub use integrator::{Mode, PathTracer};

@@ -13,7 +13,8 @@ use glam::Vec3;
 use rrf_core::{Dataset, PointLight};
 use rrf_scene::rng::stream;
 use rrf_scene::{
-    Configuration, ExtractSettings, InsideTest, PathTracer, SceneFile, extract, is_inside, replace_inside,
+    Configuration, ExtractSettings, InsideTest, PathTracer, SceneFile, SphereMethod, extract, extract_scene, is_inside,
+    lhs_configurations, replace_inside,
 };
 
 /// Inside the Cornell box's large and small blocks.
@@ -104,4 +105,39 @@ fn targets_match_the_closed_sphere() {
     let expected = rho * rho / (PI * (1.0 - rho));
     assert!((mean - expected).abs() < 4.5 * err + 0.005 * expected, "{mean} ± {err}, expected {expected}");
     assert!(err < 0.01 * expected);
+}
+
+#[test]
+fn scene_extraction_draws_a_latin_hypercube_and_is_reproducible() {
+    let f = SceneFile::load(cornell_path()).unwrap();
+    let n = 16;
+    let configs = lhs_configurations(n, &f.camera_region, &f.light_region, &mut stream(4, 0)).unwrap();
+    assert_eq!(configs.len(), n);
+    // One point per stratum along every coordinate of both regions.
+    for (region, pick) in [(&f.camera_region, 0), (&f.light_region, 1)] {
+        for axis in 0..3 {
+            let mut strata: Vec<usize> = configs
+                .iter()
+                .map(|c| {
+                    let p = if pick == 0 { c.camera } else { c.light };
+                    let u = (p[axis] - region.min[axis]) / (region.max[axis] - region.min[axis]);
+                    ((u * n as f32) as usize).min(n - 1)
+                })
+                .collect();
+            strata.sort_unstable();
+            assert_eq!(strata, (0..n).collect::<Vec<_>>());
+        }
+    }
+    let settings = ExtractSettings { dirs: 16, spp: 2, seed: 8, ..Default::default() };
+    let run = |sphere| extract_scene(&f, n, sphere, &settings, &|_| {}).unwrap();
+    let (data, report) = run(SphereMethod::Marsaglia);
+    assert_eq!(report.samples + report.misses, n * 16);
+    assert_eq!(data.len(), report.samples);
+    assert_eq!(run(SphereMethod::Marsaglia).0, data);
+    for sphere in [SphereMethod::Cook, SphereMethod::Muller] {
+        let (other, r) = run(sphere);
+        assert_eq!(r.samples + r.misses, n * 16);
+        assert_ne!(other, data);
+    }
+    assert!(lhs_configurations(0, &f.camera_region, &f.light_region, &mut stream(4, 0)).is_err());
 }

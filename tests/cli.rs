@@ -1,0 +1,91 @@
+//! The `rrf` command-line tool: `render` in its three modes and `extract`.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+use rrf::Dataset;
+
+fn rrf() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_rrf"))
+}
+
+fn cornell() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/scenes/cornell/scene.json")
+}
+
+fn out(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("rrf-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+#[test]
+fn render_writes_all_three_modes_and_formats() {
+    for (mode, ext) in [("full", "png"), ("direct", "exr"), ("indirect", "pfm")] {
+        let path = out(&format!("cornell_{mode}.{ext}"));
+        let o = rrf()
+            .args(["render", "--scene"])
+            .arg(cornell())
+            .args(["--mode", mode, "--spp", "2", "--width", "12", "--height", "10", "--out"])
+            .arg(&path)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{mode}: {}", String::from_utf8_lossy(&o.stderr));
+        assert!(std::fs::metadata(&path).unwrap().len() > 0);
+    }
+    let img = rrf::rrf_scene::Image::read_pfm(out("cornell_indirect.pfm")).unwrap();
+    assert_eq!((img.width(), img.height()), (12, 10));
+    // Lights from the command line replace the scene's.
+    let path = out("moved.pfm");
+    let o = rrf()
+        .args(["render", "--scene"])
+        .arg(cornell())
+        .args(["--light", "-0.5,0.5,0.2", "--light", "0.5,0.5,0.2", "--intensity", "1,2,3", "--spp", "1"])
+        .args(["--width", "4", "--height", "4", "--mode", "direct", "--out"])
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+#[test]
+fn extract_writes_a_sample_file_the_trainer_reads() {
+    let path = out("samples.csv");
+    let o = rrf()
+        .args(["extract", "--scene"])
+        .arg(cornell())
+        .args(["--configs", "4", "--dirs", "8", "--spp", "2", "--seed", "3", "--sphere", "cook", "--out"])
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let data = Dataset::read_csv(&path).unwrap();
+    assert!(data.len() > 16 && data.len() <= 32);
+    assert_eq!(data.layout().n_p(), 3);
+    assert!(data.objects().is_some());
+}
+
+#[test]
+fn bad_input_fails_with_a_message_naming_it() {
+    let o = rrf().args(["render", "--scene", "/nonexistent.json", "--out"]).arg(out("x.pfm")).output().unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("/nonexistent.json"));
+    let o = rrf()
+        .args(["render", "--scene"])
+        .arg(cornell())
+        .args(["--out"])
+        .arg(out("x.jpg"))
+        .args(["--spp", "1"])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("x.jpg"));
+    let o = rrf()
+        .args(["render", "--scene"])
+        .arg(cornell())
+        .args(["--light", "1,2", "--out"])
+        .arg(out("x.pfm"))
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+}
