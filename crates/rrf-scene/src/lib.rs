@@ -14,7 +14,15 @@
 //!   [`Mode::Indirect`], and parallel, seed-reproducible rendering
 //!   ([`render`]);
 //! - images ([`Image`]: `.pfm`, `.exr`, sRGB `.png`) and their relative L2
-//!   error ([`relative_l2`]).
+//!   error ([`relative_l2`]);
+//! - extraction of training samples (the seed's §2.1, [`extract_scene`]):
+//!   camera/light configurations from a Latin hypercube over the scene's
+//!   regions ([`lhs_configurations`], `rrf-sampling`), positions inside
+//!   closed geometry detected and replaced ([`replace_inside`]), directions
+//!   around each camera from a selectable uniform sphere sampler
+//!   ([`SphereMethod`]: Marsaglia, Cook, Muller), and the indirect radiance
+//!   of a unit-intensity light at each visible point ([`extract`]) into an
+//!   [`rrf_core::Dataset`] with object ids.
 //!
 //! ```
 //! use rrf_scene::{Mode, RenderSettings, SceneFile, render};
@@ -25,6 +33,11 @@
 //! let settings = RenderSettings { spp: 4, mode: Mode::Indirect, ..Default::default() };
 //! let image = render(&file.scene, &camera, &settings, &|_| {})?;
 //! assert!(image.pixels().iter().all(|p| p.is_finite() && p.min_element() >= 0.0));
+//!
+//! // Training samples: 4 configurations x 16 directions x 8 paths.
+//! let settings = rrf_scene::ExtractSettings { dirs: 16, spp: 8, ..Default::default() };
+//! let (samples, report) = rrf_scene::extract_scene(&file, 4, rrf_scene::SphereMethod::Marsaglia, &settings, &|_| {})?;
+//! assert_eq!(samples.len() + report.misses, 64);
 //! # Ok::<(), rrf_scene::SceneError>(())
 //! ```
 //!
@@ -68,7 +81,8 @@
 //!   time.
 //!
 //! # Cargo features
-//! None. Rendering is parallel with rayon.
+//! None. Rendering and extraction are parallel with rayon; results depend
+//! only on the seed, never on the number of threads.
 
 mod bsdf;
 mod bvh;

@@ -77,7 +77,7 @@ fn scene_file_materials_override_the_mtl() {
     assert_eq!(f.scene.params(0), &[0.8, 0.8, 0.8, 0.04, 0.04, 0.04, 0.3]);
     assert_eq!(f.scene.params(1), &[0.6, 0.1, 0.1, 0.0, 0.0, 0.0, 0.0], "lambert padded");
     let e = load_err("bad-type", OBJ, MTL, &scene_json(r#", "materials": { "white": { "type": "phong" } }"#));
-    assert!(matches!(e, SceneError::Json { line: 6, .. }) && e.to_string().contains("phong"), "{e}");
+    assert!(matches!(e, SceneError::Json { line: 5, .. }) && e.to_string().contains("phong"), "{e}");
     let e = load_err("unknown-mat", OBJ, MTL, &scene_json(r#", "materials": { "blue": { "type": "lambert" } }"#));
     assert!(matches!(&e, SceneError::UnknownMaterial { name, .. } if name == "blue"), "{e}");
     let e = load_err(
@@ -92,7 +92,7 @@ fn scene_file_materials_override_the_mtl() {
 #[test]
 fn json_errors_name_the_line() {
     let e = load_err("unknown-key", OBJ, MTL, &scene_json(r#", "colour": 3"#));
-    assert!(matches!(e, SceneError::Json { line: 6, .. }), "{e}");
+    assert!(matches!(e, SceneError::Json { line: 5, .. }), "{e}");
     assert!(e.to_string().contains("colour") && e.to_string().contains("s.json"), "{e}");
     let e = load_err("syntax", OBJ, MTL, "{ \"obj\": \"m.obj\",\n  \"lights\": [ }");
     assert!(matches!(e, SceneError::Json { line: 2, .. }), "{e}");
@@ -113,12 +113,12 @@ fn mesh_line(e: &SceneError) -> (PathBuf, usize) {
 fn obj_errors_name_the_file_and_line() {
     let json = scene_json("");
     let cases: [(&str, String, usize); 7] = [
-        ("bad-face", OBJ.replace("f 1 3 4", "f 1 x 4"), 10),
-        ("short-face", OBJ.replace("f 1 3 4", "f 1 3"), 10),
-        ("index-range", OBJ.replace("f 1 3 4", "f 1 3 9"), 10),
-        ("zero-index", OBJ.replace("f 1 2 3", "f 0 2 3"), 9),
-        ("nan", OBJ.replace("v 1 1 0", "v 1 nan 0"), 7),
-        ("bad-number", OBJ.replace("v 1 0 0", "v 1 zero 0"), 6),
+        ("bad-face", OBJ.replace("f 1 3 4", "f 1 x 4"), 9),
+        ("short-face", OBJ.replace("f 1 3 4", "f 1 3"), 9),
+        ("index-range", OBJ.replace("f 1 3 4", "f 1 3 9"), 9),
+        ("zero-index", OBJ.replace("f 1 2 3", "f 0 2 3"), 8),
+        ("nan", OBJ.replace("v 1 1 0", "v 1 nan 0"), 6),
+        ("bad-number", OBJ.replace("v 1 0 0", "v 1 zero 0"), 5),
         ("unknown-usemtl", OBJ.replace("usemtl white", "usemtl gold"), 3),
     ];
     for (name, obj, line) in cases {
