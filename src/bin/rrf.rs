@@ -61,15 +61,8 @@ struct ExtractArgs {
     /// Uniform sphere sampler for the directions.
     #[arg(long, value_enum, default_value_t = SphereArg::Marsaglia)]
     sphere: SphereArg,
-    /// Maximum path depth in segments (Mitsuba 3's convention).
-    #[arg(long, default_value_t = 32)]
-    max_depth: u32,
-    /// Depth from which Russian roulette applies.
-    #[arg(long, default_value_t = 4)]
-    rr_depth: u32,
-    /// Worker threads (default: all cores).
-    #[arg(long)]
-    threads: Option<usize>,
+    #[command(flatten)]
+    trace: TraceArgs,
     /// Output sample file (CSV with an object column), written atomically.
     #[arg(long)]
     out: PathBuf,
@@ -108,6 +101,19 @@ struct RenderArgs {
     /// Random seed; the same seed gives the same image on any number of threads.
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    #[command(flatten)]
+    trace: TraceArgs,
+    /// Exposure multiplier for `.png` output.
+    #[arg(long, default_value_t = 1.0)]
+    exposure: f32,
+    /// Output image: `.pfm` or `.exr` (linear float) or `.png` (sRGB tonemap).
+    #[arg(long)]
+    out: PathBuf,
+}
+
+/// Path tracer and thread options shared by the subcommands.
+#[derive(clap::Args)]
+struct TraceArgs {
     /// Maximum path depth in segments (Mitsuba 3's convention: 2 = direct light only).
     #[arg(long, default_value_t = 32)]
     max_depth: u32,
@@ -117,12 +123,20 @@ struct RenderArgs {
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
-    /// Exposure multiplier for `.png` output.
-    #[arg(long, default_value_t = 1.0)]
-    exposure: f32,
-    /// Output image: `.pfm` or `.exr` (linear float) or `.png` (sRGB tonemap).
-    #[arg(long)]
-    out: PathBuf,
+}
+
+impl TraceArgs {
+    fn tracer(&self) -> Result<PathTracer, String> {
+        PathTracer::new(self.max_depth, self.rr_depth).map_err(|e| e.to_string())
+    }
+
+    fn pool(&self) -> Result<rayon::ThreadPool, String> {
+        let mut b = rayon::ThreadPoolBuilder::new();
+        if let Some(n) = self.threads {
+            b = b.num_threads(n);
+        }
+        b.build().map_err(|e| format!("thread pool: {e}"))
+    }
 }
 
 fn parse_vec3(s: &str) -> Result<Vec3, String> {
@@ -146,16 +160,18 @@ fn progress_bar(len: u64, what: &str) -> ProgressBar {
     bar
 }
 
-fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool, String> {
-    let mut b = rayon::ThreadPoolBuilder::new();
-    if let Some(n) = threads {
-        b = b.num_threads(n);
+/// Loads a scene file and warns about skipped degenerate triangles.
+fn load(path: &std::path::Path) -> Result<SceneFile, String> {
+    let file = SceneFile::load(path).map_err(|e| e.to_string())?;
+    let skipped = file.scene.degenerate_triangles();
+    if skipped > 0 {
+        eprintln!("warning: {}: {skipped} degenerate triangles skipped", path.display());
     }
-    b.build().map_err(|e| format!("thread pool: {e}"))
+    Ok(file)
 }
 
 fn run_render(a: &RenderArgs) -> Result<(), String> {
-    let mut file = SceneFile::load(&a.scene).map_err(|e| e.to_string())?;
+    let mut file = load(&a.scene)?;
     let default_intensity = file.scene.lights().first().map_or(Vec3::ONE, |l| l.intensity);
     let intensity = a.intensity.unwrap_or(default_intensity);
     let lights: Vec<PointLight> = if a.lights.is_empty() {
@@ -173,10 +189,10 @@ fn run_render(a: &RenderArgs) -> Result<(), String> {
         ModeArg::Direct => Mode::Direct,
         ModeArg::Indirect => Mode::Indirect,
     };
-    let tracer = PathTracer::new(a.max_depth, a.rr_depth).map_err(|e| e.to_string())?;
+    let tracer = a.trace.tracer()?;
     let settings = RenderSettings { spp: a.spp, mode, seed: a.seed, tracer };
     let bar = progress_bar(u64::from(camera.height()), "rendering");
-    let pool = pool(a.threads)?;
+    let pool = a.trace.pool()?;
     let start = Instant::now();
     let image = pool
         .install(|| render(&file.scene, &camera, &settings, &|rows| bar.inc(u64::from(rows))))
@@ -201,8 +217,8 @@ fn run_render(a: &RenderArgs) -> Result<(), String> {
 }
 
 fn run_extract(a: &ExtractArgs) -> Result<(), String> {
-    let file = SceneFile::load(&a.scene).map_err(|e| e.to_string())?;
-    let tracer = PathTracer::new(a.max_depth, a.rr_depth).map_err(|e| e.to_string())?;
+    let file = load(&a.scene)?;
+    let tracer = a.trace.tracer()?;
     let settings = ExtractSettings { dirs: a.dirs, spp: a.spp, seed: a.seed, tracer, ..Default::default() };
     let sphere = match a.sphere {
         SphereArg::Marsaglia => SphereMethod::Marsaglia,
@@ -211,7 +227,7 @@ fn run_extract(a: &ExtractArgs) -> Result<(), String> {
     };
     let total = a.configs.checked_mul(a.dirs).ok_or("--configs x --dirs overflows")?;
     let bar = progress_bar(total as u64, "extracting");
-    let pool = pool(a.threads)?;
+    let pool = a.trace.pool()?;
     let start = Instant::now();
     let (data, report) = pool
         .install(|| extract_scene(&file, a.configs, sphere, &settings, &|n| bar.inc(n as u64)))

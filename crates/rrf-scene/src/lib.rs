@@ -74,11 +74,18 @@
 //!   The difference is below 2 % and entirely explained by the noise (no
 //!   measurable bias).
 //! - Speed, same script, indirect only, 256 spp, 2 threads on a shared
-//!   2-core machine, best of 5 interleaved runs, ns per sample per pixel:
-//!   rrf 869; Mitsuba `scalar_rgb` 1232 for `path(32)` alone and 1792 for the
-//!   indirect image (`path(32)` + `path(2)`), so rrf is 1.42× (2.06×)
-//!   faster; Mitsuba `llvm_ad_rgb` 460 (587), so rrf takes 1.9× (1.5×) its
-//!   time.
+//!   2-core machine, best of 5 interleaved runs (median in brackets), ns per
+//!   sample per pixel:
+//!
+//!   | renderer | `path(32)` alone | indirect image | rrf speed-up (indirect, path(32) alone) |
+//!   | --- | --- | --- | --- |
+//!   | rrf (`--mode indirect`, one render) | 631 (875) | 631 (875) | 1 |
+//!   | Mitsuba `scalar_rgb` | 1348 (1416) | 1875 (2011) | 2.97, 2.14 |
+//!   | Mitsuba `llvm_ad_rgb` | 444 (533) | 563 (650) | 0.89, 0.70 |
+//!
+//!   Mitsuba's indirect image needs `path(32)` and `path(2)`; rrf's
+//!   indirect mode is one render. The converged references above took
+//!   199 s (rrf) and 152 s (Mitsuba `llvm_ad_rgb`) of wall time.
 //!
 //! # Cargo features
 //! None. Rendering and extraction are parallel with rayon; results depend
