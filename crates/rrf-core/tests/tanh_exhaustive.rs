@@ -2,6 +2,8 @@
 //! bounds hold, the function is exactly odd, and it never returns NaN.
 //! (About 20 s on two cores; rrf-core is built with opt-level 2 in tests.)
 
+#![allow(clippy::print_stderr)] // the test reports the error it measured
+
 use rrf_core::{FAST_TANH_MAX_ABS_ERROR, FAST_TANH_MAX_ULPS, fast_tanh};
 
 #[derive(Default)]
