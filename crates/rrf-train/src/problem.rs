@@ -1,0 +1,142 @@
+//! The two forms of a least-squares problem the solver accepts.
+//!
+//! Both minimise the sum of squares `F(p) = Σ_i e_i(p)²` (not half of it:
+//! the NIST residual sum of squares and the RRF training error `E(w)` of
+//! DESIGN §1 are both this sum).
+
+use nalgebra::{DMatrix, DVector, Dyn, Matrix, Storage};
+
+/// A dense least-squares problem: `m` residuals `e(p)` and their `m × n`
+/// Jacobian `J = ∂e/∂p`.
+///
+/// The solver forms `JᵀJ` and `Jᵀe` from the whole Jacobian (through the
+/// blocked matrix multiply), so memory is `O(m·n)`. For many residuals use
+/// [`NormalEquationsProblem`], which streams blocks of rows.
+///
+/// A model that cannot be evaluated at some parameters (a logarithm of a
+/// negative number, an overflow) simply writes NaN or an infinity: the
+/// solver treats such a trial as a rejected step.
+pub trait LeastSquaresProblem {
+    /// Number of parameters `n`.
+    fn parameter_count(&self) -> usize;
+
+    /// Number of residuals `m`.
+    fn residual_count(&self) -> usize;
+
+    /// Writes `e(params)` into `residuals` (length `m`).
+    fn residuals(&mut self, params: &[f64], residuals: &mut [f64]);
+
+    /// Writes `J(params)` into `jacobian` (`m × n`, already sized): entry
+    /// `(i, j)` is `∂e_i/∂p_j`.
+    fn jacobian(&mut self, params: &[f64], jacobian: &mut DMatrix<f64>);
+
+    /// The cost on held-out data at `params`, if the problem has any. The
+    /// solver stops after `max_fail` consecutive iterations without a new
+    /// best and returns the best-validation parameters.
+    fn validation_cost(&mut self, _params: &[f64]) -> Option<f64> {
+        None
+    }
+}
+
+/// A least-squares problem in streaming form: it accumulates `JᵀJ` and
+/// `Jᵀe` itself, block by block (for example with
+/// [`crate::accumulate_blocks`]), so memory is `O(n² + B·n)` for blocks of
+/// `B` residuals however many residuals there are.
+pub trait NormalEquationsProblem {
+    /// Number of parameters `n`.
+    fn parameter_count(&self) -> usize;
+
+    /// `F(params) = Σ e_i²`; NaN or infinite when the model cannot be
+    /// evaluated there.
+    fn cost(&mut self, params: &[f64]) -> f64;
+
+    /// Overwrites `normal` with `JᵀJ`, `Jᵀe` and `F` at `params`.
+    fn normal_equations(&mut self, params: &[f64], normal: &mut NormalEquations);
+
+    /// As [`LeastSquaresProblem::validation_cost`].
+    fn validation_cost(&mut self, _params: &[f64]) -> Option<f64> {
+        None
+    }
+}
+
+/// The Gauss-Newton normal equations at a point: `JᵀJ` (full symmetric
+/// matrix), `Jᵀe` and the cost `Σ e²`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NormalEquations {
+    /// `JᵀJ`, `n × n`.
+    pub jtj: DMatrix<f64>,
+    /// `Jᵀe`, length `n` (half the gradient of the cost).
+    pub jte: DVector<f64>,
+    /// `Σ e²`.
+    pub cost: f64,
+}
+
+impl NormalEquations {
+    /// Zero normal equations for `n` parameters.
+    #[must_use]
+    pub fn zeros(n: usize) -> Self {
+        Self { jtj: DMatrix::zeros(n, n), jte: DVector::zeros(n), cost: 0.0 }
+    }
+
+    /// Number of parameters.
+    #[must_use]
+    pub fn parameter_count(&self) -> usize {
+        self.jte.len()
+    }
+
+    /// Resets to zero.
+    pub fn clear(&mut self) {
+        self.jtj.fill(0.0);
+        self.jte.fill(0.0);
+        self.cost = 0.0;
+    }
+
+    /// Adds a block of residuals given **transposed**: column `i` of
+    /// `jt_block` (`n × B`) is the gradient of residual `e_block[i]`.
+    ///
+    /// `JᵀJ += Jtᵦ·Jtᵦᵀ` goes through nalgebra's `gemm`, i.e. the blocked
+    /// matrix-multiply kernel of `matrixmultiply`; forming each entry as a
+    /// separate dot product (`tr_mul`) is 5–10× slower.
+    ///
+    /// # Panics
+    /// If `jt_block` does not have `n` rows and `e_block.len()` columns (an
+    /// internal invariant of the callers, not user input).
+    pub fn add_block<S: Storage<f64, Dyn, Dyn>>(&mut self, jt_block: &Matrix<f64, Dyn, Dyn, S>, e_block: &[f64]) {
+        assert_eq!(jt_block.nrows(), self.jte.len(), "block rows must equal the parameter count");
+        assert_eq!(jt_block.ncols(), e_block.len(), "block columns must equal the residual count");
+        let transposed = jt_block.transpose();
+        self.jtj.gemm(1.0, jt_block, &transposed, 1.0);
+        let e = nalgebra::DVectorView::from_slice(e_block, e_block.len());
+        self.jte.gemv(1.0, jt_block, &e, 1.0);
+        self.cost += e_block.iter().map(|x| x * x).sum::<f64>();
+    }
+
+    /// Adds another accumulator's sums.
+    pub fn merge(&mut self, other: &NormalEquations) {
+        self.jtj += &other.jtj;
+        self.jte += &other.jte;
+        self.cost += other.cost;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn blocks_add_up_to_the_full_product() {
+        let j = DMatrix::from_fn(37, 9, |r, c| ((r * 9 + c) as f64 * 0.37).sin());
+        let e: Vec<f64> = (0..37).map(|i| (i as f64 * 0.11).cos()).collect();
+        let mut ne = NormalEquations::zeros(9);
+        for start in (0..37).step_by(10) {
+            let end = (start + 10).min(37);
+            let jt = j.rows(start, end - start).transpose();
+            ne.add_block(&jt, &e[start..end]);
+        }
+        let full = j.transpose() * &j;
+        let g = j.transpose() * DVector::from_column_slice(&e);
+        assert!((ne.jtj - full).abs().max() < 1e-12);
+        assert!((ne.jte - g).abs().max() < 1e-12);
+        assert!((ne.cost - e.iter().map(|x| x * x).sum::<f64>()).abs() < 1e-12);
+    }
+}
