@@ -44,6 +44,7 @@ fn main() -> ExitCode {
     for flag in args.iter().filter(|a| a.starts_with("--")) {
         solver = match flag.as_str() {
             "--no-geodesic" => solver.with_geodesic_acceleration(None),
+            "--no-fallback" => solver.with_fallback(None),
             "--geodesic" => solver.with_geodesic_acceleration(Some(GeodesicAcceleration::default())),
             "--damping=marquardt" => solver.with_damping(Damping::Marquardt { floor: 1e-12 }),
             "--damping=running-max" => solver.with_damping(Damping::RunningMax { floor: 1e-12 }),
@@ -59,7 +60,7 @@ fn main() -> ExitCode {
     args.retain(|a| !a.starts_with("--"));
     if args.is_empty() {
         eprintln!(
-            "usage: nist [--[no-]geodesic] [--damping=marquardt|running-max|levenberg] [--schedule=nielsen|trainlm] DIR_OR_FILES..."
+            "usage: nist [--[no-]geodesic] [--no-fallback] [--damping=marquardt|running-max|levenberg] [--schedule=nielsen|trainlm] DIR_OR_FILES..."
         );
         return ExitCode::from(2);
     }

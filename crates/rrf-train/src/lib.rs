@@ -41,3 +41,4 @@ pub use lm::{
 pub use nalgebra;
 pub use numdiff::{max_relative_difference, numerical_jacobian};
 pub use problem::{LeastSquaresProblem, NormalEquations, NormalEquationsProblem};
+pub mod mgh;

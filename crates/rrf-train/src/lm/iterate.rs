@@ -210,6 +210,7 @@ pub(crate) fn run<M: Model>(cfg: &LevenbergMarquardt, model: &mut M, initial: &[
         evaluations: 1,
         jacobian_evaluations: 1,
         polish_steps: 0,
+        fallback_used: false,
         initial_cost: ne.cost,
         cost: ne.cost,
         validation_cost: None,

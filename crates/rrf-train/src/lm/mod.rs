@@ -89,6 +89,7 @@ pub struct LevenbergMarquardt {
     pub(crate) stall_tolerance: f64,
     pub(crate) max_fail: usize,
     pub(crate) geodesic: Option<GeodesicAcceleration>,
+    pub(crate) fallback: Option<Box<LevenbergMarquardt>>,
 }
 
 impl Default for LevenbergMarquardt {
@@ -103,7 +104,9 @@ impl LevenbergMarquardt {
     /// ([`Damping::RunningMax`]) and geodesic acceleration (dense problems
     /// only), λ_max = 1e16, at most 1000 iterations and 100 000
     /// evaluations, gradient and step tolerances 1e-12, stall tolerance
-    /// 1e-2, `max_fail` = 6, no goal (0), no time budget.
+    /// 1e-2, `max_fail` = 6, no goal (0), no time budget, and
+    /// [`levenberg_fallback`](Self::levenberg_fallback) as the fallback (see
+    /// [`with_fallback`](Self::with_fallback)).
     ///
     /// These defaults solve every shipped NIST StRD problem from both
     /// starts; plain [`Damping::Marquardt`] without geodesic acceleration
@@ -111,6 +114,11 @@ impl LevenbergMarquardt {
     /// `--no-geodesic --damping=marquardt`).
     #[must_use]
     pub fn new() -> Self {
+        Self { fallback: Some(Box::new(Self::levenberg_fallback())), ..Self::base() }
+    }
+
+    /// The defaults without a fallback.
+    fn base() -> Self {
         Self {
             schedule: Schedule::default(),
             damping: Damping::default(),
@@ -125,7 +133,19 @@ impl LevenbergMarquardt {
             stall_tolerance: 1e-2,
             max_fail: 6,
             geodesic: Some(GeodesicAcceleration::default()),
+            fallback: None,
         }
+    }
+
+    /// The default fallback: Levenberg damping `D = I` without geodesic
+    /// acceleration, otherwise as [`new`](Self::new). Its path differs most
+    /// from the scale-invariant default where that one fails (Meyer and
+    /// Bard from 100·x₀, Box 3-D from 10·x₀ in the MGH set).
+    #[must_use]
+    pub fn levenberg_fallback() -> Self {
+        // λ multiplies I here, so its useful range follows the scale of JᵀJ
+        // (1e40 for Chebyquad from 100·x₀): no practical upper bound.
+        Self { damping: Damping::Levenberg, geodesic: None, lambda_max: 1e300, ..Self::base() }
     }
 
     /// MATLAB `trainlm`: Levenberg damping `D = I`, μ₀ = 1e-3, ×0.1 after
@@ -138,6 +158,22 @@ impl LevenbergMarquardt {
             .with_damping(Damping::Levenberg)
             .with_lambda_max(1e10)
             .with_geodesic_acceleration(None)
+            .with_fallback(None)
+    }
+
+    /// A second method to run, from the initial parameters again, when a fit
+    /// ends stalled, degenerate, with λ overflowing or out of evaluations;
+    /// `None` for none. Only the fallback's schedule, damping, λ₀, λ_max and
+    /// geodesic setting are used; limits and tolerances are this solver's.
+    /// The evaluation budget is shared: the
+    /// first attempt gets half of `max_evaluations`, the fallback what is
+    /// left (and what is left of the time budget). The better result is
+    /// returned (a successful one first, then the lower cost), with
+    /// [`Report::fallback_used`] telling which and the counts of both.
+    #[must_use]
+    pub fn with_fallback(mut self, fallback: Option<LevenbergMarquardt>) -> Self {
+        self.fallback = fallback.map(|f| Box::new(Self { fallback: None, ..f }));
+        self
     }
 
     /// The λ schedule.
@@ -299,7 +335,57 @@ impl LevenbergMarquardt {
                 return bad("geodesic alpha", g.alpha, "must be finite and > 0");
             }
         }
-        Ok(())
+        match &self.fallback {
+            Some(f) => f.validate(),
+            None => Ok(()),
+        }
+    }
+
+    /// Runs the fit, then the fallback if the fit wants one.
+    fn run<M: model::Model>(&self, model: &mut M, initial: &[f64]) -> (Vec<f64>, Report) {
+        let Some(fallback) = &self.fallback else {
+            return iterate::run(self, model, initial);
+        };
+        let start = std::time::Instant::now();
+        let first = Self { fallback: None, max_evaluations: (self.max_evaluations / 2).max(1), ..self.clone() };
+        let (x1, r1) = iterate::run(&first, model, initial);
+        if !matches!(
+            r1.termination,
+            Termination::Stalled { .. }
+                | Termination::Degenerate { .. }
+                | Termination::LambdaOverflow { .. }
+                | Termination::MaxEvaluations
+        ) {
+            return (x1, r1);
+        }
+        // The fallback changes the method; limits and tolerances stay.
+        let mut second = Self {
+            schedule: fallback.schedule,
+            damping: fallback.damping,
+            lambda: fallback.lambda,
+            lambda_max: fallback.lambda_max,
+            geodesic: fallback.geodesic,
+            fallback: None,
+            max_evaluations: self.max_evaluations.saturating_sub(r1.evaluations).max(1),
+            ..self.clone()
+        };
+        if let Some(b) = self.time_budget {
+            second.time_budget = Some(b.saturating_sub(start.elapsed()));
+        }
+        let (x2, mut r2) = iterate::run(&second, model, initial);
+        let offset = r1.elapsed.as_secs_f64();
+        for t in &mut r2.trace {
+            t.seconds += offset;
+        }
+        let better = (r2.was_successful(), -r2.cost) > (r1.was_successful(), -r1.cost);
+        let (evaluations, jacobians) =
+            (r1.evaluations + r2.evaluations, r1.jacobian_evaluations + r2.jacobian_evaluations);
+        let (x, mut r) = if better { (x2, r2) } else { (x1, r1) };
+        r.fallback_used = better;
+        r.evaluations = evaluations;
+        r.jacobian_evaluations = jacobians;
+        r.elapsed = start.elapsed();
+        (x, r)
     }
 
     /// Minimises a dense problem from `initial`; returns the parameters and
@@ -316,7 +402,7 @@ impl LevenbergMarquardt {
         initial: &[f64],
     ) -> Result<(Vec<f64>, Report)> {
         self.check(problem.parameter_count(), initial)?;
-        Ok(iterate::run(self, &mut model::Dense::new(problem), initial))
+        Ok(self.run(&mut model::Dense::new(problem), initial))
     }
 
     /// Minimises a problem given in streaming form (see
@@ -330,7 +416,7 @@ impl LevenbergMarquardt {
         initial: &[f64],
     ) -> Result<(Vec<f64>, Report)> {
         self.check(problem.parameter_count(), initial)?;
-        Ok(iterate::run(self, &mut model::Streaming(problem), initial))
+        Ok(self.run(&mut model::Streaming(problem), initial))
     }
 
     fn check(&self, n: usize, initial: &[f64]) -> Result<()> {

@@ -127,6 +127,11 @@ pub struct Report {
     pub gradient: f64,
     /// The damping parameter at the end.
     pub lambda: f64,
+    /// Whether the result comes from the fallback configuration
+    /// ([`crate::LevenbergMarquardt::with_fallback`]); the evaluation counts
+    /// and time then cover both attempts, the trace the fallback's (its
+    /// seconds counted from the start of the first attempt).
+    pub fallback_used: bool,
     /// Wall-clock time of the fit.
     pub elapsed: Duration,
     /// Cost against time.
