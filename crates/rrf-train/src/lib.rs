@@ -29,6 +29,8 @@
 pub mod accumulate;
 mod error;
 mod lm;
+pub mod mgh;
+pub mod mlp;
 pub mod nist;
 mod numdiff;
 mod problem;
@@ -41,4 +43,3 @@ pub use lm::{
 pub use nalgebra;
 pub use numdiff::{max_relative_difference, numerical_jacobian};
 pub use problem::{LeastSquaresProblem, NormalEquations, NormalEquationsProblem};
-pub mod mgh;

@@ -1,0 +1,13 @@
+//! Training the RRF's networks: f64 back-propagation, the streaming
+//! least-squares problem, and the leaf trainer that produces an
+//! [`rrf_core::Leaf`].
+
+mod init;
+mod network;
+mod problem;
+mod trainer;
+
+pub use init::Initialisation;
+pub use network::{Activations, Network};
+pub use problem::{DEFAULT_BLOCK_SAMPLES, MlpProblem, Samples};
+pub use trainer::{MlpTrainer, TrainWarning, TrainedLeaf};
