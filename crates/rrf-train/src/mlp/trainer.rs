@@ -81,6 +81,9 @@ pub struct TrainedLeaf {
     pub leaf: Leaf,
     /// The f64 parameters the leaf's network was rounded from.
     pub parameters: Vec<f64>,
+    /// The initial parameters of the kept restart (to reproduce the fit, or
+    /// to start another solver from the same point).
+    pub initial_parameters: Vec<f64>,
     /// The f64 network shape (inputs = kept columns).
     pub network: Network,
     /// The solver's report of the kept fit.
@@ -222,18 +225,18 @@ impl MlpTrainer {
             .with_weight_decay(self.weight_decay)?
             .with_block_samples(self.block_samples)?;
 
-        let mut best: Option<(Vec<f64>, Report)> = None;
+        let mut best: Option<(Vec<f64>, Report, Vec<f64>)> = None;
         let mut restart_costs = Vec::with_capacity(self.restarts);
         for _ in 0..self.restarts {
             let initial = self.init.draw(&net, rng);
             let (params, report) = self.solver.minimize_streaming(&mut problem, &initial)?;
             restart_costs.push(report.cost);
             let score = |r: &Report| r.validation_cost.unwrap_or(r.cost);
-            if best.as_ref().is_none_or(|(_, b)| score(&report) < score(b)) {
-                best = Some((params, report));
+            if best.as_ref().is_none_or(|(_, b, _)| score(&report) < score(b)) {
+                best = Some((params, report, initial));
             }
         }
-        let (parameters, report) = best.expect("at least one restart");
+        let (parameters, report, initial_parameters) = best.expect("at least one restart");
         let mlp = Mlp::from_f64_parameters(net.n_in(), net.hidden(), 3, &parameters)?;
         let leaf = Leaf::new(mask, input_norm, output_norm, mlp)?;
         let train_error = leaf_error(&leaf, dataset, &train_indices)?;
@@ -242,6 +245,7 @@ impl MlpTrainer {
         Ok(TrainedLeaf {
             leaf,
             parameters,
+            initial_parameters,
             network: net,
             report,
             train_error,
