@@ -59,6 +59,11 @@ pub trait NormalEquationsProblem {
     }
 }
 
+/// Width of the column panels of `JᵀJ` that [`NormalEquations::add_block`]
+/// multiplies separately, so that only the lower triangle of panels is
+/// computed.
+pub const PANEL: usize = 128;
+
 /// The Gauss-Newton normal equations at a point: `JᵀJ` (full symmetric
 /// matrix), `Jᵀe` and the cost `Σ e²`.
 #[derive(Debug, Clone, PartialEq)]
@@ -95,8 +100,10 @@ impl NormalEquations {
     /// `jt_block` (`n × B`) is the gradient of residual `e_block[i]`.
     ///
     /// `JᵀJ += Jtᵦ·Jtᵦᵀ` goes through nalgebra's `gemm`, i.e. the blocked
-    /// matrix-multiply kernel of `matrixmultiply`; forming each entry as a
-    /// separate dot product (`tr_mul`) is 5–10× slower.
+    /// matrix-multiply kernel of `matrixmultiply` (forming each entry as a
+    /// separate dot product, `tr_mul`, is 5–10× slower), on the panels of
+    /// [`PANEL`] columns on and below the diagonal only; the upper panels
+    /// are mirrored.
     ///
     /// # Panics
     /// If `jt_block` does not have `n` rows and `e_block.len()` columns (an
@@ -104,8 +111,27 @@ impl NormalEquations {
     pub fn add_block<S: Storage<f64, Dyn, Dyn>>(&mut self, jt_block: &Matrix<f64, Dyn, Dyn, S>, e_block: &[f64]) {
         assert_eq!(jt_block.nrows(), self.jte.len(), "block rows must equal the parameter count");
         assert_eq!(jt_block.ncols(), e_block.len(), "block columns must equal the residual count");
+        let n = self.jte.len();
         let transposed = jt_block.transpose();
-        self.jtj.gemm(1.0, jt_block, &transposed, 1.0);
+        // JᵀJ is symmetric: multiply only the panels on and below the
+        // diagonal (about 60 % of the work for 563 parameters), then mirror.
+        let panels: Vec<(usize, usize)> = (0..n).step_by(PANEL).map(|s| (s, PANEL.min(n - s))).collect();
+        for (i, &(ri, li)) in panels.iter().enumerate() {
+            for &(rj, lj) in &panels[..=i] {
+                self.jtj.view_mut((ri, rj), (li, lj)).gemm(
+                    1.0,
+                    &jt_block.rows(ri, li),
+                    &transposed.columns(rj, lj),
+                    1.0,
+                );
+            }
+        }
+        for (i, &(ri, li)) in panels.iter().enumerate() {
+            for &(rj, lj) in &panels[..i] {
+                let lower = self.jtj.view((ri, rj), (li, lj)).transpose();
+                self.jtj.view_mut((rj, ri), (lj, li)).copy_from(&lower);
+            }
+        }
         let e = nalgebra::DVectorView::from_slice(e_block, e_block.len());
         self.jte.gemv(1.0, jt_block, &e, 1.0);
         self.cost += e_block.iter().map(|x| x * x).sum::<f64>();
@@ -125,18 +151,22 @@ mod tests {
 
     #[test]
     fn blocks_add_up_to_the_full_product() {
-        let j = DMatrix::from_fn(37, 9, |r, c| ((r * 9 + c) as f64 * 0.37).sin());
-        let e: Vec<f64> = (0..37).map(|i| (i as f64 * 0.11).cos()).collect();
-        let mut ne = NormalEquations::zeros(9);
-        for start in (0..37).step_by(10) {
-            let end = (start + 10).min(37);
-            let jt = j.rows(start, end - start).transpose();
-            ne.add_block(&jt, &e[start..end]);
+        // 9 parameters (one panel) and 300 (three panels, the last short).
+        for n in [9, 2 * PANEL + 44] {
+            let j = DMatrix::from_fn(37, n, |r, c| ((r * n + c) as f64 * 0.37).sin());
+            let e: Vec<f64> = (0..37).map(|i| (i as f64 * 0.11).cos()).collect();
+            let mut ne = NormalEquations::zeros(n);
+            for start in (0..37).step_by(10) {
+                let end = (start + 10).min(37);
+                let jt = j.rows(start, end - start).transpose();
+                ne.add_block(&jt, &e[start..end]);
+            }
+            let full = j.transpose() * &j;
+            let g = j.transpose() * DVector::from_column_slice(&e);
+            assert!((&ne.jtj - full).abs().max() < 1e-11, "n = {n}");
+            assert_eq!(ne.jtj, ne.jtj.transpose(), "n = {n}");
+            assert!((ne.jte - g).abs().max() < 1e-11);
+            assert!((ne.cost - e.iter().map(|x| x * x).sum::<f64>()).abs() < 1e-12);
         }
-        let full = j.transpose() * &j;
-        let g = j.transpose() * DVector::from_column_slice(&e);
-        assert!((ne.jtj - full).abs().max() < 1e-12);
-        assert!((ne.jte - g).abs().max() < 1e-12);
-        assert!((ne.cost - e.iter().map(|x| x * x).sum::<f64>()).abs() < 1e-12);
     }
 }

@@ -10,4 +10,4 @@ mod trainer;
 pub use init::Initialisation;
 pub use network::{Activations, Network};
 pub use problem::{DEFAULT_BLOCK_SAMPLES, MlpProblem, Samples};
-pub use trainer::{MlpTrainer, TrainWarning, TrainedLeaf};
+pub use trainer::{MlpTrainer, SAMPLES_PER_WEIGHT, TrainWarning, TrainedLeaf};
