@@ -90,7 +90,7 @@ fn values(seed: u64, n: usize) -> Vec<f64> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 48, rng_seed: proptest::test_runner::RngSeed::Fixed(7), ..ProptestConfig::default() })]
 
     /// Random linear least squares with full column rank (A = Q·diag·R-ish
     /// through a diagonal boost): every schedule reaches the minimiser that

@@ -103,14 +103,16 @@ pub struct TrainedLeaf {
 }
 
 impl MlpTrainer {
-    /// Hidden layers 20 and 10, [`LevenbergMarquardt::new`], 30 %
-    /// validation, no weight decay, one start, uniform initial weights,
-    /// blocks of [`super::DEFAULT_BLOCK_SAMPLES`] samples.
+    /// Hidden layers 20 and 10, [`LevenbergMarquardt::new`] without its
+    /// fallback (for networks, [`with_restarts`](Self::with_restarts) is the
+    /// way to try again), 30 % validation, no weight decay, one start,
+    /// uniform initial weights, blocks of [`super::DEFAULT_BLOCK_SAMPLES`]
+    /// samples.
     #[must_use]
     pub fn new() -> Self {
         Self {
             hidden: Mlp::DEFAULT_HIDDEN.to_vec(),
-            solver: LevenbergMarquardt::new(),
+            solver: LevenbergMarquardt::new().with_fallback(None),
             validation_fraction: 0.3,
             weight_decay: 0.0,
             restarts: 1,
