@@ -106,25 +106,23 @@ fn plot(path: &Path, fits: &[(&str, TrainedLeaf)]) -> Result<(), Box<dyn std::er
     let points: Vec<Vec<(f64, f64)>> = fits
         .iter()
         .map(|(_, f)| {
-            f.report.trace.iter().filter_map(|t| Some((t.seconds.max(1e-3), rmse(t.validation_cost?, n_val)))).collect()
+            f.report.trace.iter().filter_map(|t| Some((t.seconds, rmse(t.validation_cost?, n_val)))).collect()
         })
         .collect();
     let all = points.iter().flatten();
-    let (t_min, t_max, e_min, e_max) = all
-        .fold((f64::INFINITY, 1e-3f64, f64::INFINITY, 0.0f64), |(t0, t1, lo, hi), &(s, e)| {
-            (t0.min(s), t1.max(s), lo.min(e), hi.max(e))
-        });
+    let (t_max, e_min, e_max) =
+        all.fold((1e-3f64, f64::INFINITY, 0.0f64), |(t, lo, hi), &(s, e)| (t.max(s), lo.min(e), hi.max(e)));
     let mut chart = ChartBuilder::on(&root)
         .caption("20-10 MLP, 15 inputs, N = 10 x weights: validation RMSE against time", ("sans-serif", 20))
         .margin(15)
         .x_label_area_size(45)
         .y_label_area_size(70)
-        .build_cartesian_2d((t_min * 0.8..t_max * 1.1).log_scale(), (e_min * 0.8..e_max * 1.2).log_scale())?;
+        .build_cartesian_2d(0.0..t_max * 1.05, (e_min * 0.8..e_max * 1.2).log_scale())?;
     chart
         .configure_mesh()
         .x_desc("seconds")
         .y_desc("validation RMSE (normalised)")
-        .x_label_formatter(&|v| format!("{v:.3}"))
+        .x_label_formatter(&|v| format!("{v:.1}"))
         .y_label_formatter(&|v| format!("{v:.3}"))
         .draw()?;
     let colours = [RED, BLUE, GREEN];
