@@ -376,3 +376,22 @@ fn numerical_jacobian_checks_an_analytic_one() {
     problem.jacobian(&p, &mut ana);
     assert!((num - ana).abs().max() < 1e-8);
 }
+
+#[test]
+fn the_fallback_restarts_a_stuck_fit_within_the_same_budget() {
+    use rrf_train::mgh::MghProblem;
+    // Box 3-D from 10·x₀: the default method ends on a plateau (an
+    // underflowed exponential), Levenberg damping gets to the zero minimum.
+    let mut p = MghProblem::catalogue().into_iter().find(|p| p.number == 12).unwrap();
+    let x0 = p.start(10.0);
+    let solver = LevenbergMarquardt::new().with_max_evaluations(4000);
+    let (_, alone) = solver.clone().with_fallback(None).minimize(&mut p, &x0).unwrap();
+    assert!(!alone.was_successful() && !p.solved(alone.cost), "{:?} {}", alone.termination, alone.cost);
+    let (x, r) = solver.minimize(&mut p, &x0).unwrap();
+    assert!(r.fallback_used && r.was_successful() && p.solved(r.cost), "{:?} {}", r.termination, r.cost);
+    assert!(r.evaluations <= 4000 && r.evaluations > r.trace.len());
+    assert!((x[0] - 1.0).abs() < 1e-6 && (x[1] - 10.0).abs() < 1e-5 && (x[2] - 1.0).abs() < 1e-6, "{x:?}");
+    // A fit that succeeds first time never runs the fallback.
+    let (_, r) = solver.minimize(&mut rosenbrock(1.0, 1.0), &[-1.2, 1.0]).unwrap();
+    assert!(!r.fallback_used);
+}
