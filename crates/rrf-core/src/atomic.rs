@@ -12,11 +12,12 @@ static COUNTER: AtomicU64 = AtomicU64::new(0);
 /// Writes `path` through `write`: the content goes to a new temporary file
 /// in the same directory, which is flushed to disk and then renamed over
 /// `path`. On any error the temporary file is removed and `path` is left as
-/// it was.
+/// it was, so a failed run never replaces a good file with a partial one
+/// (DESIGN §5). Every file the crate family writes goes through this.
 ///
 /// # Errors
 /// [`CoreError::Io`] naming `path`.
-pub(crate) fn write_with(path: &Path, write: impl FnOnce(&mut File) -> io::Result<()>) -> Result<()> {
+pub fn write_atomically(path: &Path, write: impl FnOnce(&mut File) -> io::Result<()>) -> Result<()> {
     let io_err = |source| CoreError::Io { path: path.to_owned(), source };
     let name = path
         .file_name()
@@ -45,7 +46,7 @@ pub(crate) fn write_with(path: &Path, write: impl FnOnce(&mut File) -> io::Resul
     result.map_err(io_err)
 }
 
-/// Writes `bytes` to `path` atomically, as [`write_with`].
+/// Writes `bytes` to `path` atomically, as [`write_atomically`].
 pub(crate) fn write_bytes(path: &Path, bytes: &[u8]) -> Result<()> {
-    write_with(path, |f| io::Write::write_all(f, bytes))
+    write_atomically(path, |f| io::Write::write_all(f, bytes))
 }

@@ -228,7 +228,7 @@ impl Dataset {
     /// # Errors
     /// [`CoreError::Io`] naming the path.
     pub fn write_csv(&self, path: impl AsRef<Path>) -> Result<()> {
-        atomic::write_with(path.as_ref(), |file| {
+        atomic::write_atomically(path.as_ref(), |file| {
             let mut w = BufWriter::new(file);
             self.write_csv_to(&mut w)?;
             w.flush()
