@@ -158,3 +158,20 @@ fn bad_input_is_an_error() {
     let bad = TrainConfig { split_dims: vec![40], ..TrainConfig::default() };
     assert!(train_scene(&dataset(20_000, 3), &TrainConfig { hidden: vec![2], ..bad }).is_err());
 }
+
+/// A spent time budget keeps the fits made so far as leaves.
+#[test]
+fn the_time_budget_stops_splitting() {
+    let data = dataset(1500, 8);
+    let config = TrainConfig {
+        hidden: vec![3],
+        min_samples: Some(200),
+        time_budget: Some(std::time::Duration::ZERO),
+        solver: LevenbergMarquardt::new().with_fallback(None).with_max_iterations(5),
+        ..TrainConfig::default()
+    };
+    let (scene, report) = train_scene(&data, &config).unwrap();
+    assert_eq!(report.leaf_count(), 1);
+    assert_eq!(report.leaves[0].stop, StopReason::TimeBudget);
+    assert_eq!(scene.leaf_count(), 1);
+}
