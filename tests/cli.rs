@@ -89,3 +89,29 @@ fn bad_input_fails_with_a_message_naming_it() {
         .unwrap();
     assert!(!o.status.success());
 }
+
+/// The sample file `rrf extract` writes trains into a model (a tiny one here).
+#[test]
+fn extracted_samples_train() {
+    let path = out("train.csv");
+    let o = rrf()
+        .args(["extract", "--scene"])
+        .arg(cornell())
+        .args(["--configs", "8", "--dirs", "128", "--spp", "2", "--seed", "5", "--out"])
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let data = Dataset::read_csv(&path).unwrap();
+    let config = rrf::TrainConfig {
+        max_depth: 0,
+        hidden: vec![3],
+        samples_per_weight: 1,
+        time_budget: Some(std::time::Duration::from_secs(5)),
+        ..Default::default()
+    };
+    let (model, _) = rrf::train_scene(&data, &config).unwrap();
+    let predicted = model.predict(&data).unwrap();
+    assert_eq!(predicted.len(), data.len());
+    assert!(predicted.iter().all(|p| p.is_finite()));
+}
