@@ -7,6 +7,8 @@
 //!   stop-rule build;
 //! - [`rrf_train`]: the Levenberg-Marquardt solver and the leaf trainer;
 //! - [`rrf_sampling`]: Latin hypercube designs and sphere samplers;
+//! - [`rrf_scene`]: scenes, BRDFs, the path tracer, reference renders and
+//!   training-sample extraction (the `rrf render` and `rrf extract` tool);
 //!
 //! and wires them together: [`train_scene`] turns a sample file into a
 //! partitioned model (one kd-tree of leaf networks per object) and a
@@ -62,6 +64,7 @@ mod train;
 pub use rrf_core;
 pub use rrf_kdtree;
 pub use rrf_sampling;
+pub use rrf_scene;
 pub use rrf_train;
 pub use train::{LeafRow, PipelineError, TrainConfig, TrainReport, train_scene};
 

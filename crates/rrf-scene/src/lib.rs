@@ -1,3 +1,130 @@
-//! Scenes, BRDFs, ray casting, indirect-only path tracer and training-sample extraction.
+//! Scenes, BRDFs, ray casting, an indirect-only path tracer and reference
+//! renders for radiance regression functions.
 //!
-//! Work in progress: see the issue tracker (issues 3, 4, 6).
+//! This crate is the project's reference data source and reference
+//! renderer (DESIGN §2):
+//! - scene files ([`SceneFile::load`]: JSON + OBJ/MTL, DESIGN §4), point
+//!   lights ([`rrf_core::PointLight`]), materials ([`Bsdf`]: [`Lambert`],
+//!   [`BurleyGgx`]);
+//! - ray casting with a SAH [`Bvh`] and the watertight ray–triangle test;
+//! - cameras ([`PinholeCamera`], DESIGN §3, and [`SphericalCamera`]);
+//! - direct shading ([`direct_light`]), the term a renderer adds to an RRF's
+//!   indirect prediction;
+//! - the path tracer ([`PathTracer`]) in [`Mode::Full`], [`Mode::Direct`] and
+//!   [`Mode::Indirect`], and parallel, seed-reproducible rendering
+//!   ([`render`]);
+//! - images ([`Image`]: `.pfm`, `.exr`, sRGB `.png`) and their relative L2
+//!   error ([`relative_l2`]);
+//! - extraction of training samples (the seed's §2.1, [`extract_scene`]):
+//!   camera/light configurations from a Latin hypercube over the scene's
+//!   regions ([`lhs_configurations`], `rrf-sampling`), positions inside
+//!   closed geometry detected and replaced ([`replace_inside`]), directions
+//!   around each camera from a selectable uniform sphere sampler
+//!   ([`SphereMethod`]: Marsaglia, Cook, Muller), and the indirect radiance
+//!   of a unit-intensity light at each visible point ([`extract`]) into an
+//!   [`rrf_core::Dataset`] with object ids.
+//!
+//! ```
+//! use rrf_scene::{Mode, RenderSettings, SceneFile, render};
+//!
+//! let file = SceneFile::load("../../../shared/data/scenes/cornell/scene.json")
+//!     .or_else(|_| SceneFile::load("../shared/data/scenes/cornell/scene.json"))?;
+//! let camera = file.camera.with_size(8, 8)?;
+//! let settings = RenderSettings { spp: 4, mode: Mode::Indirect, ..Default::default() };
+//! let image = render(&file.scene, &camera, &settings, &|_| {})?;
+//! assert!(image.pixels().iter().all(|p| p.is_finite() && p.min_element() >= 0.0));
+//!
+//! // Training samples: 4 configurations x 16 directions x 8 paths.
+//! let settings = rrf_scene::ExtractSettings { dirs: 16, spp: 8, ..Default::default() };
+//! let (samples, report) = rrf_scene::extract_scene(&file, 4, rrf_scene::SphereMethod::Marsaglia, &settings, &|_| {})?;
+//! assert_eq!(samples.len() + report.misses, 64);
+//! # Ok::<(), rrf_scene::SceneError>(())
+//! ```
+//!
+//! # Conventions
+//! DESIGN §3: right-handed, `v` from the surface toward the viewer, the
+//! shading normal `n` on the viewer's side, point lights of radiant
+//! intensity `I` (irradiance `I cos θ / d²`), Lambert BRDF `albedo / π`.
+//! Materials are two-sided. Path depth counts segments as Mitsuba 3 does.
+//!
+//! # Validation
+//! - Analytic (`tests/analytic.rs`): a point-light white furnace (closed
+//!   box of albedo 1: every bounce order carries the light's whole power,
+//!   `∫ L_ind dA = (D − 2)·4I` for `max_depth = D`); a point light in a
+//!   closed Lambertian sphere (uniform indirect radiance
+//!   `Σ_k ρ^k I / (π R²)`, with and without Russian roulette); exact direct
+//!   light. `tests/render.rs`: `Full = Direct + Indirect` path by path and,
+//!   with independent paths, within noise; identical images on 1 and 2
+//!   threads.
+//! - BRDFs (`tests/bsdf.rs`): reciprocity, directional albedo ≤ 1, χ² tests
+//!   of every importance sampler against its pdf.
+//! - Against Mitsuba 3.9.1 (`tools/compare_mitsuba.py`, Cornell box of
+//!   `shared/data/scenes/cornell`, point light, 96×96, max_depth 32, box
+//!   filter; Mitsuba's indirect = `path(32) − path(2)` with equal seeds).
+//!   Each reference is the mean of two seeds of 16384 spp:
+//!
+//!   | quantity | value |
+//!   | --- | --- |
+//!   | relative noise of the rrf reference | 0.883 % |
+//!   | relative noise of the Mitsuba (`llvm_ad_rgb`) reference | 0.861 % |
+//!   | relative L2 difference rrf vs Mitsuba | **1.214 %** |
+//!   | difference expected from the noise alone | 1.233 % |
+//!   | mean rrf / mean Mitsuba (R, G, B) | 1.0000, 1.0000, 0.9999 |
+//!
+//!   The difference is below 2 % and entirely explained by the noise (no
+//!   measurable bias).
+//! - Speed, same script, indirect only, 256 spp, 2 threads on a shared
+//!   2-core machine, best of 5 interleaved runs (median in brackets), ns per
+//!   sample per pixel:
+//!
+//!   | renderer | `path(32)` alone | indirect image | rrf speed-up (indirect, path(32) alone) |
+//!   | --- | --- | --- | --- |
+//!   | rrf (`--mode indirect`, one render) | 631 (875) | 631 (875) | 1 |
+//!   | Mitsuba `scalar_rgb` | 1348 (1416) | 1875 (2011) | 2.97, 2.14 |
+//!   | Mitsuba `llvm_ad_rgb` | 444 (533) | 563 (650) | 0.89, 0.70 |
+//!
+//!   Mitsuba's indirect image needs `path(32)` and `path(2)`; rrf's
+//!   indirect mode is one render. The converged references above took
+//!   199 s (rrf) and 152 s (Mitsuba `llvm_ad_rgb`) of wall time.
+//!
+//! # Cargo features
+//! None. Rendering and extraction are parallel with rayon; results depend
+//! only on the seed, never on the number of threads.
+
+mod bsdf;
+mod bvh;
+mod camera;
+mod direct;
+mod error;
+mod extract;
+mod frame;
+mod image;
+mod integrator;
+mod mesh;
+pub mod microfacet;
+mod obj;
+mod ray;
+mod render;
+pub mod rng;
+mod scene;
+mod scene_file;
+pub mod warp;
+
+pub use bsdf::{BURLEY_GGX_PARAMS, Bsdf, BsdfSample, BurleyGgx, LAMBERT_PARAMS, Lambert, MIN_ROUGHNESS};
+pub use bvh::{Bounds, Bvh, Hit};
+pub use camera::{PinholeCamera, SphericalCamera};
+pub use direct::direct_light;
+pub use error::{Result, SceneError};
+pub use extract::{
+    Configuration, ExtractReport, ExtractSettings, InsideTest, SphereMethod, extract, extract_scene, is_inside,
+    lhs_configurations, replace_inside,
+};
+pub use frame::Frame;
+pub use image::{Image, relative_l2, srgb_encode};
+pub use integrator::{Mode, PathTracer};
+pub use mesh::{RAY_EPSILON, SurfacePoint, Triangle};
+pub use obj::{MtlMaterial, ObjMesh, load_obj};
+pub use ray::{Ray, ShearedRay, TriangleHit};
+pub use render::{RenderSettings, coverage, render};
+pub use scene::{Material, Scene};
+pub use scene_file::{Region, SceneFile};
