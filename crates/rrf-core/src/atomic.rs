@@ -13,11 +13,25 @@ static COUNTER: AtomicU64 = AtomicU64::new(0);
 /// in the same directory, which is flushed to disk and then renamed over
 /// `path`. On any error the temporary file is removed and `path` is left as
 /// it was, so a failed run never replaces a good file with a partial one
-/// (DESIGN §5). Every file the crate family writes goes through this.
+/// (DESIGN §5). Every file the crate family writes goes through this (or
+/// [`write_atomically_via`]).
 ///
 /// # Errors
 /// [`CoreError::Io`] naming `path`.
 pub fn write_atomically(path: &Path, write: impl FnOnce(&mut File) -> io::Result<()>) -> Result<()> {
+    write_atomically_via(path, |tmp| {
+        let mut file = OpenOptions::new().write(true).truncate(true).open(tmp)?;
+        write(&mut file)
+    })
+}
+
+/// As [`write_atomically`], for writers that open the file themselves:
+/// `write` receives the temporary file's path (the file exists, empty) and
+/// must write the whole content there.
+///
+/// # Errors
+/// [`CoreError::Io`] naming `path`.
+pub fn write_atomically_via(path: &Path, write: impl FnOnce(&Path) -> io::Result<()>) -> Result<()> {
     let io_err = |source| CoreError::Io { path: path.to_owned(), source };
     let name = path
         .file_name()
@@ -33,10 +47,11 @@ pub fn write_atomically(path: &Path, write: impl FnOnce(&mut File) -> io::Result
         COUNTER.fetch_add(1, Ordering::Relaxed)
     ));
     let result = (|| {
-        let mut file = OpenOptions::new().write(true).create_new(true).open(&tmp)?;
-        write(&mut file)?;
-        file.sync_all()?;
-        drop(file);
+        // Created first, exclusively, so that a clash or an unwritable
+        // directory is reported as such.
+        drop(OpenOptions::new().write(true).create_new(true).open(&tmp)?);
+        write(&tmp)?;
+        File::open(&tmp)?.sync_all()?;
         fs::rename(&tmp, path)
     })();
     if result.is_err() {

@@ -88,7 +88,7 @@ pub use glam;
 pub use rrf_kdtree;
 pub use rrf_kdtree::{Aabb, KdTree, Partition};
 
-pub use atomic::write_atomically;
+pub use atomic::{write_atomically, write_atomically_via};
 pub use csv::MAX_LINE_BYTES;
 pub use dataset::{Dataset, Sample, TARGET_NAMES};
 pub use error::{CoreError, CsvProblem, FormatProblem, Result};

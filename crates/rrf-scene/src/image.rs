@@ -1,10 +1,9 @@
 //! Linear float images: PFM, OpenEXR and tonemapped sRGB PNG files, and the
 //! relative L2 error between images.
 
-use std::fs::{self, File, OpenOptions};
+use std::fs::File;
 use std::io::{self, BufRead, BufReader, BufWriter, Read, Write};
-use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::path::Path;
 
 use glam::Vec3;
 use rrf_core::RelativeL2;
@@ -234,42 +233,20 @@ pub fn relative_l2(image: &Image, reference: &Image, mask: Option<&[bool]>) -> R
     Ok(acc.value())
 }
 
-static COUNTER: AtomicU64 = AtomicU64::new(0);
-
-/// Writes `path` through a temporary file in the same directory that is
-/// renamed over it once complete; on error the temporary is removed and
-/// `path` is left as it was. (rrf-core has the same helper but keeps it
-/// private.)
+/// Writes `path` atomically through rrf-core's temporary-file-and-rename
+/// helper, with this crate's error type.
 fn write_atomic(path: &Path, write: impl FnOnce(&Path) -> io::Result<()>) -> Result<()> {
-    let io_err = |source| SceneError::Io { path: path.to_owned(), source };
-    let name = path
-        .file_name()
-        .ok_or_else(|| io_err(io::Error::new(io::ErrorKind::InvalidInput, "the path does not name a file")))?;
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_owned(),
-        _ => PathBuf::from("."),
-    };
-    let tmp = dir.join(format!(
-        ".{}.tmp-{}-{}",
-        name.to_string_lossy(),
-        std::process::id(),
-        COUNTER.fetch_add(1, Ordering::Relaxed)
-    ));
-    let result = (|| {
-        // Create it first so that a failure to create is reported as such.
-        drop(OpenOptions::new().write(true).create_new(true).open(&tmp)?);
-        write(&tmp)?;
-        File::open(&tmp)?.sync_all()?;
-        fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = fs::remove_file(&tmp);
-    }
-    result.map_err(io_err)
+    rrf_core::write_atomically_via(path, write).map_err(|e| match e {
+        rrf_core::CoreError::Io { path, source } => SceneError::Io { path, source },
+        other => SceneError::Core(other),
+    })
 }
 
 #[cfg(test)]
 mod tests {
+    use std::fs;
+    use std::path::PathBuf;
+
     use super::*;
 
     fn temp(name: &str) -> PathBuf {
