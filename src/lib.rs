@@ -12,7 +12,9 @@
 //!
 //! and wires them together: [`train_scene`] turns a sample file into a
 //! partitioned model (one kd-tree of leaf networks per object) and a
-//! [`TrainReport`] of every leaf.
+//! [`TrainReport`] of every leaf; [`render_rrf`] renders a view of a scene
+//! as a renderer would use the model: a G-buffer, the direct term from the
+//! lights, and the RRF's indirect term.
 //!
 //! ```no_run
 //! use rrf::{Dataset, TrainConfig, train_scene};
@@ -59,8 +61,10 @@
 //! None of its own; it enables the `rayon` features of `rrf-core` and
 //! `rrf-kdtree` (parallel batch evaluation and tree builds).
 
+mod render;
 mod train;
 
+pub use render::{GBuffer, RrfFrame, RrfMode, RrfTiming, render_rrf, shade};
 pub use rrf_core;
 pub use rrf_kdtree;
 pub use rrf_sampling;

@@ -88,6 +88,9 @@ pub enum PipelineError {
         #[source]
         source: BuildError<TrainError>,
     },
+    /// Rendering failed.
+    #[error(transparent)]
+    Scene(#[from] rrf_scene::SceneError),
     /// A configuration value is out of range.
     #[error("{parameter} = {value}: {reason}")]
     InvalidParameter {
