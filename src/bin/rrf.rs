@@ -1,26 +1,49 @@
-//! The `rrf` command-line tool: reference renders and training-sample
-//! extraction.
+//! The `rrf` command-line tool: reference renders, training-sample
+//! extraction, training, evaluation and inspection of models, and RRF
+//! renders.
 //!
 //! ```text
 //! rrf render --scene S.json [--light x,y,z]… [--intensity r,g,b] [--spp N]
 //!            [--mode full|direct|indirect] [--width W --height H] [--seed s] --out IMG.{pfm,exr,png}
+//! rrf render --scene S.json --model M.rrf [--mode full|indirect] … --out IMG
 //! rrf extract --scene S.json --configs C --dirs D --spp K [--seed s] [--sphere marsaglia|cook|muller]
 //!             --out samples.csv
+//! rrf train --samples train.csv --out M.rrf [--hidden 20,10] [--threshold 0.05] [--max-depth D]
+//!           [--min-samples N] [--schedule marquardt|trainlm|nielsen] [--time-budget SECONDS] [--seed s]
+//!           [--report leaves.csv]
+//! rrf eval --model M.rrf --samples test.csv [--out predictions.csv]
+//! rrf inspect M.rrf [--leaves]
 //! ```
+//!
+//! Every failure prints one line, `error: …`, on stderr and exits with
+//! status 2; output files are written atomically and only once the work
+//! has succeeded.
 #![allow(clippy::print_stdout, clippy::print_stderr)]
 
-use std::path::PathBuf;
 use std::process::ExitCode;
-use std::time::Instant;
 
-use clap::{Parser, Subcommand, ValueEnum};
-use glam::Vec3;
-use indicatif::{ProgressBar, ProgressStyle};
-use rrf_core::PointLight;
-use rrf_scene::{ExtractSettings, Mode, PathTracer, RenderSettings, SceneFile, SphereMethod, extract_scene, render};
+use clap::error::ErrorKind;
+use clap::{Parser, Subcommand};
+
+#[path = "rrf/common.rs"]
+mod common;
+#[path = "rrf/eval.rs"]
+mod eval;
+#[path = "rrf/inspect.rs"]
+mod inspect;
+#[path = "rrf/render.rs"]
+mod render;
+#[path = "rrf/trace.rs"]
+mod trace;
+#[path = "rrf/train.rs"]
+mod train;
 
 #[derive(Parser)]
-#[command(name = "rrf", version, about = "Radiance regression functions: reference renders and training data")]
+#[command(
+    name = "rrf",
+    version,
+    about = "Radiance regression functions: reference renders, training data, training, evaluation and RRF renders"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -28,241 +51,79 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Render a scene with the path tracer (full, direct-only or indirect-only light).
-    Render(RenderArgs),
+    /// Render a scene with the path tracer (full, direct-only or indirect-only light), or with
+    /// `--model` as a renderer would: direct light plus the RRF's indirect light.
+    Render(render::RenderArgs),
     /// Extract training samples (x_p, v, l, n, a) -> indirect RGB into a sample file (CSV).
-    Extract(ExtractArgs),
+    Extract(trace::ExtractArgs),
+    /// Train a partitioned RRF (a kd-tree of small networks per object) on a sample file.
+    Train(train::TrainArgs),
+    /// Evaluate a model on a sample file: relative L2 error overall and per object.
+    Eval(eval::EvalArgs),
+    /// Describe a model file: layout, objects, leaves, weights, dropped input columns, bytes.
+    Inspect(inspect::InspectArgs),
 }
 
-#[derive(Clone, Copy, ValueEnum)]
-enum SphereArg {
-    Marsaglia,
-    Cook,
-    Muller,
-}
+/// Exit status of every failure, as clap's usage errors.
+const FAILURE: u8 = 2;
 
-#[derive(clap::Args)]
-struct ExtractArgs {
-    /// Scene file (JSON, DESIGN §4); its camera_region and light_region bound the configurations.
-    #[arg(long)]
-    scene: PathBuf,
-    /// Camera/light configurations, drawn with a Latin hypercube.
-    #[arg(long)]
-    configs: usize,
-    /// Directions (samples) per configuration, uniform on the sphere around the camera.
-    #[arg(long)]
-    dirs: usize,
-    /// Paths per sample.
-    #[arg(long)]
-    spp: u32,
-    /// Random seed; the same seed gives the same file on any number of threads.
-    #[arg(long, default_value_t = 0)]
-    seed: u64,
-    /// Uniform sphere sampler for the directions.
-    #[arg(long, value_enum, default_value_t = SphereArg::Marsaglia)]
-    sphere: SphereArg,
-    #[command(flatten)]
-    trace: TraceArgs,
-    /// Output sample file (CSV with an object column), written atomically.
-    #[arg(long)]
-    out: PathBuf,
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-enum ModeArg {
-    Full,
-    Direct,
-    Indirect,
-}
-
-#[derive(clap::Args)]
-struct RenderArgs {
-    /// Scene file (JSON, DESIGN §4).
-    #[arg(long)]
-    scene: PathBuf,
-    /// A point light position `x,y,z`; repeat for several. Replaces the scene's lights.
-    #[arg(long = "light", value_parser = parse_vec3, allow_hyphen_values = true)]
-    lights: Vec<Vec3>,
-    /// Radiant intensity `r,g,b` of the lights (default: the scene's first light's, else 1,1,1).
-    #[arg(long, value_parser = parse_vec3)]
-    intensity: Option<Vec3>,
-    /// Paths per pixel.
-    #[arg(long, default_value_t = 64)]
-    spp: u32,
-    /// What to render.
-    #[arg(long, value_enum, default_value_t = ModeArg::Full)]
-    mode: ModeArg,
-    /// Image width (default: the scene camera's).
-    #[arg(long)]
-    width: Option<u32>,
-    /// Image height (default: the scene camera's).
-    #[arg(long)]
-    height: Option<u32>,
-    /// Random seed; the same seed gives the same image on any number of threads.
-    #[arg(long, default_value_t = 0)]
-    seed: u64,
-    #[command(flatten)]
-    trace: TraceArgs,
-    /// Exposure multiplier for `.png` output.
-    #[arg(long, default_value_t = 1.0)]
-    exposure: f32,
-    /// Output image: `.pfm` or `.exr` (linear float) or `.png` (sRGB tonemap).
-    #[arg(long)]
-    out: PathBuf,
-}
-
-/// Path tracer and thread options shared by the subcommands.
-#[derive(clap::Args)]
-struct TraceArgs {
-    /// Maximum path depth in segments (Mitsuba 3's convention: 2 = direct light only).
-    #[arg(long, default_value_t = 32)]
-    max_depth: u32,
-    /// Depth from which Russian roulette applies.
-    #[arg(long, default_value_t = 4)]
-    rr_depth: u32,
-    /// Worker threads (default: all cores).
-    #[arg(long)]
-    threads: Option<usize>,
-}
-
-impl TraceArgs {
-    fn tracer(&self) -> Result<PathTracer, String> {
-        PathTracer::new(self.max_depth, self.rr_depth).map_err(|e| e.to_string())
-    }
-
-    fn pool(&self) -> Result<rayon::ThreadPool, String> {
-        let mut b = rayon::ThreadPoolBuilder::new();
-        if let Some(n) = self.threads {
-            b = b.num_threads(n);
+/// A clap error as one line: its message without the usage and tips.
+fn one_line(rendered: &str) -> String {
+    let mut parts = Vec::new();
+    for line in rendered.lines().map(str::trim) {
+        if line.starts_with("Usage:") || line.starts_with("For more information") {
+            break;
         }
-        b.build().map_err(|e| format!("thread pool: {e}"))
+        if !line.is_empty() && !line.starts_with("tip:") {
+            parts.push(line);
+        }
     }
-}
-
-fn parse_vec3(s: &str) -> Result<Vec3, String> {
-    let v: Vec<f32> =
-        s.split(',').map(|c| c.trim().parse::<f32>().map_err(|e| format!("{c:?}: {e}"))).collect::<Result<_, _>>()?;
-    match v[..] {
-        [x, y, z] if x.is_finite() && y.is_finite() && z.is_finite() => Ok(Vec3::new(x, y, z)),
-        [_, _, _] => Err("components must be finite".into()),
-        _ => Err(format!("expected three comma-separated numbers, got {}", v.len())),
-    }
-}
-
-fn progress_bar(len: u64, what: &str) -> ProgressBar {
-    let bar = ProgressBar::new(len);
-    bar.set_style(
-        ProgressStyle::with_template(&format!(
-            "{what} [{{elapsed_precise}}] {{wide_bar}} {{pos}}/{{len}} (ETA {{eta}})"
-        ))
-        .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    bar
-}
-
-/// Loads a scene file and warns about skipped degenerate triangles.
-fn load(path: &std::path::Path) -> Result<SceneFile, String> {
-    let file = SceneFile::load(path).map_err(|e| e.to_string())?;
-    let skipped = file.scene.degenerate_triangles();
-    if skipped > 0 {
-        eprintln!("warning: {}: {skipped} degenerate triangles skipped", path.display());
-    }
-    Ok(file)
-}
-
-fn run_render(a: &RenderArgs) -> Result<(), String> {
-    let mut file = load(&a.scene)?;
-    let default_intensity = file.scene.lights().first().map_or(Vec3::ONE, |l| l.intensity);
-    let intensity = a.intensity.unwrap_or(default_intensity);
-    let lights: Vec<PointLight> = if a.lights.is_empty() {
-        file.scene.lights().iter().map(|l| PointLight { intensity: a.intensity.unwrap_or(l.intensity), ..*l }).collect()
-    } else {
-        a.lights.iter().map(|&position| PointLight { position, intensity }).collect()
-    };
-    file.scene.set_lights(lights).map_err(|e| e.to_string())?;
-    let camera = file
-        .camera
-        .with_size(a.width.unwrap_or(file.camera.width()), a.height.unwrap_or(file.camera.height()))
-        .map_err(|e| e.to_string())?;
-    let mode = match a.mode {
-        ModeArg::Full => Mode::Full,
-        ModeArg::Direct => Mode::Direct,
-        ModeArg::Indirect => Mode::Indirect,
-    };
-    let tracer = a.trace.tracer()?;
-    let settings = RenderSettings { spp: a.spp, mode, seed: a.seed, tracer };
-    let bar = progress_bar(u64::from(camera.height()), "rendering");
-    let pool = a.trace.pool()?;
-    let start = Instant::now();
-    let image = pool
-        .install(|| render(&file.scene, &camera, &settings, &|rows| bar.inc(u64::from(rows))))
-        .map_err(|e| e.to_string())?;
-    let seconds = start.elapsed().as_secs_f64();
-    bar.finish_and_clear();
-    let ext = a.out.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
-    if ext == "png" { image.write_png(&a.out, a.exposure) } else { image.write(&a.out) }.map_err(|e| e.to_string())?;
-    let paths = f64::from(camera.width()) * f64::from(camera.height()) * f64::from(a.spp);
-    println!(
-        "{}: {}x{} {} spp, {:?}, {} threads, {:.3} s ({:.1} ns per path)",
-        a.out.display(),
-        camera.width(),
-        camera.height(),
-        a.spp,
-        mode,
-        pool.current_num_threads(),
-        seconds,
-        seconds * 1e9 / paths
-    );
-    Ok(())
-}
-
-fn run_extract(a: &ExtractArgs) -> Result<(), String> {
-    let file = load(&a.scene)?;
-    let tracer = a.trace.tracer()?;
-    let settings = ExtractSettings { dirs: a.dirs, spp: a.spp, seed: a.seed, tracer, ..Default::default() };
-    let sphere = match a.sphere {
-        SphereArg::Marsaglia => SphereMethod::Marsaglia,
-        SphereArg::Cook => SphereMethod::Cook,
-        SphereArg::Muller => SphereMethod::Muller,
-    };
-    let total = a.configs.checked_mul(a.dirs).ok_or("--configs x --dirs overflows")?;
-    let bar = progress_bar(total as u64, "extracting");
-    let pool = a.trace.pool()?;
-    let start = Instant::now();
-    let (data, report) = pool
-        .install(|| extract_scene(&file, a.configs, sphere, &settings, &|n| bar.inc(n as u64)))
-        .map_err(|e| e.to_string())?;
-    let seconds = start.elapsed().as_secs_f64();
-    bar.finish_and_clear();
-    data.write_csv(&a.out).map_err(|e| e.to_string())?;
-    println!(
-        "{}: {} samples ({} directions hit nothing), {} camera and {} light positions inside closed geometry replaced, \
-         {} configs x {} dirs x {} spp, {} threads, {:.2} s",
-        a.out.display(),
-        report.samples,
-        report.misses,
-        report.replaced_cameras,
-        report.replaced_lights,
-        a.configs,
-        a.dirs,
-        a.spp,
-        pool.current_num_threads(),
-        seconds
-    );
-    Ok(())
+    format!("{} (see --help)", parts.join(" "))
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => match e.kind() {
+            ErrorKind::DisplayHelp
+            | ErrorKind::DisplayVersion
+            | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => e.exit(),
+            _ => {
+                eprintln!("{}", one_line(&e.render().to_string()));
+                return ExitCode::from(FAILURE);
+            }
+        },
+    };
     let result = match &cli.command {
-        Command::Render(a) => run_render(a),
-        Command::Extract(a) => run_extract(a),
+        Command::Render(a) => render::run(a),
+        Command::Extract(a) => trace::run_extract(a),
+        Command::Train(a) => train::run(a),
+        Command::Eval(a) => eval::run(a),
+        Command::Inspect(a) => inspect::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::FAILURE
+            eprintln!("error: {}", e.replace('\n', " "));
+            ExitCode::from(FAILURE)
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::one_line;
+
+    #[test]
+    fn clap_errors_become_one_line() {
+        let rendered = "error: the following required arguments were not provided:\n  --out <OUT>\n\n\
+                        Usage: rrf train --samples <SAMPLES> --out <OUT>\n\nFor more information, try '--help'.\n";
+        assert_eq!(
+            one_line(rendered),
+            "error: the following required arguments were not provided: --out <OUT> (see --help)"
+        );
+        let rendered = "error: unexpected argument '--foo' found\n\n  tip: to pass '--foo' as a value, use '-- --foo'\n\n\
+                        Usage: rrf train [OPTIONS]\n";
+        assert_eq!(one_line(rendered), "error: unexpected argument '--foo' found (see --help)");
     }
 }

@@ -1,0 +1,207 @@
+//! What the subcommands share: value parsers, progress display, the thread
+//! pool, and reading inputs with one-line errors.
+
+use std::fs::File;
+use std::io::Read;
+use std::path::Path;
+use std::time::Duration;
+
+use glam::Vec3;
+use indicatif::{ProgressBar, ProgressStyle};
+use rrf::rrf_core::MAX_WIDTH;
+use rrf::{Dataset, Layout, SceneRrf};
+use rrf_scene::SceneFile;
+
+/// Worker-thread option shared by every subcommand that computes.
+#[derive(clap::Args)]
+pub struct ThreadArgs {
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+}
+
+impl ThreadArgs {
+    /// The rayon pool to run the work on.
+    pub fn pool(&self) -> Result<rayon::ThreadPool, String> {
+        let mut b = rayon::ThreadPoolBuilder::new();
+        if let Some(n) = self.threads {
+            b = b.num_threads(n);
+        }
+        b.build().map_err(|e| format!("thread pool: {e}"))
+    }
+}
+
+/// `x,y,z` as a finite vector.
+pub fn parse_vec3(s: &str) -> Result<Vec3, String> {
+    let v: Vec<f32> =
+        s.split(',').map(|c| c.trim().parse::<f32>().map_err(|e| format!("{c:?}: {e}"))).collect::<Result<_, _>>()?;
+    match v[..] {
+        [x, y, z] if x.is_finite() && y.is_finite() && z.is_finite() => Ok(Vec3::new(x, y, z)),
+        [_, _, _] => Err("components must be finite".into()),
+        _ => Err(format!("expected three comma-separated numbers, got {}", v.len())),
+    }
+}
+
+/// Hidden layer widths `20,10`: one or more positive integers.
+pub fn parse_hidden(s: &str) -> Result<Vec<usize>, String> {
+    s.split(',')
+        .map(|c| match c.trim().parse::<usize>() {
+            Ok(0) => Err("a layer needs at least one unit".to_owned()),
+            Ok(n) if n > MAX_WIDTH => Err(format!("at most {MAX_WIDTH} units per layer (rrf_core::MAX_WIDTH)")),
+            Ok(n) => Ok(n),
+            Err(_) => Err(format!("{:?} is not a positive integer (expected widths like 20,10)", c.trim())),
+        })
+        .collect()
+}
+
+/// A finite number `>= 0`.
+pub fn parse_non_negative(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(x) if x.is_finite() && x >= 0.0 => Ok(x),
+        Ok(_) => Err("must be a finite number >= 0".into()),
+        Err(e) => Err(e.to_string()),
+    }
+}
+
+/// A fraction in `[0, 1)`.
+pub fn parse_fraction(s: &str) -> Result<f64, String> {
+    match parse_non_negative(s)? {
+        x if x < 1.0 => Ok(x),
+        _ => Err("must be in [0, 1)".into()),
+    }
+}
+
+/// A positive number of seconds.
+pub fn parse_seconds(s: &str) -> Result<Duration, String> {
+    match parse_non_negative(s)? {
+        x if x > 0.0 => Duration::try_from_secs_f64(x).map_err(|e| e.to_string()),
+        _ => Err("must be more than 0 seconds".into()),
+    }
+}
+
+/// An integer `>= 1`.
+pub fn parse_at_least_one(s: &str) -> Result<usize, String> {
+    match s.trim().parse::<usize>() {
+        Ok(0) => Err("must be at least 1".into()),
+        Ok(n) => Ok(n),
+        Err(e) => Err(e.to_string()),
+    }
+}
+
+/// A progress bar of `len` steps with elapsed time and ETA.
+pub fn progress_bar(len: u64, what: &str) -> ProgressBar {
+    let bar = ProgressBar::new(len);
+    bar.set_style(
+        ProgressStyle::with_template(&format!(
+            "{what} [{{elapsed_precise}}] {{wide_bar}} {{pos}}/{{len}} (ETA {{eta}})"
+        ))
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    bar
+}
+
+/// A spinner with the elapsed time for work that reports no progress,
+/// redrawn by its own thread.
+pub fn spinner(message: String) -> ProgressBar {
+    let bar = ProgressBar::new_spinner();
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} [{elapsed_precise}] {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_spinner()),
+    );
+    bar.set_message(message);
+    bar.enable_steady_tick(Duration::from_millis(200));
+    bar
+}
+
+/// Fails early, before any long work, when `path` cannot be an output file:
+/// its directory does not exist or it is a directory. (The write itself is
+/// atomic either way; this only saves the user a wasted run.)
+pub fn check_output(flag: &str, path: &Path) -> Result<(), String> {
+    if path.is_dir() {
+        return Err(format!("{flag} {}: is a directory", path.display()));
+    }
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    if !dir.is_dir() {
+        return Err(format!("{flag} {}: directory {} does not exist", path.display(), dir.display()));
+    }
+    Ok(())
+}
+
+/// Fails when two output flags name the same file.
+pub fn check_distinct(a: (&str, &Path), b: (&str, &Path)) -> Result<(), String> {
+    if a.1 == b.1 { Err(format!("{} and {} name the same file {}", a.0, b.0, a.1.display())) } else { Ok(()) }
+}
+
+/// Magic bytes of a binary sample file (rrf-core's container layout).
+const SAMPLES_MAGIC: &[u8; 8] = b"RRFSAMPL";
+
+/// Reads a sample file: the CSV sample-file format, or its binary form
+/// (recognised by its magic bytes). An empty file is an error.
+pub fn read_samples(path: &Path) -> Result<Dataset, String> {
+    let mut magic = [0u8; 8];
+    let binary = File::open(path).and_then(|mut f| f.read_exact(&mut magic)).is_ok() && &magic == SAMPLES_MAGIC;
+    let data = if binary { Dataset::load_bin(path) } else { Dataset::read_csv(path) }.map_err(|e| e.to_string())?;
+    if data.is_empty() {
+        return Err(format!("{}: the file has no samples", path.display()));
+    }
+    Ok(data)
+}
+
+/// Fails unless a dataset and a model have the same material parameters.
+pub fn check_layout(what: &Path, found: Layout, model: &Path, expected: Layout) -> Result<(), String> {
+    if found == expected {
+        Ok(())
+    } else {
+        Err(format!(
+            "{}: {} material parameters (n_p), but the model {} has {}",
+            what.display(),
+            found.n_p(),
+            model.display(),
+            expected.n_p()
+        ))
+    }
+}
+
+/// Loads a model file.
+pub fn load_model(path: &Path) -> Result<SceneRrf, String> {
+    SceneRrf::load(path).map_err(|e| e.to_string())
+}
+
+/// Loads a scene file and warns about skipped degenerate triangles.
+pub fn load_scene(path: &Path) -> Result<SceneFile, String> {
+    let file = SceneFile::load(path).map_err(|e| e.to_string())?;
+    let skipped = file.scene.degenerate_triangles();
+    if skipped > 0 {
+        eprintln!("warning: {}: {skipped} degenerate triangles skipped", path.display());
+    }
+    Ok(file)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hidden_widths_parse_and_reject_zero_and_junk() {
+        assert_eq!(parse_hidden("20,10"), Ok(vec![20, 10]));
+        assert_eq!(parse_hidden(" 4 "), Ok(vec![4]));
+        assert!(parse_hidden("20,0").is_err());
+        assert!(parse_hidden("20,,10").is_err());
+        assert!(parse_hidden("a").is_err());
+        assert!(parse_hidden("-3").is_err());
+        assert_eq!(parse_hidden(&MAX_WIDTH.to_string()), Ok(vec![MAX_WIDTH]));
+        assert!(parse_hidden(&format!("4,{}", MAX_WIDTH + 1)).is_err());
+    }
+
+    #[test]
+    fn numbers_are_range_checked() {
+        assert!(parse_non_negative("nan").is_err());
+        assert!(parse_non_negative("-1").is_err());
+        assert_eq!(parse_fraction("0.3"), Ok(0.3));
+        assert!(parse_fraction("1").is_err());
+        assert!(parse_seconds("0").is_err());
+        assert_eq!(parse_seconds("1.5"), Ok(Duration::from_millis(1500)));
+        assert!(parse_seconds("1e300").is_err());
+        assert!(parse_at_least_one("0").is_err());
+    }
+}

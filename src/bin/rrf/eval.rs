@@ -1,0 +1,68 @@
+//! `rrf eval`: a model's relative L2 error on a sample file, and its
+//! predictions as a sample file.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use rrf::{Dataset, ErrorReport};
+
+use crate::common::{check_distinct, check_layout, check_output, load_model, read_samples};
+
+#[derive(clap::Args)]
+pub struct EvalArgs {
+    /// Model file (from `rrf train`).
+    #[arg(long)]
+    model: PathBuf,
+    /// Sample file with reference rgb (CSV in the sample-file format, or its binary form).
+    #[arg(long)]
+    samples: PathBuf,
+    /// Write the predictions as a sample file (the same inputs and object ids, the model's rgb),
+    /// atomically.
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+/// `data` with its rgb replaced by `rgb`.
+fn with_rgb(data: &Dataset, rgb: &[glam::Vec3]) -> Result<Dataset, String> {
+    let inputs = data.input_columns().iter().map(|c| c.to_vec()).collect();
+    let targets = [0, 1, 2].map(|c| rgb.iter().map(|p| p[c]).collect());
+    Dataset::from_columns(data.layout(), inputs, targets, data.objects().map(<[u32]>::to_vec))
+        .map_err(|e| format!("predictions: {e}"))
+}
+
+pub fn run(a: &EvalArgs) -> Result<(), String> {
+    if let Some(out) = &a.out {
+        check_output("--out", out)?;
+        check_distinct(("--out", out), ("--samples", &a.samples))?;
+        check_distinct(("--out", out), ("--model", &a.model))?;
+    }
+    let model = load_model(&a.model)?;
+    let data = read_samples(&a.samples)?;
+    check_layout(&a.samples, data.layout(), &a.model, model.layout())?;
+    let start = Instant::now();
+    let predicted = model.predict(&data).map_err(|e| format!("{}: {e}", a.samples.display()))?;
+    let seconds = start.elapsed().as_secs_f64();
+    let mut errors = ErrorReport::default();
+    for (i, &p) in predicted.iter().enumerate() {
+        if let Some(reference) = data.target_rgb(i) {
+            errors.add(data.object(i), p, reference);
+        }
+    }
+    if let Some(out) = &a.out {
+        with_rgb(&data, &predicted)?.write_csv(out).map_err(|e| e.to_string())?;
+    }
+    println!("relative_l2_error: {:.6} ({} samples)", errors.overall.value(), errors.overall.count);
+    for (id, e) in &errors.per_object {
+        println!("object {id}: relative_l2_error: {:.6} ({} samples)", e.value(), e.count);
+    }
+    println!(
+        "evaluated {} samples in {:.3} ms ({:.1} ns per sample, one thread)",
+        data.len(),
+        1e3 * seconds,
+        1e9 * seconds / data.len() as f64
+    );
+    if let Some(out) = &a.out {
+        println!("{}: {} predictions", out.display(), data.len());
+    }
+    Ok(())
+}

@@ -1,0 +1,181 @@
+//! `rrf render`: a path-traced reference image, or with `--model` the
+//! real-time image a renderer makes from the RRF (direct light plus the
+//! model's indirect light).
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use clap::ValueEnum;
+use glam::Vec3;
+use rrf::{PointLight, RrfMode, render_rrf};
+use rrf_scene::{Image, Mode, PinholeCamera, RenderSettings, SceneFile, render};
+
+use crate::common::{check_layout, check_output, load_model, load_scene, parse_vec3, progress_bar};
+use crate::trace::TraceArgs;
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum ModeArg {
+    Full,
+    Direct,
+    Indirect,
+}
+
+#[derive(clap::Args)]
+pub struct RenderArgs {
+    /// Scene file (JSON, DESIGN §4).
+    #[arg(long)]
+    scene: PathBuf,
+    /// Model file (from `rrf train`): render direct light plus the RRF's
+    /// indirect light through pixel centres instead of path tracing
+    /// (`--mode full` or `--mode indirect`; `--spp`, `--seed` and the path
+    /// tracer options are then unused).
+    #[arg(long)]
+    model: Option<PathBuf>,
+    /// A point light position `x,y,z`; repeat for several. Replaces the scene's lights.
+    #[arg(long = "light", value_parser = parse_vec3, allow_hyphen_values = true)]
+    lights: Vec<Vec3>,
+    /// Radiant intensity `r,g,b` of the lights (default: the scene's first light's, else 1,1,1).
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
+    intensity: Option<Vec3>,
+    /// Paths per pixel.
+    #[arg(long, default_value_t = 64)]
+    spp: u32,
+    /// What to render. With `--model`: `full` is direct + RRF indirect,
+    /// `indirect` the RRF term alone; `direct` is refused (it uses no
+    /// model: render it without `--model`).
+    #[arg(long, value_enum, default_value_t = ModeArg::Full)]
+    mode: ModeArg,
+    /// Image width (default: the scene camera's).
+    #[arg(long)]
+    width: Option<u32>,
+    /// Image height (default: the scene camera's).
+    #[arg(long)]
+    height: Option<u32>,
+    /// Random seed; the same seed gives the same image on any number of threads.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    #[command(flatten)]
+    trace: TraceArgs,
+    /// Exposure multiplier for `.png` output.
+    #[arg(long, default_value_t = 1.0)]
+    exposure: f32,
+    /// Output image: `.pfm` or `.exr` (linear float) or `.png` (sRGB tonemap), written atomically.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+/// Fails unless `path` has an image extension this tool writes.
+fn check_image_path(path: &Path) -> Result<(), String> {
+    check_output("--out", path)?;
+    match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+        Some("pfm" | "exr" | "png") => Ok(()),
+        _ => Err(format!("--out {}: unknown image extension: use .pfm, .exr or .png", path.display())),
+    }
+}
+
+/// The scene with the command line's lights, and the camera at the
+/// requested size.
+fn setup(a: &RenderArgs, file: &mut SceneFile) -> Result<PinholeCamera, String> {
+    let default_intensity = file.scene.lights().first().map_or(Vec3::ONE, |l| l.intensity);
+    let intensity = a.intensity.unwrap_or(default_intensity);
+    let lights: Vec<PointLight> = if a.lights.is_empty() {
+        file.scene.lights().iter().map(|l| PointLight { intensity: a.intensity.unwrap_or(l.intensity), ..*l }).collect()
+    } else {
+        a.lights.iter().map(|&position| PointLight { position, intensity }).collect()
+    };
+    file.scene.set_lights(lights).map_err(|e| e.to_string())?;
+    file.camera
+        .with_size(a.width.unwrap_or(file.camera.width()), a.height.unwrap_or(file.camera.height()))
+        .map_err(|e| e.to_string())
+}
+
+fn write_image(a: &RenderArgs, image: &Image) -> Result<(), String> {
+    let ext = a.out.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    if ext == "png" { image.write_png(&a.out, a.exposure) } else { image.write(&a.out) }.map_err(|e| e.to_string())
+}
+
+pub fn run(a: &RenderArgs) -> Result<(), String> {
+    check_image_path(&a.out)?;
+    match &a.model {
+        Some(model) => run_model(a, model),
+        None => run_path_traced(a),
+    }
+}
+
+fn run_path_traced(a: &RenderArgs) -> Result<(), String> {
+    let mut file = load_scene(&a.scene)?;
+    let camera = setup(a, &mut file)?;
+    let mode = match a.mode {
+        ModeArg::Full => Mode::Full,
+        ModeArg::Direct => Mode::Direct,
+        ModeArg::Indirect => Mode::Indirect,
+    };
+    let tracer = a.trace.tracer()?;
+    let settings = RenderSettings { spp: a.spp, mode, seed: a.seed, tracer };
+    let pool = a.trace.threads.pool()?;
+    let bar = progress_bar(u64::from(camera.height()), "rendering");
+    let start = Instant::now();
+    let image = pool
+        .install(|| render(&file.scene, &camera, &settings, &|rows| bar.inc(u64::from(rows))))
+        .map_err(|e| e.to_string())?;
+    let seconds = start.elapsed().as_secs_f64();
+    bar.finish_and_clear();
+    write_image(a, &image)?;
+    let paths = f64::from(camera.width()) * f64::from(camera.height()) * f64::from(a.spp);
+    println!(
+        "{}: {}x{} {} spp, {:?}, {} threads, {:.3} s ({:.1} ns per path)",
+        a.out.display(),
+        camera.width(),
+        camera.height(),
+        a.spp,
+        mode,
+        pool.current_num_threads(),
+        seconds,
+        seconds * 1e9 / paths
+    );
+    Ok(())
+}
+
+fn run_model(a: &RenderArgs, model_path: &Path) -> Result<(), String> {
+    let mode = match a.mode {
+        ModeArg::Full => RrfMode::Full,
+        ModeArg::Indirect => RrfMode::Indirect,
+        ModeArg::Direct => {
+            return Err(
+                "--mode direct uses no model: render it without --model (the path tracer's direct light)".into()
+            );
+        }
+    };
+    let model = load_model(model_path)?;
+    let mut file = load_scene(&a.scene)?;
+    check_layout(&a.scene, file.scene.layout(), model_path, model.layout())?;
+    let camera = setup(a, &mut file)?;
+    let pool = a.trace.threads.pool()?;
+    let frame = pool
+        .install(|| render_rrf(&file.scene, &camera, &model, file.scene.lights(), mode))
+        .map_err(|e| e.to_string())?;
+    write_image(a, &frame.image)?;
+    let t = frame.timing;
+    println!(
+        "{}: {}x{} RRF {mode:?}, {} point light(s), {} threads, {:.2} ms (G-buffer {:.2} ms, direct {:.2} ms, RRF {:.2} ms)",
+        a.out.display(),
+        camera.width(),
+        camera.height(),
+        file.scene.lights().len(),
+        pool.current_num_threads(),
+        1e3 * t.total(),
+        1e3 * t.gbuffer,
+        1e3 * t.direct,
+        1e3 * t.rrf
+    );
+    println!("pixels without a model: {}", frame.missing);
+    if frame.missing > 0 {
+        let names: Vec<String> = (0u32..)
+            .zip(file.scene.objects())
+            .filter(|(id, _)| model.get(*id).is_none())
+            .map(|(id, name)| format!("{id} ({name})"))
+            .collect();
+        println!("scene objects without a model (no indirect light): {}", names.join(", "));
+    }
+    Ok(())
+}

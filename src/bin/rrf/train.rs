@@ -1,0 +1,221 @@
+//! `rrf train`: a sample file in, a partitioned model file out.
+
+use std::collections::BTreeMap;
+use std::fmt;
+use std::path::PathBuf;
+use std::time::Duration;
+
+use clap::ValueEnum;
+use rrf::rrf_train::Schedule;
+use rrf::rrf_train::mlp::TrainWarning;
+use rrf::{Dataset, LeafRow, Mlp, TrainConfig, train_scene};
+
+use crate::common::{
+    ThreadArgs, check_distinct, check_output, parse_at_least_one, parse_fraction, parse_hidden, parse_non_negative,
+    parse_seconds, read_samples, spinner,
+};
+
+/// Hidden layer widths, shown as `20,10`.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Widths(pub Vec<usize>);
+
+impl fmt::Display for Widths {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let parts: Vec<String> = self.0.iter().map(usize::to_string).collect();
+        f.write_str(&parts.join(","))
+    }
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum ScheduleArg {
+    /// Marquardt (1963): try λ/ν, then λ, else raise λ by ν = 10.
+    Marquardt,
+    /// MATLAB trainlm's μ factors: ×0.1 after success, ×10 after failure.
+    Trainlm,
+    /// Nielsen (1999): λ from the gain ratio.
+    Nielsen,
+}
+
+#[derive(clap::Args)]
+pub struct TrainArgs {
+    /// Sample file: CSV in the sample-file format (`object?,px,…,nz,a0,…,r,g,b`) from `rrf extract` or any
+    /// renderer, or its binary form.
+    #[arg(long)]
+    samples: PathBuf,
+    /// Output model file, written atomically once training has succeeded.
+    #[arg(long)]
+    out: PathBuf,
+    /// Hidden layer widths of every leaf network.
+    #[arg(long, value_name = "WIDTHS", value_parser = |s: &str| parse_hidden(s).map(Widths),
+          default_value_t = Widths(Mlp::DEFAULT_HIDDEN.to_vec()))]
+    hidden: Widths,
+    /// A leaf stops splitting when its training and validation relative L2 errors are both below this.
+    #[arg(long, allow_negative_numbers = true, value_parser = parse_non_negative, default_value_t = TrainConfig::default().error_threshold)]
+    threshold: f64,
+    /// Deepest kd-tree split level (0: one network per object).
+    #[arg(long, default_value_t = TrainConfig::default().max_depth)]
+    max_depth: usize,
+    /// Fewest samples a leaf may have [default: --samples-per-weight × the weights of a leaf network
+    /// that reads every input].
+    #[arg(long, value_parser = parse_at_least_one)]
+    min_samples: Option<usize>,
+    /// Samples per network weight for the default --min-samples.
+    #[arg(long, value_parser = parse_at_least_one, default_value_t = TrainConfig::default().samples_per_weight)]
+    samples_per_weight: usize,
+    /// Input columns the kd-tree may split, by sample-file name [default: px,py,pz].
+    #[arg(long, value_name = "COLUMNS", value_delimiter = ',')]
+    split_dims: Option<Vec<String>>,
+    /// Damping schedule of each leaf's Levenberg-Marquardt solver (the damping matrix stays the
+    /// default, Marquardt's scaling).
+    #[arg(long, value_enum, default_value_t = ScheduleArg::Marquardt)]
+    schedule: ScheduleArg,
+    /// Most Levenberg-Marquardt iterations per leaf fit [default: the solver's, 1000].
+    #[arg(long, value_parser = parse_at_least_one)]
+    max_iterations: Option<usize>,
+    /// Fraction of each leaf's samples held out for validation (early stopping and the stop rule).
+    #[arg(long, allow_negative_numbers = true, value_parser = parse_fraction, default_value_t = TrainConfig::default().validation_fraction)]
+    validation_fraction: f64,
+    /// L2 weight decay.
+    #[arg(long, allow_negative_numbers = true, value_parser = parse_non_negative, default_value_t = TrainConfig::default().weight_decay)]
+    weight_decay: f64,
+    /// Initial weight draws per leaf; the best is kept.
+    #[arg(long, value_parser = parse_at_least_one, default_value_t = TrainConfig::default().restarts)]
+    restarts: usize,
+    /// Wall-clock budget of the whole run in seconds; once spent, nodes stop splitting and keep their
+    /// fits (a run that hits it is not reproducible).
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true, value_parser = parse_seconds)]
+    time_budget: Option<Duration>,
+    /// Seed of every random choice; the same seed gives the same model on any number of threads.
+    #[arg(long, default_value_t = TrainConfig::default().seed)]
+    seed: u64,
+    /// Per-leaf report (CSV: object, leaf, depth, samples, errors, LM iterations, termination, stop
+    /// reason, seconds, box), written atomically.
+    #[arg(long)]
+    report: Option<PathBuf>,
+    #[command(flatten)]
+    threads: ThreadArgs,
+}
+
+impl TrainArgs {
+    /// The training configuration, with the split columns resolved against
+    /// the dataset's layout.
+    fn config(&self, data: &Dataset) -> Result<TrainConfig, String> {
+        let defaults = TrainConfig::default();
+        let layout = data.layout();
+        let split_dims = match &self.split_dims {
+            None => defaults.split_dims.clone(),
+            Some(names) => names
+                .iter()
+                .map(|n| {
+                    layout.column_index(n.trim()).ok_or_else(|| {
+                        let last = layout.column_name(layout.dim() - 1).unwrap_or_default();
+                        format!(
+                            "--split-dims: {n:?} is not an input column of {} (px,py,pz,vx,…,nz,a0..{last})",
+                            self.samples.display()
+                        )
+                    })
+                })
+                .collect::<Result<_, _>>()?,
+        };
+        let schedule = match self.schedule {
+            ScheduleArg::Marquardt => Schedule::default(),
+            ScheduleArg::Trainlm => Schedule::TRAINLM,
+            ScheduleArg::Nielsen => Schedule::Nielsen,
+        };
+        let mut solver = defaults.solver.clone().with_schedule(schedule);
+        if let Some(n) = self.max_iterations {
+            solver = solver.with_max_iterations(n);
+        }
+        Ok(TrainConfig {
+            error_threshold: self.threshold,
+            max_depth: self.max_depth,
+            min_samples: self.min_samples,
+            samples_per_weight: self.samples_per_weight,
+            split_dims,
+            hidden: self.hidden.0.clone(),
+            solver,
+            validation_fraction: self.validation_fraction,
+            weight_decay: self.weight_decay,
+            restarts: self.restarts,
+            time_budget: self.time_budget,
+            seed: self.seed,
+        })
+    }
+}
+
+pub fn run(a: &TrainArgs) -> Result<(), String> {
+    check_output("--out", &a.out)?;
+    check_distinct(("--out", &a.out), ("--samples", &a.samples))?;
+    if let Some(report) = &a.report {
+        check_output("--report", report)?;
+        check_distinct(("--report", report), ("--out", &a.out))?;
+        check_distinct(("--report", report), ("--samples", &a.samples))?;
+    }
+    let reading = spinner(format!("reading {}", a.samples.display()));
+    let data = read_samples(&a.samples);
+    reading.finish_and_clear();
+    let data = data?;
+    let config = a.config(&data)?;
+    let objects = data.indices_by_object().len();
+    let pool = a.threads.pool()?;
+    let budget = a.time_budget.map_or(String::new(), |b| format!(", time budget {:.0} s", b.as_secs_f64()));
+    // train_scene reports no progress while it runs (that would need a
+    // callback in the library), so the spinner shows the elapsed time.
+    let bar = spinner(format!(
+        "training: {} samples, {objects} objects, hidden {}, {} threads{budget}",
+        data.len(),
+        a.hidden,
+        pool.current_num_threads()
+    ));
+    let result = pool.install(|| train_scene(&data, &config));
+    bar.finish_and_clear();
+    let (model, report) = result.map_err(|e| format!("{}: {e}", a.samples.display()))?;
+    let errors = model.evaluate(&data).map_err(|e| e.to_string())?;
+    model.save(&a.out).map_err(|e| e.to_string())?;
+    if let Some(path) = &a.report {
+        report.write_csv(path).map_err(|e| format!("{e} (the model was saved to {})", a.out.display()))?;
+    }
+
+    println!("{}", report.summary());
+    let mut by_object: BTreeMap<u32, Vec<&LeafRow>> = BTreeMap::new();
+    for leaf in &report.leaves {
+        by_object.entry(leaf.object).or_default().push(leaf);
+    }
+    for (id, rrf) in model.objects() {
+        let leaves = by_object.get(&id).map_or(&[][..], Vec::as_slice);
+        let worst = |f: fn(&LeafRow) -> f64| leaves.iter().map(|l| f(l)).fold(0.0, f64::max);
+        let error = errors.per_object.get(&id).map_or(0.0, |e| e.value());
+        println!(
+            "object {id}: {} leaves ({} below {}), depth {}, {} weights, {} samples; worst leaf: train {:.4}, \
+             validation {:.4}; relative_l2_error: {error:.4}",
+            leaves.len(),
+            leaves.iter().filter(|l| l.stop.converged()).count(),
+            a.threshold,
+            rrf.tree().depth(),
+            rrf.n_params(),
+            leaves.iter().map(|l| l.samples).sum::<usize>(),
+            worst(|l| l.train_error),
+            worst(|l| l.validation_error),
+        );
+    }
+    let mut stops: BTreeMap<String, usize> = BTreeMap::new();
+    for leaf in &report.leaves {
+        *stops.entry(format!("{:?}", leaf.stop)).or_default() += 1;
+    }
+    let stops: Vec<String> = stops.iter().map(|(k, n)| format!("{k} {n}")).collect();
+    println!("leaves stopped by: {}", stops.join(", "));
+    println!("relative_l2_error: {:.6} (all {} training and validation samples)", errors.overall.value(), data.len());
+    let few = report.leaves.iter().filter(|l| l.warnings.iter().any(|w| matches!(w, TrainWarning::FewSamples { .. })));
+    let few = few.count();
+    if few > 0 {
+        eprintln!(
+            "warning: {few} leaves have fewer than {} samples per weight and may over-fit",
+            rrf::rrf_train::mlp::SAMPLES_PER_WEIGHT
+        );
+    }
+    println!("{}: {} bytes", a.out.display(), report.model_bytes);
+    if let Some(path) = &a.report {
+        println!("{}: {} leaves", path.display(), report.leaf_count());
+    }
+    Ok(())
+}

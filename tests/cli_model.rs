@@ -1,0 +1,366 @@
+//! The `rrf` command-line tool on models: `train`, `eval`, `inspect`,
+//! `render --model`, and their error paths (one line on stderr, exit code
+//! 2, no output file).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use rrf::glam::Vec3;
+use rrf::{Dataset, Layout, Sample, SceneRrf};
+
+fn rrf() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_rrf"))
+}
+
+fn cornell() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/scenes/cornell/scene.json")
+}
+
+/// A fresh directory per test (tests run in parallel).
+fn dir(test: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("rrf-cli-model-{}-{test}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn run(cmd: &mut Command) -> (Output, String) {
+    let o = cmd.output().unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(o.status.success(), "{cmd:?} failed: {}{stdout}", String::from_utf8_lossy(&o.stderr));
+    (o, stdout)
+}
+
+/// Two flat objects (a floor and a wall) with a smooth indirect term; the
+/// light, the view and the material are fixed, so training drops those
+/// columns. `offset` in (0, 1) moves the grid between the training points.
+fn synthetic(path: &Path, offset: f32) {
+    let mut d = Dataset::new(Layout::new(3).unwrap(), true);
+    for object in 0..2u32 {
+        for i in 0..400 {
+            let u = ((i % 20) as f32 + offset) / 20.0 * 2.0 - 1.0;
+            let w = ((i / 20) as f32 + offset) / 20.0 * 2.0 - 1.0;
+            let (x_p, n) =
+                if object == 0 { (Vec3::new(u, -1.0, w), Vec3::Y) } else { (Vec3::new(-1.0, u, w), Vec3::X) };
+            let rgb = Vec3::new(0.10 + 0.03 * u * u, 0.08 + 0.02 * w, 0.05 + 0.01 * u * w) * (1 + object) as f32;
+            let s = Sample { object, x_p, v: Vec3::Y, l: Vec3::new(0.0, 0.9, 0.0), n, a: vec![0.7; 3], rgb };
+            d.push(&s).unwrap();
+        }
+    }
+    d.write_csv(path).unwrap();
+}
+
+fn train_synthetic(d: &Path) -> PathBuf {
+    let samples = d.join("train.csv");
+    synthetic(&samples, 0.5);
+    let model = d.join("model.rrf");
+    run(rrf()
+        .args(["train", "--hidden", "4", "--min-samples", "100", "--max-depth", "1", "--samples"])
+        .arg(&samples)
+        .arg("--out")
+        .arg(&model));
+    model
+}
+
+/// The number after `key` on the first line that has it.
+fn number_after(text: &str, key: &str) -> f64 {
+    let line = text.lines().find(|l| l.contains(key)).unwrap_or_else(|| panic!("no {key:?} in {text}"));
+    let rest = &line[line.find(key).unwrap() + key.len()..];
+    rest.split_whitespace().next().unwrap().parse().unwrap()
+}
+
+#[test]
+fn train_writes_a_model_and_a_report_that_eval_and_inspect_read() {
+    let d = dir("train");
+    let samples = d.join("train.csv");
+    synthetic(&samples, 0.5);
+    let (model, report) = (d.join("model.rrf"), d.join("leaves.csv"));
+    let (_, out) = run(rrf()
+        .args(["train", "--hidden", "4", "--min-samples", "100", "--max-depth", "1", "--threshold", "0"])
+        .args(["--schedule", "nielsen"])
+        .args(["--max-iterations", "200", "--seed", "7", "--threads", "2", "--samples"])
+        .arg(&samples)
+        .arg("--out")
+        .arg(&model)
+        .arg("--report")
+        .arg(&report));
+    let loaded = SceneRrf::load(&model).unwrap();
+    assert_eq!(loaded.objects().len(), 2);
+    // Threshold 0: every object splits down to --max-depth.
+    assert_eq!(loaded.leaf_count(), 4);
+    assert!(out.contains(&format!("{} leaves", loaded.leaf_count())), "{out}");
+    assert!(out.contains("object 0: ") && out.contains("object 1: "), "{out}");
+    let leaves = std::fs::read_to_string(&report).unwrap();
+    assert!(leaves.starts_with("object,leaf,depth,samples,"));
+    assert_eq!(leaves.lines().count(), 1 + loaded.leaf_count());
+    let bytes = std::fs::metadata(&model).unwrap().len();
+    assert!(out.contains(&format!("{}: {bytes} bytes", model.display())), "{out}");
+
+    // eval on held-out samples between the training points.
+    let test = d.join("test.csv");
+    synthetic(&test, 0.25);
+    let predictions = d.join("predictions.csv");
+    let (_, out) =
+        run(rrf().args(["eval", "--model"]).arg(&model).arg("--samples").arg(&test).arg("--out").arg(&predictions));
+    let error = number_after(&out, "relative_l2_error:");
+    assert!(error.is_finite() && error < 0.05, "{out}");
+    let data = Dataset::read_csv(&test).unwrap();
+    let expected = loaded.evaluate(&data).unwrap();
+    assert!((error - expected.overall.value()).abs() < 1e-6, "{out}");
+    for (id, e) in &expected.per_object {
+        let line = format!("object {id}: relative_l2_error: {:.6} ({} samples)", e.value(), e.count);
+        assert!(out.contains(&line), "{line:?} not in {out}");
+    }
+    // The binary form of the sample file gives the same numbers.
+    let binary = d.join("test.rrfs");
+    data.save_bin(&binary).unwrap();
+    let (_, out_bin) = run(rrf().args(["eval", "--model"]).arg(&model).arg("--samples").arg(&binary));
+    assert_eq!(out_bin.lines().next(), out.lines().next());
+    let written = Dataset::read_csv(&predictions).unwrap();
+    assert_eq!(written.len(), data.len());
+    assert_eq!(written.objects(), data.objects());
+    assert_eq!(written.input_columns(), data.input_columns());
+    let predicted = loaded.predict(&data).unwrap();
+    assert!((0..data.len()).all(|i| written.target_rgb(i) == Some(predicted[i])));
+
+    // inspect: the header, the objects and the constant columns dropped in every leaf.
+    let (_, out) = run(rrf().arg("inspect").arg(&model).arg("--leaves"));
+    assert!(out.contains(&format!("{bytes} bytes")), "{out}");
+    assert!(out.contains("layout: n_p = 3, 15 inputs: px,py,pz,vx,vy,vz,lx,ly,lz,nx,ny,nz,a0,a1,a2"), "{out}");
+    let n = loaded.leaf_count();
+    assert!(out.contains(&format!("objects: 2, leaves: {n}, weights: {}", loaded.n_params())), "{out}");
+    for column in ["vx", "lx", "nz", "a0", "a2"] {
+        assert!(out.contains(&format!("{column} {n}/{n}")), "{column} not dropped everywhere: {out}");
+    }
+    assert_eq!(out.lines().filter(|l| l.trim_start().starts_with("leaf ")).count(), n, "{out}");
+    // The floor (object 0) is split along x, the wall (object 1) along y.
+    assert!(out.contains("box: px [-0.9500, 0.0000]") && out.contains("box: py [0.0000, 0.9500]"), "{out}");
+}
+
+#[test]
+fn render_with_a_model_adds_the_rrf_term_to_direct_light() {
+    let d = dir("render");
+    let samples = d.join("cornell.csv");
+    run(rrf()
+        .args(["extract", "--configs", "8", "--dirs", "128", "--spp", "2", "--seed", "5", "--scene"])
+        .arg(cornell())
+        .arg("--out")
+        .arg(&samples));
+    let model = d.join("cornell.rrf");
+    run(rrf()
+        .args(["train", "--hidden", "3", "--min-samples", "60", "--max-depth", "0", "--max-iterations", "50"])
+        .arg("--samples")
+        .arg(&samples)
+        .arg("--out")
+        .arg(&model));
+    let mut images = Vec::new();
+    for mode in ["full", "indirect"] {
+        let path = d.join(format!("{mode}.pfm"));
+        let (_, out) = run(rrf()
+            .args(["render", "--mode", mode, "--width", "12", "--height", "10", "--scene"])
+            .arg(cornell())
+            .arg("--model")
+            .arg(&model)
+            .arg("--out")
+            .arg(&path));
+        assert!(out.contains("pixels without a model: 0"), "{out}");
+        assert!(out.contains("RRF") && out.contains(" ms"), "{out}");
+        let img = rrf::rrf_scene::Image::read_pfm(&path).unwrap();
+        assert_eq!((img.width(), img.height()), (12, 10));
+        images.push(img);
+    }
+    // Same G-buffer and network: full − indirect is the direct light, ≥ 0.
+    let (mut full_sum, mut indirect_sum) = (0.0, 0.0);
+    for j in 0..10 {
+        for i in 0..12 {
+            let (f, ind) = (images[0].get(i, j).unwrap(), images[1].get(i, j).unwrap());
+            assert!(f.is_finite() && ind.is_finite());
+            assert!(f.cmpge(ind).all(), "pixel ({i}, {j}): full {f} < indirect {ind}");
+            full_sum += f.element_sum();
+            indirect_sum += ind.element_sum();
+        }
+    }
+    assert!(full_sum > indirect_sum);
+    // PNG output and lights from the command line.
+    let path = d.join("two.png");
+    let (_, out) = run(rrf()
+        .args(["render", "--light", "-0.3,0.5,0.2", "--light", "0.3,0.5,0.2", "--intensity", "2,2,2"])
+        .args(["--width", "8", "--height", "6", "--scene"])
+        .arg(cornell())
+        .arg("--model")
+        .arg(&model)
+        .arg("--out")
+        .arg(&path));
+    assert!(out.contains("2 point light(s)"), "{out}");
+    assert!(std::fs::metadata(&path).unwrap().len() > 0);
+}
+
+#[test]
+fn objects_without_a_model_are_counted() {
+    let d = dir("missing");
+    let model = train_synthetic(&d);
+    let path = d.join("partial.pfm");
+    let (_, out) = run(rrf()
+        .args(["render", "--mode", "indirect", "--width", "8", "--height", "8", "--scene"])
+        .arg(cornell())
+        .arg("--model")
+        .arg(&model)
+        .arg("--out")
+        .arg(&path));
+    assert!(number_after(&out, "pixels without a model:") > 0.0, "{out}");
+    assert!(out.contains("scene objects without a model"), "{out}");
+}
+
+/// Runs a command that must fail: exit code 2, one line on stderr that
+/// contains every `needles`, and none of `outputs` created.
+fn fails(cmd: &mut Command, needles: &[&str], outputs: &[&Path]) {
+    let o = cmd.output().unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{cmd:?}: {stderr}");
+    assert_eq!(stderr.lines().count(), 1, "{cmd:?}: not one line: {stderr}");
+    assert!(stderr.starts_with("error: "), "{stderr}");
+    for needle in needles {
+        assert!(stderr.contains(needle), "{needle:?} not in {stderr}");
+    }
+    for path in outputs {
+        assert!(!path.exists(), "{cmd:?} left {}", path.display());
+    }
+}
+
+#[test]
+fn bad_input_gives_one_line_exit_code_2_and_no_output() {
+    let d = dir("errors");
+    let good = d.join("good.csv");
+    synthetic(&good, 0.5);
+    let out = d.join("out.rrf");
+    let missing = d.join("missing.csv");
+    fails(rrf().args(["train", "--samples"]).arg(&missing).arg("--out").arg(&out), &["missing.csv"], &[&out]);
+
+    let bad = d.join("bad.csv");
+    let mut text = std::fs::read_to_string(&good).unwrap();
+    let second = text.lines().nth(2).unwrap().to_owned();
+    let mut fields: Vec<&str> = second.split(',').collect();
+    fields[4] = "oops"; // column 5 of line 3 (object,px,py,pz,vx: vx)
+    text = text.replacen(&second, &fields.join(","), 1);
+    std::fs::write(&bad, text).unwrap();
+    let report = d.join("leaves.csv");
+    fails(
+        rrf().args(["train", "--samples"]).arg(&bad).arg("--out").arg(&out).arg("--report").arg(&report),
+        &["bad.csv", "line 3, column 5", "vx", "oops"],
+        &[&out, &report],
+    );
+    fails(
+        rrf().args(["train", "--hidden", "4,x", "--samples"]).arg(&good).arg("--out").arg(&out),
+        &["--hidden", "4,x"],
+        &[&out],
+    );
+    fails(
+        rrf().args(["train", "--hidden", "0", "--samples"]).arg(&good).arg("--out").arg(&out),
+        &["--hidden"],
+        &[&out],
+    );
+    fails(
+        rrf().args(["train", "--threshold", "-1", "--samples"]).arg(&good).arg("--out").arg(&out),
+        &["--threshold"],
+        &[&out],
+    );
+    fails(
+        rrf().args(["train", "--split-dims", "px,foo", "--samples"]).arg(&good).arg("--out").arg(&out),
+        &["--split-dims", "foo"],
+        &[&out],
+    );
+    fails(rrf().args(["train", "--samples"]).arg(&good), &["--out"], &[]);
+    let nowhere = d.join("no/such/dir/model.rrf");
+    fails(rrf().args(["train", "--samples"]).arg(&good).arg("--out").arg(&nowhere), &["does not exist"], &[&nowhere]);
+
+    // A failed run leaves an existing model untouched: training that cannot
+    // start (more weights than samples) and a bad sample file.
+    let model = train_synthetic(&d);
+    let model_bytes = std::fs::read(&model).unwrap();
+    fails(
+        rrf()
+            .args(["train", "--hidden", "100", "--min-samples", "10", "--samples"])
+            .arg(&good)
+            .arg("--out")
+            .arg(&model),
+        &["good.csv", "weights"],
+        &[],
+    );
+    fails(rrf().args(["train", "--samples"]).arg(&bad).arg("--out").arg(&model), &["line 3"], &[]);
+    assert_eq!(std::fs::read(&model).unwrap(), model_bytes);
+
+    // Files that are not models.
+    let not_model = d.join("not-a-model.rrf");
+    std::fs::write(&not_model, "px,py\n1,2\n").unwrap();
+    let predictions = d.join("predictions.csv");
+    fails(
+        rrf().args(["eval", "--model"]).arg(&not_model).arg("--samples").arg(&good).arg("--out").arg(&predictions),
+        &["not-a-model.rrf", "not an RRF model file"],
+        &[&predictions],
+    );
+    fails(rrf().arg("inspect").arg(&not_model), &["not-a-model.rrf"], &[]);
+    fails(rrf().arg("inspect").arg(d.join("absent.rrf")), &["absent.rrf"], &[]);
+    let image = d.join("image.png");
+    fails(
+        rrf()
+            .args(["render", "--width", "4", "--height", "4", "--scene"])
+            .arg(cornell())
+            .arg("--model")
+            .arg(&not_model)
+            .arg("--out")
+            .arg(&image),
+        &["not-a-model.rrf"],
+        &[&image],
+    );
+    fails(
+        rrf()
+            .args(["render", "--mode", "direct", "--scene"])
+            .arg(cornell())
+            .arg("--model")
+            .arg(&model)
+            .arg("--out")
+            .arg(&image),
+        &["--mode direct"],
+        &[&image],
+    );
+
+    // eval: a bad sample file, another layout, overwriting its own input.
+    fails(
+        rrf().args(["eval", "--model"]).arg(&model).arg("--samples").arg(&bad).arg("--out").arg(&predictions),
+        &["line 3, column 5"],
+        &[&predictions],
+    );
+    let other = d.join("n_p2.csv");
+    let mut two = Dataset::new(Layout::new(2).unwrap(), false);
+    let s = Sample { object: 0, x_p: Vec3::ONE, v: Vec3::Y, l: Vec3::Y, n: Vec3::Y, a: vec![0.5; 2], rgb: Vec3::ONE };
+    two.push(&s).unwrap();
+    two.write_csv(&other).unwrap();
+    fails(
+        rrf().args(["eval", "--model"]).arg(&model).arg("--samples").arg(&other).arg("--out").arg(&predictions),
+        &["n_p2.csv", "2 material parameters"],
+        &[&predictions],
+    );
+    let stranger = d.join("object9.csv");
+    let mut nine = Dataset::new(Layout::new(3).unwrap(), true);
+    nine.push(&Sample { object: 9, a: vec![0.5; 3], ..s }).unwrap();
+    nine.write_csv(&stranger).unwrap();
+    fails(
+        rrf().args(["eval", "--model"]).arg(&model).arg("--samples").arg(&stranger).arg("--out").arg(&predictions),
+        &["object9.csv", "object 9 has no model"],
+        &[&predictions],
+    );
+    fails(
+        rrf().args(["eval", "--model"]).arg(&model).arg("--samples").arg(&good).arg("--out").arg(&good),
+        &["same file"],
+        &[],
+    );
+    assert!(Dataset::read_csv(&good).is_ok());
+}
+
+#[test]
+fn every_subcommand_has_help() {
+    for sub in ["render", "extract", "train", "eval", "inspect"] {
+        let (_, out) = run(rrf().args([sub, "--help"]));
+        assert!(out.contains("Usage: rrf ") && out.contains(sub), "{out}");
+    }
+}
