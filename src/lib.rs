@@ -61,6 +61,7 @@
 //! None of its own; it enables the `rayon` features of `rrf-core` and
 //! `rrf-kdtree` (parallel batch evaluation and tree builds).
 
+pub mod demo;
 mod render;
 mod train;
 

@@ -11,7 +11,7 @@ use rand::rngs::StdRng;
 use rrf_core::{Aabb, CoreError, Dataset, Leaf, Mlp, Rrf, SceneRrf};
 use rrf_kdtree::{BuildConfig, BuildError, FitOutcome, Fitter, StopReason};
 use rrf_train::mlp::{MlpTrainer, TrainWarning};
-use rrf_train::{LevenbergMarquardt, Termination, TrainError};
+use rrf_train::{LevenbergMarquardt, Termination, TraceEntry, TrainError};
 
 /// Everything a partitioned training run can be told.
 #[derive(Debug, Clone, PartialEq)]
@@ -31,6 +31,12 @@ pub struct TrainConfig {
     /// Raw input dimensions the kd-tree may split (default the surface
     /// position, `[0, 1, 2]`; add 6..9 to split on the light position).
     pub split_dims: Vec<usize>,
+    /// Raw input columns the model must not depend on (default none). For a
+    /// scene of Lambertian materials the radiance leaving a point does not
+    /// depend on the view direction, so `[3, 4, 5]` (`v`) removes three
+    /// inputs that could only be over-fitted. Ignored columns are dropped
+    /// from every leaf's input mask, like constant ones.
+    pub ignore_columns: Vec<usize>,
     /// Hidden layer widths of every leaf network (default 20, 10).
     pub hidden: Vec<usize>,
     /// The Levenberg-Marquardt solver of each leaf (schedule, iteration and
@@ -57,6 +63,7 @@ impl Default for TrainConfig {
             min_samples: None,
             samples_per_weight: 10,
             split_dims: vec![0, 1, 2],
+            ignore_columns: Vec::new(),
             hidden: Mlp::DEFAULT_HIDDEN.to_vec(),
             solver: LevenbergMarquardt::new().with_fallback(None),
             validation_fraction: 0.3,
@@ -132,6 +139,11 @@ pub struct LeafRow {
     pub seconds: f64,
     /// Trainer warnings (too few samples per weight).
     pub warnings: Vec<TrainWarning>,
+    /// The solver's error-against-time trace of the leaf's fit (costs on
+    /// the normalised outputs).
+    pub trace: Vec<TraceEntry>,
+    /// Samples held out for validation in the fit.
+    pub validation_samples: usize,
 }
 
 /// What a partitioned training run did: every leaf, and the totals.
@@ -250,6 +262,8 @@ struct LeafFit {
     iterations: usize,
     termination: Termination,
     warnings: Vec<TrainWarning>,
+    trace: Vec<TraceEntry>,
+    validation_samples: usize,
 }
 
 /// Trains a leaf network on a node's samples with [`MlpTrainer`].
@@ -278,9 +292,25 @@ impl Fitter for LeafFitter<'_> {
                 iterations: t.report.iterations,
                 termination: t.report.termination,
                 warnings: t.warnings,
+                trace: t.report.trace,
+                validation_samples: t.validation_indices.len(),
             },
         })
     }
+}
+
+/// The dataset with the `ignore` columns set to 0: constant columns are
+/// dropped from every leaf's input mask, so the model cannot depend on them.
+fn without_columns(data: &Dataset, ignore: &[usize]) -> Result<Dataset, CoreError> {
+    if ignore.is_empty() {
+        return Ok(data.clone());
+    }
+    let layout = data.layout();
+    let inputs = (0..layout.dim())
+        .map(|k| if ignore.contains(&k) { vec![0.0; data.len()] } else { data.input(k).unwrap_or_default().to_vec() })
+        .collect();
+    let targets = [0, 1, 2].map(|c| data.target(c).unwrap_or_default().to_vec());
+    Dataset::from_columns(layout, inputs, targets, data.objects().map(<[u32]>::to_vec))
 }
 
 /// Seed of an object's tree, so that objects do not share random streams.
@@ -320,6 +350,13 @@ pub fn train_scene(dataset: &Dataset, config: &TrainConfig) -> Result<(SceneRrf,
         });
     }
     let layout = dataset.layout();
+    if let Some(&k) = config.ignore_columns.iter().find(|&&k| k >= layout.dim()) {
+        return Err(PipelineError::InvalidParameter {
+            parameter: "ignore_columns",
+            value: k.to_string(),
+            reason: "past the last raw input column",
+        });
+    }
     let trainer = MlpTrainer::new()
         .with_hidden(&config.hidden)
         .with_solver(config.solver.clone())
@@ -333,7 +370,7 @@ pub fn train_scene(dataset: &Dataset, config: &TrainConfig) -> Result<(SceneRrf,
     let mut leaves = Vec::new();
     let mut nodes_fitted = 0;
     for (object, indices) in dataset.indices_by_object() {
-        let data = dataset.subset(&indices)?;
+        let data = without_columns(&dataset.subset(&indices)?, &config.ignore_columns)?;
         let columns = data.input_columns();
         let fitter = LeafFitter { data: &data, trainer: &trainer, min_samples };
         let build = BuildConfig {
@@ -361,6 +398,8 @@ pub fn train_scene(dataset: &Dataset, config: &TrainConfig) -> Result<(SceneRrf,
                 stop: rep.stop,
                 seconds: rep.seconds,
                 warnings: fit.warnings.clone(),
+                trace: fit.trace.clone(),
+                validation_samples: fit.validation_samples,
             });
         }
         objects.push((object, Rrf::new(layout, tree.map(|f| f.leaf))?));

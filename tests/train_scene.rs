@@ -175,3 +175,26 @@ fn the_time_budget_stops_splitting() {
     assert_eq!(report.leaves[0].stop, StopReason::TimeBudget);
     assert_eq!(scene.leaf_count(), 1);
 }
+
+/// Ignored columns never reach a leaf's input mask.
+#[test]
+fn ignored_columns_are_not_inputs() {
+    let data = dataset(1500, 9);
+    let config = TrainConfig {
+        hidden: vec![3],
+        min_samples: Some(300),
+        max_depth: 1,
+        ignore_columns: vec![3, 4, 5],
+        solver: LevenbergMarquardt::new().with_fallback(None).with_max_iterations(5),
+        ..TrainConfig::default()
+    };
+    let (scene, _) = train_scene(&data, &config).unwrap();
+    for (_, rrf) in scene.objects() {
+        for leaf in rrf.tree().payloads() {
+            assert!(leaf.mask().kept().all(|k| !(3..6).contains(&k)));
+            assert!(leaf.mask().kept().any(|k| k == 0));
+        }
+    }
+    let bad = TrainConfig { ignore_columns: vec![15], ..config };
+    assert!(train_scene(&data, &bad).is_err());
+}

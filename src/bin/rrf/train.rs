@@ -65,6 +65,10 @@ pub struct TrainArgs {
     /// Input columns the kd-tree may split, by sample-file name [default: px,py,pz].
     #[arg(long, value_name = "COLUMNS", value_delimiter = ',')]
     split_dims: Option<Vec<String>>,
+    /// Input columns the model must not depend on, by sample-file name (e.g. `vx,vy,vz` for a scene of
+    /// Lambertian materials, whose radiance does not depend on the view direction) [default: none]
+    #[arg(long, value_name = "COLUMNS", value_delimiter = ',')]
+    ignore_columns: Option<Vec<String>>,
     /// Damping schedule of each leaf's Levenberg-Marquardt solver (the damping matrix stays the
     /// default, Marquardt's scaling).
     #[arg(long, value_enum, default_value_t = ScheduleArg::Marquardt)]
@@ -102,20 +106,27 @@ impl TrainArgs {
     fn config(&self, data: &Dataset) -> Result<TrainConfig, String> {
         let defaults = TrainConfig::default();
         let layout = data.layout();
-        let split_dims = match &self.split_dims {
-            None => defaults.split_dims.clone(),
-            Some(names) => names
+        let columns = |flag: &str, names: &[String]| -> Result<Vec<usize>, String> {
+            names
                 .iter()
                 .map(|n| {
                     layout.column_index(n.trim()).ok_or_else(|| {
                         let last = layout.column_name(layout.dim() - 1).unwrap_or_default();
                         format!(
-                            "--split-dims: {n:?} is not an input column of {} (px,py,pz,vx,…,nz,a0..{last})",
+                            "{flag}: {n:?} is not an input column of {} (px,py,pz,vx,…,nz,a0..{last})",
                             self.samples.display()
                         )
                     })
                 })
-                .collect::<Result<_, _>>()?,
+                .collect()
+        };
+        let split_dims = match &self.split_dims {
+            None => defaults.split_dims.clone(),
+            Some(names) => columns("--split-dims", names)?,
+        };
+        let ignore_columns = match &self.ignore_columns {
+            None => defaults.ignore_columns.clone(),
+            Some(names) => columns("--ignore-columns", names)?,
         };
         let schedule = match self.schedule {
             ScheduleArg::Marquardt => Schedule::default(),
@@ -132,6 +143,7 @@ impl TrainArgs {
             min_samples: self.min_samples,
             samples_per_weight: self.samples_per_weight,
             split_dims,
+            ignore_columns,
             hidden: self.hidden.0.clone(),
             solver,
             validation_fraction: self.validation_fraction,

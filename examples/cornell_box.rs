@@ -1,0 +1,126 @@
+//! The main job: the radiance-regression-function method end to end on the
+//! Cornell box — extraction, partitioned training, held-out renders against
+//! converged path-traced references, and the error-against-time report.
+//!
+//! ```text
+//! cargo run --release --example cornell_box                      # default preset, a few minutes
+//! cargo run --release --example cornell_box -- --preset quality  # better numbers, much longer
+//! cargo run --release --example cornell_box -- --preset tiny     # seconds, for a smoke test
+//!     [--scene scenes/cornell/scene.json] [--out out/cornell_box]
+//! ```
+//!
+//! Everything goes under `out/cornell_box/` (see `report.md` there).
+
+#![allow(clippy::print_stdout, clippy::print_stderr)]
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::Mutex;
+use std::time::Duration;
+
+use indicatif::{ProgressBar, ProgressStyle};
+use rrf::demo::{DemoConfig, Progress, run};
+
+/// Progress bars with the time left, one per stage.
+struct Bars(Mutex<Option<ProgressBar>>);
+
+impl Progress for Bars {
+    fn start(&self, stage: &str, total: u64) {
+        let bar = if total == 0 {
+            let b = ProgressBar::new_spinner();
+            b.enable_steady_tick(Duration::from_millis(200));
+            b.set_style(ProgressStyle::with_template("{spinner} {msg} ({elapsed})").expect("valid template"));
+            b
+        } else {
+            let b = ProgressBar::new(total);
+            b.set_style(
+                ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} ({elapsed}, {eta} left)")
+                    .expect("valid template")
+                    .progress_chars("=> "),
+            );
+            b
+        };
+        bar.set_message(stage.to_owned());
+        *self.0.lock().expect("progress lock") = Some(bar);
+    }
+    fn advance(&self, n: u64) {
+        if let Some(b) = self.0.lock().expect("progress lock").as_ref() {
+            b.inc(n);
+        }
+    }
+    fn finish(&self) {
+        if let Some(b) = self.0.lock().expect("progress lock").take() {
+            b.finish();
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let mut preset = "default".to_owned();
+    let mut scene = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/cornell/scene.json"));
+    let mut out = PathBuf::from("out/cornell_box");
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        let value = |it: &mut std::slice::Iter<'_, String>| it.next().cloned();
+        match a.as_str() {
+            "--preset" => preset = value(&mut it).unwrap_or_default(),
+            "--scene" => scene = value(&mut it).map(PathBuf::from).unwrap_or_default(),
+            "--out" => out = value(&mut it).map(PathBuf::from).unwrap_or_default(),
+            "-h" | "--help" => {
+                println!("cornell_box [--preset default|quality|tiny] [--scene SCENE.json] [--out DIR]");
+                return ExitCode::SUCCESS;
+            }
+            other => {
+                eprintln!("error: unknown argument '{other}' (try --help)");
+                return ExitCode::from(2);
+            }
+        }
+    }
+    let config = match preset.as_str() {
+        "default" => DemoConfig::default_preset(&scene),
+        "quality" => DemoConfig::quality(&scene),
+        "tiny" => DemoConfig::tiny(&scene),
+        other => {
+            eprintln!("error: unknown preset '{other}' (default, quality or tiny)");
+            return ExitCode::from(2);
+        }
+    };
+    println!(
+        "RRF main job, {} preset: {} configurations x {} directions x {} paths, {}x{} renders, references {} spp",
+        config.name,
+        config.configs,
+        config.dirs,
+        config.extract_spp,
+        config.size.0,
+        config.size.1,
+        config.reference_spp
+    );
+    match run(&config, &out, &Bars(Mutex::new(None))) {
+        Ok(report) => {
+            println!("{}", report.train.summary());
+            println!("extraction {:.1} s, training {:.1} s", report.extract_seconds, report.train.wall_seconds);
+            for h in &report.held_out {
+                println!(
+                    "{:>10}: indirect error {:5.1} %, full {:5.1} % (reference noise {:.1} %); RRF {:.4} s, reference {:.1} s",
+                    h.name,
+                    100.0 * h.indirect_error,
+                    100.0 * h.full_error,
+                    100.0 * h.reference_noise,
+                    h.rrf_seconds,
+                    h.reference_seconds
+                );
+            }
+            match report.equal_error_speedup() {
+                Some(x) => println!("equal-error speed-up over the path tracer: {x:.0}x"),
+                None => println!("the path tracer did not reach the RRF's error within the curve"),
+            }
+            println!("wrote {} ({:.0} s in all)", out.join("report.md").display(), report.wall_seconds);
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}

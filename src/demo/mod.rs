@@ -1,0 +1,425 @@
+//! The main job: the whole method on one scene, from extraction to the
+//! error-against-time report (what `cargo run --release --example
+//! cornell_box` runs).
+//!
+//! 1. Extract training samples with the reference path tracer: camera and
+//!    light positions from a Latin hypercube over the scene's regions,
+//!    uniform directions around each camera, the indirect radiance of a unit
+//!    light at each visible point ([`rrf_scene::extract_scene`]).
+//! 2. Train a partitioned RRF ([`crate::train_scene`]) and save the model.
+//! 3. For held-out lights (not in the training design) seen by the scene's
+//!    own camera (outside the training camera region), render direct + RRF
+//!    indirect ([`crate::render_rrf`]) and converged path-traced references,
+//!    and compare; also two lights at once, by linearity.
+//! 4. Measure the path tracer's error against its render time as the sample
+//!    count doubles, against the RRF's (time, error) point, and the
+//!    equal-error speed-up.
+//!
+//! Everything is written under the output directory: images (PNG for
+//! people, EXR for tools), the model, the per-leaf CSV, SVG plots and
+//! `report.md`. Library code does not print; progress goes through
+//! [`Progress`].
+
+mod plot;
+mod report;
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use glam::Vec3;
+use rand::SeedableRng;
+use rrf_core::{PointLight, SceneRrf};
+use rrf_sampling::sphere::Marsaglia;
+use rrf_scene::{
+    Bsdf, ExtractReport, ExtractSettings, Image, InsideTest, Mode, PinholeCamera, RenderSettings, SceneFile,
+    SphereMethod, extract_scene, is_inside, relative_l2, render,
+};
+
+pub use report::DemoReport;
+
+use crate::{GBuffer, PipelineError, RrfMode, TrainConfig, TrainReport, render_rrf, train_scene};
+
+/// Where the main job reports what it is doing; implemented by the example
+/// with progress bars. Every method has an empty default.
+pub trait Progress: Sync {
+    /// A stage starts; `total` units of work (0 when unknown).
+    fn start(&self, _stage: &str, _total: u64) {}
+    /// `n` more units of the current stage are done (any thread).
+    fn advance(&self, _n: u64) {}
+    /// The current stage is over.
+    fn finish(&self) {}
+}
+
+/// No progress reports.
+pub struct Quiet;
+impl Progress for Quiet {}
+
+/// Sizes of a run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DemoConfig {
+    /// The preset's name, for the report.
+    pub name: String,
+    /// The scene file.
+    pub scene: PathBuf,
+    /// Camera/light configurations of the training design.
+    pub configs: usize,
+    /// Directions (samples) per configuration.
+    pub dirs: usize,
+    /// Paths per training sample.
+    pub extract_spp: u32,
+    /// Partitioned training.
+    pub train: TrainConfig,
+    /// Image width and height of the held-out renders.
+    pub size: (u32, u32),
+    /// Paths per pixel of each reference (two independent halves, whose
+    /// difference estimates the reference's own noise).
+    pub reference_spp: u32,
+    /// The largest sample count of the error-against-time curve.
+    pub curve_max_spp: u32,
+    /// Held-out light positions (at least 3).
+    pub lights: Vec<Vec3>,
+    /// Radiant intensity of each light.
+    pub intensity: Vec3,
+    /// Seed of everything.
+    pub seed: u64,
+}
+
+/// Held-out light positions: none lies on the Latin hypercube of the
+/// training design (a continuous draw hits a given point with probability
+/// zero); they sit near the ceiling, beside the tall block and low between
+/// the blocks, all outside the geometry ([`run`] checks).
+fn held_out_lights() -> Vec<Vec3> {
+    vec![Vec3::new(0.3, 0.6, -0.2), Vec3::new(-0.5, 0.0, 0.4), Vec3::new(0.5, -0.55, -0.45)]
+}
+
+impl DemoConfig {
+    /// The default preset: about 3–4 minutes on two cores.
+    #[must_use]
+    pub fn default_preset(scene: impl Into<PathBuf>) -> Self {
+        Self {
+            name: "default".into(),
+            scene: scene.into(),
+            configs: 8192,
+            dirs: 24,
+            extract_spp: 384,
+            train: TrainConfig {
+                samples_per_weight: 4,
+                max_depth: 6,
+                split_dims: vec![0, 1, 2, 6, 7, 8],
+                ..TrainConfig::default()
+            },
+            size: (64, 64),
+            reference_spp: 4096,
+            curve_max_spp: 1024,
+            lights: held_out_lights(),
+            intensity: Vec3::splat(10.0),
+            seed: 1,
+        }
+    }
+
+    /// Better numbers, for an hour or so: 4× the training samples at more
+    /// paths each, 10× samples per weight, larger converged references.
+    #[must_use]
+    pub fn quality(scene: impl Into<PathBuf>) -> Self {
+        let mut c = Self::default_preset(scene);
+        c.name = "quality".into();
+        c.configs = 16384;
+        c.extract_spp = 2048;
+        c.train.samples_per_weight = 10;
+        c.train.max_depth = 8;
+        c.train.restarts = 2;
+        c.size = (96, 96);
+        c.reference_spp = 16384;
+        c.curve_max_spp = 4096;
+        c
+    }
+
+    /// A run of a few seconds, for the integration test.
+    #[must_use]
+    pub fn tiny(scene: impl Into<PathBuf>) -> Self {
+        let mut c = Self::default_preset(scene);
+        c.name = "tiny".into();
+        c.configs = 512;
+        c.dirs = 8;
+        c.extract_spp = 32;
+        c.train.hidden = vec![8];
+        c.train.min_samples = Some(400);
+        c.train.max_depth = 2;
+        c.train.solver = c.train.solver.clone().with_max_iterations(30);
+        c.size = (24, 24);
+        c.reference_spp = 256;
+        c.curve_max_spp = 32;
+        c
+    }
+}
+
+/// One held-out configuration's renders and numbers.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HeldOut {
+    /// A name for files and the report (`light0`, `two_lights`, …).
+    pub name: String,
+    /// The lights.
+    pub lights: Vec<PointLight>,
+    /// Seconds of the RRF render (G-buffer, direct light, RRF).
+    pub rrf_seconds: f64,
+    /// Seconds of the RRF's indirect term alone (G-buffer and RRF).
+    pub rrf_indirect_seconds: f64,
+    /// Seconds of the path-traced references (indirect and direct).
+    pub reference_seconds: f64,
+    /// Relative L2 error of the RRF's indirect term against the reference.
+    pub indirect_error: f64,
+    /// Relative L2 error of the full RRF image (direct + RRF) against the
+    /// full reference.
+    pub full_error: f64,
+    /// Relative noise of the indirect reference itself (from its two halves).
+    pub reference_noise: f64,
+    /// Covered pixels whose object had no model.
+    pub missing_pixels: usize,
+}
+
+/// One point of the path tracer's error-against-time curve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CurvePoint {
+    /// Paths per pixel.
+    pub spp: u32,
+    /// Render seconds.
+    pub seconds: f64,
+    /// Relative L2 error against the converged reference.
+    pub error: f64,
+}
+
+fn write_image(dir: &Path, name: &str, image: &Image, exposure: f32) -> Result<(), PipelineError> {
+    image.write_exr(dir.join(format!("{name}.exr")))?;
+    image.write_png(dir.join(format!("{name}.png")), exposure)?;
+    Ok(())
+}
+
+/// The PNG exposure that maps the 95th percentile of the covered pixels'
+/// brightest channel to 0.9.
+fn exposure(image: &Image, mask: &[bool]) -> f32 {
+    let mut v: Vec<f32> = image.pixels().iter().zip(mask).filter(|(_, m)| **m).map(|(p, _)| p.max_element()).collect();
+    v.sort_by(f32::total_cmp);
+    let p95 = v.get(v.len() * 95 / 100).copied().unwrap_or(1.0);
+    if p95 > 0.0 { 0.9 / p95 } else { 1.0 }
+}
+
+/// A converged reference: the mean of two independent halves, and the
+/// relative noise of that mean estimated from their difference.
+fn reference(
+    scene: &rrf_scene::Scene,
+    camera: &PinholeCamera,
+    mode: Mode,
+    spp: u32,
+    seed: u64,
+    mask: &[bool],
+) -> Result<(Image, f64, f64), PipelineError> {
+    let t = Instant::now();
+    let half = (spp / 2).max(1);
+    let a = render(scene, camera, &RenderSettings { spp: half, mode, seed, ..Default::default() }, &|_| {})?;
+    let b = render(
+        scene,
+        camera,
+        &RenderSettings { spp: half, mode, seed: seed ^ 0xABCD_EF01, ..Default::default() },
+        &|_| {},
+    )?;
+    let seconds = t.elapsed().as_secs_f64();
+    let mean = Image::from_pixels(
+        a.width(),
+        a.height(),
+        a.pixels().iter().zip(b.pixels()).map(|(x, y)| 0.5 * (*x + *y)).collect(),
+    )?;
+    // With per-half relative noise σ, ||a − b||/||b|| ≈ √2·σ while the
+    // mean's noise is σ/√2: half the relative difference.
+    let noise = relative_l2(&a, &b, Some(mask))? / 2.0;
+    Ok((mean, seconds, noise))
+}
+
+/// Runs the main job, writing everything under `out`.
+///
+/// # Errors
+/// Any failure to read the scene, extract, train, render or write a file,
+/// as a [`PipelineError`] naming what failed.
+pub fn run(config: &DemoConfig, out: &Path, progress: &dyn Progress) -> Result<DemoReport, PipelineError> {
+    let started = Instant::now();
+    std::fs::create_dir_all(out).map_err(|source| rrf_core::CoreError::Io { path: out.to_owned(), source })?;
+    let file = SceneFile::load(&config.scene)?;
+    let mut rng = rand::rngs::StdRng::seed_from_u64(config.seed);
+    for (k, &p) in config.lights.iter().enumerate() {
+        if is_inside(&file.scene, p, &InsideTest::default(), &Marsaglia, &mut rng) {
+            return Err(PipelineError::InvalidParameter {
+                parameter: "lights",
+                value: format!("light {k} at {:?}", p.to_array()),
+                reason: "the held-out light lies inside closed geometry",
+            });
+        }
+    }
+    let lambertian = file.scene.materials().iter().all(|m| matches!(m.bsdf, Bsdf::Lambert(_)));
+
+    // 1. Extraction.
+    let total = (config.configs * config.dirs) as u64;
+    progress.start("extracting training samples", total);
+    let settings =
+        ExtractSettings { dirs: config.dirs, spp: config.extract_spp, seed: config.seed, ..Default::default() };
+    let t = Instant::now();
+    let (samples, extract_report): (_, ExtractReport) =
+        extract_scene(&file, config.configs, SphereMethod::Marsaglia, &settings, &|n| progress.advance(n as u64))?;
+    let extract_seconds = t.elapsed().as_secs_f64();
+    progress.finish();
+    samples.write_csv(out.join("samples.csv"))?;
+
+    // 2. Training. A Lambertian scene's outgoing radiance does not depend on
+    // the view direction: leave `v` out rather than let the networks over-fit it.
+    let mut train_config = config.train.clone();
+    train_config.seed = config.seed;
+    if lambertian && train_config.ignore_columns.is_empty() {
+        train_config.ignore_columns = vec![3, 4, 5];
+    }
+    progress.start("training the partitioned RRF", 0);
+    let (model, train_report): (SceneRrf, TrainReport) = train_scene(&samples, &train_config)?;
+    progress.finish();
+    model.save(out.join("model.rrf"))?;
+    train_report.write_csv(out.join("leaves.csv"))?;
+
+    // 3. Held-out configurations.
+    let camera = file.camera.with_size(config.size.0, config.size.1)?;
+    let mask = GBuffer::trace(&file.scene, &camera).coverage();
+    let mut configurations: Vec<(String, Vec<PointLight>)> = config
+        .lights
+        .iter()
+        .enumerate()
+        .map(|(k, &position)| (format!("light{k}"), vec![PointLight { position, intensity: config.intensity }]))
+        .collect();
+    if config.lights.len() >= 2 {
+        let two = config.lights[..2].iter().map(|&position| PointLight { position, intensity: config.intensity });
+        configurations.push(("two_lights".into(), two.collect()));
+    }
+    progress.start("rendering held-out configurations", configurations.len() as u64);
+    let mut held_out = Vec::new();
+    let mut curve = Vec::new();
+    for (index, (name, lights)) in configurations.iter().enumerate() {
+        let mut scene = file.scene.clone();
+        scene.set_lights(lights.clone())?;
+        let seed = config.seed.wrapping_add(1000 + index as u64);
+        let (ref_indirect, t_ind, noise) =
+            reference(&scene, &camera, Mode::Indirect, config.reference_spp, seed, &mask)?;
+        // Direct light is nearly noise-free: a quarter of the samples suffice.
+        let (ref_direct, t_dir, _) = reference(&scene, &camera, Mode::Direct, config.reference_spp / 4, seed, &mask)?;
+        let ref_full = Image::from_pixels(
+            ref_direct.width(),
+            ref_direct.height(),
+            ref_direct.pixels().iter().zip(ref_indirect.pixels()).map(|(d, i)| *d + *i).collect(),
+        )?;
+        // Each RRF render traces its own G-buffer: its time is a frame's.
+        let frame_full = render_rrf(&scene, &camera, &model, lights, RrfMode::Full)?;
+        let frame_ind = render_rrf(&scene, &camera, &model, lights, RrfMode::Indirect)?;
+        let rrf_seconds = frame_full.timing.total();
+        let rrf_indirect_seconds = frame_ind.timing.total();
+        let indirect_error = relative_l2(&frame_ind.image, &ref_indirect, Some(&mask))?;
+        let full_error = relative_l2(&frame_full.image, &ref_full, Some(&mask))?;
+        // One exposure per pair, from the reference, so that the two PNGs
+        // of a pair compare directly.
+        let (full_exposure, ind_exposure) = (exposure(&ref_full, &mask), exposure(&ref_indirect, &mask));
+        write_image(out, &format!("{name}_rrf_full"), &frame_full.image, full_exposure)?;
+        write_image(out, &format!("{name}_rrf_indirect"), &frame_ind.image, ind_exposure)?;
+        write_image(out, &format!("{name}_reference_full"), &ref_full, full_exposure)?;
+        write_image(out, &format!("{name}_reference_indirect"), &ref_indirect, ind_exposure)?;
+        plot::false_colour(&frame_ind.image, &ref_indirect, &mask, 0.5)?
+            .write_png(out.join(format!("{name}_indirect_error.png")), 1.0)?;
+        if index == 0 {
+            curve = error_curve(&scene, &camera, config, &ref_indirect, &mask)?;
+        }
+        held_out.push(HeldOut {
+            name: name.clone(),
+            lights: lights.clone(),
+            rrf_seconds,
+            rrf_indirect_seconds,
+            reference_seconds: t_ind + t_dir,
+            indirect_error,
+            full_error,
+            reference_noise: noise,
+            missing_pixels: frame_full.missing,
+        });
+        progress.advance(1);
+    }
+    progress.finish();
+
+    let report = DemoReport {
+        config: config.clone(),
+        samples: samples.len(),
+        extract: extract_report,
+        extract_seconds,
+        train: train_report,
+        held_out,
+        curve,
+        wall_seconds: started.elapsed().as_secs_f64(),
+        ignored_view: train_config.ignore_columns == [3, 4, 5],
+    };
+    plot::error_against_time(&report, &out.join("error_vs_time.svg"))?;
+    plot::training_trace(&report.train, &out.join("training_trace.svg"))?;
+    report.write_markdown(&out.join("report.md"))?;
+    Ok(report)
+}
+
+/// The path tracer's indirect error against render time as spp doubles.
+fn error_curve(
+    scene: &rrf_scene::Scene,
+    camera: &PinholeCamera,
+    config: &DemoConfig,
+    reference: &Image,
+    mask: &[bool],
+) -> Result<Vec<CurvePoint>, PipelineError> {
+    let mut points = Vec::new();
+    let mut spp = 1;
+    while spp <= config.curve_max_spp {
+        let settings = RenderSettings { spp, mode: Mode::Indirect, seed: config.seed ^ 0x5EED, ..Default::default() };
+        let t = Instant::now();
+        let image = render(scene, camera, &settings, &|_| {})?;
+        let seconds = t.elapsed().as_secs_f64();
+        points.push(CurvePoint { spp, seconds, error: relative_l2(&image, reference, Some(mask))? });
+        spp *= 2;
+    }
+    Ok(points)
+}
+
+/// The path tracer's time to reach `error`, interpolated log-log between the
+/// two curve points around it; `None` when the curve never gets that low.
+#[must_use]
+pub fn time_to_error(curve: &[CurvePoint], error: f64) -> Option<f64> {
+    let first = curve.first()?;
+    if first.error <= error {
+        return Some(first.seconds);
+    }
+    curve.windows(2).find(|w| w[1].error <= error).map(|w| {
+        let (a, b) = (w[0], w[1]);
+        let f = (error.ln() - a.error.ln()) / (b.error.ln() - a.error.ln());
+        (a.seconds.ln() + f * (b.seconds.ln() - a.seconds.ln())).exp()
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn time_to_error_interpolates_log_log() {
+        let curve = [
+            CurvePoint { spp: 1, seconds: 1.0, error: 0.4 },
+            CurvePoint { spp: 4, seconds: 4.0, error: 0.2 },
+            CurvePoint { spp: 16, seconds: 16.0, error: 0.1 },
+        ];
+        // Error ∝ t^(-1/2): 0.1414 is reached at t = 8.
+        let t = time_to_error(&curve, 0.2f64 / 2f64.sqrt()).unwrap();
+        assert!((t - 8.0).abs() < 1e-9, "{t}");
+        assert_eq!(time_to_error(&curve, 0.5), Some(1.0));
+        assert_eq!(time_to_error(&curve, 0.05), None);
+        assert_eq!(time_to_error(&[], 0.1), None);
+    }
+
+    #[test]
+    fn exposure_maps_the_95th_percentile() {
+        let img = Image::from_pixels(10, 10, (0..100).map(|i| Vec3::splat(i as f32)).collect()).unwrap();
+        let e = exposure(&img, &[true; 100]);
+        assert!((e * 95.0 - 0.9).abs() < 1e-6, "{e}");
+        assert_eq!(exposure(&img, &[false; 100]), 0.9);
+    }
+}

@@ -1,0 +1,195 @@
+//! The main job's numbers and `report.md`.
+
+use std::fmt::Write as _;
+use std::io::{self, Write};
+use std::path::Path;
+
+use rrf_scene::ExtractReport;
+
+use super::{CurvePoint, DemoConfig, HeldOut, time_to_error};
+use crate::{PipelineError, TrainReport};
+
+/// Everything the main job measured.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DemoReport {
+    /// The configuration that ran.
+    pub config: DemoConfig,
+    /// Training samples extracted.
+    pub samples: usize,
+    /// What extraction did (misses, replaced positions).
+    pub extract: ExtractReport,
+    /// Seconds of extraction.
+    pub extract_seconds: f64,
+    /// What training did, leaf by leaf.
+    pub train: TrainReport,
+    /// The held-out configurations.
+    pub held_out: Vec<HeldOut>,
+    /// The path tracer's error against time for the first held-out light.
+    pub curve: Vec<CurvePoint>,
+    /// Seconds of the whole run.
+    pub wall_seconds: f64,
+    /// Whether the view direction was left out of the model (Lambertian scene).
+    pub ignored_view: bool,
+}
+
+impl DemoReport {
+    /// The path tracer's time to reach the RRF's indirect error on the first
+    /// held-out light, divided by the RRF's time: `None` when the curve does
+    /// not get that low.
+    #[must_use]
+    pub fn equal_error_speedup(&self) -> Option<f64> {
+        let first = self.held_out.first()?;
+        time_to_error(&self.curve, first.indirect_error).map(|t| t / first.rrf_indirect_seconds)
+    }
+
+    /// The report as Markdown.
+    #[must_use]
+    pub fn markdown(&self) -> String {
+        let mut s = String::new();
+        let c = &self.config;
+        let t = &self.train;
+        let _ = writeln!(s, "# RRF main job: {} ({} preset)\n", c.scene.display(), c.name);
+        let _ = writeln!(
+            s,
+            "Whole run: {:.0} s. Held-out renders {}×{} through the scene's camera (outside the training camera region); \
+             lights of intensity {:?} at positions not in the training design.\n",
+            self.wall_seconds,
+            c.size.0,
+            c.size.1,
+            c.intensity.to_array()
+        );
+        let _ = writeln!(s, "## Model\n");
+        let _ = writeln!(s, "| quantity | value |\n| --- | --- |");
+        let rows = [
+            (
+                "training samples",
+                format!(
+                    "{} ({} configurations × {} directions, {} paths each; {} directions missed, {} cameras and {} lights inside geometry replaced)",
+                    self.samples,
+                    c.configs,
+                    c.dirs,
+                    c.extract_spp,
+                    self.extract.misses,
+                    self.extract.replaced_cameras,
+                    self.extract.replaced_lights
+                ),
+            ),
+            ("extraction time", format!("{:.1} s", self.extract_seconds)),
+            ("training time", format!("{:.1} s ({} nodes fitted)", t.wall_seconds, t.nodes_fitted)),
+            ("objects / leaves", format!("{} / {}", t.objects, t.leaf_count())),
+            (
+                "leaves below the error threshold",
+                format!(
+                    "{} of {} (threshold {:.0} %, on noisy targets: see below)",
+                    t.converged_leaves(),
+                    t.leaf_count(),
+                    100.0 * t.error_threshold
+                ),
+            ),
+            ("weights", t.weights.to_string()),
+            ("model file", format!("{} bytes (`model.rrf`)", t.model_bytes)),
+            (
+                "network",
+                format!(
+                    "{:?} hidden, tanh; inputs per leaf after dropping constant columns{}",
+                    c.train.hidden,
+                    if self.ignored_view { " and the view direction (Lambertian scene)" } else { "" }
+                ),
+            ),
+        ];
+        for (k, v) in rows {
+            let _ = writeln!(s, "| {k} | {v} |");
+        }
+        let (tr, va): (Vec<f64>, Vec<f64>) = t.leaves.iter().map(|l| (l.train_error, l.validation_error)).unzip();
+        let median = |mut v: Vec<f64>| {
+            v.sort_by(f64::total_cmp);
+            v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
+        };
+        let _ = writeln!(
+            s,
+            "\nPer leaf (`leaves.csv`): median training error {:.1} %, median validation error {:.1} % against the \
+             extracted targets. Those targets are {}-path estimates and carry their own noise, so these errors are \
+             an upper bound on the model's error; the held-out renders below compare with converged references.\n",
+            100.0 * median(tr),
+            100.0 * median(va),
+            c.extract_spp
+        );
+        let _ = writeln!(s, "## Held-out configurations\n");
+        let _ = writeln!(
+            s,
+            "| configuration | lights | RRF render (s) | RRF indirect only (s) | reference render (s) | indirect error | full-image error | reference noise |"
+        );
+        let _ = writeln!(s, "| --- | --- | --- | --- | --- | --- | --- | --- |");
+        for h in &self.held_out {
+            let lights: Vec<String> = h.lights.iter().map(|l| format!("{:?}", l.position.to_array())).collect();
+            let _ = writeln!(
+                s,
+                "| {} | {} | {:.4} | {:.4} | {:.1} | {:.1} % | {:.1} % | {:.1} % |",
+                h.name,
+                lights.join(" + "),
+                h.rrf_seconds,
+                h.rrf_indirect_seconds,
+                h.reference_seconds,
+                100.0 * h.indirect_error,
+                100.0 * h.full_error,
+                100.0 * h.reference_noise
+            );
+        }
+        let _ = writeln!(
+            s,
+            "\nErrors are relative L2 over the pixels that see geometry, against references of {} paths per pixel \
+             (mean of two independent halves; \"reference noise\" is that mean's own relative noise, which the \
+             measured errors include). `two_lights` is rendered by linearity, `Σ_k I_k Φ(…, l_k, …)`, against a \
+             path-traced reference with both lights. Images: `*_rrf_full.png`, `*_reference_full.png`, \
+             `*_rrf_indirect.png`, `*_reference_indirect.png` (each pair shown with one exposure), `*_indirect_error.png` \
+             (per-pixel relative error, blue 0 → red ≥ 50 %); EXR files hold the linear values.\n",
+            c.reference_spp
+        );
+        let _ = writeln!(s, "## Error against run time\n");
+        let _ = writeln!(s, "![error against time](error_vs_time.svg)\n");
+        let _ = writeln!(s, "| path tracer spp | seconds | indirect error |\n| --- | --- | --- |");
+        for p in &self.curve {
+            let _ = writeln!(s, "| {} | {:.3} | {:.1} % |", p.spp, p.seconds, 100.0 * p.error);
+        }
+        if let Some(first) = self.held_out.first() {
+            let _ = writeln!(
+                s,
+                "\nRRF ({}): {:.4} s at {:.1} % indirect error.",
+                first.name,
+                first.rrf_indirect_seconds,
+                100.0 * first.indirect_error
+            );
+            match self.equal_error_speedup() {
+                Some(x) => {
+                    let _ = writeln!(s, "**Equal-error speed-up of the RRF over the path tracer: {x:.0}×.**");
+                }
+                None => {
+                    let last = self.curve.last().map_or(0.0, |p| p.seconds);
+                    let _ = writeln!(
+                        s,
+                        "The path tracer did not reach the RRF's error within {} spp; the speed-up is more than {:.0}×.",
+                        c.curve_max_spp,
+                        last / first.rrf_indirect_seconds
+                    );
+                }
+            }
+        }
+        let _ = writeln!(s, "\n## Training trace\n\n![training trace](training_trace.svg)\n");
+        let _ = writeln!(
+            s,
+            "Validation error (RMSE of the normalised outputs) of every leaf's Levenberg-Marquardt fit against its \
+             training seconds."
+        );
+        s
+    }
+
+    /// Writes `report.md` atomically.
+    ///
+    /// # Errors
+    /// [`PipelineError::Core`] naming the path.
+    pub fn write_markdown(&self, path: &Path) -> Result<(), PipelineError> {
+        let text = self.markdown();
+        rrf_core::write_atomically(path, |f| -> io::Result<()> { f.write_all(text.as_bytes()) })?;
+        Ok(())
+    }
+}

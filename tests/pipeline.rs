@@ -1,0 +1,60 @@
+//! The main job end to end at a tiny size: extraction, training, held-out
+//! renders, the error curve and the report, all written and sensible.
+
+use rrf::demo::{DemoConfig, Quiet, run};
+
+#[test]
+fn the_whole_pipeline_runs_and_writes_its_report() {
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/cornell/scene.json");
+    let out = std::env::temp_dir().join(format!("rrf-pipeline-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let report = run(&DemoConfig::tiny(scene), &out, &Quiet).unwrap();
+
+    assert!(report.samples > 1000, "{} samples", report.samples);
+    assert_eq!(report.train.objects, 7);
+    assert!(report.held_out.len() >= 4, "3 held-out lights and the two-light image");
+    for h in &report.held_out {
+        assert!(h.indirect_error.is_finite() && h.full_error.is_finite(), "{h:?}");
+        // A loose bound: the tiny model is trained on a few thousand noisy
+        // samples, but it must be far better than no indirect light (100 %).
+        assert!(h.indirect_error < 0.9, "{}: indirect error {}", h.name, h.indirect_error);
+        assert!(h.full_error < h.indirect_error, "direct light is exact, so the full image is closer");
+        assert_eq!(h.missing_pixels, 0);
+        assert!(h.rrf_seconds > 0.0 && h.reference_seconds > 0.0);
+    }
+    // The path tracer's error falls as its sample count doubles.
+    let c = &report.curve;
+    assert!(c.len() >= 4 && c.first().unwrap().error > 2.0 * c.last().unwrap().error, "{c:?}");
+
+    let mut expected = vec![
+        "samples.csv".to_owned(),
+        "model.rrf".into(),
+        "leaves.csv".into(),
+        "report.md".into(),
+        "error_vs_time.svg".into(),
+        "training_trace.svg".into(),
+    ];
+    for h in &report.held_out {
+        for part in ["rrf_full", "rrf_indirect", "reference_full", "reference_indirect"] {
+            expected.push(format!("{}_{part}.png", h.name));
+            expected.push(format!("{}_{part}.exr", h.name));
+        }
+        expected.push(format!("{}_indirect_error.png", h.name));
+    }
+    for name in &expected {
+        let meta = std::fs::metadata(out.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(meta.len() > 0, "{name} is empty");
+    }
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    for needle in
+        ["training samples", "extraction time", "training time", "weights", "model file", "indirect error", "speed-up"]
+    {
+        assert!(md.contains(needle), "report.md lacks '{needle}'");
+    }
+    let svg = std::fs::read_to_string(out.join("error_vs_time.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("polyline"), "not an SVG line plot");
+    // The saved model is the one that was evaluated, and loads.
+    let model = rrf::SceneRrf::load(out.join("model.rrf")).unwrap();
+    assert_eq!(model.n_params(), report.train.weights);
+    std::fs::remove_dir_all(&out).unwrap();
+}
