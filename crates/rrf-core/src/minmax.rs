@@ -18,7 +18,8 @@ pub const MAX_GAIN: f64 = 1e14;
 /// `process` direction; `reverse` is its inverse).
 ///
 /// As in `mapminmax`, a column with zero range, or a range so small that the
-/// gain would exceed [`MAX_GAIN`], is *not scaled*: its map is the identity
+/// gain would exceed [`MAX_GAIN`] (or, beyond `mapminmax`, below
+/// [`MIN_RELATIVE_RANGE`] of its magnitude), is *not scaled*: its map is the identity
 /// (`gain = 1`, `xoffset = YMIN`). Network inputs never contain such columns,
 /// because [`MinMax::fit_inputs`] drops them through an [`InputMask`];
 /// outputs may (a colour channel that is black everywhere).
@@ -66,11 +67,19 @@ pub fn column_range(column: &[f32], name: &str) -> Result<(f32, f32)> {
     Ok((lo, hi))
 }
 
+/// A column whose range is at most this fraction of its magnitude counts
+/// as constant too: its values differ only by float rounding (about 80 f32
+/// ulps), as the coordinate of a wall hit by rays from many directions does
+/// (`py` = −1 ± 1e-7 on a floor). `mapminmax` would scale such noise up by
+/// 1e7 and feed it to the network; an RRF drops the column instead.
+pub const MIN_RELATIVE_RANGE: f64 = 1e-5;
+
 /// The gain for a range, or `None` when the column counts as constant.
 fn gain_for(lo: f32, hi: f32) -> Option<f32> {
     let range = f64::from(hi) - f64::from(lo);
     let gain = f64::from(YMAX - YMIN) / range;
-    (range > 0.0 && gain <= MAX_GAIN).then_some(gain as f32)
+    let magnitude = f64::from(lo.abs().max(hi.abs()));
+    (range > 0.0 && gain <= MAX_GAIN && range > MIN_RELATIVE_RANGE * magnitude).then_some(gain as f32)
 }
 
 impl MinMax {
@@ -267,10 +276,15 @@ mod tests {
         let c1 = [5.0f32; 3];
         // Range 1e-15 in magnitude ~1e-15: the gain 2e15 exceeds 1e14.
         let c2 = [1e-15f32, 2e-15, 1.5e-15];
+        // A wall coordinate with rounding noise: −1 ± 1 ulp.
+        let c4 = [-1.0f32, -0.99999994, -1.0000001];
         let c3 = [-3.0f32, 3.0, 0.0];
-        let (mask, m) = MinMax::fit_inputs(&[&c0, &c1, &c2, &c3]).unwrap();
+        let (mask, m) = MinMax::fit_inputs(&[&c0, &c1, &c2, &c3, &c4]).unwrap();
         assert_eq!(mask.kept().collect::<Vec<_>>(), vec![0, 3]);
-        assert_eq!(mask.dim(), 4);
+        assert_eq!(mask.dim(), 5);
+        // Small but real variation is kept.
+        let (mask, _) = MinMax::fit_inputs(&[&[1000.0f32, 1000.1, 1000.05]]).unwrap();
+        assert_eq!(mask.len(), 1);
         assert_eq!(m.len(), 2);
         assert_eq!(m.apply(1, 3.0), Some(1.0));
         assert_eq!(m.range(1), Some((-3.0, 3.0)));
