@@ -21,15 +21,14 @@ use rrf::{Aabb, InputMask, KdTree, Layout, Leaf, MinMax, Mlp, Partition, PointLi
 const HIDDEN: [usize; 2] = [20, 10];
 const GEMM_BATCH: usize = 4096;
 
-/// SplitMix64, so the example needs no RNG crate.
-struct Gen(u64);
+/// Uniform numbers from a seeded `rand` generator.
+struct Gen(rand::rngs::StdRng);
 impl Gen {
+    fn new(seed: u64) -> Self {
+        Gen(rand::SeedableRng::seed_from_u64(seed))
+    }
     fn unit(&mut self) -> f32 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32
+        rand::RngExt::random(&mut self.0)
     }
     fn sym(&mut self) -> f32 {
         2.0 * self.unit() - 1.0
@@ -67,7 +66,7 @@ fn partition(layout: Layout, g: &mut Gen, depth: usize, level: usize, lo: [f32; 
 fn model(leaves: usize) -> Rrf {
     let layout = Layout::new(3).unwrap();
     let dim = layout.dim();
-    let mut g = Gen(7);
+    let mut g = Gen::new(7);
     let depth = leaves.trailing_zeros() as usize;
     let p = partition(layout, &mut g, depth, 0, [-1.0; 3], [1.0; 3]);
     Rrf::new(layout, KdTree::from_partition(Aabb::new(vec![-1.0; dim], vec![1.0; dim]).unwrap(), p).unwrap()).unwrap()
@@ -75,7 +74,7 @@ fn model(leaves: usize) -> Rrf {
 
 /// Independent uniform attributes in [-1, 1].
 fn random_inputs(n: usize, dim: usize) -> Vec<Vec<f32>> {
-    let mut g = Gen(99);
+    let mut g = Gen::new(99);
     (0..dim).map(|_| (0..n).map(|_| g.sym()).collect()).collect()
 }
 

@@ -5,15 +5,14 @@ use rrf::rrf_kdtree::StopReason;
 use rrf::rrf_train::LevenbergMarquardt;
 use rrf::{Dataset, Layout, Sample, SceneRrf, TrainConfig, relative_l2, train_scene};
 
-/// SplitMix64, so the test needs no RNG crate of its own.
-struct Gen(u64);
+/// Uniform numbers from a seeded `rand` generator.
+struct Gen(rand::rngs::StdRng);
 impl Gen {
+    fn new(seed: u64) -> Self {
+        Gen(rand::SeedableRng::seed_from_u64(seed))
+    }
     fn unit(&mut self) -> f32 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32
+        rand::RngExt::random(&mut self.0)
     }
     fn sym(&mut self) -> f32 {
         2.0 * self.unit() - 1.0
@@ -39,7 +38,7 @@ fn radiance(s: &Sample) -> Vec3 {
 }
 
 fn dataset(n: usize, seed: u64) -> Dataset {
-    let mut g = Gen(seed);
+    let mut g = Gen::new(seed);
     let mut d = Dataset::new(Layout::new(3).unwrap(), false);
     for _ in 0..n {
         let mut s = Sample {
