@@ -216,7 +216,10 @@ impl<P> KdTree<P> {
         loop {
             match self.nodes[i] {
                 Node::Split { dim, value, below, above } => {
-                    i = if coord(dim as usize) < value { below as usize } else { above as usize };
+                    // A select rather than a branch: on scattered points the
+                    // side is unpredictable, and a mispredicted branch per
+                    // level costs more than the whole comparison.
+                    i = [above, below][usize::from(coord(dim as usize) < value)] as usize;
                 }
                 Node::Leaf { payload } => return payload as usize,
             }
