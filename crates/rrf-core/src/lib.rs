@@ -62,7 +62,11 @@
 //!   file is an error, never a panic. Saving is atomic.
 //!
 //! # Cargo features
-//! None yet. Dependencies are `glam`, `serde`, `bincode`, `thiserror` and
+//! - `rayon`: `Rrf::eval_batch_par`, batch evaluation on a rayon pool.
+//! - `wgsl`: `WgslModel`, the model as a WGSL function and a storage-buffer
+//!   byte array for GPU evaluation (text and bytes only, no dependency).
+//!
+//! Dependencies are `glam`, `serde`, `bincode`, `thiserror` and
 //! `rrf-kdtree`, nothing else: no RNG, linear algebra or thread pool.
 
 mod atomic;
@@ -83,6 +87,8 @@ mod rrf;
 mod scene;
 mod simd;
 mod tanh;
+#[cfg(feature = "wgsl")]
+mod wgsl;
 
 pub use glam;
 pub use rrf_kdtree;
@@ -102,3 +108,5 @@ pub use model_file::{MAX_MODEL_BYTES, MAX_SAMPLE_BYTES};
 pub use rrf::{PointLight, Rrf};
 pub use scene::SceneRrf;
 pub use tanh::{FAST_TANH_MAX_ABS_ERROR, FAST_TANH_MAX_ULPS, Tanh, fast_tanh};
+#[cfg(feature = "wgsl")]
+pub use wgsl::{BUFFER_MAGIC, BUFFER_VERSION, LIGHT_BYTES, WgslModel, WgslOptions, lights_to_bytes};
