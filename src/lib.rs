@@ -61,6 +61,8 @@
 //! None of its own; it enables the `rayon` features of `rrf-core` and
 //! `rrf-kdtree` (parallel batch evaluation and tree builds).
 
+#[cfg(feature = "gpu")]
+pub mod gpu;
 mod render;
 mod train;
 

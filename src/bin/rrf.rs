@@ -5,7 +5,7 @@
 //! ```text
 //! rrf render --scene S.json [--light x,y,z]… [--intensity r,g,b] [--spp N]
 //!            [--mode full|direct|indirect] [--width W --height H] [--seed s] --out IMG.{pfm,exr,png}
-//! rrf render --scene S.json --model M.rrf [--mode full|indirect] … --out IMG
+//! rrf render --scene S.json --model M.rrf [--gpu] [--mode full|indirect] … --out IMG
 //! rrf extract --scene S.json --configs C --dirs D --spp K [--seed s] [--sphere marsaglia|cook|muller]
 //!             --out samples.csv
 //! rrf train --samples train.csv --out M.rrf [--hidden 20,10] [--threshold 0.05] [--max-depth D]

@@ -31,6 +31,12 @@ pub struct RenderArgs {
     /// tracer options are then unused).
     #[arg(long)]
     model: Option<PathBuf>,
+    /// With `--model`: evaluate the RRF term on the GPU (wgpu: Vulkan,
+    /// Metal or DX12; Mesa's llvmpipe where there is no GPU). The G-buffer
+    /// and the direct term stay on the CPU; the image matches the CPU
+    /// render within 1e-4 relative.
+    #[arg(long)]
+    gpu: bool,
     /// A point light position `x,y,z`; repeat for several. Replaces the scene's lights.
     #[arg(long = "light", value_parser = parse_vec3, allow_hyphen_values = true)]
     lights: Vec<Vec3>,
@@ -98,6 +104,7 @@ pub fn run(a: &RenderArgs) -> Result<(), String> {
     check_image_path(&a.out)?;
     match &a.model {
         Some(model) => run_model(a, model),
+        None if a.gpu => Err("--gpu evaluates a model on the GPU: it needs --model".into()),
         None => run_path_traced(a),
     }
 }
@@ -151,13 +158,18 @@ fn run_model(a: &RenderArgs, model_path: &Path) -> Result<(), String> {
     check_layout(&a.scene, file.scene.layout(), model_path, model.layout())?;
     let camera = setup(a, &mut file)?;
     let pool = a.trace.threads.pool()?;
-    let frame = pool
-        .install(|| render_rrf(&file.scene, &camera, &model, file.scene.lights(), mode))
-        .map_err(|e| e.to_string())?;
+    let (frame, device) = if a.gpu {
+        render_gpu(&file.scene, &camera, &model, mode, &pool)?
+    } else {
+        let frame = pool
+            .install(|| render_rrf(&file.scene, &camera, &model, file.scene.lights(), mode))
+            .map_err(|e| e.to_string())?;
+        (frame, "the CPU".to_owned())
+    };
     write_image(a, &frame.image)?;
     let t = frame.timing;
     println!(
-        "{}: {}x{} RRF {mode:?}, {} point light(s), {} threads, {:.2} ms (G-buffer {:.2} ms, direct {:.2} ms, RRF {:.2} ms)",
+        "{}: {}x{} RRF {mode:?} on {device}, {} point light(s), {} threads, {:.2} ms (G-buffer {:.2} ms, direct {:.2} ms, RRF {:.2} ms)",
         a.out.display(),
         camera.width(),
         camera.height(),
@@ -178,4 +190,33 @@ fn run_model(a: &RenderArgs, model_path: &Path) -> Result<(), String> {
         println!("scene objects without a model (no indirect light): {}", names.join(", "));
     }
     Ok(())
+}
+
+/// The RRF render with the RRF term on the GPU, and the adapter's name.
+/// The model's `tanh` is rrf-core's rational (`Tanh::Fast`), the one the
+/// CPU render uses for a loaded model.
+#[cfg(feature = "gpu")]
+fn render_gpu(
+    scene: &rrf_scene::Scene,
+    camera: &PinholeCamera,
+    model: &rrf::SceneRrf,
+    mode: RrfMode,
+    pool: &rayon::ThreadPool,
+) -> Result<(rrf::RrfFrame, String), String> {
+    let gpu = rrf::gpu::GpuRrf::new(model, rrf::rrf_core::Tanh::Fast).map_err(|e| format!("--gpu: {e}"))?;
+    let frame = pool
+        .install(|| rrf::gpu::render_rrf_gpu(scene, camera, &gpu, scene.lights(), mode))
+        .map_err(|e| format!("--gpu: {e}"))?;
+    Ok((frame, format!("the GPU ({})", gpu.adapter_summary())))
+}
+
+#[cfg(not(feature = "gpu"))]
+fn render_gpu(
+    _: &rrf_scene::Scene,
+    _: &PinholeCamera,
+    _: &rrf::SceneRrf,
+    _: RrfMode,
+    _: &rayon::ThreadPool,
+) -> Result<(rrf::RrfFrame, String), String> {
+    Err("--gpu: this rrf was built without the `gpu` feature".into())
 }
