@@ -5,8 +5,7 @@
 //! [`GpuRrf`] owns a device, the model buffer and the pipelines.
 //! [`GpuRrf::eval`] evaluates a G-buffer ([`GpuInput`]) under point
 //! lights; [`render_rrf_gpu`] is [`crate::render_rrf`] with the RRF term on
-//! the GPU (the direct term stays on the CPU, exactly as in
-//! [`crate::shade`]). [`GpuRrf::eval_dataset`] evaluates samples that each
+//! the GPU (the direct term stays on the CPU: it is [`crate::shade`]'s). [`GpuRrf::eval_dataset`] evaluates samples that each
 //! have their own light, for comparing with [`rrf_core::SceneRrf::eval`].
 //!
 //! ```no_run
@@ -42,11 +41,10 @@ pub use tolerance::{Agreement, RELATIVE_TOLERANCE, TINY_FRACTION, compare};
 use std::time::Instant;
 
 use glam::Vec3;
-use rayon::prelude::*;
-use rrf_core::{CoreError, PointLight};
-use rrf_scene::{Image, PinholeCamera, Scene, SceneError, direct_light};
+use rrf_core::{CoreError, PointLight, SceneRrf};
+use rrf_scene::{Image, PinholeCamera, Scene, SceneError};
 
-use crate::{GBuffer, RrfFrame, RrfMode, RrfTiming};
+use crate::{GBuffer, PipelineError, RrfFrame, RrfMode, RrfTiming, shade};
 
 /// What can go wrong on the GPU path.
 #[derive(Debug, thiserror::Error)]
@@ -105,7 +103,7 @@ pub enum GpuError {
 }
 
 /// [`crate::shade`] with the RRF term evaluated on the GPU: the direct term
-/// on the CPU (the same [`direct_light`] per pixel), plus
+/// is `shade`'s own (it runs `shade` with a model of no objects), plus
 /// `Σ_k I_k ⊙ Φ(x_p, v, l_k, n, a)` from `gpu`. `timing.rrf` is the GPU
 /// round trip (upload, dispatch, read-back).
 ///
@@ -127,17 +125,18 @@ pub fn shade_gpu(
             found: scene.layout().n_p(),
         });
     }
-    let mut timing = RrfTiming::default();
-    let mut pixels = vec![Vec3::ZERO; gbuffer.points.len()];
-    if mode == RrfMode::Full {
-        let t = Instant::now();
-        pixels.par_iter_mut().zip(&gbuffer.points).zip(&gbuffer.view).for_each(|((px, sp), &v)| {
-            if let Some(sp) = sp {
-                *px = direct_light(scene, sp, v, lights);
-            }
-        });
-        timing.direct = t.elapsed().as_secs_f64();
-    }
+    let (mut pixels, mut timing) = match mode {
+        RrfMode::Full => {
+            let no_objects = SceneRrf::new(scene.layout(), [])?;
+            let direct = shade(scene, gbuffer, &no_objects, lights, RrfMode::Full).map_err(|e| match e {
+                PipelineError::Core(e) => GpuError::Core(e),
+                other => GpuError::Gpu { during: "shading the direct term", reason: other.to_string() },
+            })?;
+            let timing = RrfTiming { direct: direct.timing.direct, ..RrfTiming::default() };
+            (direct.image.pixels().to_vec(), timing)
+        }
+        RrfMode::Indirect => (vec![Vec3::ZERO; gbuffer.points.len()], RrfTiming::default()),
+    };
     let t = Instant::now();
     let input = GpuInput::from_gbuffer(scene, gbuffer, n_p);
     let (indirect, _) = gpu.eval(&input, lights)?;

@@ -2,10 +2,12 @@
 //! (Mesa's llvmpipe in CI). Skips, saying so, only when there is no adapter
 //! at all.
 //!
-//! Measured on llvmpipe (Mesa 22.3.6, Vulkan): with `Tanh::Fast` the largest
-//! relative difference is a few 1e-7 on the random models and on the
-//! Cornell model, against the stated tolerance of 1e-4
-//! (`rrf::gpu::RELATIVE_TOLERANCE`, whose documentation says why).
+//! Measured on llvmpipe (Mesa 22.3.6, LLVM 15, Vulkan) with `Tanh::Fast`:
+//! with one light the GPU gives the CPU's bits exactly on the random models
+//! and on the Cornell model; with four lights the largest relative
+//! difference is 4e-7 (the GPU sums the lights in f32, the CPU in f64),
+//! against the stated tolerance of 1e-4 (`rrf::gpu::RELATIVE_TOLERANCE`,
+//! whose documentation says why). Run with `-- --nocapture` to see them.
 #![cfg(feature = "gpu")]
 #![allow(clippy::print_stderr)]
 
@@ -85,6 +87,7 @@ proptest! {
         let data = random_dataset(seed ^ 1, n_p, 3000, Some(objects));
         let cpu = scene.predict(&data).unwrap();
         let agreement = compare(&gpu.eval_dataset(&data).unwrap(), &cpu);
+        eprintln!("random model n_p {n_p}, {objects} object(s), rrf_eval: max relative {:.2e}", agreement.max_relative);
         prop_assert!(agreement.within(RELATIVE_TOLERANCE), "rrf_eval: {agreement:?}");
 
         let (input, pixels) = random_pixels(seed ^ 2, n_p, objects, 2000);
@@ -99,6 +102,7 @@ proptest! {
                 .collect();
             let (rgb, _) = gpu.eval(&input, &lights).unwrap();
             let agreement = compare(&rgb, &cpu);
+            eprintln!("random model, {count} light(s): max relative {:.2e}", agreement.max_relative);
             prop_assert!(agreement.within(RELATIVE_TOLERANCE), "{count} lights: {agreement:?}");
         }
     }

@@ -3,23 +3,27 @@
 use glam::Vec3;
 
 /// The largest relative difference accepted between GPU and CPU results
-/// with [`rrf_core::Tanh::Fast`].
+/// with [`rrf_core::Tanh::Fast`] (per pixel, as [`Agreement`] defines it).
 ///
-/// Both evaluate the same operations in the same order; what differs is
-/// rounding: a GPU may fuse `acc + w·x` into one rounding, WGSL's division
-/// (normalisation is a multiply, de-normalisation and the tanh rational
-/// divide) is accurate to 2.5 ulp instead of 0.5, and the light sum is in
-/// f32 instead of f64. Each is a relative error of order 2⁻²⁴ ≈ 6e-8 per
-/// operation; through a leaf network (pre-activations up to a few tens in
-/// magnitude, summed over up to 24 inputs, then de-normalised) they add up
-/// to about 1e-6 of the output's scale, and the tests measure a few 1e-7
-/// to 1e-6 (the measured numbers are in `tests/gpu.rs`). 1e-4 leaves two
-/// orders of magnitude for other drivers while still catching any real
-/// error: a wrong weight, input, leaf or tanh branch changes results by far
-/// more.
+/// Both evaluate the same operations in the same order; what may differ is
+/// rounding: a GPU may fuse `acc + w·x` into one rounding (Rust does not),
+/// WGSL's division (in the de-normalisation and the tanh rational) is
+/// accurate to 2.5 ulp instead of 0.5, and the light sum is in f32 instead
+/// of f64. Each is a relative error of order 2⁻²⁴ ≈ 6e-8 per operation of
+/// the magnitudes involved; through a leaf network (sums of up to 24
+/// products whose magnitudes add up to a few tens, tanh, the next layer,
+/// then de-normalisation) they grow to about 1e-6 of the output for
+/// weights of order 1. Measured on llvmpipe (Mesa 22.3.6): 0 with one light
+/// (bit-identical: no fused multiply-adds, correctly rounded division) and
+/// at most 4e-7 with four lights (the f32 sum), on random models and on the
+/// Cornell box. 1e-4 leaves two orders of magnitude for hardware that
+/// fuses and for badly conditioned networks, and still catches every real
+/// error: a wrong weight, input, leaf or tanh branch changes results by
+/// percents.
 ///
 /// With [`rrf_core::Tanh::Exact`] the builtin `tanh` has the
-/// implementation's accuracy, and no tolerance can be promised in advance.
+/// implementation's accuracy (2.6e-6 relative on llvmpipe), and no
+/// tolerance can be promised for every GPU.
 pub const RELATIVE_TOLERANCE: f64 = 1e-4;
 
 /// A reference value counts as tiny below this fraction of the largest
