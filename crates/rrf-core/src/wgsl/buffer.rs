@@ -37,9 +37,7 @@ pub(crate) struct Packed {
 }
 
 fn pad_to_vec4(words: &mut Vec<u32>) {
-    while words.len() % 4 != 0 {
-        words.push(0);
-    }
+    words.resize(words.len().next_multiple_of(4), 0);
 }
 
 fn index(what: &str, i: usize) -> Result<u32> {
