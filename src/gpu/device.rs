@@ -109,9 +109,19 @@ impl GpuRrf {
     /// [`GpuError::TooLarge`] for a model the adapter cannot bind,
     /// [`GpuError::Gpu`] when the shader or pipelines fail to build.
     pub fn with_adapter(adapter: &wgpu::Adapter, model: &SceneRrf, tanh: Tanh) -> Result<Self, GpuError> {
+        Self::with_limits(adapter, model, tanh, adapter.limits())
+    }
+
+    /// [`GpuRrf::with_adapter`] with a device of lower `limits` (the tests
+    /// use it to exercise chunked and two-dimensional dispatches).
+    fn with_limits(
+        adapter: &wgpu::Adapter,
+        model: &SceneRrf,
+        tanh: Tanh,
+        limits: wgpu::Limits,
+    ) -> Result<Self, GpuError> {
         let info = adapter.get_info();
         let has_timestamps = adapter.features().contains(wgpu::Features::TIMESTAMP_QUERY);
-        let limits = adapter.limits();
         let descriptor = wgpu::DeviceDescriptor {
             label: Some("rrf"),
             required_features: if has_timestamps { wgpu::Features::TIMESTAMP_QUERY } else { wgpu::Features::empty() },
@@ -425,4 +435,63 @@ impl GpuRrf {
 
 fn buffer(device: &wgpu::Device, label: &str, size: u64, usage: wgpu::BufferUsages) -> wgpu::Buffer {
     device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size, usage, mapped_at_creation: false })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rrf_core::{Aabb, InputMask, Layout, Leaf, MinMax, Mlp, Rrf};
+
+    fn model() -> SceneRrf {
+        let layout = Layout::new(1).unwrap();
+        let kept = vec![0, 1, 2, 6, 7, 8, 12];
+        let n = Mlp::parameter_count(kept.len(), &[9, 5], 3);
+        let params: Vec<f32> = (0..n).map(|i| (i as f32 * 0.71).sin()).collect();
+        let leaf = Leaf::new(
+            InputMask::new(layout.dim(), kept).unwrap(),
+            MinMax::from_ranges(&[-1.0; 7], &[1.0; 7]).unwrap(),
+            MinMax::from_ranges(&[0.0; 3], &[1.0, 2.0, 3.0]).unwrap(),
+            Mlp::from_parameters(7, &[9, 5], 3, &params).unwrap(),
+        )
+        .unwrap();
+        let bounds = Aabb::new(vec![-1.0; 13], vec![1.0; 13]).unwrap();
+        SceneRrf::single(Rrf::single(layout, bounds, leaf).unwrap())
+    }
+
+    /// A device whose bindings hold 512 records and whose dispatches have
+    /// at most 4 workgroups per dimension gives the same results as the
+    /// CPU: the frame is split into chunks, each dispatched in 2-D.
+    #[test]
+    fn chunked_two_dimensional_dispatches_cover_every_record() {
+        let model = model();
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        let Ok(adapter) = block_on(instance.request_adapter(&wgpu::RequestAdapterOptions::default())) else {
+            #[allow(clippy::print_stderr)]
+            {
+                eprintln!("SKIPPED: no GPU adapter");
+            }
+            return;
+        };
+        let mut input = GpuInput::samples(1);
+        let mut cpu = Vec::new();
+        for i in 0..1700 {
+            let t = i as f32 / 1700.0;
+            let (x_p, l) = (Vec3::new(t, 1.0 - t, 0.5), Vec3::new(-t, 0.3, t * t));
+            input.push_sample(0, x_p, Vec3::Y, l, Vec3::Z, &[t - 0.5]);
+            cpu.push(model.eval(0, x_p, Vec3::Y, l, Vec3::Z, &[t - 0.5]).unwrap());
+        }
+        let stride = 4 * input.stride() as u64;
+        let limits = wgpu::Limits {
+            max_storage_buffer_binding_size: 512 * stride,
+            max_compute_workgroups_per_dimension: 4,
+            ..adapter.limits()
+        };
+        let gpu = GpuRrf::with_limits(&adapter, &model, Tanh::Fast, limits).unwrap();
+        assert_eq!(gpu.chunk(stride), 512);
+        assert_eq!(gpu.workgroups(512), (4, 2));
+        let (rgb, _) = gpu.eval(&input, &[]).unwrap();
+        let agreement = super::super::compare(&rgb, &cpu);
+        assert_eq!(agreement.compared, 1700);
+        assert!(agreement.within(super::super::RELATIVE_TOLERANCE), "{agreement:?}");
+    }
 }
