@@ -58,10 +58,17 @@
 //! ```
 //!
 //! # Cargo features
-//! None of its own; it enables the `rayon` features of `rrf-core` and
-//! `rrf-kdtree` (parallel batch evaluation and tree builds).
+//! - `gpu` (default): [`gpu`], the RRF evaluated on the GPU through wgpu 30
+//!   (Vulkan, Metal, DX12) from the WGSL that `rrf-core`'s `wgsl` feature
+//!   generates, and `rrf render --gpu`; `default-features = false` drops
+//!   wgpu.
+//!
+//! It also enables the `rayon` features of `rrf-core` and `rrf-kdtree`
+//! (parallel batch evaluation and tree builds).
 
 pub mod demo;
+#[cfg(feature = "gpu")]
+pub mod gpu;
 mod render;
 mod train;
 
