@@ -160,10 +160,5 @@ pub fn render_rrf_gpu(
     lights: &[PointLight],
     mode: RrfMode,
 ) -> Result<RrfFrame, GpuError> {
-    let t = Instant::now();
-    let gbuffer = GBuffer::trace(scene, camera);
-    let gbuffer_secs = t.elapsed().as_secs_f64();
-    let mut frame = shade_gpu(scene, &gbuffer, gpu, lights, mode)?;
-    frame.timing.gbuffer = gbuffer_secs;
-    Ok(frame)
+    crate::render::traced(scene, camera, |gbuffer| shade_gpu(scene, gbuffer, gpu, lights, mode))
 }

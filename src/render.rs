@@ -183,10 +183,20 @@ pub fn render_rrf(
     lights: &[PointLight],
     mode: RrfMode,
 ) -> Result<RrfFrame, PipelineError> {
+    traced(scene, camera, |gbuffer| shade(scene, gbuffer, model, lights, mode))
+}
+
+/// Traces the G-buffer, shades it with `shade`, and adds the tracing time
+/// to the frame's timing (shared by the CPU and GPU renders).
+pub(crate) fn traced<E>(
+    scene: &Scene,
+    camera: &PinholeCamera,
+    shade: impl FnOnce(&GBuffer) -> Result<RrfFrame, E>,
+) -> Result<RrfFrame, E> {
     let t = Instant::now();
     let gbuffer = GBuffer::trace(scene, camera);
     let gbuffer_secs = t.elapsed().as_secs_f64();
-    let mut frame = shade(scene, &gbuffer, model, lights, mode)?;
+    let mut frame = shade(&gbuffer)?;
     frame.timing.gbuffer = gbuffer_secs;
     Ok(frame)
 }
