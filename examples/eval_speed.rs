@@ -355,6 +355,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         100.0 * (t_random - t_sorted) / t_random
     );
 
+    // The leaf lookup inside the grouping: one point at a time, and eight
+    // points in lockstep (what eval_batch uses).
+    let mut leaf_ix = vec![0u32; n];
+    let t_one = time(quick, || {
+        for (i, l) in leaf_ix.iter_mut().enumerate() {
+            *l = rrf64.tree().find_index_by(|d| random[d][i]) as u32;
+        }
+    });
+    let t_many = time(quick, || rrf64.tree().find_indices_by(&mut leaf_ix, |i, d| random[d][i]));
+    println!(
+        "leaf lookup (64 leaves, depth 6): {:.1} ns/sample one at a time (find_index_by), {:.1} ns/sample \
+         eight in lockstep (find_indices_by)",
+        t_one / n as f64 * 1e9,
+        t_many / n as f64 * 1e9
+    );
+
     // A 1920×1080 frame with 1 and 4 lights, 1 and 2 threads.
     println!("\n1920×1080 frame (coherent G-buffer), eval_lights_batch:");
     let mut light_cols = coherent.clone();

@@ -147,9 +147,7 @@ impl Rrf {
         let n = out.len();
         for start in (0..n).step_by(CHUNK) {
             let m = CHUNK.min(n - start);
-            for (i, l) in g.leaf_of[..m].iter_mut().enumerate() {
-                *l = tree.find_index_by(|d| columns[d][start + i]) as u32;
-            }
+            tree.find_indices_by(&mut g.leaf_of[..m], |i, d| columns[d][start + i]);
             let first = g.leaf_of[0];
             if g.leaf_of[..m].iter().all(|&l| l == first) {
                 let rows = Rows::Range { start, len: m };

@@ -227,8 +227,15 @@ fn run<V: F32x16>(leaf: &Leaf, tanh: Tanh, columns: &[&[f32]], rows: Rows<'_>, o
     let mut r0 = 0;
     while r0 < n {
         let m = W.min(n - r0);
+        // A full block whose samples are consecutive is loaded directly;
+        // listed indices are increasing and distinct (the grouping keeps
+        // sample order within a leaf), so a block spanning exactly W − 1 is
+        // a consecutive run, as in image-coherent input.
         let contiguous = match rows {
             Rows::Range { start, .. } if m == W => Some(start + r0),
+            Rows::Indices(ix) if m == W && ix[r0 + W - 1].checked_sub(ix[r0]) == Some(W as u32 - 1) => {
+                Some(ix[r0] as usize)
+            }
             _ => None,
         };
         for ((slot, k), (&gain, &xoffset)) in

@@ -26,22 +26,44 @@ fn any_f32() -> impl Strategy<Value = f32> {
     ]
 }
 
-/// Random samples as rows and as columns: `clustered` samples mostly share a
-/// leaf (contiguous kernel runs), scattered ones mostly do not (grouping).
-fn samples(rrf: &Rrf, seed: u64, len: usize, clustered: bool) -> (Vec<Vec<f32>>, Vec<Vec<f32>>) {
+/// How [`samples`] places samples in input space.
+#[derive(Debug, Clone, Copy)]
+enum Spread {
+    /// Independent: mostly a different leaf per sample (grouping).
+    Scattered,
+    /// Near one point: mostly one leaf (contiguous kernel runs).
+    Clustered,
+    /// Runs of 1 to 60 consecutive samples near one of four points, as in
+    /// an image: chunks hold several leaves, each a mix of consecutive runs
+    /// (loaded directly) and gaps (gathered).
+    Runs,
+}
+
+/// Random samples as rows and as columns.
+fn samples(rrf: &Rrf, seed: u64, len: usize, spread: Spread) -> (Vec<Vec<f32>>, Vec<Vec<f32>>) {
     let dim = rrf.layout().dim();
     let mut g = Gen::new(seed ^ 0x5555);
-    // Clustered samples mostly share leaves (the SIMD path); scattered
-    // ones mostly do not (the per-sample fallback).
-    let base = raw_vec(&mut g, dim);
-    let rows: Vec<Vec<f32>> =
-        (0..len)
-            .map(|_| {
-                if clustered { base.iter().map(|&b| b + g.range(-0.01, 0.01)).collect() } else { raw_vec(&mut g, dim) }
-            })
-            .collect();
-    let columns: Vec<Vec<f32>> = (0..dim).map(|k| rows.iter().map(|r| r[k]).collect()).collect();
+    let bases: Vec<Vec<f32>> = (0..4).map(|_| raw_vec(&mut g, dim)).collect();
+    let near = |g: &mut Gen, b: usize| -> Vec<f32> { bases[b].iter().map(|&x| x + g.range(-0.01, 0.01)).collect() };
+    let mut rows = Vec::with_capacity(len);
+    while rows.len() < len {
+        match spread {
+            Spread::Scattered => rows.push(raw_vec(&mut g, dim)),
+            Spread::Clustered => rows.push(near(&mut g, 0)),
+            Spread::Runs => {
+                let (b, run) = (g.below(4), 1 + g.below(60));
+                for _ in 0..run.min(len - rows.len()) {
+                    rows.push(near(&mut g, b));
+                }
+            }
+        }
+    }
+    let columns: Vec<Vec<f32>> = (0..dim).map(|k| rows.iter().map(|r: &Vec<f32>| r[k]).collect()).collect();
     (rows, columns)
+}
+
+fn spread() -> impl Strategy<Value = Spread> {
+    prop_oneof![Just(Spread::Scattered), Just(Spread::Clustered), Just(Spread::Runs)]
 }
 
 fn bits(v: Vec3) -> [u32; 3] {
@@ -59,13 +81,13 @@ proptest! {
         seed in any::<u64>(),
         n_p in 0usize..4,
         len in prop_oneof![0usize..70, 1000usize..2100],
-        clustered in any::<bool>(),
+        spread in spread(),
         exact in any::<bool>(),
         depth in prop_oneof![0usize..4, Just(6)],
     ) {
         let tanh = if exact { Tanh::Exact } else { Tanh::Fast };
         let rrf = random_rrf(seed, n_p, depth).with_tanh(tanh);
-        let (rows, columns) = samples(&rrf, seed, len, clustered);
+        let (rows, columns) = samples(&rrf, seed, len, spread);
         let refs: Vec<&[f32]> = columns.iter().map(Vec::as_slice).collect();
         let want: Vec<[u32; 3]> = rows
             .iter()
@@ -86,7 +108,7 @@ proptest! {
     #[test]
     fn eval_lights_batch_equals_eval_lights(seed in any::<u64>(), len in 0usize..1100, k in 0usize..4) {
         let rrf = random_rrf(seed, 3, 3);
-        let (rows, mut columns) = samples(&rrf, seed, len, false);
+        let (rows, mut columns) = samples(&rrf, seed, len, Spread::Runs);
         for c in &mut columns[Layout::LIGHT..Layout::LIGHT + 3] {
             c.clear();
         }
@@ -212,7 +234,7 @@ fn fast_tanh_changes_outputs_by_less_than_1e_5() {
     let mut worst = 0.0f64;
     for seed in 0..40 {
         let rrf = random_rrf(seed, 3, 2);
-        let (_, columns) = samples(&rrf, seed, 512, false);
+        let (_, columns) = samples(&rrf, seed, 512, Spread::Scattered);
         let refs: Vec<&[f32]> = columns.iter().map(Vec::as_slice).collect();
         let mut fast = vec![Vec3::ZERO; 512];
         let mut exact = vec![Vec3::ZERO; 512];
@@ -227,7 +249,7 @@ fn fast_tanh_changes_outputs_by_less_than_1e_5() {
 #[test]
 fn parallel_batch_equals_serial() {
     let rrf = random_rrf(5, 3, 4);
-    let (_, columns) = samples(&rrf, 5, 40_000, false);
+    let (_, columns) = samples(&rrf, 5, 40_000, Spread::Scattered);
     let refs: Vec<&[f32]> = columns.iter().map(Vec::as_slice).collect();
     let mut serial = vec![Vec3::ZERO; 40_000];
     let mut par = vec![Vec3::NAN; 40_000];

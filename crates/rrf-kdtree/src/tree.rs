@@ -226,6 +226,36 @@ impl<P> KdTree<P> {
         }
     }
 
+    /// [`KdTree::find_index_by`] for `out.len()` points at once: `out[s]`
+    /// receives the payload index of point `s`, whose coordinate on
+    /// dimension `d` is `coord(s, d)`. The same leaves as one lookup per
+    /// point, found faster: eight points descend in lockstep, so their
+    /// independent chains of dependent loads overlap instead of each
+    /// lookup waiting on the last (`cargo run --release --example
+    /// eval_speed` prints both on a 64-leaf tree). No allocation.
+    pub fn find_indices_by(&self, out: &mut [u32], coord: impl Fn(usize, usize) -> f32) {
+        const LANES: usize = 8;
+        for (c, chunk) in out.chunks_mut(LANES).enumerate() {
+            let base = c * LANES;
+            let mut at = [0u32; LANES];
+            loop {
+                let mut moved = false;
+                for (s, (i, o)) in at.iter_mut().zip(chunk.iter_mut()).enumerate() {
+                    match self.nodes[*i as usize] {
+                        Node::Split { dim, value, below, above } => {
+                            *i = [above, below][usize::from(coord(base + s, dim as usize) < value)];
+                            moved = true;
+                        }
+                        Node::Leaf { payload } => *o = payload,
+                    }
+                }
+                if !moved {
+                    break;
+                }
+            }
+        }
+    }
+
     /// Index of the payload of the leaf containing `point`.
     ///
     /// # Errors

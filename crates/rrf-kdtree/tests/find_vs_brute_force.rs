@@ -1,4 +1,4 @@
-//! `KdTree::find` against a linear scan over the leaf cells, on random trees
+//! `KdTree::find` (and `find_indices_by`) against a linear scan over the leaf cells, on random trees
 //! and points that include ties, points outside the root box, infinities and
 //! NaN.
 
@@ -60,6 +60,13 @@ proptest! {
             prop_assert_eq!(tree.find_index(p).unwrap(), containing[0]);
             prop_assert_eq!(*tree.find(p).unwrap(), containing[0]);
             prop_assert_eq!(tree.find_index_by(|d| p[d]), containing[0]);
+        }
+        // The lockstep lookup of many points (1..40 covers partial and
+        // several groups of eight) finds the same leaves.
+        let mut many = vec![u32::MAX; points.len()];
+        tree.find_indices_by(&mut many, |s, d| points[s][d]);
+        for (p, &m) in points.iter().zip(&many) {
+            prop_assert_eq!(m as usize, tree.find_index(p).unwrap());
         }
     }
 
