@@ -103,7 +103,13 @@ impl DemoConfig {
             dirs: 24,
             extract_spp: 384,
             train: TrainConfig {
-                samples_per_weight: 4,
+                // Leaves never reach 5 % against 384-path targets, so they
+                // split down to this minimum: larger leaves average more of
+                // the targets' noise. Mean held-out indirect error over the
+                // four held-out configurations, measured with this preset:
+                // 14.4 % at 4 samples per weight (48 leaves), 13.3 % at 6,
+                // 12.9 % at 8 (24 leaves), 14.0 % at 16 (12 leaves, too few).
+                samples_per_weight: 8,
                 max_depth: 6,
                 split_dims: vec![0, 1, 2, 6, 7, 8],
                 ..TrainConfig::default()
