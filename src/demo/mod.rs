@@ -101,14 +101,18 @@ impl DemoConfig {
             scene: scene.into(),
             configs: 8192,
             dirs: 24,
+            // Mean held-out indirect error over the four held-out
+            // configurations: 12.9 % at 384 paths per sample, 11.9 % at 768;
+            // but 768 paths took the whole run from 184 s to 247 s, too close
+            // to the preset's 5-minute budget on a loaded machine.
             extract_spp: 384,
             train: TrainConfig {
-                // Leaves never reach 5 % against 384-path targets, so they
-                // split down to this minimum: larger leaves average more of
-                // the targets' noise. Mean held-out indirect error over the
-                // four held-out configurations, measured with this preset:
+                // Leaves never reach 5 % against noisy targets, so they split
+                // down to this minimum: larger leaves average more of the
+                // targets' noise. Mean held-out indirect error at 384 paths:
                 // 14.4 % at 4 samples per weight (48 leaves), 13.3 % at 6,
-                // 12.9 % at 8 (24 leaves), 14.0 % at 16 (12 leaves, too few).
+                // 12.9 % at 8 (24 leaves), 14.0 % at 16 (12 leaves, too few);
+                // at 768 paths, 12.3 % at 6 and 11.9 % at 8.
                 samples_per_weight: 8,
                 max_depth: 6,
                 split_dims: vec![0, 1, 2, 6, 7, 8],
