@@ -90,11 +90,14 @@ proptest! {
             prop_assert_eq!(t.leaves().len(), t.leaf_count());
         }
     }
+}
 
-    #[test]
-    fn truncations_are_errors(len in 0usize..200) {
-        let bytes = encode(&sample_tree());
-        prop_assume!(len < bytes.len());
-        prop_assert!(decode(&bytes[..len]).is_err());
+/// Every truncation of a serialised tree is an error (all lengths, so no
+/// sampling and no rejected cases).
+#[test]
+fn truncations_are_errors() {
+    let bytes = encode(&sample_tree());
+    for len in 0..bytes.len() {
+        assert!(decode(&bytes[..len]).is_err(), "truncated to {len} of {} bytes", bytes.len());
     }
 }

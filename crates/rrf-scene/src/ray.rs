@@ -163,17 +163,64 @@ mod tests {
         assert!(ShearedRay::new(&out).intersect(&TRI, 10.0).is_none());
     }
 
+    /// Two triangles folded along the edge from the origin to `+x`, wound
+    /// consistently (the shared edge runs in opposite directions).
+    const FOLD: ([Vec3; 3], [Vec3; 3]) = (
+        [Vec3::new(0.0, 0.0, 0.0), Vec3::new(1.0, 0.0, 0.0), Vec3::new(0.3, 1.0, 0.1)],
+        [Vec3::new(1.0, 0.0, 0.0), Vec3::new(0.0, 0.0, 0.0), Vec3::new(0.6, -1.0, -0.2)],
+    );
+
+    /// Whether `origin` sees one of two consistently wound triangles from
+    /// the front and the other from the back.
+    fn is_silhouette(a: &[Vec3; 3], b: &[Vec3; 3], origin: Vec3) -> bool {
+        let side = |t: &[Vec3; 3]| (t[1] - t[0]).cross(t[2] - t[0]).dot(origin - t[0]);
+        (side(a) > 0.0) != (side(b) > 0.0)
+    }
+
+    /// The case proptest once found: from this origin the fold's edge is a
+    /// silhouette, the rounded direction passes just outside it, and both
+    /// triangles are missed, which is correct, not a leak.
+    #[test]
+    fn silhouette_edges_may_be_missed() {
+        let (a, b) = FOLD;
+        let origin = Vec3::new(-2.773_509_5, 2.685_008_5, 0.5);
+        assert!(is_silhouette(&a, &b, origin));
+        let target = a[0].lerp(a[1], 0.935_620_2);
+        let sr = ShearedRay::new(&Ray::new(origin, target - origin));
+        assert!(sr.intersect(&a, 2.0).is_none() && sr.intersect(&b, 2.0).is_none());
+        // Seen from the other side of `b`'s plane the edge is interior and
+        // the same kind of ray is caught.
+        let inside = Vec3::new(-2.773_509_5, 2.685_008_5, 1.5);
+        assert!(!is_silhouette(&a, &b, inside));
+        let sr = ShearedRay::new(&Ray::new(inside, target - inside));
+        assert!(sr.intersect(&a, 2.0).is_some() || sr.intersect(&b, 2.0).is_some());
+    }
+
     proptest! {
         /// A ray through the shared edge of two triangles hits one of them:
-        /// the test is watertight.
+        /// the test is watertight. The edge must not be a silhouette seen
+        /// from the origin (one triangle facing the ray, the other facing
+        /// away): there the two triangles project onto the same side of the
+        /// edge, and a ray that rounding puts a hair beyond it rightly
+        /// misses both (see `silhouette_edges_may_be_missed`).
         #[test]
         fn shared_edges_leak_no_rays(s in 0.0f32..1.0, ox in -3.0f32..3.0, oy in -3.0f32..3.0, oz in 0.5f32..3.0) {
-            let a = [Vec3::new(0.0, 0.0, 0.0), Vec3::new(1.0, 0.0, 0.0), Vec3::new(0.3, 1.0, 0.1)];
-            let b = [Vec3::new(1.0, 0.0, 0.0), Vec3::new(0.0, 0.0, 0.0), Vec3::new(0.6, -1.0, -0.2)];
+            let (a, b) = FOLD;
+            let origin = Vec3::new(ox, oy, oz);
+            prop_assume!(!is_silhouette(&a, &b, origin));
+            let target = a[0].lerp(a[1], s);
+            let sr = ShearedRay::new(&Ray::new(origin, target - origin));
+            prop_assert!(sr.intersect(&a, 2.0).is_some() || sr.intersect(&b, 2.0).is_some());
+        }
+
+        /// The same for coplanar triangles, where no edge is a silhouette.
+        #[test]
+        fn coplanar_shared_edges_leak_no_rays(s in 0.0f32..1.0, ox in -3.0f32..3.0, oy in -3.0f32..3.0, oz in 0.01f32..3.0) {
+            let a = [Vec3::new(0.0, 0.0, 0.0), Vec3::new(1.0, 0.0, 0.0), Vec3::new(0.3, 1.0, 0.0)];
+            let b = [Vec3::new(1.0, 0.0, 0.0), Vec3::new(0.0, 0.0, 0.0), Vec3::new(0.6, -1.0, 0.0)];
             let target = a[0].lerp(a[1], s);
             let origin = Vec3::new(ox, oy, oz);
-            let ray = Ray::new(origin, target - origin);
-            let sr = ShearedRay::new(&ray);
+            let sr = ShearedRay::new(&Ray::new(origin, target - origin));
             prop_assert!(sr.intersect(&a, 2.0).is_some() || sr.intersect(&b, 2.0).is_some());
         }
 
