@@ -27,7 +27,8 @@ proptest! {
     /// Random teacher networks (2–4 inputs, one hidden layer of 2–5 units,
     /// 1–3 outputs): from the teacher's weights perturbed by up to ±0.1,
     /// every schedule drives the cost to zero (the known optimum) and the
-    /// student reproduces the teacher.
+    /// student reproduces the teacher (for these 24 seeded cases; not for
+    /// every teacher: see `nearly_unidentifiable_teacher_ends_gracefully`).
     #[test]
     fn students_recover_random_teachers(seed in any::<u64>(), n_in in 2usize..5, h in 2usize..6, n_out in 1usize..4, which in 0usize..3) {
         let mut rng = StdRng::seed_from_u64(seed);
@@ -46,6 +47,32 @@ proptest! {
             prop_assert!((u - v).abs() < 1e-8, "{u} vs {v}");
         }
     }
+}
+
+/// A teacher that the property above does not cover, found by running it
+/// with many more cases: one hidden unit reaches the output with weight
+/// 0.031, so its input weights are barely identified and the cost has a
+/// long, nearly flat, curved valley instead of an isolated zero. Marquardt's
+/// schedule creeps along it (steps with λ below 1e-6 overshoot and are
+/// rejected) and wanders 0.55 from the teacher. What the solver owes the
+/// user there: a monotone descent, nine orders of magnitude of cost, and an
+/// honest `MaxIterations` report rather than a claim of convergence.
+#[test]
+fn nearly_unidentifiable_teacher_ends_gracefully() {
+    let (seed, n_in, h, n_out) = (15_207_023_248_551_503_907_u64, 2, 4, 1);
+    let mut rng = StdRng::seed_from_u64(seed);
+    let net = Network::new(n_in, &[h], n_out).unwrap();
+    let teacher: Vec<f64> = (0..net.parameter_count()).map(|_| rng.random_range(-1.0..=1.0)).collect();
+    // Output-layer weights follow the hidden layer's 4 × (2 + 1) parameters.
+    assert!((teacher[13] - 0.031).abs() < 1e-3, "{}", teacher[13]);
+    let train = teacher_samples(&net, &teacher, 20 * net.parameter_count(), &mut rng);
+    let start: Vec<f64> = teacher.iter().map(|w| w + rng.random_range(-0.1..=0.1)).collect();
+    let mut problem = MlpProblem::new(net, train, None).unwrap().with_block_samples(17).unwrap();
+    let initial = problem.cost(&start);
+    let (_, report) = LevenbergMarquardt::new().minimize_streaming(&mut problem, &start).unwrap();
+    assert_eq!(report.termination, Termination::MaxIterations);
+    assert!(report.cost < 1e-8 * initial, "cost {} from {initial}", report.cost);
+    assert!(report.trace.windows(2).all(|w| w[1].cost <= w[0].cost), "the accepted costs must not rise");
 }
 
 /// An RRF-shaped dataset: 15 raw inputs (n_p = 3), of which the light and
