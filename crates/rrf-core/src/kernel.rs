@@ -6,10 +6,15 @@
 //! each pre-activation starts at the bias and adds `w·x` products in input
 //! order, with separate multiplies and adds, so every instruction set gives
 //! the scalar path's bits. Fused multiply-add is not used for that reason:
-//! it would make results depend on the CPU. (On the AMD Zen 4 machine this
-//! was tuned on, multiplies and adds issue on separate pipes, so fusing
-//! would not raise the throughput; on CPUs that issue both on the FMA
-//! pipes it would, by up to 2× on the multiply-adds.)
+//! it would make results depend on the CPU. (Measured on the AMD Zen 4
+//! machine this was tuned on, 1 leaf, random inputs, two alternating runs of
+//! `cargo run --release --example eval_speed -- --quick`: AVX-512 with
+//! `vfmadd` for the layers' multiply-adds gave 39.2–39.6 M samples/s
+//! against 37.9–38.2 unfused, and with the fast `tanh`'s Horner steps fused
+//! as well 41.0–44.3. Zen 4 issues multiplies and adds on separate pipes,
+//! so fusing frees only the add pipes; the multiply pipes, shared by the
+//! products and the `tanh` polynomial, stay the limit. CPUs that issue both
+//! on the FMA pipes would gain more.)
 
 #![allow(unsafe_code)]
 
