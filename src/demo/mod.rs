@@ -113,6 +113,14 @@ impl DemoConfig {
                 // 14.4 % at 4 samples per weight (48 leaves), 13.3 % at 6,
                 // 12.9 % at 8 (24 leaves), 14.0 % at 16 (12 leaves, too few);
                 // at 768 paths, 12.3 % at 6 and 11.9 % at 8.
+                // Fitting each leaf also on its neighbours' samples near its
+                // box (to narrow the seams between leaves) made it worse:
+                // per held-out configuration 10.6/16.4/14.6/10.0 % without,
+                // 10.6/16.9/16.6/11.3 % reaching 15 % of the box's side past
+                // it along every split dimension, 13.3/21.1/18.1/14.5 % at
+                // 10 % along the surface dimensions only. The leaves are short
+                // of capacity, not of agreement: a larger domain per network
+                // costs accuracy everywhere.
                 samples_per_weight: 8,
                 max_depth: 6,
                 split_dims: vec![0, 1, 2, 6, 7, 8],
