@@ -120,7 +120,9 @@ impl DemoConfig {
                 // it along every split dimension, 13.3/21.1/18.1/14.5 % at
                 // 10 % along the surface dimensions only. The leaves are short
                 // of capacity, not of agreement: a larger domain per network
-                // costs accuracy everywhere.
+                // costs accuracy everywhere. Letting early stopping wait 20
+                // validation failures instead of 6 gave 10.2/16.1/14.5/10.0 %
+                // for 63 s more training (run 253 s): not worth it.
                 samples_per_weight: 8,
                 max_depth: 6,
                 split_dims: vec![0, 1, 2, 6, 7, 8],
