@@ -122,7 +122,9 @@ impl DemoConfig {
                 // of capacity, not of agreement: a larger domain per network
                 // costs accuracy everywhere. Letting early stopping wait 20
                 // validation failures instead of 6 gave 10.2/16.1/14.5/10.0 %
-                // for 63 s more training (run 253 s): not worth it.
+                // for 63 s more training (run 253 s): not worth it. Wider
+                // 24-12 networks on leaves of the same size gave
+                // 11.4/17.2/14.1/11.4 % (run 258 s): worse.
                 samples_per_weight: 8,
                 max_depth: 6,
                 split_dims: vec![0, 1, 2, 6, 7, 8],
