@@ -6,7 +6,7 @@
 //! cargo run --release --example cornell_box                      # default preset, a few minutes
 //! cargo run --release --example cornell_box -- --preset quality  # better numbers, much longer
 //! cargo run --release --example cornell_box -- --preset tiny     # seconds, for a smoke test
-//!     [--scene scenes/cornell/scene.json] [--out out/cornell_box]
+//!     [--scene scenes/cornell/scene.json] [--out out/cornell_box] [--seed 1]
 //! ```
 //!
 //! Everything goes under `out/cornell_box/` (see `report.md` there).
@@ -60,6 +60,7 @@ fn main() -> ExitCode {
     let mut preset = "default".to_owned();
     let mut scene = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/cornell/scene.json"));
     let mut out = PathBuf::from("out/cornell_box");
+    let mut seed = None;
     let mut it = args.iter();
     while let Some(a) = it.next() {
         let value = |it: &mut std::slice::Iter<'_, String>| it.next().cloned();
@@ -67,8 +68,16 @@ fn main() -> ExitCode {
             "--preset" => preset = value(&mut it).unwrap_or_default(),
             "--scene" => scene = value(&mut it).map(PathBuf::from).unwrap_or_default(),
             "--out" => out = value(&mut it).map(PathBuf::from).unwrap_or_default(),
+            "--seed" => match value(&mut it).map(|v| v.parse::<u64>()) {
+                Some(Ok(s)) => seed = Some(s),
+                _ => {
+                    eprintln!("error: --seed needs a whole number from 0 to {}", u64::MAX);
+                    return ExitCode::from(2);
+                }
+            },
             "-h" | "--help" => {
-                println!("cornell_box [--preset default|quality|tiny] [--scene SCENE.json] [--out DIR]");
+                println!("cornell_box [--preset default|quality|tiny] [--scene SCENE.json] [--out DIR] [--seed N]");
+                println!("  --seed N: seed of the design, extraction, training and references (default 1)");
                 return ExitCode::SUCCESS;
             }
             other => {
@@ -77,7 +86,7 @@ fn main() -> ExitCode {
             }
         }
     }
-    let config = match preset.as_str() {
+    let mut config = match preset.as_str() {
         "default" => DemoConfig::default_preset(&scene),
         "quality" => DemoConfig::quality(&scene),
         "tiny" => DemoConfig::tiny(&scene),
@@ -86,6 +95,9 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    if let Some(s) = seed {
+        config.seed = s;
+    }
     println!(
         "RRF main job, {} preset: {} configurations x {} directions x {} paths, {}x{} renders, references {} spp",
         config.name,
