@@ -124,7 +124,10 @@ impl DemoConfig {
                 // validation failures instead of 6 gave 10.2/16.1/14.5/10.0 %
                 // for 63 s more training (run 253 s): not worth it. Wider
                 // 24-12 networks on leaves of the same size gave
-                // 11.4/17.2/14.1/11.4 % (run 258 s): worse.
+                // 11.4/17.2/14.1/11.4 % (run 258 s): worse. All of these are
+                // seed 1; at the chosen settings seeds 2 and 3 give 19.5 %
+                // and 14.4 % mean, so differences under ~2 points are within
+                // the draw.
                 samples_per_weight: 8,
                 max_depth: 6,
                 split_dims: vec![0, 1, 2, 6, 7, 8],
