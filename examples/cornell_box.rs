@@ -99,8 +99,9 @@ fn main() -> ExitCode {
         config.seed = s;
     }
     println!(
-        "RRF main job, {} preset: {} configurations x {} directions x {} paths, {}x{} renders, references {} spp",
+        "RRF main job, {} preset, seed {}: {} configurations x {} directions x {} paths, {}x{} renders, references {} spp",
         config.name,
+        config.seed,
         config.configs,
         config.dirs,
         config.extract_spp,

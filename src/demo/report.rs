@@ -48,7 +48,7 @@ impl DemoReport {
         let mut s = String::new();
         let c = &self.config;
         let t = &self.train;
-        let _ = writeln!(s, "# RRF main job: {} ({} preset)\n", c.scene.display(), c.name);
+        let _ = writeln!(s, "# RRF main job: {} ({} preset, seed {})\n", c.scene.display(), c.name, c.seed);
         let _ = writeln!(
             s,
             "Whole run: {:.0} s. Held-out renders {}×{} through the scene's camera (outside the training camera region); \
