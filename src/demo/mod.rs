@@ -102,9 +102,10 @@ impl DemoConfig {
             configs: 8192,
             dirs: 24,
             // Mean held-out indirect error over the four held-out
-            // configurations: 12.9 % at 384 paths per sample, 11.9 % at 768;
-            // but 768 paths took the whole run from 184 s to 247 s, too close
-            // to the preset's 5-minute budget on a loaded machine.
+            // configurations, seeds 1 / 2 / 3: 12.9 / 19.5 / 14.4 % at 384
+            // paths per sample, 11.9 / 15.9 / 16.5 % at 768 (better on two
+            // seeds, worse on one), while 768 paths took the whole run from
+            // 181-189 s to 247-263 s, close to the preset's 5-minute budget.
             extract_spp: 384,
             train: TrainConfig {
                 // Leaves never reach 5 % against noisy targets, so they split
