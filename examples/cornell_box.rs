@@ -63,15 +63,22 @@ fn main() -> ExitCode {
     let mut seed = None;
     let mut it = args.iter();
     while let Some(a) = it.next() {
-        let value = |it: &mut std::slice::Iter<'_, String>| it.next().cloned();
+        // A flag's value: the next argument, unless it is missing or another flag.
+        let Some(value) = (match a.as_str() {
+            "--preset" | "--scene" | "--out" | "--seed" => it.next().filter(|v| !v.starts_with("--")).cloned(),
+            _ => Some(String::new()),
+        }) else {
+            eprintln!("error: {a} needs a value (try --help)");
+            return ExitCode::from(2);
+        };
         match a.as_str() {
-            "--preset" => preset = value(&mut it).unwrap_or_default(),
-            "--scene" => scene = value(&mut it).map(PathBuf::from).unwrap_or_default(),
-            "--out" => out = value(&mut it).map(PathBuf::from).unwrap_or_default(),
-            "--seed" => match value(&mut it).map(|v| v.parse::<u64>()) {
-                Some(Ok(s)) => seed = Some(s),
-                _ => {
-                    eprintln!("error: --seed needs a whole number from 0 to {}", u64::MAX);
+            "--preset" => preset = value,
+            "--scene" => scene = PathBuf::from(value),
+            "--out" => out = PathBuf::from(value),
+            "--seed" => match value.parse::<u64>() {
+                Ok(s) => seed = Some(s),
+                Err(_) => {
+                    eprintln!("error: --seed {value:?}: needs a whole number from 0 to {}", u64::MAX);
                     return ExitCode::from(2);
                 }
             },
