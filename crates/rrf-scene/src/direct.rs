@@ -3,6 +3,7 @@
 use glam::Vec3;
 use rrf_core::PointLight;
 
+use crate::bsdf::Bsdf;
 use crate::frame::Frame;
 use crate::mesh::SurfacePoint;
 use crate::scene::Scene;
@@ -22,21 +23,49 @@ pub fn direct_light(scene: &Scene, sp: &SurfacePoint, wo: Vec3, lights: &[PointL
     let bsdf = scene.bsdf(sp.material);
     let mut sum = Vec3::ZERO;
     for light in lights {
-        let d = light.position - sp.p;
-        let dist2 = d.length_squared();
-        if dist2.is_nan() || dist2 <= 0.0 || light.intensity == Vec3::ZERO {
-            continue;
+        if let Some(d) = direct_from(scene, sp, &frame, wo_local, bsdf, light) {
+            sum += d.radiance;
         }
-        let wi = d / dist2.sqrt();
-        if wi.dot(sp.ng) <= 0.0 {
-            continue;
-        }
-        let wi_local = frame.to_local(wi);
-        let f = bsdf.eval(wo_local, wi_local);
-        if f == Vec3::ZERO || !scene.unoccluded(sp, light.position) {
-            continue;
-        }
-        sum += f * light.intensity * (wi_local.z / dist2);
     }
     sum
+}
+
+/// One light's direct term at a surface point, with what the path tracer's
+/// multiple importance sampling needs to weight it.
+pub(crate) struct DirectTerm {
+    /// `f(wo, ω) I cos θ / d²` (visible, non-zero).
+    pub radiance: Vec3,
+    /// Unit direction from the point toward the light.
+    pub wi: Vec3,
+    /// Squared distance to the light.
+    pub dist2: f32,
+}
+
+/// The direct term of `light` at `sp` (`frame` is `sp`'s shading frame,
+/// `wo_local` the direction toward the viewer in it); `None` when it is 0:
+/// light behind the surface, zero BRDF or intensity, or a blocked shadow ray.
+#[inline]
+pub(crate) fn direct_from(
+    scene: &Scene,
+    sp: &SurfacePoint,
+    frame: &Frame,
+    wo_local: Vec3,
+    bsdf: &Bsdf,
+    light: &PointLight,
+) -> Option<DirectTerm> {
+    let d = light.position - sp.p;
+    let dist2 = d.length_squared();
+    if dist2.is_nan() || dist2 <= 0.0 || light.intensity == Vec3::ZERO {
+        return None;
+    }
+    let wi = d / dist2.sqrt();
+    if wi.dot(sp.ng) <= 0.0 {
+        return None;
+    }
+    let wi_local = frame.to_local(wi);
+    let f = bsdf.eval(wo_local, wi_local);
+    if f == Vec3::ZERO || !scene.unoccluded(sp, light.position) {
+        return None;
+    }
+    Some(DirectTerm { radiance: f * light.intensity * (wi_local.z / dist2), wi, dist2 })
 }

@@ -146,7 +146,13 @@ pub struct ExtractSettings {
     pub spp: u32,
     /// The seed; the result does not depend on the number of threads.
     pub seed: u64,
-    /// The path tracer (its indirect mode gives the targets).
+    /// The path tracer (its indirect mode gives the targets); by default
+    /// with light connections ([`PathTracer::with_light_connections`]),
+    /// whose targets carry 4–20× less variance for 1.5–1.75× the time per
+    /// path on the Cornell box's training design (`cargo run --release -p
+    /// rrf-scene --example light_connections`; the plain tracer's variance
+    /// is dominated by rare configurations with a light next to a surface,
+    /// so the ratio grows with the number of samples measured).
     pub tracer: PathTracer,
     /// The test for positions inside closed geometry.
     pub inside: InsideTest,
@@ -154,7 +160,13 @@ pub struct ExtractSettings {
 
 impl Default for ExtractSettings {
     fn default() -> Self {
-        Self { dirs: 256, spp: 64, seed: 0, tracer: PathTracer::default(), inside: InsideTest::default() }
+        Self {
+            dirs: 256,
+            spp: 64,
+            seed: 0,
+            tracer: PathTracer::default().with_light_connections(true),
+            inside: InsideTest::default(),
+        }
     }
 }
 

@@ -11,8 +11,10 @@
 //! - direct shading ([`direct_light`]), the term a renderer adds to an RRF's
 //!   indirect prediction;
 //! - the path tracer ([`PathTracer`]) in [`Mode::Full`], [`Mode::Direct`] and
-//!   [`Mode::Indirect`], and parallel, seed-reproducible rendering
-//!   ([`render`]);
+//!   [`Mode::Indirect`], optionally with light connections combined by
+//!   multiple importance sampling ([`PathTracer::with_light_connections`],
+//!   the extraction's default: less variance where lights are close to
+//!   surfaces), and parallel, seed-reproducible rendering ([`render`]);
 //! - images ([`Image`]: `.pfm`, `.exr`, sRGB `.png`) and their relative L2
 //!   error ([`relative_l2`]);
 //! - extraction of training samples (the seed's §2.1, [`extract_scene`]):

@@ -45,13 +45,18 @@ fn area_integral(scene: &Scene, tracer: &PathTracer, centre: Vec3, n: usize, see
 fn white_furnace_conserves_energy_at_every_bounce() {
     let light = PointLight { position: Vec3::new(0.3, 0.2, -0.1), intensity: Vec3::ONE };
     let scene = closed_cube(1.0, light);
-    for depth in [3u32, 6] {
-        let tracer = PathTracer::new(depth, 2).unwrap();
-        let xs = area_integral(&scene, &tracer, Vec3::ZERO, 20_000, u64::from(depth));
-        let (mean, err) = mean_and_error(&xs);
-        let expected = f64::from(depth - 2) * 4.0;
-        assert!((mean - expected).abs() < Z * err, "max_depth {depth}: {mean} ± {err}, expected {expected}");
-        assert!(err < 0.01 * expected, "the check must be sharp: error {err}");
+    for connections in [false, true] {
+        for depth in [3u32, 6] {
+            let tracer = PathTracer::new(depth, 2).unwrap().with_light_connections(connections);
+            let xs = area_integral(&scene, &tracer, Vec3::ZERO, 20_000, u64::from(depth));
+            let (mean, err) = mean_and_error(&xs);
+            let expected = f64::from(depth - 2) * 4.0;
+            assert!(
+                (mean - expected).abs() < Z * err,
+                "max_depth {depth}, connections {connections}: {mean} ± {err}, expected {expected}"
+            );
+            assert!(err < 0.01 * expected, "the check must be sharp: error {err}");
+        }
     }
 }
 
@@ -69,10 +74,13 @@ fn closed_sphere_matches_the_interreflection_series() {
     let unit = f64::from(light.intensity.x) / (PI * f64::from(r * r));
     let rho = f64::from(rho);
     // max_depth 4 (orders 2 and 3, no roulette) and 200 (with roulette from depth 2).
-    for (depth, rr, expected) in
-        [(4u32, 4u32, unit * (rho.powi(2) + rho.powi(3))), (200, 2, unit * rho * rho / (1.0 - rho))]
-    {
-        let tracer = PathTracer::new(depth, rr).unwrap();
+    for (depth, rr, expected, connections) in [
+        (4u32, 4u32, unit * (rho.powi(2) + rho.powi(3)), false),
+        (200, 2, unit * rho * rho / (1.0 - rho), false),
+        (4, 4, unit * (rho.powi(2) + rho.powi(3)), true),
+        (200, 2, unit * rho * rho / (1.0 - rho), true),
+    ] {
+        let tracer = PathTracer::new(depth, rr).unwrap().with_light_connections(connections);
         let mut dirs = SmallRng::seed_from_u64(11);
         let xs: Vec<f64> = (0..20_000u64)
             .map(|k| {
@@ -85,7 +93,10 @@ fn closed_sphere_matches_the_interreflection_series() {
         let (mean, err) = mean_and_error(&xs);
         // The tessellated sphere is not exactly a sphere: allow 0.5 % besides the noise.
         let tolerance = Z * err + 0.005 * expected;
-        assert!((mean - expected).abs() < tolerance, "depth {depth}: {mean} ± {err}, expected {expected}");
+        assert!(
+            (mean - expected).abs() < tolerance,
+            "depth {depth}, connections {connections}: {mean} ± {err}, expected {expected}"
+        );
         assert!(err < 0.01 * expected, "the check must be sharp: error {err}");
     }
     assert!(scene.degenerate_triangles() > 0, "the poles' collapsed triangles are skipped");
