@@ -25,6 +25,12 @@ pub struct TrainConfig {
     /// `samples_per_weight` × the weights of a leaf network that reads every
     /// input.
     pub min_samples: Option<usize>,
+    /// Nodes with more samples than this are split without being fitted
+    /// (default `None`: every node is fitted, as the method describes). With
+    /// targets too noisy for large nodes to reach `error_threshold`, their
+    /// fits are wasted time and the model is the same without them
+    /// ([`rrf_kdtree::BuildConfig::max_leaf_samples`]).
+    pub max_leaf_samples: Option<usize>,
     /// Samples per network weight for the default minimum (default 10, the
     /// seed report's 8–10× rule).
     pub samples_per_weight: usize,
@@ -61,6 +67,7 @@ impl Default for TrainConfig {
             error_threshold: 0.05,
             max_depth: 8,
             min_samples: None,
+            max_leaf_samples: None,
             samples_per_weight: 10,
             split_dims: vec![0, 1, 2],
             ignore_columns: Vec::new(),
@@ -72,6 +79,16 @@ impl Default for TrainConfig {
             time_budget: None,
             seed: 0,
         }
+    }
+}
+
+impl TrainConfig {
+    /// The fewest samples a leaf may have for raw inputs of `dim` columns:
+    /// `min_samples`, or `samples_per_weight` × the weights of a leaf network
+    /// that reads every input.
+    #[must_use]
+    pub fn leaf_min_samples(&self, dim: usize) -> usize {
+        self.min_samples.unwrap_or_else(|| self.samples_per_weight * Mlp::parameter_count(dim, &self.hidden, 3))
     }
 }
 
@@ -363,8 +380,7 @@ pub fn train_scene(dataset: &Dataset, config: &TrainConfig) -> Result<(SceneRrf,
         .with_validation_fraction(config.validation_fraction)
         .with_weight_decay(config.weight_decay)
         .with_restarts(config.restarts);
-    let weights = Mlp::parameter_count(layout.dim(), &config.hidden, 3);
-    let min_samples = config.min_samples.unwrap_or(config.samples_per_weight * weights);
+    let min_samples = config.leaf_min_samples(layout.dim());
 
     let mut objects = Vec::new();
     let mut leaves = Vec::new();
@@ -377,6 +393,7 @@ pub fn train_scene(dataset: &Dataset, config: &TrainConfig) -> Result<(SceneRrf,
             error_threshold: config.error_threshold,
             max_depth: config.max_depth,
             min_samples: Some(min_samples),
+            max_leaf_samples: config.max_leaf_samples,
             split_dims: config.split_dims.clone(),
             time_budget: config.time_budget.map(|b| b.saturating_sub(start.elapsed())),
             seed: object_seed(config.seed, object),

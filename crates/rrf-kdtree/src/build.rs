@@ -53,6 +53,13 @@ pub struct BuildConfig {
     /// The fewest samples a child may have; `None` (default) asks the
     /// fitter ([`Fitter::min_samples`]).
     pub min_samples: Option<usize>,
+    /// A node with more samples than this is split without being fitted,
+    /// as if its fit had missed the threshold (default `None`: every node
+    /// is fitted). When the targets are noisy enough that no node of that
+    /// size can reach the threshold, those fits only cost time: the tree is
+    /// the same. A node that cannot be split (depth, minimum samples, time
+    /// budget) is fitted and kept as a leaf whatever its size.
+    pub max_leaf_samples: Option<usize>,
     /// The dimensions whose sides may be split (default `[0, 1, 2]`, the
     /// surface position of an RRF input).
     pub split_dims: Vec<usize>,
@@ -70,6 +77,7 @@ impl Default for BuildConfig {
             error_threshold: 0.05,
             max_depth: 12,
             min_samples: None,
+            max_leaf_samples: None,
             split_dims: vec![0, 1, 2],
             time_budget: None,
             seed: 0,
@@ -265,6 +273,15 @@ fn node<F: Fitter>(
     depth: usize,
     seed: u64,
 ) -> Subtree<F::Fit, F::Error> {
+    let at_max_depth = depth >= ctx.config.max_depth;
+    let out_of_time = || ctx.config.time_budget.is_some_and(|b| ctx.start.elapsed() >= b);
+    if ctx.config.max_leaf_samples.is_some_and(|m| indices.len() > m)
+        && !at_max_depth
+        && !out_of_time()
+        && let Some(split) = choose_split(ctx, &indices, &bounds)
+    {
+        return children(ctx, split, bounds, depth, seed, 0.0, 0);
+    }
     let t = Instant::now();
     let outcome =
         ctx.fitter.fit(&indices, seed).map_err(|source| BuildError::Fit { depth, samples: indices.len(), source })?;
@@ -272,15 +289,15 @@ fn node<F: Fitter>(
     let thr = ctx.config.error_threshold;
     let stop = if outcome.train_error < thr && outcome.validation_error < thr {
         Some(StopReason::Converged)
-    } else if depth >= ctx.config.max_depth {
+    } else if at_max_depth {
         Some(StopReason::MaxDepth)
-    } else if ctx.config.time_budget.is_some_and(|b| ctx.start.elapsed() >= b) {
+    } else if out_of_time() {
         Some(StopReason::TimeBudget)
     } else {
         None
     };
     let split = if stop.is_none() { choose_split(ctx, &indices, &bounds) } else { None };
-    let Some((dim, value, below, above)) = split else {
+    let Some(split) = split else {
         let report = LeafReport {
             payload: 0,
             depth,
@@ -294,6 +311,20 @@ fn node<F: Fitter>(
         return Ok((Partition::Leaf(outcome.fit), vec![report], 1, seconds));
     };
     drop(outcome);
+    children(ctx, split, bounds, depth, seed, seconds, 1)
+}
+
+/// Builds the two children of a node split by `split`, adding the node's
+/// own fitting time and count (`seconds`, `fitted`: 0 when it was not fitted).
+fn children<F: Fitter>(
+    ctx: &Ctx<'_, F>,
+    (dim, value, below, above): (usize, f32, Vec<usize>, Vec<usize>),
+    bounds: Aabb,
+    depth: usize,
+    seed: u64,
+    seconds: f64,
+    fitted: usize,
+) -> Subtree<F::Fit, F::Error> {
     let mut lower = bounds.clone();
     let mut upper = bounds;
     lower.set_max(dim, value);
@@ -305,7 +336,7 @@ fn node<F: Fitter>(
     let (pb, mut lb, nb, sb) = b?;
     let (pa, la, na, sa) = a?;
     lb.extend(la);
-    Ok((Partition::split(dim, value, pb, pa), lb, nb + na + 1, sb + sa + seconds))
+    Ok((Partition::split(dim, value, pb, pa), lb, nb + na + fitted, sb + sa + seconds))
 }
 
 /// The split of `bounds` to use, with the samples below and above it.

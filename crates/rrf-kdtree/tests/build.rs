@@ -2,7 +2,7 @@
 //! synthetic piecewise-constant data.
 
 use proptest::prelude::*;
-use rrf_kdtree::{BuildConfig, BuildError, FitOutcome, Fitter, KdTree, Node, StopReason, build};
+use rrf_kdtree::{BuildConfig, BuildError, FitOutcome, Fitter, KdTree, LeafReport, Node, StopReason, build};
 
 /// Fits a constant: the mean target of the node's even-indexed samples
 /// (training), scored on those and on the odd-indexed ones (validation).
@@ -165,6 +165,47 @@ fn each_stop_rule_stops_where_it_should() {
         build(&r, &fitter, &BuildConfig { time_budget: Some(std::time::Duration::ZERO), ..two_d_config() }).unwrap();
     assert_eq!(tree.leaf_count(), 1);
     assert_eq!(report.leaves[0].stop, StopReason::TimeBudget);
+}
+
+/// Nodes above `max_leaf_samples` are split unfitted. Where no node of that
+/// size would have converged, the tree is the same, with fewer fits; where
+/// one would have, it is split anyway; a node that cannot be split is
+/// fitted and kept whatever its size.
+#[test]
+fn max_leaf_samples_skips_the_fits_of_large_nodes() {
+    let cols = grid(16);
+    let r = refs(&cols);
+    // Noisy targets: nothing converges, leaves stop at the minimum size.
+    let noisy: Vec<f64> = (0..256u64).map(|i| 1.0 + ((i.wrapping_mul(0x9E37_79B9) >> 7) % 100) as f64 / 50.0).collect();
+    let fitter = MeanFitter { targets: &noisy, min: 16 };
+    let (all, all_report) = build(&r, &fitter, &two_d_config()).unwrap();
+    let config = BuildConfig { max_leaf_samples: Some(31), ..two_d_config() };
+    let (skipped, report) = build(&r, &fitter, &config).unwrap();
+    assert_eq!(all, skipped, "the same tree, the same fits and seeds");
+    let strip = |ls: &[LeafReport]| ls.iter().map(|l| LeafReport { seconds: 0.0, ..l.clone() }).collect::<Vec<_>>();
+    assert_eq!(strip(&all_report.leaves), strip(&report.leaves));
+    assert_eq!(all_report.nodes_fitted, 2 * all.leaf_count() - 1);
+    assert_eq!(report.nodes_fitted, all.leaf_count(), "only the leaves are fitted");
+
+    // A constant converges at the root, yet a root above the bound is split.
+    let flat = vec![2.0; 256];
+    let fitter = MeanFitter { targets: &flat, min: 16 };
+    let (tree, report) = build(&r, &fitter, &BuildConfig { max_leaf_samples: Some(100), ..two_d_config() }).unwrap();
+    assert_eq!(tree.leaf_count(), 4);
+    assert!(report.leaves.iter().all(|l| l.samples <= 100 && l.stop == StopReason::Converged));
+    assert_eq!(report.nodes_fitted, 4);
+
+    // Unsplittable nodes are fitted whatever their size: at the depth limit,
+    // below twice the minimum, and out of time.
+    for config in [
+        BuildConfig { max_leaf_samples: Some(1), max_depth: 1, ..two_d_config() },
+        BuildConfig { max_leaf_samples: Some(1), min_samples: Some(129), ..two_d_config() },
+        BuildConfig { max_leaf_samples: Some(1), time_budget: Some(std::time::Duration::ZERO), ..two_d_config() },
+    ] {
+        let (tree, report) = build(&r, &fitter, &config).unwrap();
+        assert_eq!(report.nodes_fitted, tree.leaf_count());
+        assert!(report.leaves.iter().all(|l| l.samples >= 128), "{:?}", report.leaves);
+    }
 }
 
 #[test]

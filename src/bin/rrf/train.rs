@@ -59,6 +59,11 @@ pub struct TrainArgs {
     /// that reads every input].
     #[arg(long, value_parser = parse_at_least_one)]
     min_samples: Option<usize>,
+    /// Nodes with more samples than this are split without being fitted (their fits are wasted
+    /// when targets are too noisy for nodes that large to reach --threshold) [default: every node is
+    /// fitted].
+    #[arg(long, value_parser = parse_at_least_one)]
+    max_leaf_samples: Option<usize>,
     /// Samples per network weight for the default --min-samples.
     #[arg(long, value_parser = parse_at_least_one, default_value_t = TrainConfig::default().samples_per_weight)]
     samples_per_weight: usize,
@@ -141,6 +146,7 @@ impl TrainArgs {
             error_threshold: self.threshold,
             max_depth: self.max_depth,
             min_samples: self.min_samples,
+            max_leaf_samples: self.max_leaf_samples,
             samples_per_weight: self.samples_per_weight,
             split_dims,
             ignore_columns,
