@@ -63,6 +63,36 @@ fn extract_writes_a_sample_file_the_trainer_reads() {
     assert!(data.len() > 16 && data.len() <= 32);
     assert_eq!(data.layout().n_p(), 3);
     assert!(data.objects().is_some());
+
+    // Light connections are on by default for extraction; turned off, the
+    // same points get targets from the plain path tracer.
+    let plain = out("samples_plain.csv");
+    let o = rrf()
+        .args(["extract", "--scene"])
+        .arg(cornell())
+        .args(["--configs", "4", "--dirs", "8", "--spp", "2", "--seed", "3", "--sphere", "cook"])
+        .args(["--light-connections", "off", "--out"])
+        .arg(&plain)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let other = Dataset::read_csv(&plain).unwrap();
+    assert_eq!(other.len(), data.len());
+    for k in 0..data.layout().dim() {
+        assert_eq!(other.input(k).unwrap(), data.input(k).unwrap(), "the same visible points");
+    }
+    assert_ne!(other.target(0).unwrap(), data.target(0).unwrap(), "other estimates");
+    let bad = out("samples_bad.csv");
+    let o = rrf()
+        .args(["extract", "--scene"])
+        .arg(cornell())
+        .args(["--configs", "4", "--dirs", "8", "--spp", "2", "--light-connections", "maybe", "--out"])
+        .arg(&bad)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--light-connections"));
+    assert!(!bad.exists());
 }
 
 #[test]

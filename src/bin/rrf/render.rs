@@ -117,7 +117,7 @@ fn run_path_traced(a: &RenderArgs) -> Result<(), String> {
         ModeArg::Direct => Mode::Direct,
         ModeArg::Indirect => Mode::Indirect,
     };
-    let tracer = a.trace.tracer()?;
+    let tracer = a.trace.tracer(false)?;
     let settings = RenderSettings { spp: a.spp, mode, seed: a.seed, tracer };
     let pool = a.trace.threads.pool()?;
     let bar = progress_bar(u64::from(camera.height()), "rendering");

@@ -17,13 +17,28 @@ pub struct TraceArgs {
     /// Depth from which Russian roulette applies.
     #[arg(long, default_value_t = 4)]
     rr_depth: u32,
+    /// Connect every path vertex to a ray emitted by each light, combined with next-event estimation
+    /// by multiple importance sampling: unbiased, with less variance where lights are close to
+    /// surfaces, for 1.5-1.75x the time per path [default: on for extract, off for render].
+    #[arg(long, value_enum, value_name = "on|off")]
+    light_connections: Option<Switch>,
     #[command(flatten)]
     pub threads: ThreadArgs,
 }
 
+/// An on/off option.
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Switch {
+    On,
+    Off,
+}
+
 impl TraceArgs {
-    pub fn tracer(&self) -> Result<PathTracer, String> {
-        PathTracer::new(self.max_depth, self.rr_depth).map_err(|e| e.to_string())
+    /// The path tracer; light connections as `--light-connections` says, or
+    /// `connections` when it is not given.
+    pub fn tracer(&self, connections: bool) -> Result<PathTracer, String> {
+        let on = self.light_connections.map_or(connections, |s| s == Switch::On);
+        Ok(PathTracer::new(self.max_depth, self.rr_depth).map_err(|e| e.to_string())?.with_light_connections(on))
     }
 }
 
@@ -64,7 +79,7 @@ pub struct ExtractArgs {
 pub fn run_extract(a: &ExtractArgs) -> Result<(), String> {
     check_output("--out", &a.out)?;
     let file = load_scene(&a.scene)?;
-    let tracer = a.trace.tracer()?;
+    let tracer = a.trace.tracer(true)?;
     let settings = ExtractSettings { dirs: a.dirs, spp: a.spp, seed: a.seed, tracer, ..Default::default() };
     let sphere = match a.sphere {
         SphereArg::Marsaglia => SphereMethod::Marsaglia,
