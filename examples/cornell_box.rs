@@ -131,10 +131,13 @@ fn main() -> ExitCode {
                     h.reference_seconds
                 );
             }
-            match report.equal_error_speedup() {
-                Some(x) => println!("equal-error speed-up over the path tracer: {x:.0}x"),
-                None => println!("the path tracer did not reach the RRF's error within the curve"),
-            }
+            let show = |x: Option<f64>| x.map_or("not reached within the curve".into(), |x| format!("{x:.0}x"));
+            let (plain, connected) = report.equal_error_speedups();
+            println!(
+                "equal-error speed-up over the path tracer: {} (plain), {} (with light connections)",
+                show(plain),
+                show(connected)
+            );
             println!("wrote {} ({:.0} s in all)", out.join("report.md").display(), report.wall_seconds);
             ExitCode::SUCCESS
         }

@@ -23,8 +23,13 @@ fn the_whole_pipeline_runs_and_writes_its_report() {
         assert!(h.rrf_seconds > 0.0 && h.reference_seconds > 0.0);
     }
     // The path tracer's error falls as its sample count doubles.
-    let c = &report.curve;
-    assert!(c.len() >= 4 && c.first().unwrap().error > 2.0 * c.last().unwrap().error, "{c:?}");
+    for c in [&report.curve, &report.curve_connected] {
+        assert!(c.len() >= 4 && c.first().unwrap().error > 2.0 * c.last().unwrap().error, "{c:?}");
+    }
+    let (plain, connected) = report.equal_error_speedups();
+    if let (Some(a), Some(b)) = (plain, connected) {
+        assert_eq!(report.equal_error_speedup(), Some(a.min(b)), "the speed-up is against the faster tracer");
+    }
 
     let mut expected = vec![
         "samples.csv".to_owned(),

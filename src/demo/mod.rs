@@ -5,7 +5,8 @@
 //! 1. Extract training samples with the reference path tracer: camera and
 //!    light positions from a Latin hypercube over the scene's regions,
 //!    uniform directions around each camera, the indirect radiance of a unit
-//!    light at each visible point ([`rrf_scene::extract_scene`]).
+//!    light at each visible point ([`rrf_scene::extract_scene`]), estimated
+//!    by the path tracer with light connections.
 //! 2. Train a partitioned RRF ([`crate::train_scene`]) and save the model.
 //! 3. For held-out lights (not in the training design) seen by the scene's
 //!    own camera (outside the training camera region), render direct + RRF
@@ -31,8 +32,8 @@ use rand::SeedableRng;
 use rrf_core::{PointLight, SceneRrf};
 use rrf_sampling::sphere::Marsaglia;
 use rrf_scene::{
-    Bsdf, ExtractReport, ExtractSettings, Image, InsideTest, Mode, PinholeCamera, RenderSettings, SceneFile,
-    SphereMethod, extract_scene, is_inside, relative_l2, render,
+    Bsdf, ExtractReport, ExtractSettings, Image, InsideTest, Mode, PathTracer, PinholeCamera, RenderSettings,
+    SceneFile, SphereMethod, extract_scene, is_inside, relative_l2, render,
 };
 
 pub use report::DemoReport;
@@ -67,6 +68,10 @@ pub struct DemoConfig {
     pub dirs: usize,
     /// Paths per training sample.
     pub extract_spp: u32,
+    /// Whether extraction's path tracer uses light connections
+    /// ([`PathTracer::with_light_connections`]); the references and the
+    /// error-against-time curve's first tracer never do.
+    pub light_connections: bool,
     /// Partitioned training.
     pub train: TrainConfig,
     /// Image width and height of the held-out renders.
@@ -102,11 +107,15 @@ impl DemoConfig {
             configs: 8192,
             dirs: 24,
             // Mean held-out indirect error over the four held-out
-            // configurations, seeds 1 / 2 / 3: 12.9 / 19.5 / 14.4 % at 384
-            // paths per sample, 11.9 / 15.9 / 16.5 % at 768 (better on two
-            // seeds, worse on one), while 768 paths took the whole run from
-            // 181-189 s to 247-263 s, close to the preset's 5-minute budget.
+            // configurations, seeds 1 / 2 / 3. Plain path tracer: 12.9 /
+            // 19.5 / 14.4 % at 384 paths per sample, 11.9 / 15.9 / 16.5 % at
+            // 768. With light connections (4-20× less target variance for
+            // 1.5-1.75× the time per path), splitting on normals as well:
+            // 10.3 / 11.3 / 11.7 % at 384; at 768 paths (and without the
+            // normals) 10.4 % on seed 1 but 12.7 % on seed 2, for runs of
+            // 225-246 s instead of 161-171 s: 384 stays.
             extract_spp: 384,
+            light_connections: true,
             train: TrainConfig {
                 // Leaves never reach 5 % against noisy targets, so they split
                 // down to this minimum: larger leaves average more of the
@@ -126,12 +135,19 @@ impl DemoConfig {
                 // for 63 s more training (run 253 s): not worth it. Wider
                 // 24-12 networks on leaves of the same size gave
                 // 11.4/17.2/14.1/11.4 % (run 258 s): worse. All of these are
-                // seed 1; at the chosen settings seeds 2 and 3 give 19.5 %
-                // and 14.4 % mean, so differences under ~2 points are within
-                // the draw.
+                // seed 1 with the plain path tracer; at those settings seeds
+                // 2 and 3 gave 19.5 % and 14.4 % mean, so differences under
+                // ~2 points are within the draw. With light connections, 4
+                // samples per weight gave 8.0/15.6/12.2/9.8 % against
+                // 7.9/14.3/12.8/8.9 % at 8.
                 samples_per_weight: 8,
                 max_depth: 6,
-                split_dims: vec![0, 1, 2, 6, 7, 8],
+                // Surface position, light position and normal: a block's
+                // faces (one object) then get leaves of their own, where the
+                // indirect light is smooth; walls have one normal, which is
+                // never split. Seed 1 with light connections: 8.0/11.9/13.0/
+                // 8.2 % against 7.9/14.3/12.8/8.9 % without the normals.
+                split_dims: vec![0, 1, 2, 6, 7, 8, 9, 10, 11],
                 ..TrainConfig::default()
             },
             size: (64, 64),
@@ -284,8 +300,13 @@ pub fn run(config: &DemoConfig, out: &Path, progress: &dyn Progress) -> Result<D
     // 1. Extraction.
     let total = (config.configs * config.dirs) as u64;
     progress.start("extracting training samples", total);
-    let settings =
-        ExtractSettings { dirs: config.dirs, spp: config.extract_spp, seed: config.seed, ..Default::default() };
+    let settings = ExtractSettings {
+        dirs: config.dirs,
+        spp: config.extract_spp,
+        seed: config.seed,
+        tracer: PathTracer::default().with_light_connections(config.light_connections),
+        ..Default::default()
+    };
     let t = Instant::now();
     let (samples, extract_report): (_, ExtractReport) =
         extract_scene(&file, config.configs, SphereMethod::Marsaglia, &settings, &|n| progress.advance(n as u64))?;
@@ -299,6 +320,13 @@ pub fn run(config: &DemoConfig, out: &Path, progress: &dyn Progress) -> Result<D
     train_config.seed = config.seed;
     if lambertian && train_config.ignore_columns.is_empty() {
         train_config.ignore_columns = vec![3, 4, 5];
+    }
+    // No node reaches the 5 % threshold against these noisy targets (the
+    // smallest leaves do not), so nodes of more than twice the minimum leaf
+    // size are split without being fitted: the same tree, without fits
+    // that took about three quarters of the training time.
+    if train_config.max_leaf_samples.is_none() {
+        train_config.max_leaf_samples = Some(2 * train_config.leaf_min_samples(samples.layout().dim()));
     }
     progress.start("training the partitioned RRF", 0);
     let (model, train_report): (SceneRrf, TrainReport) = train_scene(&samples, &train_config)?;
@@ -321,7 +349,7 @@ pub fn run(config: &DemoConfig, out: &Path, progress: &dyn Progress) -> Result<D
     }
     progress.start("rendering held-out configurations", configurations.len() as u64);
     let mut held_out = Vec::new();
-    let mut curve = Vec::new();
+    let (mut curve, mut curve_connected) = (Vec::new(), Vec::new());
     for (index, (name, lights)) in configurations.iter().enumerate() {
         let mut scene = file.scene.clone();
         scene.set_lights(lights.clone())?;
@@ -352,7 +380,10 @@ pub fn run(config: &DemoConfig, out: &Path, progress: &dyn Progress) -> Result<D
         plot::false_colour(&frame_ind.image, &ref_indirect, &mask, 0.5)?
             .write_png(out.join(format!("{name}_indirect_error.png")), 1.0)?;
         if index == 0 {
-            curve = error_curve(&scene, &camera, config, &ref_indirect, &mask)?;
+            let plain = PathTracer::default();
+            curve = error_curve(&scene, &camera, config, plain, &ref_indirect, &mask)?;
+            curve_connected =
+                error_curve(&scene, &camera, config, plain.with_light_connections(true), &ref_indirect, &mask)?;
         }
         held_out.push(HeldOut {
             name: name.clone(),
@@ -377,6 +408,7 @@ pub fn run(config: &DemoConfig, out: &Path, progress: &dyn Progress) -> Result<D
         train: train_report,
         held_out,
         curve,
+        curve_connected,
         wall_seconds: started.elapsed().as_secs_f64(),
         ignored_view: train_config.ignore_columns == [3, 4, 5],
     };
@@ -386,18 +418,19 @@ pub fn run(config: &DemoConfig, out: &Path, progress: &dyn Progress) -> Result<D
     Ok(report)
 }
 
-/// The path tracer's indirect error against render time as spp doubles.
+/// `tracer`'s indirect error against render time as spp doubles.
 fn error_curve(
     scene: &rrf_scene::Scene,
     camera: &PinholeCamera,
     config: &DemoConfig,
+    tracer: PathTracer,
     reference: &Image,
     mask: &[bool],
 ) -> Result<Vec<CurvePoint>, PipelineError> {
     let mut points = Vec::new();
     let mut spp = 1;
     while spp <= config.curve_max_spp {
-        let settings = RenderSettings { spp, mode: Mode::Indirect, seed: config.seed ^ 0x5EED, ..Default::default() };
+        let settings = RenderSettings { spp, mode: Mode::Indirect, seed: config.seed ^ 0x5EED, tracer };
         let t = Instant::now();
         let image = render(scene, camera, &settings, &|_| {})?;
         let seconds = t.elapsed().as_secs_f64();

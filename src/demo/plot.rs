@@ -75,9 +75,12 @@ fn write_svg(path: &Path, svg: &str) -> Result<(), PipelineError> {
 pub(crate) fn error_against_time(report: &DemoReport, path: &Path) -> Result<(), PipelineError> {
     let Some(first) = report.held_out.first() else { return Ok(()) };
     let rrf = (first.rrf_indirect_seconds.max(1e-6), first.indirect_error.max(1e-6));
-    let pts: Vec<(f64, f64)> = report.curve.iter().map(|p| (p.seconds.max(1e-6), p.error.max(1e-6))).collect();
-    let xs = pts.iter().map(|p| p.0).chain([rrf.0]);
-    let ys = pts.iter().map(|p| p.1).chain([rrf.1]);
+    let points = |c: &[super::CurvePoint]| -> Vec<(f64, f64)> {
+        c.iter().map(|p| (p.seconds.max(1e-6), p.error.max(1e-6))).collect()
+    };
+    let (pts, conn) = (points(&report.curve), points(&report.curve_connected));
+    let xs = pts.iter().chain(&conn).map(|p| p.0).chain([rrf.0]);
+    let ys = pts.iter().chain(&conn).map(|p| p.1).chain([rrf.1]);
     let (x0, x1) = xs.fold((f64::INFINITY, 0.0f64), |(a, b), x| (a.min(x), b.max(x)));
     let (y0, y1) = ys.fold((f64::INFINITY, 0.0f64), |(a, b), y| (a.min(y), b.max(y)));
     let mut svg = String::new();
@@ -98,6 +101,13 @@ pub(crate) fn error_against_time(report: &DemoReport, path: &Path) -> Result<(),
             .label("path tracer, spp doubling")
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE));
         chart.draw_series(pts.iter().map(|&p| Circle::new(p, 3, BLUE.filled()))).map_err(plot_error)?;
+        let green = RGBColor(0, 140, 60);
+        chart
+            .draw_series(LineSeries::new(conn.iter().copied(), &green))
+            .map_err(plot_error)?
+            .label("path tracer with light connections")
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], green));
+        chart.draw_series(conn.iter().map(|&p| Circle::new(p, 3, green.filled()))).map_err(plot_error)?;
         chart
             .draw_series(std::iter::once(Circle::new(rrf, 6, RED.filled())))
             .map_err(plot_error)?

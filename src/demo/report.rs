@@ -24,8 +24,12 @@ pub struct DemoReport {
     pub train: TrainReport,
     /// The held-out configurations.
     pub held_out: Vec<HeldOut>,
-    /// The path tracer's error against time for the first held-out light.
+    /// The path tracer's error against time for the first held-out light
+    /// (the plain tracer, the estimator checked against Mitsuba 3).
     pub curve: Vec<CurvePoint>,
+    /// The same with light connections (the extraction's estimator, more
+    /// efficient where lights are close to surfaces).
+    pub curve_connected: Vec<CurvePoint>,
     /// Seconds of the whole run.
     pub wall_seconds: f64,
     /// Whether the view direction was left out of the model (Lambertian scene).
@@ -34,12 +38,27 @@ pub struct DemoReport {
 
 impl DemoReport {
     /// The path tracer's time to reach the RRF's indirect error on the first
-    /// held-out light, divided by the RRF's time: `None` when the curve does
-    /// not get that low.
+    /// held-out light, divided by the RRF's time, against the faster of the
+    /// two tracers (plain and with light connections) at that error: `None`
+    /// when neither curve gets that low.
     #[must_use]
     pub fn equal_error_speedup(&self) -> Option<f64> {
-        let first = self.held_out.first()?;
-        time_to_error(&self.curve, first.indirect_error).map(|t| t / first.rrf_indirect_seconds)
+        let (plain, connected) = self.equal_error_speedups();
+        match (plain, connected) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        }
+    }
+
+    /// The equal-error speed-ups against the plain path tracer and against
+    /// the one with light connections, each `None` when its curve does not
+    /// reach the RRF's error.
+    #[must_use]
+    pub fn equal_error_speedups(&self) -> (Option<f64>, Option<f64>) {
+        let Some(first) = self.held_out.first() else { return (None, None) };
+        let speedup =
+            |curve: &[CurvePoint]| time_to_error(curve, first.indirect_error).map(|t| t / first.rrf_indirect_seconds);
+        (speedup(&self.curve), speedup(&self.curve_connected))
     }
 
     /// The report as Markdown.
@@ -147,31 +166,45 @@ impl DemoReport {
         );
         let _ = writeln!(s, "## Error against run time\n");
         let _ = writeln!(s, "![error against time](error_vs_time.svg)\n");
-        let _ = writeln!(s, "| path tracer spp | seconds | indirect error |\n| --- | --- | --- |");
-        for p in &self.curve {
-            let _ = writeln!(s, "| {} | {:.3} | {:.1} % |", p.spp, p.seconds, 100.0 * p.error);
+        let _ = writeln!(
+            s,
+            "| path tracer spp | seconds | indirect error | with light connections: seconds | indirect error |\n\
+             | --- | --- | --- | --- | --- |"
+        );
+        for (k, p) in self.curve.iter().enumerate() {
+            let (t, e) = self
+                .curve_connected
+                .get(k)
+                .map_or(("".into(), "".into()), |q| (format!("{:.3}", q.seconds), format!("{:.1} %", 100.0 * q.error)));
+            let _ = writeln!(s, "| {} | {:.3} | {:.1} % | {t} | {e} |", p.spp, p.seconds, 100.0 * p.error);
         }
         if let Some(first) = self.held_out.first() {
             let _ = writeln!(
                 s,
-                "\nRRF ({}): {:.4} s at {:.1} % indirect error.",
+                "\nRRF ({}): {:.4} s at {:.1} % indirect error. The plain path tracer is the estimator checked against \
+                 Mitsuba 3's `path`; light connections (the extraction's estimator) trade 1.5–1.75× the time per path for \
+                 less variance.",
                 first.name,
                 first.rrf_indirect_seconds,
                 100.0 * first.indirect_error
             );
-            match self.equal_error_speedup() {
-                Some(x) => {
-                    let _ = writeln!(s, "**Equal-error speed-up of the RRF over the path tracer: {x:.0}×.**");
-                }
-                None => {
-                    let last = self.curve.last().map_or(0.0, |p| p.seconds);
-                    let _ = writeln!(
+            let (plain, connected) = self.equal_error_speedups();
+            for (name, x, curve) in [
+                ("plain path tracer", plain, &self.curve),
+                ("path tracer with light connections", connected, &self.curve_connected),
+            ] {
+                let _ = match x {
+                    Some(x) => writeln!(s, "- equal-error speed-up over the {name}: {x:.0}×"),
+                    None => writeln!(
                         s,
-                        "The path tracer did not reach the RRF's error within {} spp; the speed-up is more than {:.0}×.",
+                        "- the {name} did not reach the RRF's error within {} spp: speed-up more than {:.0}×",
                         c.curve_max_spp,
-                        last / first.rrf_indirect_seconds
-                    );
-                }
+                        curve.last().map_or(0.0, |p| p.seconds) / first.rrf_indirect_seconds
+                    ),
+                };
+            }
+            if let Some(x) = self.equal_error_speedup() {
+                let _ = writeln!(s, "\n**Equal-error speed-up of the RRF over the faster path tracer: {x:.0}×.**");
             }
         }
         let _ = writeln!(s, "\n## Training trace\n\n![training trace](training_trace.svg)\n");
