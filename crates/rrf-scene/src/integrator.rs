@@ -191,7 +191,9 @@ impl PathTracer {
         let mut beta = Vec3::ONE;
         let mut depth = 1;
         let mut first = true;
-        let connect = self.light_connections && mode != Mode::Direct;
+        // Connections need a path of at least three segments (camera, to the
+        // light vertex, to the light).
+        let connect = self.light_connections && mode != Mode::Direct && self.max_depth >= 3;
         let vertices: Vec<Option<LightVertex>> = if connect {
             lights.iter().map(|light| LightVertex::emit(scene, light, rng)).collect()
         } else {
@@ -258,8 +260,12 @@ fn weighted_direct(scene: &Scene, sp: &SurfacePoint, wo: Vec3, lights: &[PointLi
     let frame = Frame::from_normal(sp.ns);
     let wo_local = frame.to_local(wo);
     let bsdf = scene.bsdf(sp.material);
-    // Density of this vertex per unit area under BRDF sampling.
-    let p_brdf = pdf * wo.dot(sp.ng).max(0.0) / (sp.p - from).length_squared();
+    // Density of this vertex per unit area under BRDF sampling, with the
+    // geometry of the segment between the two vertices themselves (not the
+    // offset ray origin), as the light connection from `from` measures it.
+    let back = from - sp.p;
+    let dist2 = back.length_squared();
+    let p_brdf = pdf * (back.dot(sp.ng) / dist2.sqrt()).max(0.0) / dist2;
     let mut sum = Vec3::ZERO;
     for light in lights {
         if let Some(d) = direct_from(scene, sp, &frame, wo_local, bsdf, light) {
@@ -267,7 +273,8 @@ fn weighted_direct(scene: &Scene, sp: &SurfacePoint, wo: Vec3, lights: &[PointLi
             sum += d.radiance * power_weight(p_brdf, p_light);
         }
     }
-    sum
+    // A degenerate segment (a NaN weight) drops this measure-zero term.
+    if sum.is_finite() { sum } else { Vec3::ZERO }
 }
 
 /// The light connection from path vertex `sp` (shading `frame`, viewer

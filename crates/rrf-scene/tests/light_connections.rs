@@ -1,21 +1,21 @@
 //! The path tracer with light connections against the plain one on the
-//! Cornell box: the same expected values, less variance, and the same
-//! decomposition into direct and indirect light.
+//! Cornell box and in a closed glossy cube: the same expected values, less
+//! variance, and the same decomposition into direct and indirect light.
 //!
-//! The statistical check compares two Monte Carlo means within 4.5 standard
-//! errors of their difference at 8 points in 2 modes: for normally
-//! distributed means the false-failure rate is below 1.1e-4. Seeds are
-//! fixed, so the tests are deterministic.
+//! The statistical checks compare two Monte Carlo means within 4.5 standard
+//! errors of their difference at 8 Cornell points in 2 modes and 6 glossy
+//! points: for normally distributed means the false-failure rate is below
+//! 1.6e-4. Seeds are fixed, so the tests are deterministic.
 
 mod common;
 
-use common::{Uniform, cornell_path, mean_and_error};
+use common::{Uniform, closed_cube_of, cornell_path, mean_and_error};
 use glam::Vec3;
 use rand::SeedableRng;
 use rand::rngs::SmallRng;
 use rrf_core::PointLight;
 use rrf_scene::rng::stream;
-use rrf_scene::{Mode, PathTracer, SceneFile, SphericalCamera, SurfacePoint};
+use rrf_scene::{Bsdf, BurleyGgx, Material, Mode, PathTracer, SceneFile, SphericalCamera, SurfacePoint};
 
 /// Visible points seen from a point of the box outside the blocks, each
 /// with a light: two close to walls (where connections matter), two in the
@@ -113,5 +113,37 @@ fn full_is_direct_plus_indirect_for_the_same_paths() {
                 "{full} vs {direct} + {indirect}"
             );
         }
+    }
+}
+
+/// The multiple importance sampling weights use the BRDF's own sampling
+/// density, so a glossy material (the Burley + GGX mixture, whose density
+/// is far from the cosine) must give the same means as well.
+#[test]
+fn connections_keep_the_expected_value_on_glossy_surfaces() {
+    let glossy = BurleyGgx::new("glossy", Vec3::splat(0.5), Vec3::splat(0.3), 0.35).unwrap();
+    let light = PointLight { position: Vec3::new(0.4, 0.1, -0.2), intensity: Vec3::ONE };
+    let scene = closed_cube_of(vec![Material { name: "glossy".into(), bsdf: Bsdf::BurleyGgx(glossy) }], light);
+    let estimate = |sp: &SurfacePoint, wo: Vec3, tracer: &PathTracer, seed: u64| -> Vec<f64> {
+        (0..40_000u64)
+            .map(|k| {
+                let l = tracer.radiance_at(&scene, sp, wo, scene.lights(), Mode::Indirect, &mut stream(seed, k));
+                f64::from(l.element_sum())
+            })
+            .collect()
+    };
+    let plain = PathTracer::default();
+    let connected = plain.with_light_connections(true);
+    let camera = SphericalCamera { position: Vec3::new(0.1, -0.2, 0.3) };
+    let mut dirs = SmallRng::seed_from_u64(5);
+    for k in 0..6u64 {
+        let ray = camera.ray(&Uniform, &mut dirs);
+        let sp = scene.intersect(&ray).expect("closed");
+        let wo = -ray.dir.normalize();
+        let (a, ea) = mean_and_error(&estimate(&sp, wo, &plain, 30 + k));
+        let (b, eb) = mean_and_error(&estimate(&sp, wo, &connected, 60 + k));
+        let se = (ea * ea + eb * eb).sqrt();
+        assert!((a - b).abs() < 4.5 * se, "point {k}: plain {a} ± {ea}, connected {b} ± {eb}");
+        assert!(se < 0.05 * a, "the check must be sharp: point {k}: {a} ± {se}");
     }
 }

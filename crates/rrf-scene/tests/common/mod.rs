@@ -25,8 +25,15 @@ fn material(albedo: f32) -> Vec<Material> {
     vec![Material { name: "grey".into(), bsdf: Bsdf::lambert("grey", Vec3::splat(albedo)).unwrap() }]
 }
 
-/// The closed cube `[-1, 1]³` with faces toward the inside, one material.
+/// The closed cube `[-1, 1]³` with faces toward the inside, one Lambertian
+/// material.
 pub fn closed_cube(albedo: f32, light: PointLight) -> Scene {
+    closed_cube_of(material(albedo), light)
+}
+
+/// The closed cube `[-1, 1]³` with faces toward the inside, made of
+/// `materials[0]`.
+pub fn closed_cube_of(materials: Vec<Material>, light: PointLight) -> Scene {
     let mut tris = Vec::new();
     for axis in 0..3 {
         for sign in [-1.0f32, 1.0] {
@@ -53,7 +60,7 @@ pub fn closed_cube(albedo: f32, light: PointLight) -> Scene {
             }
         }
     }
-    Scene::new(tris, material(albedo), vec!["cube".into()], vec![light]).unwrap()
+    Scene::new(tris, materials, vec!["cube".into()], vec![light]).unwrap()
 }
 
 /// A UV sphere of radius `r` around the origin, `n` stacks by `2n` slices,
