@@ -176,7 +176,8 @@ pub struct TrainReport {
     pub weights: usize,
     /// Size of the model file in bytes.
     pub model_bytes: usize,
-    /// Nodes fitted (inner nodes are fitted too, then split).
+    /// Nodes fitted: the leaves and the inner nodes fitted before being split
+    /// (all of them unless `max_leaf_samples` is set).
     pub nodes_fitted: usize,
     /// Wall-clock seconds of the run.
     pub wall_seconds: f64,

@@ -26,10 +26,10 @@ fn the_whole_pipeline_runs_and_writes_its_report() {
     for c in [&report.curve, &report.curve_connected] {
         assert!(c.len() >= 4 && c.first().unwrap().error > 2.0 * c.last().unwrap().error, "{c:?}");
     }
+    // The tiny model's error is high: both tracers reach it within the curve.
     let (plain, connected) = report.equal_error_speedups();
-    if let (Some(a), Some(b)) = (plain, connected) {
-        assert_eq!(report.equal_error_speedup(), Some(a.min(b)), "the speed-up is against the faster tracer");
-    }
+    let (a, b) = (plain.expect("plain tracer reaches the RRF's error"), connected.expect("so does the other"));
+    assert_eq!(report.equal_error_speedup(), Some(a.min(b)), "the speed-up is against the faster tracer");
 
     let mut expected = vec![
         "samples.csv".to_owned(),

@@ -2,7 +2,7 @@
 //! error-against-time report (what `cargo run --release --example
 //! cornell_box` runs).
 //!
-//! 1. Extract training samples with the reference path tracer: camera and
+//! 1. Extract training samples with the path tracer: camera and
 //!    light positions from a Latin hypercube over the scene's regions,
 //!    uniform directions around each camera, the indirect radiance of a unit
 //!    light at each visible point ([`rrf_scene::extract_scene`]), estimated
@@ -74,6 +74,12 @@ pub struct DemoConfig {
     pub light_connections: bool,
     /// Partitioned training.
     pub train: TrainConfig,
+    /// Nodes with more than this many times the minimum leaf size are split
+    /// without being fitted (`TrainConfig::max_leaf_samples`, unless that is
+    /// set); `None` fits every node. The model is the same as long as no
+    /// node that large would reach the error threshold, which `report.md`
+    /// checks against the leaves.
+    pub split_unfitted_above: Option<usize>,
     /// Image width and height of the held-out renders.
     pub size: (u32, u32),
     /// Paths per pixel of each reference (two independent halves, whose
@@ -98,7 +104,7 @@ fn held_out_lights() -> Vec<Vec3> {
 }
 
 impl DemoConfig {
-    /// The default preset: about 3–4 minutes on two cores.
+    /// The default preset: about 3 minutes on two cores.
     #[must_use]
     pub fn default_preset(scene: impl Into<PathBuf>) -> Self {
         Self {
@@ -150,6 +156,7 @@ impl DemoConfig {
                 split_dims: vec![0, 1, 2, 6, 7, 8, 9, 10, 11],
                 ..TrainConfig::default()
             },
+            split_unfitted_above: Some(2),
             size: (64, 64),
             reference_spp: 4096,
             curve_max_spp: 1024,
@@ -159,8 +166,9 @@ impl DemoConfig {
         }
     }
 
-    /// Better numbers, for an hour or so: 4× the training samples at more
-    /// paths each, 10× samples per weight, larger converged references.
+    /// Better numbers, in about 25 minutes on two cores: twice the
+    /// configurations at 2048 paths per sample, 10 samples per weight,
+    /// deeper trees, 96×96 references of 16 384 paths.
     #[must_use]
     pub fn quality(scene: impl Into<PathBuf>) -> Self {
         let mut c = Self::default_preset(scene);
@@ -321,12 +329,14 @@ pub fn run(config: &DemoConfig, out: &Path, progress: &dyn Progress) -> Result<D
     if lambertian && train_config.ignore_columns.is_empty() {
         train_config.ignore_columns = vec![3, 4, 5];
     }
-    // No node reaches the 5 % threshold against these noisy targets (the
-    // smallest leaves do not), so nodes of more than twice the minimum leaf
-    // size are split without being fitted: the same tree, without fits
-    // that took about three quarters of the training time.
-    if train_config.max_leaf_samples.is_none() {
-        train_config.max_leaf_samples = Some(2 * train_config.leaf_min_samples(samples.layout().dim()));
+    // Against noisy targets no node reaches the 5 % threshold (the smallest
+    // leaves do not), so large nodes are split without being fitted: the
+    // same tree, without fits that took about three quarters of the
+    // training time of the default preset.
+    if let Some(factor) = config.split_unfitted_above
+        && train_config.max_leaf_samples.is_none()
+    {
+        train_config.max_leaf_samples = Some(factor * train_config.leaf_min_samples(samples.layout().dim()));
     }
     progress.start("training the partitioned RRF", 0);
     let (model, train_report): (SceneRrf, TrainReport) = train_scene(&samples, &train_config)?;

@@ -36,6 +36,19 @@ pub struct DemoReport {
     pub ignored_view: bool,
 }
 
+/// The smaller of two equal-error speed-ups `a` and `b`; one that is
+/// `None` (its curve never reached the error) is known only to exceed its
+/// `bound` (its curve's last time over the RRF's), so the other is the
+/// smaller only when it is at most that bound; otherwise, `None`.
+fn faster(a: Option<f64>, a_bound: f64, b: Option<f64>, b_bound: f64) -> Option<f64> {
+    match (a, b) {
+        (Some(a), Some(b)) => Some(a.min(b)),
+        (Some(a), None) => (a <= b_bound).then_some(a),
+        (None, Some(b)) => (b <= a_bound).then_some(b),
+        (None, None) => None,
+    }
+}
+
 impl DemoReport {
     /// The path tracer's time to reach the RRF's indirect error on the first
     /// held-out light, divided by the RRF's time, against the faster of the
@@ -43,11 +56,10 @@ impl DemoReport {
     /// when neither curve gets that low.
     #[must_use]
     pub fn equal_error_speedup(&self) -> Option<f64> {
+        let first = self.held_out.first()?;
         let (plain, connected) = self.equal_error_speedups();
-        match (plain, connected) {
-            (Some(a), Some(b)) => Some(a.min(b)),
-            (a, b) => a.or(b),
-        }
+        let bound = |c: &[CurvePoint]| c.last().map_or(0.0, |p| p.seconds) / first.rrf_indirect_seconds;
+        faster(plain, bound(&self.curve), connected, bound(&self.curve_connected))
     }
 
     /// The equal-error speed-ups against the plain path tracer and against
@@ -104,6 +116,21 @@ impl DemoReport {
                     t.leaf_count(),
                     100.0 * t.error_threshold
                 ),
+            ),
+            (
+                "nodes split without a fit",
+                match (c.split_unfitted_above, t.converged_leaves()) {
+                    (None, _) => "none (every node fitted)".to_owned(),
+                    (Some(f), 0) => format!(
+                        "those above {f}× the minimum leaf size; no leaf reached the threshold, and nodes that large \
+                         (more input space for the same network) are not expected to: the model of fitting every \
+                         node"
+                    ),
+                    (Some(f), k) => format!(
+                        "those above {f}× the minimum leaf size; {k} leaves reached the threshold, so larger nodes \
+                         might have too: set `split_unfitted_above` to `None` to fit every node"
+                    ),
+                },
             ),
             ("weights", t.weights.to_string()),
             ("model file", format!("{} bytes (`model.rrf`)", t.model_bytes)),
@@ -182,7 +209,7 @@ impl DemoReport {
             let _ = writeln!(
                 s,
                 "\nRRF ({}): {:.4} s at {:.1} % indirect error. The plain path tracer is the estimator checked against \
-                 Mitsuba 3's `path`; light connections (the extraction's estimator) trade 1.5–1.75× the time per path for \
+                 Mitsuba 3's `path`; light connections (the extraction's estimator) trade 1.5–1.75× the time per path (on the Cornell box's training design) for \
                  less variance.",
                 first.name,
                 first.rrf_indirect_seconds,
@@ -224,5 +251,21 @@ impl DemoReport {
         let text = self.markdown();
         rrf_core::write_atomically(path, |f| -> io::Result<()> { f.write_all(text.as_bytes()) })?;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::faster;
+
+    #[test]
+    fn the_faster_tracer_is_known_only_when_both_curves_decide_it() {
+        assert_eq!(faster(Some(800.0), 0.0, Some(1000.0), 0.0), Some(800.0));
+        assert_eq!(faster(Some(1000.0), 0.0, Some(800.0), 0.0), Some(800.0));
+        // The connected curve never got there: it needs more than 900×.
+        assert_eq!(faster(Some(800.0), 0.0, None, 900.0), Some(800.0));
+        assert_eq!(faster(Some(1000.0), 0.0, None, 900.0), None);
+        assert_eq!(faster(None, 900.0, Some(700.0), 0.0), Some(700.0));
+        assert_eq!(faster(None, 900.0, None, 900.0), None);
     }
 }

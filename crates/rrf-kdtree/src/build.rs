@@ -1,7 +1,8 @@
 //! Building a partition with the stop rule of the RRF method: fit each node,
 //! keep it as a leaf when its fit is good enough, otherwise split its box at
 //! the midpoint of its longest side (Ren et al. 2013 §5; seed report §4.1;
-//! DESIGN §1).
+//! DESIGN §1). Optionally, nodes above a size are split without a fit
+//! ([`BuildConfig::max_leaf_samples`]).
 
 use std::time::{Duration, Instant};
 
@@ -134,7 +135,9 @@ pub struct LeafReport {
 pub struct BuildReport {
     /// One entry per leaf, in payload order.
     pub leaves: Vec<LeafReport>,
-    /// Number of nodes fitted (inner nodes are fitted too, then split).
+    /// Number of nodes fitted: the leaves, and the inner nodes that were
+    /// fitted before being split (all of them unless
+    /// [`BuildConfig::max_leaf_samples`] is set).
     pub nodes_fitted: usize,
     /// Seconds spent fitting all nodes (summed over threads).
     pub fit_seconds: f64,
@@ -195,7 +198,8 @@ type Subtree<P, E> = Result<(Partition<P>, Vec<LeafReport>, usize, f64), BuildEr
 
 /// Builds a partition of the points whose coordinates are `columns[d][i]`
 /// (structure of arrays, one column per dimension), asking `fitter` for a
-/// fit of every node.
+/// fit of every node (but those above `config.max_leaf_samples`, which are
+/// split unfitted when they can be).
 ///
 /// The root box is the points' bounding box. A node becomes a leaf when its
 /// errors are both below `config.error_threshold`, at `config.max_depth`,
