@@ -117,9 +117,9 @@ impl DemoConfig {
             // 19.5 / 14.4 % at 384 paths per sample, 11.9 / 15.9 / 16.5 % at
             // 768. With light connections (4-20× less target variance for
             // 1.5-1.75× the time per path), splitting on normals as well:
-            // 10.3 / 11.3 / 11.7 % at 384; at 768 paths (and without the
+            // 10.1 / 10.9 / 12.1 % at 384; at 768 paths (and without the
             // normals) 10.4 % on seed 1 but 12.7 % on seed 2, for runs of
-            // 225-246 s instead of 161-171 s: 384 stays.
+            // 225-246 s instead of 165-175 s: 384 stays.
             extract_spp: 384,
             light_connections: true,
             train: TrainConfig {
