@@ -19,11 +19,22 @@ use crate::scene::Scene;
 #[must_use]
 pub fn direct_light(scene: &Scene, sp: &SurfacePoint, wo: Vec3, lights: &[PointLight]) -> Vec3 {
     let frame = Frame::from_normal(sp.ns);
-    let wo_local = frame.to_local(wo);
-    let bsdf = scene.bsdf(sp.material);
+    direct_in_frame(scene, sp, &frame, frame.to_local(wo), scene.bsdf(sp.material), lights)
+}
+
+/// [`direct_light`] with `sp`'s shading frame, the viewer direction in it
+/// and the BRDF already at hand (the path tracer's vertex setup).
+pub(crate) fn direct_in_frame(
+    scene: &Scene,
+    sp: &SurfacePoint,
+    frame: &Frame,
+    wo_local: Vec3,
+    bsdf: &Bsdf,
+    lights: &[PointLight],
+) -> Vec3 {
     let mut sum = Vec3::ZERO;
     for light in lights {
-        if let Some(d) = direct_from(scene, sp, &frame, wo_local, bsdf, light) {
+        if let Some(d) = direct_from(scene, sp, frame, wo_local, bsdf, light) {
             sum += d.radiance;
         }
     }

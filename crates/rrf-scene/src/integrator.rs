@@ -7,9 +7,10 @@ use rand::distr::Distribution;
 use rand::{Rng, RngExt};
 use rrf_core::PointLight;
 use rrf_sampling::sphere::Marsaglia;
+use smallvec::SmallVec;
 
 use crate::bsdf::Bsdf;
-use crate::direct::{direct_from, direct_light};
+use crate::direct::{direct_from, direct_in_frame};
 use crate::error::{Result, invalid};
 use crate::frame::Frame;
 use crate::mesh::SurfacePoint;
@@ -194,20 +195,26 @@ impl PathTracer {
         // Connections need a path of at least three segments (camera, to the
         // light vertex, to the light).
         let connect = self.light_connections && mode != Mode::Direct && self.max_depth >= 3;
-        let vertices: Vec<Option<LightVertex>> = if connect {
+        // On the stack for up to 4 lights: one set per estimate.
+        let vertices: SmallVec<[Option<LightVertex>; 4]> = if connect {
             lights.iter().map(|light| LightVertex::emit(scene, light, rng)).collect()
         } else {
-            Vec::new()
+            SmallVec::new()
         };
         // How the current vertex was reached: the BRDF density (solid angle)
         // and the previous vertex, for the weights of next-event estimation.
         let mut reached: Option<(f32, Vec3)> = None;
         loop {
+            let frame = Frame::from_normal(sp.ns);
+            let wo_local = frame.to_local(wo);
+            let bsdf = scene.bsdf(sp.material);
             if (!first || mode != Mode::Indirect) && depth < self.max_depth {
                 sum += beta
                     * match reached {
-                        Some((pdf, from)) if connect => weighted_direct(scene, &sp, wo, lights, pdf, from),
-                        _ => direct_light(scene, &sp, wo, lights),
+                        Some((pdf, from)) if connect => {
+                            weighted_direct(scene, &sp, &frame, wo_local, bsdf, lights, pdf, from)
+                        }
+                        _ => direct_in_frame(scene, &sp, &frame, wo_local, bsdf, lights),
                     };
             }
             if first && mode == Mode::Direct {
@@ -219,16 +226,14 @@ impl PathTracer {
             if depth + 2 > self.max_depth {
                 break;
             }
-            let frame = Frame::from_normal(sp.ns);
-            let bsdf = scene.bsdf(sp.material);
             // The light connections compete with next-event estimation at
             // the next vertex, which exists under the same depth condition.
             for v in vertices.iter().flatten() {
-                sum += beta * connection(scene, &sp, &frame, frame.to_local(wo), bsdf, v);
+                sum += beta * connection(scene, &sp, &frame, wo_local, bsdf, v);
             }
             let u_lobe: f32 = rng.random();
             let u = Vec2::new(rng.random(), rng.random());
-            let Some(s) = bsdf.sample(frame.to_local(wo), u_lobe, u) else { break };
+            let Some(s) = bsdf.sample(wo_local, u_lobe, u) else { break };
             let wi = frame.to_world(s.wi);
             // Shading normals can send a sample below the geometric surface.
             if wi.dot(sp.ng) <= 0.0 {
@@ -256,10 +261,17 @@ impl PathTracer {
 /// Next-event estimation at `sp`, reached by BRDF sampling with solid-angle
 /// density `pdf` from `from`, each light's term weighted against the light
 /// connection that samples the same path (power heuristic).
-fn weighted_direct(scene: &Scene, sp: &SurfacePoint, wo: Vec3, lights: &[PointLight], pdf: f32, from: Vec3) -> Vec3 {
-    let frame = Frame::from_normal(sp.ns);
-    let wo_local = frame.to_local(wo);
-    let bsdf = scene.bsdf(sp.material);
+#[allow(clippy::too_many_arguments)] // the vertex's setup, shared with the loop
+fn weighted_direct(
+    scene: &Scene,
+    sp: &SurfacePoint,
+    frame: &Frame,
+    wo_local: Vec3,
+    bsdf: &Bsdf,
+    lights: &[PointLight],
+    pdf: f32,
+    from: Vec3,
+) -> Vec3 {
     // Density of this vertex per unit area under BRDF sampling, with the
     // geometry of the segment between the two vertices themselves (not the
     // offset ray origin), as the light connection from `from` measures it.
@@ -268,7 +280,7 @@ fn weighted_direct(scene: &Scene, sp: &SurfacePoint, wo: Vec3, lights: &[PointLi
     let p_brdf = pdf * (back.dot(sp.ng) / dist2.sqrt()).max(0.0) / dist2;
     let mut sum = Vec3::ZERO;
     for light in lights {
-        if let Some(d) = direct_from(scene, sp, &frame, wo_local, bsdf, light) {
+        if let Some(d) = direct_from(scene, sp, frame, wo_local, bsdf, light) {
             let p_light = d.wi.dot(sp.ng) / (4.0 * PI * d.dist2);
             sum += d.radiance * power_weight(p_brdf, p_light);
         }
