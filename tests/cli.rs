@@ -48,16 +48,16 @@ fn render_writes_all_three_modes_and_formats() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
+/// `rrf extract` of the Cornell box with `args` into `path`.
+fn extract(args: &[&str], path: &std::path::Path) -> std::process::Output {
+    rrf().args(["extract", "--scene"]).arg(cornell()).args(args).arg("--out").arg(path).output().unwrap()
+}
+
 #[test]
 fn extract_writes_a_sample_file_the_trainer_reads() {
+    let small = ["--configs", "4", "--dirs", "8", "--spp", "2", "--seed", "3", "--sphere", "cook"];
     let path = out("samples.csv");
-    let o = rrf()
-        .args(["extract", "--scene"])
-        .arg(cornell())
-        .args(["--configs", "4", "--dirs", "8", "--spp", "2", "--seed", "3", "--sphere", "cook", "--out"])
-        .arg(&path)
-        .output()
-        .unwrap();
+    let o = extract(&small, &path);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let data = Dataset::read_csv(&path).unwrap();
     assert!(data.len() > 16 && data.len() <= 32);
@@ -67,14 +67,7 @@ fn extract_writes_a_sample_file_the_trainer_reads() {
     // Light connections are on by default for extraction; turned off, the
     // same points get targets from the plain path tracer.
     let plain = out("samples_plain.csv");
-    let o = rrf()
-        .args(["extract", "--scene"])
-        .arg(cornell())
-        .args(["--configs", "4", "--dirs", "8", "--spp", "2", "--seed", "3", "--sphere", "cook"])
-        .args(["--light-connections", "off", "--out"])
-        .arg(&plain)
-        .output()
-        .unwrap();
+    let o = extract(&[&small[..], &["--light-connections", "off"]].concat(), &plain);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let other = Dataset::read_csv(&plain).unwrap();
     assert_eq!(other.len(), data.len());
@@ -83,13 +76,7 @@ fn extract_writes_a_sample_file_the_trainer_reads() {
     }
     assert_ne!(other.target(0).unwrap(), data.target(0).unwrap(), "other estimates");
     let bad = out("samples_bad.csv");
-    let o = rrf()
-        .args(["extract", "--scene"])
-        .arg(cornell())
-        .args(["--configs", "4", "--dirs", "8", "--spp", "2", "--light-connections", "maybe", "--out"])
-        .arg(&bad)
-        .output()
-        .unwrap();
+    let o = extract(&[&small[..], &["--light-connections", "maybe"]].concat(), &bad);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--light-connections"));
     assert!(!bad.exists());
@@ -124,13 +111,7 @@ fn bad_input_fails_with_a_message_naming_it() {
 #[test]
 fn extracted_samples_train() {
     let path = out("train.csv");
-    let o = rrf()
-        .args(["extract", "--scene"])
-        .arg(cornell())
-        .args(["--configs", "8", "--dirs", "128", "--spp", "2", "--seed", "5", "--out"])
-        .arg(&path)
-        .output()
-        .unwrap();
+    let o = extract(&["--configs", "8", "--dirs", "128", "--spp", "2", "--seed", "5"], &path);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let data = Dataset::read_csv(&path).unwrap();
     let config = rrf::TrainConfig {

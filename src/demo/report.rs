@@ -56,10 +56,15 @@ impl DemoReport {
     /// when neither curve gets that low.
     #[must_use]
     pub fn equal_error_speedup(&self) -> Option<f64> {
-        let first = self.held_out.first()?;
         let (plain, connected) = self.equal_error_speedups();
-        let bound = |c: &[CurvePoint]| c.last().map_or(0.0, |p| p.seconds) / first.rrf_indirect_seconds;
-        faster(plain, bound(&self.curve), connected, bound(&self.curve_connected))
+        faster(plain, self.speedup_bound(&self.curve)?, connected, self.speedup_bound(&self.curve_connected)?)
+    }
+
+    /// What a curve that never reaches the RRF's error says of its
+    /// speed-up: more than its last time over the RRF's.
+    fn speedup_bound(&self, curve: &[CurvePoint]) -> Option<f64> {
+        let first = self.held_out.first()?;
+        Some(curve.last().map_or(0.0, |p| p.seconds) / first.rrf_indirect_seconds)
     }
 
     /// The equal-error speed-ups against the plain path tracer and against
@@ -209,8 +214,8 @@ impl DemoReport {
             let _ = writeln!(
                 s,
                 "\nRRF ({}): {:.4} s at {:.1} % indirect error. The plain path tracer is the estimator checked against \
-                 Mitsuba 3's `path`; light connections (the extraction's estimator) trade 1.5–1.75× the time per path (on the Cornell box's training design) for \
-                 less variance.",
+                 Mitsuba 3's `path`; light connections (the extraction's estimator) trade 1.5–1.75× the time per path \
+                 (on the Cornell box's training design) for less variance.",
                 first.name,
                 first.rrf_indirect_seconds,
                 100.0 * first.indirect_error
@@ -226,7 +231,7 @@ impl DemoReport {
                         s,
                         "- the {name} did not reach the RRF's error within {} spp: speed-up more than {:.0}×",
                         c.curve_max_spp,
-                        curve.last().map_or(0.0, |p| p.seconds) / first.rrf_indirect_seconds
+                        self.speedup_bound(curve).unwrap_or(0.0)
                     ),
                 };
             }
