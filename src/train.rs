@@ -54,6 +54,11 @@ pub struct TrainConfig {
     pub weight_decay: f64,
     /// Initial weight draws per leaf, best kept (default 1).
     pub restarts: usize,
+    /// Networks fitted per leaf and averaged into one wider network
+    /// ([`MlpTrainer::with_ensemble`]; default 1). The minimum leaf size
+    /// stays [`samples_per_weight`](Self::samples_per_weight) times one
+    /// member's weights: every member fits the leaf's samples.
+    pub ensemble: usize,
     /// Time for the whole run; once spent, nodes stop splitting and keep
     /// their fits (default none). A run that hits it is not reproducible.
     pub time_budget: Option<Duration>,
@@ -76,6 +81,7 @@ impl Default for TrainConfig {
             validation_fraction: 0.3,
             weight_decay: 0.0,
             restarts: 1,
+            ensemble: 1,
             time_budget: None,
             seed: 0,
         }
@@ -380,7 +386,8 @@ pub fn train_scene(dataset: &Dataset, config: &TrainConfig) -> Result<(SceneRrf,
         .with_solver(config.solver.clone())
         .with_validation_fraction(config.validation_fraction)
         .with_weight_decay(config.weight_decay)
-        .with_restarts(config.restarts);
+        .with_restarts(config.restarts)
+        .with_ensemble(config.ensemble);
     let min_samples = config.leaf_min_samples(layout.dim());
 
     let mut objects = Vec::new();

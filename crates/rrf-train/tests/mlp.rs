@@ -272,3 +272,75 @@ fn weight_decay_shrinks_the_weights_and_restarts_keep_the_best() {
     assert_eq!(multi.restart_costs[0], plain.report.cost);
     assert!(multi.report.validation_cost.unwrap() <= plain.report.validation_cost.unwrap());
 }
+
+/// `rrf_dataset`'s function with Gaussian noise of 0.05 on every target
+/// (about 10 % of their spread).
+fn noisy_dataset(count: usize, seed: u64) -> Dataset {
+    let clean = rrf_dataset(count, seed);
+    let mut rng = StdRng::seed_from_u64(seed ^ 0x0153);
+    let mut noisy = Dataset::new(clean.layout(), false);
+    for i in 0..clean.len() {
+        let mut s = clean.sample(i).unwrap();
+        let mut e = || 0.05 * (rng.random::<f32>() + rng.random::<f32>() + rng.random::<f32>() - 1.5) * 2.0;
+        s.rgb += Vec3::new(e(), e(), e());
+        noisy.push(&s).unwrap();
+    }
+    noisy
+}
+
+#[test]
+fn an_ensemble_leaf_is_the_mean_of_its_members_and_no_worse_than_them_on_average() {
+    let data = noisy_dataset(1200, 21);
+    let base = MlpTrainer::new().with_hidden(&[6, 4]).with_solver(LevenbergMarquardt::new().with_max_iterations(40));
+    let single = base.clone().train(&data, &mut StdRng::seed_from_u64(5)).unwrap();
+    let ens = base.clone().with_ensemble(3).train(&data, &mut StdRng::seed_from_u64(5)).unwrap();
+    // Same split and, for the first member, the same draws as the single fit.
+    assert_eq!(ens.validation_indices, single.validation_indices);
+    assert_eq!(ens.member_reports.len(), 3);
+    assert_eq!(ens.member_parameters[0], single.parameters);
+    assert_eq!((ens.report.cost, ens.report.iterations), (single.report.cost, single.report.iterations));
+    assert_eq!(ens.network.hidden(), &[18, 12]);
+    assert_eq!(ens.leaf.mlp().hidden(), vec![18, 12]);
+    // The runtime leaf evaluates the mean of the members (f32 rounding:
+    // within 1e-5 of the output range), and by convexity of the squared
+    // error its error against the noise-free function is at most the
+    // members' root-mean-square error (a guarantee, not a statistic).
+    let clean = rrf_dataset(1200, 21);
+    let member_net = Network::new(ens.leaf.mask().len(), &[6, 4], 3).unwrap();
+    let cols = data.input_columns();
+    let (input, output) = (ens.leaf.input_normalisation(), ens.leaf.output_normalisation());
+    let kept: Vec<usize> = ens.leaf.mask().kept().collect();
+    let (mut ens_se, mut member_se, mut norm, mut worst) = (0.0, [0.0f64; 3], 0.0, 0.0f64);
+    for i in 0..data.len() {
+        let raw: Vec<f32> = cols.iter().map(|c| c[i]).collect();
+        let y = ens.leaf.eval_raw(&raw).unwrap().to_array();
+        let truth = clean.target_rgb(i).unwrap().to_array();
+        let x: Vec<f64> = kept.iter().enumerate().map(|(c, &k)| f64::from(input.apply(c, raw[k]).unwrap())).collect();
+        let outs: Vec<Vec<f64>> = ens.member_parameters.iter().map(|p| member_net.eval(p, &x).unwrap()).collect();
+        for c in 0..3 {
+            let (gain, offset) = (f64::from(output.gain()[c]), f64::from(output.xoffset()[c]));
+            let raw_out = |v: f64| (v + 1.0) / gain + offset;
+            let mean = outs.iter().map(|o| raw_out(o[c])).sum::<f64>() / 3.0;
+            worst = worst.max((f64::from(y[c]) - mean).abs() * gain / 2.0);
+            ens_se += (f64::from(y[c]) - f64::from(truth[c])).powi(2);
+            for (m, o) in outs.iter().enumerate() {
+                member_se[m] += (raw_out(o[c]) - f64::from(truth[c])).powi(2);
+            }
+            norm += f64::from(truth[c]).powi(2);
+        }
+    }
+    assert!(worst < 1e-5, "merged leaf vs mean of members: {worst:e}");
+    let members_rms = (member_se.iter().sum::<f64>() / 3.0 / norm).sqrt();
+    let ens_err = (ens_se / norm).sqrt();
+    assert!(ens_err <= members_rms + 1e-6, "ensemble {ens_err} vs members {members_rms}");
+    // Members from different draws differ, so the mean is a new function.
+    assert_ne!(ens.member_parameters[1], ens.member_parameters[0]);
+    assert!(matches!(
+        base.clone().with_ensemble(0).train(&data, &mut StdRng::seed_from_u64(5)),
+        Err(TrainError::InvalidParameter { parameter: "ensemble", .. })
+    ));
+    assert!(matches!(
+        MlpTrainer::new().with_hidden(&[100]).with_ensemble(2).train(&data, &mut StdRng::seed_from_u64(5)),
+        Err(TrainError::InvalidParameter { parameter: "ensemble", .. })
+    ));
+}

@@ -90,6 +90,11 @@ pub struct TrainArgs {
     /// Initial weight draws per leaf; the best is kept.
     #[arg(long, value_parser = parse_at_least_one, default_value_t = TrainConfig::default().restarts)]
     restarts: usize,
+    /// Networks fitted per leaf (each the best of --restarts) and averaged
+    /// into one network this many times as wide: less variance against
+    /// noisy targets, for this many times the training.
+    #[arg(long, value_parser = parse_at_least_one, default_value_t = TrainConfig::default().ensemble)]
+    ensemble: usize,
     /// Wall-clock budget of the whole run in seconds; once spent, nodes stop splitting and keep their
     /// fits (a run that hits it is not reproducible).
     #[arg(long, value_name = "SECONDS", allow_negative_numbers = true, value_parser = parse_seconds)]
@@ -155,6 +160,7 @@ impl TrainArgs {
             validation_fraction: self.validation_fraction,
             weight_decay: self.weight_decay,
             restarts: self.restarts,
+            ensemble: self.ensemble,
             time_budget: self.time_budget,
             seed: self.seed,
         })

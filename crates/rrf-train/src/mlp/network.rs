@@ -213,6 +213,64 @@ impl Network {
     }
 }
 
+impl Network {
+    /// The network that outputs the mean of `k` networks of this shape, one
+    /// network wider: hidden layers side by side (each member's units read
+    /// only its own units of the layer below: block-diagonal weights, zero
+    /// elsewhere), the output layer the members' output weights and biases
+    /// divided by `k`. `members` holds the `k` parameter vectors in this
+    /// shape's order; the result's parameters are in the merged shape's.
+    /// Averaging the members of an ensemble reduces the variance of a fit to
+    /// noisy targets (Breiman 1996, "Bagging predictors", Machine Learning
+    /// 24, doi:10.1007/BF00058655; here the members differ by their initial
+    /// weights), and the merged network is one dense network that the
+    /// runtime evaluates like any other.
+    ///
+    /// # Errors
+    /// [`TrainError::InvalidParameter`] for no members or a merged width
+    /// above [`rrf_core::MAX_WIDTH`]; [`TrainError::DimensionMismatch`] for a
+    /// parameter vector of the wrong length.
+    pub fn average(&self, members: &[&[f64]]) -> Result<(Network, Vec<f64>)> {
+        let k = members.len();
+        if k == 0 {
+            return Err(TrainError::InvalidParameter {
+                parameter: "members",
+                value: "0".into(),
+                reason: "an ensemble needs at least one network",
+            });
+        }
+        for m in members {
+            check_len("ensemble member parameters", self.count, m.len())?;
+        }
+        let hidden: Vec<usize> = self.hidden().iter().map(|&h| h * k).collect();
+        let merged = Network::new(self.n_in(), &hidden, self.n_out())?;
+        let mut out = vec![0.0; merged.count];
+        let last = self.layers() - 1;
+        for l in 0..=last {
+            let (n_in, n_out, off) = self.layer(l);
+            let (m_in, _, m_off) = merged.layer(l);
+            for (member, p) in members.iter().enumerate() {
+                let (w, b) = p[off..off + (n_in + 1) * n_out].split_at(n_in * n_out);
+                // Where this member's units sit among the merged layer's
+                // inputs (all of them for the first layer) and outputs (all
+                // of them, averaged, for the last).
+                let col0 = if l == 0 { 0 } else { member * n_in };
+                let row0 = if l == last { 0 } else { member * n_out };
+                let scale = if l == last { 1.0 / k as f64 } else { 1.0 };
+                let (mw, mb) =
+                    out[m_off..m_off + (m_in + 1) * merged.widths[l + 1]].split_at_mut(m_in * merged.widths[l + 1]);
+                for j in 0..n_out {
+                    for i in 0..n_in {
+                        mw[(row0 + j) * m_in + col0 + i] += scale * w[j * n_in + i];
+                    }
+                    mb[row0 + j] += scale * b[j];
+                }
+            }
+        }
+        Ok((merged, out))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -227,6 +285,20 @@ mod tests {
         assert!(Network::new(3, &[0], 3).is_err());
         assert!(Network::new(3, &[2], 0).is_err());
         assert!(Network::new(3, &[rrf_core::MAX_WIDTH + 1], 3).is_err());
+    }
+
+    #[test]
+    fn average_of_one_network_is_itself_and_bad_members_are_refused() {
+        let net = Network::new(3, &[4, 2], 2).unwrap();
+        let p: Vec<f64> = (0..net.parameter_count()).map(|i| (i as f64 * 0.37).sin()).collect();
+        let (merged, q) = net.average(&[&p]).unwrap();
+        assert_eq!(merged, net);
+        assert_eq!(q, p);
+        assert!(net.average(&[]).is_err());
+        assert!(net.average(&[&p[1..]]).is_err());
+        let wide = Network::new(3, &[rrf_core::MAX_WIDTH / 2 + 1], 1).unwrap();
+        let w = vec![0.0; wide.parameter_count()];
+        assert!(wide.average(&[&w, &w]).is_err(), "merged width past MAX_WIDTH");
     }
 
     proptest::proptest! {
@@ -287,6 +359,48 @@ mod tests {
         mlp.forward(&x.map(|v| v as f32), &mut y32).unwrap();
         for (a, b) in y.iter().zip(y32) {
             assert!((a - f64::from(b)).abs() < 1e-5, "{a} {b}");
+        }
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::test_runner::Config {
+            cases: 64,
+            rng_seed: proptest::test_runner::RngSeed::Fixed(0xa7e5),
+            ..Default::default()
+        })]
+
+        /// The merged network's outputs are the mean of its members', over
+        /// random shapes (0–4 inputs, 0–3 hidden layers of 1–5 units, 1–3
+        /// outputs), 1–4 members, weights in [−2, 2], inputs in [−1, 1];
+        /// tolerance 1e-12 (the sums differ only in rounding order).
+        #[test]
+        fn average_outputs_the_mean_of_the_members(
+            n_in in 0usize..5,
+            hidden in proptest::collection::vec(1usize..6, 0..4),
+            n_out in 1usize..4,
+            k in 1usize..5,
+            seed in proptest::prelude::any::<u64>(),
+        ) {
+            let net = Network::new(n_in, &hidden, n_out).unwrap();
+            let mut s = seed | 1;
+            let mut next = move || {
+                s ^= s << 13;
+                s ^= s >> 7;
+                s ^= s << 17;
+                (s >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+            };
+            let members: Vec<Vec<f64>> = (0..k).map(|_| (0..net.parameter_count()).map(|_| 2.0 * next()).collect()).collect();
+            let refs: Vec<&[f64]> = members.iter().map(Vec::as_slice).collect();
+            let (merged, q) = net.average(&refs).unwrap();
+            proptest::prop_assert_eq!(merged.hidden().to_vec(), hidden.iter().map(|h| h * k).collect::<Vec<_>>());
+            for _ in 0..4 {
+                let x: Vec<f64> = (0..n_in).map(|_| next()).collect();
+                let got = merged.eval(&q, &x).unwrap();
+                for (o, g) in got.iter().enumerate() {
+                    let mean = members.iter().map(|m| net.eval(m, &x).unwrap()[o]).sum::<f64>() / k as f64;
+                    proptest::prop_assert!((g - mean).abs() < 1e-12, "output {}: {} vs {}", o, g, mean);
+                }
+            }
         }
     }
 }

@@ -64,6 +64,7 @@ pub struct MlpTrainer {
     validation_fraction: f64,
     weight_decay: f64,
     restarts: usize,
+    ensemble: usize,
     init: Initialisation,
     block_samples: usize,
 }
@@ -82,12 +83,21 @@ pub struct TrainedLeaf {
     /// The f64 parameters the leaf's network was rounded from.
     pub parameters: Vec<f64>,
     /// The initial parameters of the kept restart (to reproduce the fit, or
-    /// to start another solver from the same point).
+    /// to start another solver from the same point); with an ensemble, the
+    /// members' kept initial parameters merged as their fits are.
     pub initial_parameters: Vec<f64>,
-    /// The f64 network shape (inputs = kept columns).
+    /// The f64 network shape (inputs = kept columns; with an ensemble, the
+    /// merged shape).
     pub network: Network,
-    /// The solver's report of the kept fit.
+    /// The solver's report of the kept fit (of the first member, with an
+    /// ensemble).
     pub report: Report,
+    /// The solver's report of each ensemble member's kept fit, in order
+    /// (one, equal to `report`, without an ensemble).
+    pub member_reports: Vec<Report>,
+    /// Each member's fitted parameters, in the shape of one member (the
+    /// leaf's inputs, the trainer's hidden widths, 3 outputs).
+    pub member_parameters: Vec<Vec<f64>>,
     /// Relative L2 error (DESIGN §3) of the leaf on its training samples.
     pub train_error: f64,
     /// Relative L2 error on the validation samples, if any.
@@ -96,7 +106,8 @@ pub struct TrainedLeaf {
     pub train_indices: Vec<usize>,
     /// Dataset indices of the validation samples.
     pub validation_indices: Vec<usize>,
-    /// The final training cost of each restart, in order.
+    /// The final training cost of each restart, in order (member by member
+    /// with an ensemble).
     pub restart_costs: Vec<f64>,
     /// Warnings.
     pub warnings: Vec<TrainWarning>,
@@ -116,6 +127,7 @@ impl MlpTrainer {
             validation_fraction: 0.3,
             weight_decay: 0.0,
             restarts: 1,
+            ensemble: 1,
             init: Initialisation::Uniform,
             block_samples: super::DEFAULT_BLOCK_SAMPLES,
         }
@@ -158,6 +170,21 @@ impl MlpTrainer {
         self
     }
 
+    /// Networks averaged per leaf (≥ 1): each is fitted from its own initial
+    /// draws (the best of [`with_restarts`](Self::with_restarts) each) on
+    /// the same training and validation split, and the leaf holds their
+    /// mean as one network `ensemble` times as wide
+    /// ([`Network::average`]), whose errors the fit reports. Against noisy
+    /// targets the mean varies less than any member; it costs `ensemble`
+    /// times the training and about `ensemble²` times the evaluation of the
+    /// layers between hidden layers (their merged weights are
+    /// block-diagonal), `ensemble` times the others.
+    #[must_use]
+    pub fn with_ensemble(mut self, members: usize) -> Self {
+        self.ensemble = members;
+        self
+    }
+
     /// Initial weights.
     #[must_use]
     pub fn with_initialisation(mut self, init: Initialisation) -> Self {
@@ -179,6 +206,16 @@ impl MlpTrainer {
         }
         if self.restarts == 0 {
             return bad("restarts", "0".into(), "must be at least 1");
+        }
+        if self.ensemble == 0 {
+            return bad("ensemble", "0".into(), "must be at least 1");
+        }
+        if let Some(&h) = self.hidden.iter().find(|&&h| h * self.ensemble > rrf_core::MAX_WIDTH) {
+            return bad(
+                "ensemble",
+                format!("{} members of a {h}-unit layer", self.ensemble),
+                "the merged layer would be wider than rrf_core::MAX_WIDTH",
+            );
         }
         self.solver.validate()
     }
@@ -227,19 +264,33 @@ impl MlpTrainer {
             .with_weight_decay(self.weight_decay)?
             .with_block_samples(self.block_samples)?;
 
-        let mut best: Option<(Vec<f64>, Report, Vec<f64>)> = None;
-        let mut restart_costs = Vec::with_capacity(self.restarts);
-        for _ in 0..self.restarts {
-            let initial = self.init.draw(&net, rng);
-            let (params, report) = self.solver.minimize_streaming(&mut problem, &initial)?;
-            restart_costs.push(report.cost);
-            let score = |r: &Report| r.validation_cost.unwrap_or(r.cost);
-            if best.as_ref().is_none_or(|(_, b, _)| score(&report) < score(b)) {
-                best = Some((params, report, initial));
+        let mut restart_costs = Vec::with_capacity(self.restarts * self.ensemble);
+        let mut members = Vec::with_capacity(self.ensemble);
+        for _ in 0..self.ensemble {
+            let mut best: Option<(Vec<f64>, Report, Vec<f64>)> = None;
+            for _ in 0..self.restarts {
+                let initial = self.init.draw(&net, rng);
+                let (params, report) = self.solver.minimize_streaming(&mut problem, &initial)?;
+                restart_costs.push(report.cost);
+                let score = |r: &Report| r.validation_cost.unwrap_or(r.cost);
+                if best.as_ref().is_none_or(|(_, b, _)| score(&report) < score(b)) {
+                    best = Some((params, report, initial));
+                }
             }
+            members.push(best.expect("at least one restart"));
         }
-        let (parameters, report, initial_parameters) = best.expect("at least one restart");
-        let mlp = Mlp::from_f64_parameters(net.n_in(), net.hidden(), 3, &parameters)?;
+        let (network, parameters, initial_parameters) = if members.len() == 1 {
+            (net, members[0].0.clone(), members[0].2.clone())
+        } else {
+            let fitted: Vec<&[f64]> = members.iter().map(|m| m.0.as_slice()).collect();
+            let initial: Vec<&[f64]> = members.iter().map(|m| m.2.as_slice()).collect();
+            let (merged, parameters) = net.average(&fitted)?;
+            (merged, parameters, net.average(&initial)?.1)
+        };
+        let (member_parameters, member_reports): (Vec<Vec<f64>>, Vec<Report>) =
+            members.into_iter().map(|m| (m.0, m.1)).unzip();
+        let report = member_reports[0].clone();
+        let mlp = Mlp::from_f64_parameters(network.n_in(), network.hidden(), 3, &parameters)?;
         let leaf = Leaf::new(mask, input_norm, output_norm, mlp)?;
         let train_error = leaf_error(&leaf, dataset, &train_indices)?;
         let validation_error =
@@ -248,8 +299,10 @@ impl MlpTrainer {
             leaf,
             parameters,
             initial_parameters,
-            network: net,
+            network,
             report,
+            member_reports,
+            member_parameters,
             train_error,
             validation_error,
             train_indices,
