@@ -364,3 +364,42 @@ fn every_subcommand_has_help() {
         assert!(out.contains("Usage: rrf ") && out.contains(sub), "{out}");
     }
 }
+
+#[test]
+fn train_with_an_ensemble_stores_wider_networks_and_render_takes_a_pixel_filter() {
+    let d = dir("ensemble");
+    let samples = d.join("train.csv");
+    synthetic(&samples, 0.5);
+    let model = d.join("model.rrf");
+    run(rrf()
+        .args(["train", "--hidden", "4,2", "--ensemble", "3", "--min-samples", "100", "--max-depth", "0", "--samples"])
+        .arg(&samples)
+        .arg("--out")
+        .arg(&model));
+    let loaded = SceneRrf::load(&model).unwrap();
+    // Three 4-2 networks side by side in each leaf: 12-6.
+    let (_, out) = run(rrf().arg("inspect").arg(&model));
+    assert!(out.contains("hidden 12,6"), "{out}");
+    assert_eq!(loaded.leaf_count(), 2);
+    let out_model = d.join("bad.rrf");
+    fails(
+        rrf().args(["train", "--ensemble", "0", "--samples"]).arg(&samples).arg("--out").arg(&out_model),
+        &["--ensemble"],
+        &[&out_model],
+    );
+    for filter in ["box", "centre"] {
+        let image = d.join(format!("{filter}.pfm"));
+        run(rrf()
+            .args(["render", "--scene"])
+            .arg(cornell())
+            .args(["--filter", filter, "--mode", "direct", "--spp", "1", "--width", "6", "--height", "6", "--out"])
+            .arg(&image));
+        assert!(image.exists());
+    }
+    let image = d.join("odd.pfm");
+    fails(
+        rrf().args(["render", "--scene"]).arg(cornell()).args(["--filter", "gauss", "--out"]).arg(&image),
+        &["--filter"],
+        &[&image],
+    );
+}

@@ -23,16 +23,34 @@ pub struct RenderSettings {
     pub seed: u64,
     /// The path tracer.
     pub tracer: PathTracer,
+    /// Where in its pixel each path starts.
+    pub filter: PixelFilter,
 }
 
 impl Default for RenderSettings {
     fn default() -> Self {
-        Self { spp: 16, mode: Mode::Full, seed: 0, tracer: PathTracer::default() }
+        Self { spp: 16, mode: Mode::Full, seed: 0, tracer: PathTracer::default(), filter: PixelFilter::Box }
     }
 }
 
-/// Renders the scene through `camera` with a box pixel filter (each sample
-/// at a uniform position in its pixel). Pixels are spread over the rayon
+/// Where in its pixel each camera path starts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum PixelFilter {
+    /// A uniform position in the pixel (a box filter): the anti-aliased
+    /// image, what Mitsuba's `box` reconstruction filter computes.
+    #[default]
+    Box,
+    /// The pixel centre: every path of a pixel starts at the one surface
+    /// point seen through its centre, the point at which a renderer that
+    /// traces one G-buffer sample per pixel evaluates an RRF
+    /// (`rrf::render_rrf`). A converged render is then the radiance at that
+    /// point, the quantity the RRF approximates, without the edge aliasing
+    /// that separates a one-sample-per-pixel image from a box-filtered one.
+    Centre,
+}
+
+/// Renders the scene through `camera` with `settings.filter` (by default a
+/// box pixel filter: each sample at a uniform position in its pixel). Pixels are spread over the rayon
 /// thread pool and the result does not depend on the number of threads. Each sample (path) draws from its own random stream, keyed
 /// by the seed, the pixel and the sample index: renders in different modes
 /// with the same seed use the same numbers for the same paths (so
@@ -58,7 +76,10 @@ pub fn render(
             let mut sum = DVec3::ZERO;
             for s in 0..settings.spp {
                 let mut rng = stream(settings.seed, (pixel << 32) | u64::from(s));
-                let jitter = Vec2::new(rng.random(), rng.random());
+                let jitter = match settings.filter {
+                    PixelFilter::Box => Vec2::new(rng.random(), rng.random()),
+                    PixelFilter::Centre => Vec2::splat(0.5),
+                };
                 let ray = camera.ray(Vec2::new(i as f32, j as f32) + jitter);
                 let l = settings.tracer.radiance(scene, &ray, settings.mode, &mut rng);
                 sum += l.as_dvec3();

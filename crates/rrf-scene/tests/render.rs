@@ -20,7 +20,7 @@ fn small(mode: Mode, seed: u64) -> (SceneFile, Image) {
 fn small_spp(mode: Mode, seed: u64, spp: u32) -> (SceneFile, Image) {
     let file = SceneFile::load(cornell_path()).unwrap();
     let camera = file.camera.with_size(24, 24).unwrap();
-    let settings = RenderSettings { spp, mode, seed, tracer: PathTracer::default() };
+    let settings = RenderSettings { spp, mode, seed, ..Default::default() };
     let image = render(&file.scene, &camera, &settings, &|_| {}).unwrap();
     (file, image)
 }
@@ -71,7 +71,7 @@ fn full_is_direct_plus_indirect_within_noise_on_random_pixels() {
 fn renders_are_identical_on_one_and_two_threads() {
     let file = SceneFile::load(cornell_path()).unwrap();
     let camera = file.camera.with_size(16, 12).unwrap();
-    let settings = RenderSettings { spp: 3, mode: Mode::Indirect, seed: 9, tracer: PathTracer::default() };
+    let settings = RenderSettings { spp: 3, mode: Mode::Indirect, seed: 9, ..Default::default() };
     let run = |threads| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| render(&file.scene, &camera, &settings, &|_| {}).unwrap())
@@ -104,4 +104,38 @@ fn cornell_box_looks_right_in_all_modes() {
     let n_covered = covered.iter().filter(|&&c| c).count();
     assert!(lit as f64 > 0.99 * n_covered as f64, "{lit} of {n_covered} covered pixels get indirect light");
     assert_eq!(full.get(24, 0), None);
+}
+
+/// With the centre filter every path of a pixel starts at the point seen
+/// through the pixel centre: the direct term of a point-lit scene is then
+/// exactly `direct_light` there (what an RRF renderer adds), the background
+/// is exactly the pixels that `coverage` leaves out, and the box filter's
+/// image differs at the edges where a pixel straddles two surfaces.
+#[test]
+fn centre_filter_starts_every_path_at_the_pixel_centre() {
+    use rrf_scene::{PixelFilter, direct_light};
+    let file = SceneFile::load(cornell_path()).unwrap();
+    let camera = file.camera.with_size(24, 24).unwrap();
+    let settings = |filter| RenderSettings { spp: 2, mode: Mode::Direct, seed: 5, filter, ..Default::default() };
+    let centre = render(&file.scene, &camera, &settings(PixelFilter::Centre), &|_| {}).unwrap();
+    let boxed = render(&file.scene, &camera, &settings(PixelFilter::Box), &|_| {}).unwrap();
+    let mask = coverage(&file.scene, &camera);
+    let mut differ = 0;
+    for (p, (&c, &b)) in centre.pixels().iter().zip(boxed.pixels()).enumerate() {
+        let (i, j) = ((p % 24) as f32, (p / 24) as f32);
+        let ray = camera.ray(Vec2::new(i + 0.5, j + 0.5));
+        let expected = file
+            .scene
+            .intersect(&ray)
+            .map_or(Vec3::ZERO, |sp| direct_light(&file.scene, &sp, -ray.dir.normalize(), file.scene.lights()));
+        assert!(
+            (c - expected).abs().max_element() <= 1e-6 * expected.max_element().max(1.0),
+            "pixel {p}: {c} vs {expected}"
+        );
+        if !mask[p] {
+            assert_eq!(c, Vec3::ZERO, "pixel {p} sees no geometry through its centre");
+        }
+        differ += usize::from((c - b).abs().max_element() > 1e-3 * c.max_element().max(1e-3));
+    }
+    assert!(differ > 0, "a box filter samples elsewhere in the pixel");
 }

@@ -8,7 +8,7 @@ use std::time::Instant;
 use clap::ValueEnum;
 use glam::Vec3;
 use rrf::{PointLight, RrfMode, render_rrf};
-use rrf_scene::{Image, Mode, PinholeCamera, RenderSettings, SceneFile, render};
+use rrf_scene::{Image, Mode, PinholeCamera, PixelFilter, RenderSettings, SceneFile, render};
 
 use crate::common::{check_layout, check_output, load_model, load_scene, parse_vec3, progress_bar};
 use crate::trace::TraceArgs;
@@ -18,6 +18,14 @@ pub enum ModeArg {
     Full,
     Direct,
     Indirect,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum FilterArg {
+    /// A uniform position in the pixel: the anti-aliased image.
+    Box,
+    /// The pixel centre: the radiance at the point an RRF render evaluates.
+    Centre,
 }
 
 #[derive(clap::Args)]
@@ -60,6 +68,11 @@ pub struct RenderArgs {
     /// Random seed; the same seed gives the same image on any number of threads.
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// Where each path starts in its pixel (path tracing only): `centre`
+    /// computes the quantity an RRF render (`--model`, one G-buffer sample
+    /// per pixel) approximates, without edge anti-aliasing.
+    #[arg(long, value_enum, default_value_t = FilterArg::Box)]
+    filter: FilterArg,
     #[command(flatten)]
     trace: TraceArgs,
     /// Exposure multiplier for `.png` output.
@@ -118,7 +131,11 @@ fn run_path_traced(a: &RenderArgs) -> Result<(), String> {
         ModeArg::Indirect => Mode::Indirect,
     };
     let tracer = a.trace.tracer(false)?;
-    let settings = RenderSettings { spp: a.spp, mode, seed: a.seed, tracer };
+    let filter = match a.filter {
+        FilterArg::Box => PixelFilter::Box,
+        FilterArg::Centre => PixelFilter::Centre,
+    };
+    let settings = RenderSettings { spp: a.spp, mode, seed: a.seed, tracer, filter };
     let pool = a.trace.threads.pool()?;
     let bar = progress_bar(u64::from(camera.height()), "rendering");
     let start = Instant::now();
