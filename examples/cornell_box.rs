@@ -122,11 +122,13 @@ fn main() -> ExitCode {
             println!("extraction {:.1} s, training {:.1} s", report.extract_seconds, report.train.wall_seconds);
             for h in &report.held_out {
                 println!(
-                    "{:>10}: indirect error {:5.1} %, full {:5.1} % (reference noise {:.1} %); RRF {:.4} s, reference {:.1} s",
+                    "{:>10}: indirect error {:5.1} %, full {:5.1} % (reference noise {:.1} %), against a box-filtered \
+                     reference {:.1} %; RRF {:.4} s, reference {:.1} s",
                     h.name,
                     100.0 * h.indirect_error,
                     100.0 * h.full_error,
                     100.0 * h.reference_noise,
+                    100.0 * h.box_indirect_error,
                     h.rrf_seconds,
                     h.reference_seconds
                 );

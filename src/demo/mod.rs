@@ -10,8 +10,10 @@
 //! 2. Train a partitioned RRF ([`crate::train_scene`]) and save the model.
 //! 3. For held-out lights (not in the training design) seen by the scene's
 //!    own camera (outside the training camera region), render direct + RRF
-//!    indirect ([`crate::render_rrf`]) and converged path-traced references,
-//!    and compare; also two lights at once, by linearity.
+//!    indirect ([`crate::render_rrf`]) and converged path-traced references
+//!    whose paths start at the pixel centres (where the RRF render evaluates
+//!    the model), and compare; also two lights at once, by linearity, and
+//!    the RRF against box-filtered (anti-aliased) references.
 //! 4. Measure the path tracer's error against its render time as the sample
 //!    count doubles, against the RRF's (time, error) point, and the
 //!    equal-error speed-up.
@@ -32,8 +34,8 @@ use rand::SeedableRng;
 use rrf_core::{PointLight, SceneRrf};
 use rrf_sampling::sphere::Marsaglia;
 use rrf_scene::{
-    Bsdf, ExtractReport, ExtractSettings, Image, InsideTest, Mode, PathTracer, PinholeCamera, RenderSettings,
-    SceneFile, SphereMethod, extract_scene, is_inside, relative_l2, render,
+    Bsdf, ExtractReport, ExtractSettings, Image, InsideTest, Mode, PathTracer, PinholeCamera, PixelFilter,
+    RenderSettings, SceneFile, SphereMethod, extract_scene, is_inside, relative_l2, render,
 };
 
 pub use report::DemoReport;
@@ -177,7 +179,9 @@ impl DemoConfig {
         c.extract_spp = 2048;
         c.train.samples_per_weight = 10;
         c.train.max_depth = 8;
-        c.train.restarts = 2;
+        // Two networks per leaf, averaged (same training cost as the two
+        // restarts this preset used before, best kept).
+        c.train.ensemble = 2;
         c.size = (96, 96);
         c.reference_spp = 16384;
         c.curve_max_spp = 4096;
@@ -223,6 +227,12 @@ pub struct HeldOut {
     pub full_error: f64,
     /// Relative noise of the indirect reference itself (from its two halves).
     pub reference_noise: f64,
+    /// Relative L2 error of the RRF's indirect term against a box-filtered
+    /// (anti-aliased) indirect reference: the model's error plus the edge
+    /// aliasing of an image with one sample per pixel.
+    pub box_indirect_error: f64,
+    /// Relative noise of the box-filtered reference.
+    pub box_reference_noise: f64,
     /// Covered pixels whose object had no model.
     pub missing_pixels: usize,
 }
@@ -258,18 +268,18 @@ fn exposure(image: &Image, mask: &[bool]) -> f32 {
 fn reference(
     scene: &rrf_scene::Scene,
     camera: &PinholeCamera,
-    mode: Mode,
+    (mode, filter): (Mode, PixelFilter),
     spp: u32,
     seed: u64,
     mask: &[bool],
 ) -> Result<(Image, f64, f64), PipelineError> {
     let t = Instant::now();
     let half = (spp / 2).max(1);
-    let a = render(scene, camera, &RenderSettings { spp: half, mode, seed, ..Default::default() }, &|_| {})?;
+    let a = render(scene, camera, &RenderSettings { spp: half, mode, seed, filter, ..Default::default() }, &|_| {})?;
     let b = render(
         scene,
         camera,
-        &RenderSettings { spp: half, mode, seed: seed ^ 0xABCD_EF01, ..Default::default() },
+        &RenderSettings { spp: half, mode, seed: seed ^ 0xABCD_EF01, filter, ..Default::default() },
         &|_| {},
     )?;
     let seconds = t.elapsed().as_secs_f64();
@@ -364,10 +374,21 @@ pub fn run(config: &DemoConfig, out: &Path, progress: &dyn Progress) -> Result<D
         let mut scene = file.scene.clone();
         scene.set_lights(lights.clone())?;
         let seed = config.seed.wrapping_add(1000 + index as u64);
+        // The references start every path at the pixel centre, where the
+        // RRF render evaluates direct light and the model: they converge to
+        // the quantities the RRF render approximates. A box-filtered
+        // reference (the anti-aliased image) also differs from them by the
+        // edge aliasing of one sample per pixel, 6.5-10 % relative L2 at
+        // 64×64 on the default preset's configurations: that error is not
+        // the model's, so it is reported beside, not as, the RRF's error.
+        let centre = PixelFilter::Centre;
         let (ref_indirect, t_ind, noise) =
-            reference(&scene, &camera, Mode::Indirect, config.reference_spp, seed, &mask)?;
+            reference(&scene, &camera, (Mode::Indirect, centre), config.reference_spp, seed, &mask)?;
         // Direct light is nearly noise-free: a quarter of the samples suffice.
-        let (ref_direct, t_dir, _) = reference(&scene, &camera, Mode::Direct, config.reference_spp / 4, seed, &mask)?;
+        let (ref_direct, t_dir, _) =
+            reference(&scene, &camera, (Mode::Direct, centre), config.reference_spp / 4, seed, &mask)?;
+        let (box_indirect, _, box_noise) =
+            reference(&scene, &camera, (Mode::Indirect, PixelFilter::Box), config.reference_spp, seed ^ 0xB0C5, &mask)?;
         let ref_full = Image::from_pixels(
             ref_direct.width(),
             ref_direct.height(),
@@ -379,6 +400,7 @@ pub fn run(config: &DemoConfig, out: &Path, progress: &dyn Progress) -> Result<D
         let rrf_seconds = frame_full.timing.total();
         let rrf_indirect_seconds = frame_ind.timing.total();
         let indirect_error = relative_l2(&frame_ind.image, &ref_indirect, Some(&mask))?;
+        let box_error = relative_l2(&frame_ind.image, &box_indirect, Some(&mask))?;
         let full_error = relative_l2(&frame_full.image, &ref_full, Some(&mask))?;
         // One exposure per pair, from the reference, so that the two PNGs
         // of a pair compare directly.
@@ -404,6 +426,8 @@ pub fn run(config: &DemoConfig, out: &Path, progress: &dyn Progress) -> Result<D
             indirect_error,
             full_error,
             reference_noise: noise,
+            box_indirect_error: box_error,
+            box_reference_noise: box_noise,
             missing_pixels: frame_full.missing,
         });
         progress.advance(1);
@@ -428,7 +452,8 @@ pub fn run(config: &DemoConfig, out: &Path, progress: &dyn Progress) -> Result<D
     Ok(report)
 }
 
-/// `tracer`'s indirect error against render time as spp doubles.
+/// `tracer`'s indirect error against render time as spp doubles, paths
+/// starting at the pixel centres like the reference's.
 fn error_curve(
     scene: &rrf_scene::Scene,
     camera: &PinholeCamera,
@@ -440,7 +465,13 @@ fn error_curve(
     let mut points = Vec::new();
     let mut spp = 1;
     while spp <= config.curve_max_spp {
-        let settings = RenderSettings { spp, mode: Mode::Indirect, seed: config.seed ^ 0x5EED, tracer };
+        let settings = RenderSettings {
+            spp,
+            mode: Mode::Indirect,
+            seed: config.seed ^ 0x5EED,
+            tracer,
+            filter: PixelFilter::Centre,
+        };
         let t = Instant::now();
         let image = render(scene, camera, &settings, &|_| {})?;
         let seconds = t.elapsed().as_secs_f64();

@@ -168,14 +168,14 @@ impl DemoReport {
         let _ = writeln!(s, "## Held-out configurations\n");
         let _ = writeln!(
             s,
-            "| configuration | lights | RRF render (s) | RRF indirect only (s) | reference render (s) | indirect error | full-image error | reference noise |"
+            "| configuration | lights | RRF render (s) | RRF indirect only (s) | reference render (s) | indirect error | full-image error | reference noise | indirect error, box-filtered reference (noise) |"
         );
-        let _ = writeln!(s, "| --- | --- | --- | --- | --- | --- | --- | --- |");
+        let _ = writeln!(s, "| --- | --- | --- | --- | --- | --- | --- | --- | --- |");
         for h in &self.held_out {
             let lights: Vec<String> = h.lights.iter().map(|l| format!("{:?}", l.position.to_array())).collect();
             let _ = writeln!(
                 s,
-                "| {} | {} | {:.4} | {:.4} | {:.1} | {:.1} % | {:.1} % | {:.1} % |",
+                "| {} | {} | {:.4} | {:.4} | {:.1} | {:.1} % | {:.1} % | {:.1} % | {:.1} % ({:.1} %) |",
                 h.name,
                 lights.join(" + "),
                 h.rrf_seconds,
@@ -183,14 +183,21 @@ impl DemoReport {
                 h.reference_seconds,
                 100.0 * h.indirect_error,
                 100.0 * h.full_error,
-                100.0 * h.reference_noise
+                100.0 * h.reference_noise,
+                100.0 * h.box_indirect_error,
+                100.0 * h.box_reference_noise
             );
         }
         let _ = writeln!(
             s,
             "\nErrors are relative L2 over the pixels that see geometry, against references of {} paths per pixel \
              (mean of two independent halves; \"reference noise\" is that mean's own relative noise, which the \
-             measured errors include). `two_lights` is rendered by linearity, `Σ_k I_k Φ(…, l_k, …)`, against a \
+             measured errors include). The references' paths start at the pixel centres, where the RRF render \
+             evaluates direct light and the model, so they converge to what the RRF render approximates. The last \
+             column compares the RRF's indirect term with a box-filtered reference instead (paths start anywhere in \
+             their pixel: the anti-aliased image), which adds the edge aliasing of an image of one sample per \
+             pixel to the model's error. The path tracer's curve below starts its paths at the pixel centres too. \
+             `two_lights` is rendered by linearity, `Σ_k I_k Φ(…, l_k, …)`, against a \
              path-traced reference with both lights. Images: `*_rrf_full.png`, `*_reference_full.png`, \
              `*_rrf_indirect.png`, `*_reference_indirect.png` (each pair shown with one exposure), `*_indirect_error.png` \
              (per-pixel relative error, blue 0 → red ≥ 50 %); EXR files hold the linear values.\n",
