@@ -35,7 +35,7 @@ use rrf_core::{PointLight, SceneRrf};
 use rrf_sampling::sphere::Marsaglia;
 use rrf_scene::{
     Bsdf, ExtractReport, ExtractSettings, Image, InsideTest, Mode, PathTracer, PinholeCamera, PixelFilter,
-    RenderSettings, SceneFile, SphereMethod, extract_scene, is_inside, relative_l2, render,
+    RenderSettings, SceneFile, SphereMethod, edge_pixels, extract_scene, is_inside, relative_l2, render,
 };
 
 pub use report::DemoReport;
@@ -106,7 +106,7 @@ fn held_out_lights() -> Vec<Vec3> {
 }
 
 impl DemoConfig {
-    /// The default preset: about 3 minutes on two cores.
+    /// The default preset: about 4 minutes on two cores.
     #[must_use]
     pub fn default_preset(scene: impl Into<PathBuf>) -> Self {
         Self {
@@ -148,7 +148,22 @@ impl DemoConfig {
                 // ~2 points are within the draw. With light connections, 4
                 // samples per weight gave 8.0/15.6/12.2/9.8 % against
                 // 7.9/14.3/12.8/8.9 % at 8.
-                samples_per_weight: 8,
+                //
+                // All of the above against box-filtered references. Against
+                // pixel-centre references, on seed 1's samples: one network
+                // per leaf at 8 samples per weight 6.8/11.4/8.9/7.6 % (the
+                // training seed alone moves the mean by 0.8 points); two
+                // averaged (`ensemble`), which lowers the variance of the
+                // fits and so allows smaller leaves: 6.5/11.0/7.4/7.2 % at 8,
+                // 5.3/10.1/7.5/6.3 % at 6 (36 leaves), 5.1/9.3/6.2/5.9 % at 4
+                // (47 leaves); three averaged at 8, 6.1/9.9/6.7/6.6 %. On
+                // seed 2's samples: one network at 8 8.3/12.5/9.0/8.3 %, two
+                // at 8 7.3/10.9/7.6/7.1 %, at 6 5.6/11.4/7.0/6.9 %, at 4
+                // 7.5/17.1/6.8/9.5 % (a floor leaf 40 % too bright under
+                // light1): 6 is the smallest leaf that held on both, and its
+                // training is shorter than at 8 (137 s against 172 s).
+                samples_per_weight: 6,
+                ensemble: 2,
                 max_depth: 6,
                 // Surface position, light position and normal: a block's
                 // faces (one object) then get leaves of their own, where the
@@ -169,19 +184,16 @@ impl DemoConfig {
     }
 
     /// Better numbers, in about 25 minutes on two cores: twice the
-    /// configurations at 2048 paths per sample, 10 samples per weight,
-    /// deeper trees, 96×96 references of 16 384 paths.
+    /// configurations at 2048 paths per sample, deeper trees, 96×96
+    /// references of 16 384 paths; leaves as the default's (two networks
+    /// averaged, 4 samples per weight).
     #[must_use]
     pub fn quality(scene: impl Into<PathBuf>) -> Self {
         let mut c = Self::default_preset(scene);
         c.name = "quality".into();
         c.configs = 16384;
         c.extract_spp = 2048;
-        c.train.samples_per_weight = 10;
         c.train.max_depth = 8;
-        // Two networks per leaf, averaged (same training cost as the two
-        // restarts this preset used before, best kept).
-        c.train.ensemble = 2;
         c.size = (96, 96);
         c.reference_spp = 16384;
         c.curve_max_spp = 4096;
@@ -356,7 +368,14 @@ pub fn run(config: &DemoConfig, out: &Path, progress: &dyn Progress) -> Result<D
 
     // 3. Held-out configurations.
     let camera = file.camera.with_size(config.size.0, config.size.1)?;
-    let mask = GBuffer::trace(&file.scene, &camera).coverage();
+    // Pixels whose centre lies on an edge between two objects are left out
+    // of every metric: a path started there loses the directions that leave
+    // through the other surface (`rrf_scene::edge_pixels`), so the
+    // pixel-centre reference is wrong there, not the RRF.
+    let edges = edge_pixels(&file.scene, &camera, 1e-3);
+    let covered = GBuffer::trace(&file.scene, &camera).coverage();
+    let mask: Vec<bool> = covered.iter().zip(&edges).map(|(&c, &e)| c && !e).collect();
+    let edge_count = edges.iter().filter(|&&e| e).count();
     let mut configurations: Vec<(String, Vec<PointLight>)> = config
         .lights
         .iter()
@@ -384,11 +403,16 @@ pub fn run(config: &DemoConfig, out: &Path, progress: &dyn Progress) -> Result<D
         let centre = PixelFilter::Centre;
         let (ref_indirect, t_ind, noise) =
             reference(&scene, &camera, (Mode::Indirect, centre), config.reference_spp, seed, &mask)?;
-        // Direct light is nearly noise-free: a quarter of the samples suffice.
-        let (ref_direct, t_dir, _) =
-            reference(&scene, &camera, (Mode::Direct, centre), config.reference_spp / 4, seed, &mask)?;
+        // Direct light from point lights at a fixed point is one shadow ray
+        // per light, without sampling: one path per half is exact (the test
+        // `centre_filter_starts_every_path_at_the_pixel_centre` checks it
+        // against `direct_light`).
+        let (ref_direct, t_dir, _) = reference(&scene, &camera, (Mode::Direct, centre), 2, seed, &mask)?;
+        // Half the samples: this column is for comparison, and its own
+        // noise is reported beside it.
+        let box_spp = config.reference_spp / 2;
         let (box_indirect, _, box_noise) =
-            reference(&scene, &camera, (Mode::Indirect, PixelFilter::Box), config.reference_spp, seed ^ 0xB0C5, &mask)?;
+            reference(&scene, &camera, (Mode::Indirect, PixelFilter::Box), box_spp, seed ^ 0xB0C5, &mask)?;
         let ref_full = Image::from_pixels(
             ref_direct.width(),
             ref_direct.height(),
@@ -443,6 +467,7 @@ pub fn run(config: &DemoConfig, out: &Path, progress: &dyn Progress) -> Result<D
         held_out,
         curve,
         curve_connected,
+        edge_pixels: edge_count,
         wall_seconds: started.elapsed().as_secs_f64(),
         ignored_view: train_config.ignore_columns == [3, 4, 5],
     };

@@ -30,6 +30,9 @@ pub struct DemoReport {
     /// The same with light connections (the extraction's estimator, more
     /// efficient where lights are close to surfaces).
     pub curve_connected: Vec<CurvePoint>,
+    /// Covered pixels left out of the metrics because their centre lies on
+    /// an edge between two objects (`rrf_scene::edge_pixels`).
+    pub edge_pixels: usize,
     /// Seconds of the whole run.
     pub wall_seconds: f64,
     /// Whether the view direction was left out of the model (Lambertian scene).
@@ -190,18 +193,20 @@ impl DemoReport {
         }
         let _ = writeln!(
             s,
-            "\nErrors are relative L2 over the pixels that see geometry, against references of {} paths per pixel \
+            "\nErrors are relative L2 over the pixels that see geometry ({} pixels whose centre lies on an edge \
+             between two objects left out: a path started exactly there loses the directions that leave through \
+             the other surface, so a pixel-centre reference is wrong there), against references of {} paths per pixel \
              (mean of two independent halves; \"reference noise\" is that mean's own relative noise, which the \
              measured errors include). The references' paths start at the pixel centres, where the RRF render \
              evaluates direct light and the model, so they converge to what the RRF render approximates. The last \
-             column compares the RRF's indirect term with a box-filtered reference instead (paths start anywhere in \
-             their pixel: the anti-aliased image), which adds the edge aliasing of an image of one sample per \
+             column compares the RRF's indirect term with a box-filtered reference of half as many paths instead \
+             (paths start anywhere in their pixel: the anti-aliased image), which adds the edge aliasing of an image of one sample per \
              pixel to the model's error. The path tracer's curve below starts its paths at the pixel centres too. \
              `two_lights` is rendered by linearity, `Σ_k I_k Φ(…, l_k, …)`, against a \
              path-traced reference with both lights. Images: `*_rrf_full.png`, `*_reference_full.png`, \
              `*_rrf_indirect.png`, `*_reference_indirect.png` (each pair shown with one exposure), `*_indirect_error.png` \
              (per-pixel relative error, blue 0 → red ≥ 50 %); EXR files hold the linear values.\n",
-            c.reference_spp
+            self.edge_pixels, c.reference_spp
         );
         let _ = writeln!(s, "## Error against run time\n");
         let _ = writeln!(s, "![error against time](error_vs_time.svg)\n");

@@ -127,6 +127,6 @@ pub use integrator::{Mode, PathTracer};
 pub use mesh::{RAY_EPSILON, SurfacePoint, Triangle};
 pub use obj::{MtlMaterial, ObjMesh, load_obj};
 pub use ray::{Ray, ShearedRay, TriangleHit};
-pub use render::{PixelFilter, RenderSettings, coverage, render};
+pub use render::{PixelFilter, RenderSettings, coverage, edge_pixels, render};
 pub use scene::{Material, Scene};
 pub use scene_file::{Region, SceneFile};

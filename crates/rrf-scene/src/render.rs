@@ -101,3 +101,31 @@ pub fn coverage(scene: &Scene, camera: &PinholeCamera) -> Vec<bool> {
         .map(|(i, j)| scene.intersect(&camera.ray(Vec2::new(i as f32 + 0.5, j as f32 + 0.5))).is_some())
         .collect()
 }
+
+/// Which pixels' centres lie within `within` pixels of an edge between two
+/// objects (the centre ray and a ray `within` pixels away along x or y hit
+/// different objects). A path started exactly on such an edge — the
+/// Cornell box's wall-to-wall edges project onto the image diagonals, and
+/// through pixel centres there when the image is square — leaves one
+/// surface from a point on the other's plane, and the directions toward
+/// that other surface escape through it: a pixel-centre reference
+/// ([`PixelFilter::Centre`]) is then about half as bright there as the
+/// limit of its neighbours, which is what an RRF predicts. Metrics against
+/// such a reference leave these pixels out.
+#[must_use]
+pub fn edge_pixels(scene: &Scene, camera: &PinholeCamera, within: f32) -> Vec<bool> {
+    let (w, h) = (camera.width(), camera.height());
+    let object = |x: f32, y: f32| scene.intersect(&camera.ray(Vec2::new(x, y))).map(|sp| sp.object);
+    (0..h)
+        .flat_map(|j| (0..w).map(move |i| (i, j)))
+        .map(|(i, j)| {
+            let (x, y) = (i as f32 + 0.5, j as f32 + 0.5);
+            match object(x, y) {
+                None => false,
+                Some(o) => [(within, 0.0), (-within, 0.0), (0.0, within), (0.0, -within)]
+                    .iter()
+                    .any(|&(dx, dy)| object(x + dx, y + dy).is_some_and(|other| other != o)),
+            }
+        })
+        .collect()
+}

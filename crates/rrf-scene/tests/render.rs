@@ -139,3 +139,23 @@ fn centre_filter_starts_every_path_at_the_pixel_centre() {
     }
     assert!(differ > 0, "a box filter samples elsewhere in the pixel");
 }
+
+/// The Cornell box's wall-to-wall edges project onto the diagonals of a
+/// square image through the scene's camera: the pixels whose centres lie on
+/// them are flagged, few others.
+#[test]
+fn edge_pixels_are_those_centred_on_an_edge_between_objects() {
+    let file = SceneFile::load(cornell_path()).unwrap();
+    let camera = file.camera.with_size(64, 64).unwrap();
+    let edges = rrf_scene::edge_pixels(&file.scene, &camera, 1e-3);
+    let mask = coverage(&file.scene, &camera);
+    let flagged: Vec<(usize, usize)> = (0..64 * 64).filter(|&p| edges[p]).map(|p| (p % 64, p / 64)).collect();
+    assert!(flagged.len() >= 8 && flagged.len() < 64, "{} flagged: {flagged:?}", flagged.len());
+    for &(i, j) in &flagged {
+        assert!(mask[j * 64 + i], "a flagged pixel sees geometry");
+        assert!(i == j || i + j == 63, "pixel ({i}, {j}) is off the diagonals");
+    }
+    // A wider band catches the pixels next to the edges too.
+    let wide = rrf_scene::edge_pixels(&file.scene, &camera, 0.5).iter().filter(|&&e| e).count();
+    assert!(wide > 4 * flagged.len(), "{wide}");
+}
