@@ -152,9 +152,10 @@ pub struct LeafRow {
     /// Relative L2 error on its validation samples (the training error when
     /// the validation fraction is 0).
     pub validation_error: f64,
-    /// Levenberg-Marquardt iterations (accepted steps).
+    /// Levenberg-Marquardt iterations (accepted steps; of the first network
+    /// with an ensemble).
     pub iterations: usize,
-    /// How the solver stopped.
+    /// How the solver stopped (the first network with an ensemble).
     pub termination: Termination,
     /// Why the leaf was not split further.
     pub stop: StopReason,
@@ -163,7 +164,7 @@ pub struct LeafRow {
     /// Trainer warnings (too few samples per weight).
     pub warnings: Vec<TrainWarning>,
     /// The solver's error-against-time trace of the leaf's fit (costs on
-    /// the normalised outputs).
+    /// the normalised outputs; of the first network with an ensemble).
     pub trace: Vec<TraceEntry>,
     /// Samples held out for validation in the fit.
     pub validation_samples: usize,

@@ -20,7 +20,8 @@ fn the_whole_pipeline_runs_and_writes_its_report() {
         assert!(h.indirect_error < 0.9, "{}: indirect error {}", h.name, h.indirect_error);
         assert!(h.full_error < h.indirect_error, "direct light is exact, so the full image is closer");
         // The box-filtered reference adds the edge aliasing of one sample
-        // per pixel (and has its own noise): it is farther from the RRF.
+        // per pixel and has more noise (half the paths): on this tiny
+        // configuration (24×24, many edge pixels) it is farther from the RRF.
         assert!(h.box_indirect_error.is_finite() && h.box_reference_noise.is_finite(), "{h:?}");
         assert!(h.box_indirect_error > h.indirect_error, "{}: {h:?}", h.name);
         assert_eq!(h.missing_pixels, 0);

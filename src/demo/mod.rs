@@ -150,7 +150,8 @@ impl DemoConfig {
                 // 7.9/14.3/12.8/8.9 % at 8.
                 //
                 // All of the above against box-filtered references. Against
-                // pixel-centre references, on seed 1's samples: one network
+                // pixel-centre references (every covered pixel counted, edge
+                // pixels included), on seed 1's samples: one network
                 // per leaf at 8 samples per weight 6.8/11.4/8.9/7.6 % (the
                 // training seed alone moves the mean by 0.8 points); two
                 // averaged (`ensemble`), which lowers the variance of the
@@ -186,7 +187,7 @@ impl DemoConfig {
     /// Better numbers, in about 25 minutes on two cores: twice the
     /// configurations at 2048 paths per sample, deeper trees, 96×96
     /// references of 16 384 paths; leaves as the default's (two networks
-    /// averaged, 4 samples per weight).
+    /// averaged, 6 samples per weight).
     #[must_use]
     pub fn quality(scene: impl Into<PathBuf>) -> Self {
         let mut c = Self::default_preset(scene);

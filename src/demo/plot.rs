@@ -144,7 +144,7 @@ pub(crate) fn training_trace(train: &TrainReport, path: &Path) -> Result<(), Pip
         let root = SVGBackend::with_string(&mut svg, (720, 480)).into_drawing_area();
         root.fill(&WHITE).map_err(plot_error)?;
         let mut chart = ChartBuilder::on(&root)
-            .caption("Training: validation error of each leaf's fit", ("sans-serif", 18))
+            .caption("Training: validation error of each leaf's (first network's) fit", ("sans-serif", 18))
             .margin(12)
             .x_label_area_size(40)
             .y_label_area_size(60)

@@ -145,8 +145,16 @@ impl DemoReport {
             (
                 "network",
                 format!(
-                    "{:?} hidden, tanh; inputs per leaf after dropping constant columns{}",
-                    c.train.hidden,
+                    "{} hidden, tanh; inputs per leaf after dropping constant columns{}",
+                    if c.train.ensemble > 1 {
+                        let wide: Vec<usize> = c.train.hidden.iter().map(|h| h * c.train.ensemble).collect();
+                        format!(
+                            "{} networks of {:?} averaged per leaf (stored as one {wide:?} network)",
+                            c.train.ensemble, c.train.hidden
+                        )
+                    } else {
+                        format!("{:?}", c.train.hidden)
+                    },
                     if self.ignored_view { " and the view direction (Lambertian scene)" } else { "" }
                 ),
             ),

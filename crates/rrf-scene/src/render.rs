@@ -110,8 +110,12 @@ pub fn coverage(scene: &Scene, camera: &PinholeCamera) -> Vec<bool> {
 /// surface from a point on the other's plane, and the directions toward
 /// that other surface escape through it: a pixel-centre reference
 /// ([`PixelFilter::Centre`]) is then about half as bright there as the
-/// limit of its neighbours, which is what an RRF predicts. Metrics against
-/// such a reference leave these pixels out.
+/// limit of its neighbours, which is what an RRF predicts (a limit of this
+/// tracer's ray offsets, along one surface's normal, at points that lie on
+/// two surfaces). Metrics against such a reference leave these pixels out.
+/// Silhouettes between objects (a block in front of a wall) are flagged
+/// too, where nothing is lost: leaving them out costs only their share of
+/// the metric. `within` is a distance in pixels; NaN flags nothing.
 #[must_use]
 pub fn edge_pixels(scene: &Scene, camera: &PinholeCamera, within: f32) -> Vec<bool> {
     let (w, h) = (camera.width(), camera.height());

@@ -339,8 +339,12 @@ fn an_ensemble_leaf_is_the_mean_of_its_members_and_no_worse_than_them_on_average
         base.clone().with_ensemble(0).train(&data, &mut StdRng::seed_from_u64(5)),
         Err(TrainError::InvalidParameter { parameter: "ensemble", .. })
     ));
-    assert!(matches!(
-        MlpTrainer::new().with_hidden(&[100]).with_ensemble(2).train(&data, &mut StdRng::seed_from_u64(5)),
-        Err(TrainError::InvalidParameter { parameter: "ensemble", .. })
-    ));
+    // Too wide, absurdly many (a product that would overflow), or many
+    // members of a network without hidden layers: refused, not a panic.
+    for (hidden, members) in [(vec![100], 2), (vec![20], 1usize << 62), (vec![], 1usize << 40)] {
+        assert!(matches!(
+            MlpTrainer::new().with_hidden(&hidden).with_ensemble(members).train(&data, &mut StdRng::seed_from_u64(5)),
+            Err(TrainError::InvalidParameter { parameter: "ensemble", .. })
+        ));
+    }
 }

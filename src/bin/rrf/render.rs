@@ -35,8 +35,8 @@ pub struct RenderArgs {
     scene: PathBuf,
     /// Model file (from `rrf train`): render direct light plus the RRF's
     /// indirect light through pixel centres instead of path tracing
-    /// (`--mode full` or `--mode indirect`; `--spp`, `--seed` and the path
-    /// tracer options are then unused).
+    /// (`--mode full` or `--mode indirect`; `--spp`, `--seed`, `--filter` and
+    /// the path tracer options are then unused).
     #[arg(long)]
     model: Option<PathBuf>,
     /// With `--model`: evaluate the RRF term on the GPU (wgpu: Vulkan,

@@ -214,8 +214,8 @@ impl Network {
 }
 
 impl Network {
-    /// The network that outputs the mean of `k` networks of this shape, one
-    /// network wider: hidden layers side by side (each member's units read
+    /// The network that outputs the mean of `k` networks of this shape, `k`
+    /// times as wide: hidden layers side by side (each member's units read
     /// only its own units of the layer below: block-diagonal weights, zero
     /// elsewhere), the output layer the members' output weights and biases
     /// divided by `k`. `members` holds the `k` parameter vectors in this

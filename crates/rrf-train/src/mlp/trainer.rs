@@ -84,7 +84,9 @@ pub struct TrainedLeaf {
     pub parameters: Vec<f64>,
     /// The initial parameters of the kept restart (to reproduce the fit, or
     /// to start another solver from the same point); with an ensemble, the
-    /// members' kept initial parameters merged as their fits are.
+    /// members' kept initial parameters merged as their fits are (a solver
+    /// started there would also move the zero blocks: each member is
+    /// reproduced from its own part, see `member_parameters`).
     pub initial_parameters: Vec<f64>,
     /// The f64 network shape (inputs = kept columns; with an ensemble, the
     /// merged shape).
@@ -210,7 +212,12 @@ impl MlpTrainer {
         if self.ensemble == 0 {
             return bad("ensemble", "0".into(), "must be at least 1");
         }
-        if let Some(&h) = self.hidden.iter().find(|&&h| h * self.ensemble > rrf_core::MAX_WIDTH) {
+        if self.ensemble > rrf_core::MAX_WIDTH {
+            return bad("ensemble", self.ensemble.to_string(), "must be at most rrf_core::MAX_WIDTH");
+        }
+        if let Some(&h) =
+            self.hidden.iter().find(|&&h| h.checked_mul(self.ensemble).is_none_or(|w| w > rrf_core::MAX_WIDTH))
+        {
             return bad(
                 "ensemble",
                 format!("{} members of a {h}-unit layer", self.ensemble),
@@ -264,7 +271,7 @@ impl MlpTrainer {
             .with_weight_decay(self.weight_decay)?
             .with_block_samples(self.block_samples)?;
 
-        let mut restart_costs = Vec::with_capacity(self.restarts * self.ensemble);
+        let mut restart_costs = Vec::new();
         let mut members = Vec::with_capacity(self.ensemble);
         for _ in 0..self.ensemble {
             let mut best: Option<(Vec<f64>, Report, Vec<f64>)> = None;
