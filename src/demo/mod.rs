@@ -184,7 +184,7 @@ impl DemoConfig {
         }
     }
 
-    /// Better numbers, in about 25 minutes on two cores: twice the
+    /// Better numbers, in about 24 minutes on two cores: twice the
     /// configurations at 2048 paths per sample, deeper trees, 96×96
     /// references of 16 384 paths; leaves as the default's (two networks
     /// averaged, 6 samples per weight).
