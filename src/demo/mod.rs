@@ -215,7 +215,7 @@ impl DemoConfig {
         c.train.solver = c.train.solver.clone().with_max_iterations(30);
         c.size = (24, 24);
         c.reference_spp = 256;
-        c.curve_max_spp = 32;
+        c.curve_max_spp = 128;
         c
     }
 }
