@@ -287,6 +287,18 @@ mod tests {
         assert!(Network::new(3, &[rrf_core::MAX_WIDTH + 1], 3).is_err());
     }
 
+    /// A deterministic stream of numbers in [−1, 1) from `seed`
+    /// (xorshift64), for the property tests' weights and inputs.
+    fn uniform_stream(seed: u64) -> impl FnMut() -> f64 {
+        let mut s = seed | 1;
+        move || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+        }
+    }
+
     #[test]
     fn average_of_one_network_is_itself_and_bad_members_are_refused() {
         let net = Network::new(3, &[4, 2], 2).unwrap();
@@ -321,13 +333,7 @@ mod tests {
             seed in proptest::prelude::any::<u64>(),
         ) {
             let net = Network::new(n_in, &hidden, n_out).unwrap();
-            let mut s = seed | 1;
-            let mut next = move || {
-                s ^= s << 13;
-                s ^= s >> 7;
-                s ^= s << 17;
-                (s >> 11) as f64 / (1u64 << 52) as f64 - 1.0
-            };
+            let mut next = uniform_stream(seed);
             let p: Vec<f64> = (0..net.parameter_count()).map(|_| 2.0 * next()).collect();
             let x: Vec<f64> = (0..n_in).map(|_| next()).collect();
             let jac = net.jacobian(&p, &x).unwrap();
@@ -382,13 +388,7 @@ mod tests {
             seed in proptest::prelude::any::<u64>(),
         ) {
             let net = Network::new(n_in, &hidden, n_out).unwrap();
-            let mut s = seed | 1;
-            let mut next = move || {
-                s ^= s << 13;
-                s ^= s >> 7;
-                s ^= s << 17;
-                (s >> 11) as f64 / (1u64 << 52) as f64 - 1.0
-            };
+            let mut next = uniform_stream(seed);
             let members: Vec<Vec<f64>> = (0..k).map(|_| (0..net.parameter_count()).map(|_| 2.0 * next()).collect()).collect();
             let refs: Vec<&[f64]> = members.iter().map(Vec::as_slice).collect();
             let (merged, q) = net.average(&refs).unwrap();

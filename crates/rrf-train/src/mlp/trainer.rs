@@ -286,14 +286,11 @@ impl MlpTrainer {
             }
             members.push(best.expect("at least one restart"));
         }
-        let (network, parameters, initial_parameters) = if members.len() == 1 {
-            (net, members[0].0.clone(), members[0].2.clone())
-        } else {
-            let fitted: Vec<&[f64]> = members.iter().map(|m| m.0.as_slice()).collect();
-            let initial: Vec<&[f64]> = members.iter().map(|m| m.2.as_slice()).collect();
-            let (merged, parameters) = net.average(&fitted)?;
-            (merged, parameters, net.average(&initial)?.1)
-        };
+        // One member averages to itself (same shape, same parameters).
+        let fitted: Vec<&[f64]> = members.iter().map(|m| m.0.as_slice()).collect();
+        let initial: Vec<&[f64]> = members.iter().map(|m| m.2.as_slice()).collect();
+        let (network, parameters) = net.average(&fitted)?;
+        let initial_parameters = net.average(&initial)?.1;
         let (member_parameters, member_reports): (Vec<Vec<f64>>, Vec<Report>) =
             members.into_iter().map(|m| (m.0, m.1)).unzip();
         let report = member_reports[0].clone();
