@@ -163,6 +163,25 @@ impl DemoConfig {
                 // 7.5/17.1/6.8/9.5 % (a floor leaf 40 % too bright under
                 // light1): 6 is the smallest leaf that held on both, and its
                 // training is shorter than at 8 (137 s against 172 s).
+                //
+                // light1 (y = 0) lies on the floor leaves' split plane in
+                // light height (midpoint of the light region, y within
+                // 1.4e-4 of 0 on seeds 1-3): on seed 1 it falls to the
+                // leaf of the higher lights (validation error 11.6 %), on
+                // seeds 2 and 3 to that of the lights below the split
+                // (19-23 %: targets from lights near the floor are the
+                // noisiest), hence 9.3 against 10.7 and 13.4 %. Measured on
+                // seeds 2 / 3 (the image diagonals left out) and not adopted: each of the two networks
+                // holding out its own 30 % (the two see different training
+                // samples) 6.2/10.7/7.2/6.7 and 4.9/17.0/6.9/9.2 % against
+                // 5.3/10.8/6.8/6.3 and 5.1/13.4/7.1/7.6; the light-position
+                // leaves fitted on samples up to 10 % of their side past
+                // them (so that light1 is inside the low leaf's data), seed
+                // 3 5.2/13.6/7.3/7.4. Twice the configurations with half
+                // the directions each (16384 × 12, more light positions for
+                // the same samples), new draws of seeds 1 / 2 / 3:
+                // 5.2/12.0/7.6/7.0, 6.3/10.2/6.4/6.6, 7.4/11.1/8.5/7.3 %, no
+                // better; light1's error moves by ±2 points with the draw.
                 samples_per_weight: 6,
                 ensemble: 2,
                 max_depth: 6,
