@@ -15,7 +15,7 @@
 use std::time::Instant;
 
 use rrf::glam::Vec3;
-use rrf::rrf_core::{Isa, Tanh, fast_tanh};
+use rrf::rrf_core::{Arithmetic, Isa, Tanh, fast_tanh};
 use rrf::{Aabb, InputMask, KdTree, Layout, Leaf, MinMax, Mlp, Partition, PointLight, Rrf};
 
 const HIDDEN: [usize; 2] = [20, 10];
@@ -256,7 +256,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let random = random_inputs(n, dim);
     let coherent = coherent_inputs(w, h, dim);
     let models = [(1usize, model(1)), (64, model(64))];
-    println!("RRF evaluation speed, 15 → 20 → 10 → 3 ({macs} multiply-adds per sample), best ISA {:?}", Isa::best());
+    println!(
+        "RRF evaluation speed, 15 → 20 → 10 → 3 ({macs} multiply-adds per sample), best ISA {:?}, arithmetic {:?}",
+        Isa::best(),
+        Arithmetic::native()
+    );
     println!("CPU instruction sets available: {:?}\n", Isa::available());
 
     // (d) sgemm throughput of the GEMM library.
@@ -291,6 +295,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         );
     };
     let mut batch_1leaf = 0.0;
+    let mut batch_1leaf_cached = 0.0;
+    let mut batch_1leaf_separate = 0.0;
     let mut scalar_1leaf = 0.0;
     let mut gemm_1leaf = 0.0;
     let mut out = vec![Vec3::ZERO; w * h];
@@ -314,6 +320,26 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 if *leaves == 1 && isa == Isa::best() && input_name == "random" {
                     batch_1leaf = len as f64 / t;
                 }
+            }
+            if *leaves == 1 && input_name == "random" {
+                // The other arithmetic, for the cost of the choice.
+                let other = match Arithmetic::native() {
+                    Arithmetic::Fused => Arithmetic::Separate,
+                    Arithmetic::Separate => Arithmetic::Fused,
+                };
+                let m = rrf.clone().with_arithmetic(other);
+                let t = time(quick, || m.eval_batch(&r, o).unwrap());
+                row(&format!("(b) eval_batch, {other:?} arithmetic, {tag}"), len as f64 / t);
+                if other == Arithmetic::Separate {
+                    batch_1leaf_separate = len as f64 / t;
+                }
+                // Batches of 4096 whose inputs stay in L2 (a 64×64 tile), as
+                // sgemm's operands do: the kernel's compute rate without
+                // streaming the 3.9 MB of inputs from memory.
+                let tile: Vec<&[f32]> = r.iter().map(|c| &c[..4096]).collect();
+                let t = time(quick, || rrf.eval_batch(&tile, &mut o[..4096]).unwrap());
+                row(&format!("(b) eval_batch, batches of 4096 in cache, {tag}"), 4096.0 / t);
+                batch_1leaf_cached = 4096.0 / t;
             }
             let exact = rrf.clone().with_tanh(Tanh::Exact);
             let t = time(quick, || exact.eval_batch(&r, o).unwrap());
@@ -407,7 +433,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
 
     println!("\nTargets (issue 8), 1 leaf, random inputs, 1 thread:");
-    println!("  batch MAC rate / sgemm MAC rate: {:.0} % (target >= 50 %)", 100.0 * batch_1leaf * macs / sgemm_rate);
+    println!(
+        "  batch MAC rate / sgemm MAC rate: {:.1} % on 65536 samples, {:.1} % on batches of 4096 in cache (target >= 50 %)",
+        100.0 * batch_1leaf * macs / sgemm_rate,
+        100.0 * batch_1leaf_cached * macs / sgemm_rate
+    );
+    if batch_1leaf_separate > 0.0 {
+        println!(
+            "  fused / separate multiply-adds: {:.2}x (separate: {:.1} % of sgemm)",
+            batch_1leaf / batch_1leaf_separate,
+            100.0 * batch_1leaf_separate * macs / sgemm_rate
+        );
+    }
     println!("  batch / scalar eval: {:.1}x (target >= 4x)", batch_1leaf / scalar_1leaf);
     println!("  batch / layer-by-layer gemm: {:.1}x", batch_1leaf / gemm_1leaf);
 

@@ -138,9 +138,10 @@ impl Rrf {
         let tree = self.tree();
         let leaves = tree.payloads();
         let tanh = self.tanh();
+        let arithmetic = self.arithmetic();
         if leaves.len() == 1 {
             let rows = Rows::Range { start: 0, len: out.len() };
-            dispatch(isa, LeafRun { leaf: &leaves[0], tanh, columns, rows, out, scratch });
+            dispatch(isa, arithmetic, LeafRun { leaf: &leaves[0], tanh, columns, rows, out, scratch });
             return;
         }
         let mut g = Groups { leaf_of: [0; CHUNK], slot_of: [0; CHUNK], order: [0; CHUNK], keys: [0; CHUNK] };
@@ -151,12 +152,12 @@ impl Rrf {
             let first = g.leaf_of[0];
             if g.leaf_of[..m].iter().all(|&l| l == first) {
                 let rows = Rows::Range { start, len: m };
-                dispatch(isa, LeafRun { leaf: &leaves[first as usize], tanh, columns, rows, out, scratch });
+                dispatch(isa, arithmetic, LeafRun { leaf: &leaves[first as usize], tanh, columns, rows, out, scratch });
                 continue;
             }
             group(&mut g, start, m, |leaf, rows| {
                 let rows = Rows::Indices(rows);
-                dispatch(isa, LeafRun { leaf: &leaves[leaf as usize], tanh, columns, rows, out, scratch });
+                dispatch(isa, arithmetic, LeafRun { leaf: &leaves[leaf as usize], tanh, columns, rows, out, scratch });
             });
         }
     }

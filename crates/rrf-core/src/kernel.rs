@@ -2,25 +2,36 @@
 //! pushed through every layer and de-normalised without leaving the block,
 //! in SIMD registers of the best instruction set the CPU has.
 //!
-//! The arithmetic is exactly that of the scalar path ([`crate::Leaf`]):
-//! each pre-activation starts at the bias and adds `w·x` products in input
-//! order, with separate multiplies and adds, so every instruction set gives
-//! the scalar path's bits. Fused multiply-add is not used for that reason:
-//! it would make results depend on the CPU. (Measured on the AMD Zen 4
-//! machine this was tuned on, 1 leaf, random inputs, two alternating runs of
-//! `cargo run --release --example eval_speed -- --quick`: AVX-512 with
-//! `vfmadd` for the layers' multiply-adds gave 39.2–39.6 M samples/s
-//! against 37.9–38.2 unfused, and with the fast `tanh`'s Horner steps fused
-//! as well 41.0–44.3. Zen 4 issues multiplies and adds on separate pipes,
-//! so fusing frees only the add pipes; the multiply pipes, shared by the
-//! products and the `tanh` polynomial, stay the limit. CPUs that issue both
-//! on the FMA pipes would gain more.)
+//! The arithmetic is exactly that of the scalar path ([`crate::Leaf`]), in
+//! the model's [`Arithmetic`]: each pre-activation starts at the bias and
+//! adds `w·x` products in input order, fused or as separate multiplies and
+//! adds, and the fast `tanh` is the same Horner scheme, so every instruction
+//! set gives the scalar path's bits. (Both arithmetics are IEEE operations,
+//! so the bits also agree across CPUs for a given arithmetic.)
+//!
+//! Measured on the AMD Zen 4 machine this was tuned on (1 leaf, random
+//! inputs, AVX-512, `cargo run --release --example eval_speed`, alternating
+//! binaries): fused multiply-adds in the layers and in the `tanh`
+//! polynomials, and the [9/6] rational of [`crate::fast_tanh`] instead of
+//! Eigen's [13/6] with its small-argument branch, took the kernel from
+//! 37–39 % of the gemm crate's sgemm rate to about 47–50 %; of that, fusing
+//! gave +16 % and the shorter rational +8 %. With the activation removed
+//! (measurement only) the fused layers alone run at ~60 % of sgemm, so the
+//! remaining gap is the `tanh` (about 9 multiply-adds and a divide per
+//! hidden unit, 270 of the ~815 multiply-add-pipe operations of a block of
+//! 16 samples) and the short dependency chains of the 3-output layer. Tried
+//! and not kept: two blocks interleaved per tile (same speed with tiles of
+//! 5, slower with 10), the layers fully unrolled for 20 → 10 → 3 (slower:
+//! spills), the divide replaced by `rcp14` and a Newton step (slower: three
+//! more multiply-adds), folding the input and output normalisation into the
+//! first and last layers (no measurable gain).
 
 #![allow(unsafe_code)]
 
 use glam::Vec3;
 
 use crate::MAX_WIDTH;
+use crate::arith::{Arithmetic, Fused, Madd, Separate, hardware_fma};
 use crate::leaf::Leaf;
 use crate::minmax::{YMAX, YMIN};
 use crate::mlp::{Dense, Mlp};
@@ -49,7 +60,7 @@ impl Scratch {
 pub enum Isa {
     /// x86-64 AVX-512F: one 512-bit register per 16 lanes.
     Avx512,
-    /// x86-64 AVX2: two 256-bit registers per 16 lanes.
+    /// x86-64 AVX2 with FMA3: two 256-bit registers per 16 lanes.
     Avx2,
     /// x86-64 SSE2 (every x86-64 CPU): four 128-bit registers.
     Sse2,
@@ -74,7 +85,7 @@ impl Isa {
             #[cfg(target_arch = "x86_64")]
             Isa::Sse2 => true,
             #[cfg(target_arch = "x86_64")]
-            Isa::Avx2 => std::arch::is_x86_feature_detected!("avx2"),
+            Isa::Avx2 => std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma"),
             #[cfg(target_arch = "x86_64")]
             Isa::Avx512 => std::arch::is_x86_feature_detected!("avx512f"),
             #[cfg(not(target_arch = "x86_64"))]
@@ -89,35 +100,33 @@ impl Isa {
     }
 }
 
-/// What follows a layer's sums.
-#[derive(Clone, Copy, PartialEq)]
-enum Act {
-    Linear,
-    Tanh(Tanh),
-}
+/// What follows a layer's sums, as a const parameter so that each layer
+/// is compiled for its activation: none, the fast `tanh`, the exact `tanh`.
+const LINEAR: u8 = 0;
+const FAST: u8 = 1;
+const EXACT: u8 = 2;
 
 #[inline(always)]
-fn fast_tanh<V: F32x16>(x: V) -> V {
+fn fast_tanh<V: F32x16, M: Madd>(x: V) -> V {
     let c = x.max_c(V::splat(-consts::CLAMP)).min_c(V::splat(consts::CLAMP));
-    let x2 = c.mul(c);
+    let t = c.mul(c);
     let mut p = V::splat(consts::ALPHA[0]);
     for &a in &consts::ALPHA[1..] {
-        p = p.mul(x2).add(V::splat(a));
+        p = M::v(p, t, V::splat(a));
     }
-    p = p.mul(c);
     let mut q = V::splat(consts::BETA[0]);
     for &b in &consts::BETA[1..] {
-        q = q.mul(x2).add(V::splat(b));
+        q = M::v(q, t, V::splat(b));
     }
-    x.select_tiny(V::splat(consts::TINY), p.div(q))
+    c.mul(p).div(q)
 }
 
 #[inline(always)]
-fn activate<V: F32x16>(v: V, act: Act, out: &mut [f32; W]) {
-    match act {
-        Act::Linear => v.store(out),
-        Act::Tanh(Tanh::Fast) => fast_tanh(v).store(out),
-        Act::Tanh(Tanh::Exact) => {
+fn activate<V: F32x16, M: Madd, const A: u8>(v: V, out: &mut [f32; W]) {
+    match A {
+        LINEAR => v.store(out),
+        FAST => fast_tanh::<V, M>(v).store(out),
+        _ => {
             v.store(out);
             for x in out.iter_mut() {
                 *x = x.tanh();
@@ -129,7 +138,7 @@ fn activate<V: F32x16>(v: V, act: Act, out: &mut [f32; W]) {
 /// `T` outputs `j0..j0+T` of a layer for one block: `T` accumulators stay
 /// in registers while the inputs stream past.
 #[inline(always)]
-fn tile<V: F32x16, const T: usize>(d: &Dense, j0: usize, x: &[[f32; W]], y: &mut [[f32; W]], act: Act) {
+fn tile<V: F32x16, M: Madd, const T: usize, const A: u8>(d: &Dense, j0: usize, x: &[[f32; W]], y: &mut [[f32; W]]) {
     let n_out = d.n_out();
     let wt = d.weights_by_input();
     let bias = d.bias();
@@ -138,11 +147,11 @@ fn tile<V: F32x16, const T: usize>(d: &Dense, j0: usize, x: &[[f32; W]], y: &mut
         let xv = V::load(xk);
         let w = &wt[k * n_out + j0..k * n_out + j0 + T];
         for u in 0..T {
-            acc[u] = acc[u].add(V::splat(w[u]).mul(xv));
+            acc[u] = M::v(V::splat(w[u]), xv, acc[u]);
         }
     }
     for (u, a) in acc.into_iter().enumerate() {
-        activate(a, act, &mut y[j0 + u]);
+        activate::<V, M, A>(a, &mut y[j0 + u]);
     }
 }
 
@@ -152,43 +161,46 @@ fn tile<V: F32x16, const T: usize>(d: &Dense, j0: usize, x: &[[f32; W]], y: &mut
 /// than tiles of 4 (`cargo run --release --example eval_speed`, 1 leaf), and
 /// the output layer's tile of 3 keeps its three sums in flight together.
 #[inline(always)]
-fn layer<V: F32x16>(d: &Dense, x: &[[f32; W]], y: &mut [[f32; W]], act: Act) {
+fn layer<V: F32x16, M: Madd, const A: u8>(d: &Dense, x: &[[f32; W]], y: &mut [[f32; W]]) {
     let n_out = d.n_out();
     let mut j = 0;
     while j + 10 <= n_out {
-        tile::<V, 10>(d, j, x, y, act);
+        tile::<V, M, 10, A>(d, j, x, y);
         j += 10;
     }
     while j + 4 <= n_out {
-        tile::<V, 4>(d, j, x, y, act);
+        tile::<V, M, 4, A>(d, j, x, y);
         j += 4;
     }
     if j + 3 <= n_out {
-        tile::<V, 3>(d, j, x, y, act);
+        tile::<V, M, 3, A>(d, j, x, y);
         j += 3;
     }
     if j + 2 <= n_out {
-        tile::<V, 2>(d, j, x, y, act);
+        tile::<V, M, 2, A>(d, j, x, y);
         j += 2;
     }
     if j < n_out {
-        tile::<V, 1>(d, j, x, y, act);
+        tile::<V, M, 1, A>(d, j, x, y);
     }
 }
 
 /// The network on one block whose inputs are in `s.a[..n_in]`; the outputs
 /// go to `y[..n_out]`.
 #[inline(always)]
-fn forward<V: F32x16>(mlp: &Mlp, tanh: Tanh, s: &mut Scratch, y: &mut [[f32; W]]) {
+fn forward<V: F32x16, M: Madd>(mlp: &Mlp, tanh: Tanh, s: &mut Scratch, y: &mut [[f32; W]]) {
     let layers = mlp.layers();
     let last = layers.len() - 1;
     let (mut cur, mut next) = (&mut s.a, &mut s.b);
     for d in &layers[..last] {
-        layer::<V>(d, &cur[..d.n_in()], &mut next[..d.n_out()], Act::Tanh(tanh));
+        match tanh {
+            Tanh::Fast => layer::<V, M, FAST>(d, &cur[..d.n_in()], &mut next[..d.n_out()]),
+            Tanh::Exact => layer::<V, M, EXACT>(d, &cur[..d.n_in()], &mut next[..d.n_out()]),
+        }
         std::mem::swap(&mut cur, &mut next);
     }
     let d = &layers[last];
-    layer::<V>(d, &cur[..d.n_in()], &mut y[..d.n_out()], Act::Linear);
+    layer::<V, M, LINEAR>(d, &cur[..d.n_in()], &mut y[..d.n_out()]);
 }
 
 /// Which samples a run evaluates: a contiguous range, or listed indices.
@@ -222,12 +234,26 @@ impl Rows<'_> {
 /// arrays), writing `out[sample]`. Short final blocks repeat their first
 /// sample in the unused lanes; those results are discarded.
 #[inline(always)]
-fn run<V: F32x16>(leaf: &Leaf, tanh: Tanh, columns: &[&[f32]], rows: Rows<'_>, out: &mut [Vec3], s: &mut Scratch) {
+fn run<V: F32x16, M: Madd>(
+    leaf: &Leaf,
+    tanh: Tanh,
+    columns: &[&[f32]],
+    rows: Rows<'_>,
+    out: &mut [Vec3],
+    s: &mut Scratch,
+) {
     let mask = leaf.mask();
     let input = leaf.input_normalisation();
     let output = leaf.output_normalisation();
     let (ymin, ymax) = (V::splat(YMIN), V::splat(YMAX));
     let mut y = [[0.0f32; W]; 3];
+    // The columns the network reads, by input slot.
+    let mut cols: [&[f32]; MAX_WIDTH] = [&[]; MAX_WIDTH];
+    for (c, k) in cols.iter_mut().zip(mask.kept()) {
+        *c = columns[k];
+    }
+    let cols = &cols[..mask.kept().len()];
+    let (gains, xoffsets) = (input.gain(), input.xoffset());
     let n = rows.len();
     let mut r0 = 0;
     while r0 < n {
@@ -243,10 +269,7 @@ fn run<V: F32x16>(leaf: &Leaf, tanh: Tanh, columns: &[&[f32]], rows: Rows<'_>, o
             }
             _ => None,
         };
-        for ((slot, k), (&gain, &xoffset)) in
-            s.a.iter_mut().zip(mask.kept()).zip(input.gain().iter().zip(input.xoffset()))
-        {
-            let col = columns[k];
+        for (slot, (col, (&gain, &xoffset))) in s.a.iter_mut().zip(cols.iter().zip(gains.iter().zip(xoffsets))) {
             let raw = match contiguous.and_then(|c| col.get(c..c + W)).and_then(|s| <&[f32; W]>::try_from(s).ok()) {
                 Some(block) => V::load(block),
                 None => V::load(&std::array::from_fn(|l| col[rows.at(r0 + if l < m { l } else { 0 })])),
@@ -255,52 +278,92 @@ fn run<V: F32x16>(leaf: &Leaf, tanh: Tanh, columns: &[&[f32]], rows: Rows<'_>, o
             let v = V::splat(gain).mul(raw.sub(V::splat(xoffset))).add(ymin);
             v.max_c(ymin).min_c(ymax).store(slot);
         }
-        forward::<V>(leaf.mlp(), tanh, s, &mut y);
-        let mut rgb = [[0.0f32; W]; 3];
-        for (c, (lane, out_c)) in y.iter().zip(rgb.iter_mut()).enumerate() {
-            let (g, o) = (output.gain()[c], output.xoffset()[c]);
-            V::load(lane).sub(ymin).div(V::splat(g)).add(V::splat(o)).store(out_c);
-        }
-        for l in 0..m {
-            out[rows.at(r0 + l)] = Vec3::new(rgb[0][l], rgb[1][l], rgb[2][l]);
+        forward::<V, M>(leaf.mlp(), tanh, s, &mut y);
+        let (g, o) = (output.gain(), output.xoffset());
+        let r = V::load(&y[0]).sub(ymin).div(V::splat(g[0])).add(V::splat(o[0]));
+        let gr = V::load(&y[1]).sub(ymin).div(V::splat(g[1])).add(V::splat(o[1]));
+        let b = V::load(&y[2]).sub(ymin).div(V::splat(g[2])).add(V::splat(o[2]));
+        match contiguous.and_then(|c| out.get_mut(c..c + W)).and_then(|d| <&mut [Vec3; W]>::try_from(d).ok()) {
+            Some(dst) => V::store_rgb(r, gr, b, dst),
+            None => {
+                let mut block = [Vec3::ZERO; W];
+                V::store_rgb(r, gr, b, &mut block);
+                for (l, v) in block.iter().enumerate().take(m) {
+                    out[rows.at(r0 + l)] = *v;
+                }
+            }
         }
         r0 += W;
     }
 }
 
-/// A piece of work generic over the lane type, run by [`dispatch`] on a
-/// chosen instruction set.
+/// A piece of work generic over the lane type and the arithmetic, run by
+/// [`dispatch`] on a chosen instruction set.
 pub(crate) trait Job {
-    /// Does the work with lanes `V`. Implementations are `#[inline(always)]`
-    /// so that they are compiled with the instruction set of the caller.
-    fn call<V: F32x16>(self);
+    /// Does the work with lanes `V` and arithmetic `M`. Implementations are
+    /// `#[inline(always)]` so that they are compiled with the instruction
+    /// set of the caller.
+    fn call<V: F32x16, M: Madd>(self);
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn on_avx2<J: Job>(job: J) {
-    job.call::<crate::simd::x86::Avx2>();
+#[target_feature(enable = "avx2,fma")]
+fn on_avx2<J: Job, M: Madd>(job: J) {
+    job.call::<crate::simd::x86::Avx2, M>();
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-fn on_avx512<J: Job>(job: J) {
-    job.call::<crate::simd::x86::Avx512>();
+fn on_avx512<J: Job, M: Madd>(job: J) {
+    job.call::<crate::simd::x86::Avx512, M>();
 }
 
-/// Runs `job` on `isa`; an instruction set this CPU lacks falls back to
-/// the portable lanes (callers check [`Isa::is_available`] to report it).
-pub(crate) fn dispatch<J: Job>(isa: Isa, job: J) {
+/// The SSE2 lanes with FMA3 enabled, so that their per-lane `mul_add`
+/// compiles to FMA instructions.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "fma")]
+fn on_sse2_fma<J: Job>(job: J) {
+    job.call::<crate::simd::x86::Sse2, Fused>();
+}
+
+/// The portable lanes with FMA3 enabled (as [`on_sse2_fma`]).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "fma")]
+fn on_portable_fma<J: Job>(job: J) {
+    job.call::<Portable, Fused>();
+}
+
+/// Runs `job` on `isa` in `arithmetic`; an instruction set this CPU lacks
+/// falls back to the portable lanes (callers check [`Isa::is_available`] to
+/// report it).
+pub(crate) fn dispatch<J: Job>(isa: Isa, arithmetic: Arithmetic, job: J) {
+    match arithmetic {
+        Arithmetic::Fused => dispatch_in::<J, Fused>(isa, job),
+        Arithmetic::Separate => dispatch_in::<J, Separate>(isa, job),
+    }
+}
+
+fn dispatch_in<J: Job, M: Madd + 'static>(isa: Isa, job: J) {
+    let fused_in_hardware = std::any::TypeId::of::<M>() == std::any::TypeId::of::<Fused>() && hardware_fma();
     match isa {
         #[cfg(target_arch = "x86_64")]
-        // SAFETY: AVX2 was detected at run time.
-        Isa::Avx2 if isa.is_available() => unsafe { on_avx2(job) },
+        // SAFETY: AVX2 and FMA3 were detected at run time.
+        Isa::Avx2 if isa.is_available() => unsafe { on_avx2::<J, M>(job) },
         #[cfg(target_arch = "x86_64")]
         // SAFETY: AVX-512F was detected at run time.
-        Isa::Avx512 if isa.is_available() => unsafe { on_avx512(job) },
+        Isa::Avx512 if isa.is_available() => unsafe { on_avx512::<J, M>(job) },
         #[cfg(target_arch = "x86_64")]
-        Isa::Sse2 => job.call::<crate::simd::x86::Sse2>(),
-        _ => job.call::<Portable>(),
+        // SAFETY: FMA3 was detected at run time.
+        Isa::Sse2 if fused_in_hardware => unsafe { on_sse2_fma(job) },
+        #[cfg(target_arch = "x86_64")]
+        Isa::Sse2 => job.call::<crate::simd::x86::Sse2, M>(),
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: as above.
+        _ if fused_in_hardware => unsafe { on_portable_fma(job) },
+        _ => {
+            let _ = fused_in_hardware;
+            job.call::<Portable, M>()
+        }
     }
 }
 
@@ -316,8 +379,8 @@ pub(crate) struct LeafRun<'a, 'b> {
 
 impl Job for LeafRun<'_, '_> {
     #[inline(always)]
-    fn call<V: F32x16>(self) {
-        run::<V>(self.leaf, self.tanh, self.columns, self.rows, self.out, self.scratch);
+    fn call<V: F32x16, M: Madd>(self) {
+        run::<V, M>(self.leaf, self.tanh, self.columns, self.rows, self.out, self.scratch);
     }
 }
 
@@ -332,7 +395,7 @@ struct MlpBatch<'a, 'b, 'c> {
 
 impl Job for MlpBatch<'_, '_, '_> {
     #[inline(always)]
-    fn call<V: F32x16>(self) {
+    fn call<V: F32x16, M: Madd>(self) {
         let mut s = Scratch::new();
         let mut y = [[0.0f32; W]; MAX_WIDTH];
         let n_out = self.mlp.n_out();
@@ -341,7 +404,7 @@ impl Job for MlpBatch<'_, '_, '_> {
             for (slot, col) in s.a.iter_mut().zip(self.inputs) {
                 *slot = std::array::from_fn(|l| col[start + if l < m { l } else { 0 }]);
             }
-            forward::<V>(self.mlp, self.tanh, &mut s, &mut y[..n_out]);
+            forward::<V, M>(self.mlp, self.tanh, &mut s, &mut y[..n_out]);
             for (col, lanes) in self.outputs.iter_mut().zip(&y) {
                 col[start..start + m].copy_from_slice(&lanes[..m]);
             }
@@ -351,6 +414,14 @@ impl Job for MlpBatch<'_, '_, '_> {
 
 /// Evaluates `mlp` on `n` samples of structure-of-arrays columns whose
 /// shapes the caller has checked.
-pub(crate) fn mlp_batch(isa: Isa, mlp: &Mlp, tanh: Tanh, inputs: &[&[f32]], outputs: &mut [&mut [f32]], n: usize) {
-    dispatch(isa, MlpBatch { mlp, tanh, inputs, outputs, n });
+pub(crate) fn mlp_batch(
+    isa: Isa,
+    arithmetic: Arithmetic,
+    mlp: &Mlp,
+    tanh: Tanh,
+    inputs: &[&[f32]],
+    outputs: &mut [&mut [f32]],
+    n: usize,
+) {
+    dispatch(isa, arithmetic, MlpBatch { mlp, tanh, inputs, outputs, n });
 }

@@ -3,6 +3,7 @@
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
+use crate::arith::{self, Arithmetic, Madd, MaddFn};
 use crate::minmax::{self, YMAX, YMIN};
 use crate::mlp::{Activations, check_len};
 use crate::tanh::Tanh;
@@ -116,25 +117,50 @@ impl Leaf {
         self.eval_raw_with(Tanh::Exact, raw)
     }
 
-    /// [`Leaf::eval_raw`] with the given `tanh`.
+    /// [`Leaf::eval_raw`] with the given `tanh`, in the native
+    /// [`Arithmetic`] (as [`crate::Rrf::eval`] by default).
     ///
     /// # Errors
     /// As [`Leaf::eval_raw`].
     pub fn eval_raw_with(&self, tanh: Tanh, raw: &[f32]) -> Result<Vec3> {
-        check_len("raw input vector", self.mask.dim(), raw.len())?;
-        Ok(self.eval_raw_unchecked(tanh, raw))
+        self.eval_raw_in(tanh, Arithmetic::native(), raw)
     }
 
-    /// As [`Leaf::eval_raw_with`]; `raw` must be at least `mask().dim()` long.
+    /// [`Leaf::eval_raw`] with the given `tanh` and arithmetic.
+    ///
+    /// # Errors
+    /// As [`Leaf::eval_raw`].
+    pub fn eval_raw_in(&self, tanh: Tanh, arithmetic: Arithmetic, raw: &[f32]) -> Result<Vec3> {
+        check_len("raw input vector", self.mask.dim(), raw.len())?;
+        Ok(self.eval_raw_unchecked(tanh, arithmetic, raw))
+    }
+
+    /// As [`Leaf::eval_raw_in`]; `raw` must be at least `mask().dim()` long.
     #[inline]
-    pub(crate) fn eval_raw_unchecked(&self, tanh: Tanh, raw: &[f32]) -> Vec3 {
+    pub(crate) fn eval_raw_unchecked(&self, tanh: Tanh, arithmetic: Arithmetic, raw: &[f32]) -> Vec3 {
+        struct Eval<'a> {
+            leaf: &'a Leaf,
+            tanh: Tanh,
+            raw: &'a [f32],
+        }
+        impl MaddFn<Vec3> for Eval<'_> {
+            #[inline(always)]
+            fn call<M: Madd>(self) -> Vec3 {
+                self.leaf.eval_raw_generic::<M>(self.tanh, self.raw)
+            }
+        }
+        arith::with(arithmetic, Eval { leaf: self, tanh, raw })
+    }
+
+    #[inline(always)]
+    fn eval_raw_generic<M: Madd>(&self, tanh: Tanh, raw: &[f32]) -> Vec3 {
         let mut a: Activations = [0.0; MAX_WIDTH];
         let mut b: Activations = [0.0; MAX_WIDTH];
         for (slot, (&k, (gain, xoffset))) in a.iter_mut().zip(self.mask.kept_raw().iter().zip(self.input.columns())) {
             *slot = clamp_unit(minmax::apply(gain, xoffset, raw[usize::from(k)]));
         }
         let mut y = [0.0; 3];
-        self.mlp.forward_in_place(tanh, &mut a, &mut b, &mut y);
+        self.mlp.forward_in_place::<M>(tanh, &mut a, &mut b, &mut y);
         self.denormalise(y)
     }
 

@@ -69,6 +69,7 @@
 //! Dependencies are `glam`, `serde`, `bincode`, `thiserror` and
 //! `rrf-kdtree`, nothing else: no RNG, linear algebra or thread pool.
 
+mod arith;
 mod atomic;
 mod batch;
 pub mod container;
@@ -94,6 +95,7 @@ pub use glam;
 pub use rrf_kdtree;
 pub use rrf_kdtree::{Aabb, KdTree, Partition};
 
+pub use arith::Arithmetic;
 pub use atomic::{write_atomically, write_atomically_via};
 pub use csv::MAX_LINE_BYTES;
 pub use dataset::{Dataset, Sample, TARGET_NAMES};
@@ -107,6 +109,6 @@ pub use mlp::{Dense, Mlp};
 pub use model_file::{MAX_MODEL_BYTES, MAX_SAMPLE_BYTES};
 pub use rrf::{PointLight, Rrf};
 pub use scene::SceneRrf;
-pub use tanh::{FAST_TANH_MAX_ABS_ERROR, FAST_TANH_MAX_ULPS, Tanh, fast_tanh};
+pub use tanh::{FAST_TANH_MAX_ABS_ERROR, FAST_TANH_MAX_ULPS, Tanh, fast_tanh, fast_tanh_with};
 #[cfg(feature = "wgsl")]
 pub use wgsl::{BUFFER_MAGIC, BUFFER_VERSION, LIGHT_BYTES, WgslModel, WgslOptions, lights_to_bytes};

@@ -2,6 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::arith::{self, Arithmetic, Madd, MaddFn};
 use crate::kernel::Isa;
 use crate::minmax::check_finite;
 use crate::tanh::Tanh;
@@ -139,20 +140,44 @@ impl Dense {
     }
 
     /// One sample: `y = act(W x + b)`, `y.len() == n_out`; `act` is `None`
-    /// for the linear output layer.
-    #[inline]
-    fn forward_one(&self, x: &[f32], y: &mut [f32], act: Option<Tanh>) {
-        y.copy_from_slice(&self.bias);
-        for (col, &xk) in self.weights_by_input.chunks_exact(self.n_out()).zip(x) {
-            for (acc, &w) in y.iter_mut().zip(col) {
-                *acc += w * xk;
-            }
+    /// for the linear output layer. Each sum starts at the bias and adds the
+    /// products in input order (as the batch kernel does); outputs are done
+    /// in groups of 8, 4 and 1 whose sums stay in registers.
+    #[inline(always)]
+    fn forward_one<M: Madd>(&self, x: &[f32], y: &mut [f32], act: Option<Tanh>) {
+        let n_out = self.n_out();
+        let mut j = 0;
+        while j + 8 <= n_out {
+            self.outputs::<M, 8>(j, x, y);
+            j += 8;
+        }
+        if j + 4 <= n_out {
+            self.outputs::<M, 4>(j, x, y);
+            j += 4;
+        }
+        while j < n_out {
+            self.outputs::<M, 1>(j, x, y);
+            j += 1;
         }
         if let Some(t) = act {
             for acc in y {
-                *acc = t.apply(*acc);
+                *acc = t.apply_in::<M>(*acc);
             }
         }
+    }
+
+    /// Outputs `j0..j0 + G` of [`Dense::forward_one`] before the activation.
+    #[inline(always)]
+    fn outputs<M: Madd, const G: usize>(&self, j0: usize, x: &[f32], y: &mut [f32]) {
+        let n_out = self.n_out();
+        let mut acc: [f32; G] = self.bias[j0..j0 + G].try_into().unwrap_or([0.0; G]);
+        for (col, &xk) in self.weights_by_input.chunks_exact(n_out).zip(x) {
+            let w = &col[j0..j0 + G];
+            for u in 0..G {
+                acc[u] = M::s(w[u], xk, acc[u]);
+            }
+        }
+        y[j0..j0 + G].copy_from_slice(&acc);
     }
 }
 
@@ -351,32 +376,51 @@ impl Mlp {
         self.forward_with(Tanh::Exact, input, output)
     }
 
-    /// [`Mlp::forward`] with the given `tanh`.
+    /// [`Mlp::forward`] with the given `tanh`, in the native
+    /// [`Arithmetic`].
     ///
     /// # Errors
     /// As [`Mlp::forward`].
     pub fn forward_with(&self, tanh: Tanh, input: &[f32], output: &mut [f32]) -> Result<()> {
         check_len("network input", self.n_in(), input.len())?;
         check_len("network output", self.n_out(), output.len())?;
-        let mut a = [0.0; MAX_WIDTH];
-        let mut b = [0.0; MAX_WIDTH];
-        a[..input.len()].copy_from_slice(input);
-        self.forward_in_place(tanh, &mut a, &mut b, output);
+        struct Forward<'a, 'b> {
+            mlp: &'a Mlp,
+            tanh: Tanh,
+            input: &'a [f32],
+            output: &'b mut [f32],
+        }
+        impl MaddFn<()> for Forward<'_, '_> {
+            #[inline(always)]
+            fn call<M: Madd>(self) {
+                let mut a = [0.0; MAX_WIDTH];
+                let mut b = [0.0; MAX_WIDTH];
+                a[..self.input.len()].copy_from_slice(self.input);
+                self.mlp.forward_in_place::<M>(self.tanh, &mut a, &mut b, self.output);
+            }
+        }
+        arith::with(Arithmetic::native(), Forward { mlp: self, tanh, input, output });
         Ok(())
     }
 
     /// Evaluates one sample whose input is in `a[..n_in()]`; `b` is scratch
     /// and `y` receives `n_out()` values.
-    #[inline]
-    pub(crate) fn forward_in_place(&self, tanh: Tanh, a: &mut Activations, b: &mut Activations, y: &mut [f32]) {
+    #[inline(always)]
+    pub(crate) fn forward_in_place<M: Madd>(
+        &self,
+        tanh: Tanh,
+        a: &mut Activations,
+        b: &mut Activations,
+        y: &mut [f32],
+    ) {
         let (mut cur, mut next) = (a, b);
         let last = self.layers.len() - 1;
         for layer in &self.layers[..last] {
-            layer.forward_one(&cur[..layer.n_in()], &mut next[..layer.n_out()], Some(tanh));
+            layer.forward_one::<M>(&cur[..layer.n_in()], &mut next[..layer.n_out()], Some(tanh));
             std::mem::swap(&mut cur, &mut next);
         }
         let out = &self.layers[last];
-        out.forward_one(&cur[..out.n_in()], y, None);
+        out.forward_one::<M>(&cur[..out.n_in()], y, None);
     }
 
     /// Evaluates many samples with the exact `tanh`, structure of arrays:
@@ -397,7 +441,7 @@ impl Mlp {
         for c in outputs.iter() {
             check_len("output column length", n, c.len())?;
         }
-        crate::kernel::mlp_batch(Isa::best(), self, Tanh::Exact, inputs, outputs, n);
+        crate::kernel::mlp_batch(Isa::best(), Arithmetic::native(), self, Tanh::Exact, inputs, outputs, n);
         Ok(())
     }
 }

@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::mlp::check_len;
 use crate::tanh::Tanh;
-use crate::{CoreError, Layout, Leaf, MAX_WIDTH, Result};
+use crate::{Arithmetic, CoreError, Layout, Leaf, MAX_WIDTH, Result};
 
 /// The f64 light sum as f32, saturating at `±f32::MAX` (NaN, impossible for
 /// finite intensities, reads as 0).
@@ -56,6 +56,9 @@ pub struct Rrf {
     /// An evaluation setting, not part of the model file.
     #[serde(skip)]
     tanh: Tanh,
+    /// An evaluation setting, not part of the model file.
+    #[serde(skip)]
+    arithmetic: Arithmetic,
 }
 
 #[derive(Deserialize)]
@@ -82,7 +85,7 @@ impl Rrf {
         for (i, leaf) in tree.payloads().iter().enumerate() {
             check_len(&format!("input mask dimension of leaf {i}"), layout.dim(), leaf.mask().dim())?;
         }
-        Ok(Self { layout, tree, tanh: Tanh::default() })
+        Ok(Self { layout, tree, tanh: Tanh::default(), arithmetic: Arithmetic::native() })
     }
 
     /// An RRF with a single leaf; `bounds` is the box of raw inputs it was
@@ -110,6 +113,28 @@ impl Rrf {
     #[must_use]
     pub fn with_tanh(mut self, tanh: Tanh) -> Self {
         self.tanh = tanh;
+        self
+    }
+
+    /// How evaluation rounds multiply-adds (default [`Arithmetic::native`]:
+    /// fused where the CPU has FMA; a setting of this value, not stored in
+    /// the model file). [`Rrf::eval`] and [`Rrf::eval_batch`] agree bit for
+    /// bit in either; choose [`Arithmetic::Separate`] for the same bits on
+    /// CPUs with and without FMA.
+    #[must_use]
+    pub fn arithmetic(&self) -> Arithmetic {
+        self.arithmetic
+    }
+
+    /// Chooses how evaluation rounds multiply-adds.
+    pub fn set_arithmetic(&mut self, arithmetic: Arithmetic) {
+        self.arithmetic = arithmetic;
+    }
+
+    /// The same model evaluating in `arithmetic`.
+    #[must_use]
+    pub fn with_arithmetic(mut self, arithmetic: Arithmetic) -> Self {
+        self.arithmetic = arithmetic;
         self
     }
 
@@ -149,7 +174,7 @@ impl Rrf {
     #[inline]
     fn eval_assembled(&self, raw: &[f32; MAX_WIDTH]) -> Vec3 {
         let leaf = self.tree.find_index_by(|d| raw[d]);
-        self.tree.payloads()[leaf].eval_raw_unchecked(self.tanh, raw)
+        self.tree.payloads()[leaf].eval_raw_unchecked(self.tanh, self.arithmetic, raw)
     }
 
     /// Indirect radiance for several point lights, `Σ_k I_k ⊙ Φ(x_p, v, l_k, n, a)`

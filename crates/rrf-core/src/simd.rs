@@ -4,8 +4,9 @@
 //!
 //! Every operation is the IEEE operation of the scalar code, lane by lane,
 //! so a kernel written once over [`F32x16`] gives the same bits on every
-//! instruction set and the same bits as the scalar path. In particular no
-//! fused multiply-add is used (it rounds once instead of twice), and `max`
+//! instruction set and the same bits as the scalar path. In particular
+//! [`F32x16::fma`] is always the IEEE fused multiply-add (one rounding,
+//! `f32::mul_add`) and `mul` then `add` always two roundings, and `max`
 //! / `min` follow the scalar `f32::max(x, c)` / `f32::min(x, c)` for a NaN
 //! `x` and a constant `c`: they return `c`.
 //!
@@ -14,6 +15,8 @@
 //! are what the bit-for-bit guarantee rests on; the whole layer is small.
 
 #![allow(unsafe_code)]
+
+use glam::Vec3;
 
 /// Number of lanes.
 pub(crate) const W: usize = 16;
@@ -32,12 +35,24 @@ pub(crate) trait F32x16: Copy {
     fn sub(self, o: Self) -> Self;
     fn mul(self, o: Self) -> Self;
     fn div(self, o: Self) -> Self;
+    /// `self·b + c` rounded once, lane by lane (`f32::mul_add`).
+    fn fma(self, b: Self, c: Self) -> Self;
     /// `f32::max(self, c)` per lane: `c` where `self` is NaN.
     fn max_c(self, c: Self) -> Self;
     /// `f32::min(self, c)` per lane: `c` where `self` is NaN.
     fn min_c(self, c: Self) -> Self;
-    /// `self` where `|self| < t`, otherwise `other`.
-    fn select_tiny(self, t: Self, other: Self) -> Self;
+    /// Stores three channels as 16 consecutive `Vec3`s: `out[l] = (r[l],
+    /// g[l], b[l])`.
+    #[inline(always)]
+    fn store_rgb(r: Self, g: Self, b: Self, out: &mut [Vec3; W]) {
+        let (mut x, mut y, mut z) = ([0.0; W], [0.0; W], [0.0; W]);
+        r.store(&mut x);
+        g.store(&mut y);
+        b.store(&mut z);
+        for (l, o) in out.iter_mut().enumerate() {
+            *o = Vec3::new(x[l], y[l], z[l]);
+        }
+    }
 }
 
 /// Portable lanes: plain arrays, what the compiler makes of them.
@@ -85,22 +100,20 @@ impl F32x16 for Portable {
         self.zip(o, |a, b| a / b)
     }
     #[inline(always)]
+    fn fma(self, b: Self, c: Self) -> Self {
+        let mut r = [0.0; W];
+        for (((r, a), b), c) in r.iter_mut().zip(self.0).zip(b.0).zip(c.0) {
+            *r = a.mul_add(b, c);
+        }
+        Portable(r)
+    }
+    #[inline(always)]
     fn max_c(self, c: Self) -> Self {
         self.zip(c, f32::max)
     }
     #[inline(always)]
     fn min_c(self, c: Self) -> Self {
         self.zip(c, f32::min)
-    }
-    #[inline(always)]
-    fn select_tiny(self, t: Self, other: Self) -> Self {
-        let mut r = other.0;
-        for ((r, x), t) in r.iter_mut().zip(self.0).zip(t.0) {
-            if x.abs() < t {
-                *r = x;
-            }
-        }
-        Portable(r)
     }
 }
 
@@ -112,13 +125,42 @@ pub(crate) mod x86 {
 
     use std::arch::x86_64::*;
 
+    use glam::Vec3;
+
     use super::{F32x16, W};
+
+    // `store_rgb` writes `Vec3`s as floats: glam's `Vec3` is `#[repr(C)]`
+    // `{ x, y, z }` of `f32`.
+    const _: () = assert!(std::mem::size_of::<Vec3>() == 12 && std::mem::align_of::<Vec3>() == 4);
+
+    /// For output vector `v` of `store_rgb`, element `e` is channel
+    /// `(16v + e) % 3` of sample `(16v + e) / 3`: indices into `r ‖ g` (red
+    /// `i`, green `16 + i`) and, where the channel is blue, into `b`.
+    const fn rgb_indices(v: usize) -> ([i32; W], [i32; W], u16) {
+        let (mut rg, mut bl, mut mask) = ([0i32; W], [0i32; W], 0u16);
+        let mut e = 0;
+        while e < W {
+            let p = 16 * v + e;
+            let (i, c) = ((p / 3) as i32, p % 3);
+            match c {
+                0 => rg[e] = i,
+                1 => rg[e] = 16 + i,
+                _ => {
+                    bl[e] = i;
+                    mask |= 1 << e;
+                }
+            }
+            e += 1;
+        }
+        (rg, bl, mask)
+    }
+    const RGB: [([i32; W], [i32; W], u16); 3] = [rgb_indices(0), rgb_indices(1), rgb_indices(2)];
 
     /// Four SSE2 registers (always available on x86-64).
     #[derive(Clone, Copy)]
     pub(crate) struct Sse2(__m128, __m128, __m128, __m128);
 
-    /// Two AVX registers; used only where AVX2 was detected.
+    /// Two AVX registers; used only where AVX2 and FMA3 were detected.
     #[derive(Clone, Copy)]
     pub(crate) struct Avx2(__m256, __m256);
 
@@ -130,7 +172,7 @@ pub(crate) mod x86 {
     // that every operation inlines into straight-line code in registers.
     macro_rules! lanes_impl {
         ($t:ident, $step:literal, [$($i:tt),+], $loadu:ident, $storeu:ident, $set1:ident, $add:ident, $sub:ident,
-         $mul:ident, $div:ident, $max:ident, $min:ident, $and:ident, $cmplt:expr, $blendv:expr, $abs_mask:expr) => {
+         $mul:ident, $div:ident, $fma:expr, $max:ident, $min:ident) => {
             impl F32x16 for $t {
                 #[inline(always)]
                 fn splat(x: f32) -> Self {
@@ -171,6 +213,12 @@ pub(crate) mod x86 {
                     unsafe { $t($($div(self.$i, o.$i)),+) }
                 }
                 #[inline(always)]
+                fn fma(self, b: Self, c: Self) -> Self {
+                    // SAFETY: as above (the AVX2 lanes are only used where FMA3 was detected too).
+                    #[allow(unused_unsafe)]
+                    unsafe { $t($($fma(self.$i, b.$i, c.$i)),+) }
+                }
+                #[inline(always)]
                 fn max_c(self, c: Self) -> Self {
                     // SAFETY: as above.
                     unsafe { $t($($max(self.$i, c.$i)),+) }
@@ -179,17 +227,6 @@ pub(crate) mod x86 {
                 fn min_c(self, c: Self) -> Self {
                     // SAFETY: as above.
                     unsafe { $t($($min(self.$i, c.$i)),+) }
-                }
-                #[inline(always)]
-                fn select_tiny(self, t: Self, other: Self) -> Self {
-                    // SAFETY: as above.
-                    unsafe {
-                        let mask = $abs_mask;
-                        $t($({
-                            let tiny = $cmplt($and(self.$i, mask), t.$i);
-                            $blendv(other.$i, self.$i, tiny)
-                        }),+)
-                    }
                 }
             }
         };
@@ -206,13 +243,22 @@ pub(crate) mod x86 {
         _mm_sub_ps,
         _mm_mul_ps,
         _mm_div_ps,
+        // FMA3 has 128-bit forms, but the SSE2 lanes also run on CPUs without
+        // it: the fused multiply-add is `f32::mul_add` per lane, which the
+        // compiler turns into FMA instructions where the caller enables FMA3
+        // (`kernel::dispatch`) and into the C library's `fmaf` elsewhere.
+        |a: __m128, b: __m128, c: __m128| {
+            let (mut x, mut y, mut z) = ([0.0f32; 4], [0.0f32; 4], [0.0f32; 4]);
+            _mm_storeu_ps(x.as_mut_ptr(), a);
+            _mm_storeu_ps(y.as_mut_ptr(), b);
+            _mm_storeu_ps(z.as_mut_ptr(), c);
+            for ((x, y), z) in x.iter_mut().zip(y).zip(z) {
+                *x = x.mul_add(y, z);
+            }
+            _mm_loadu_ps(x.as_ptr())
+        },
         _mm_max_ps,
-        _mm_min_ps,
-        _mm_and_ps,
-        _mm_cmplt_ps,
-        // SSE2 has no blend: (mask & b) | (!mask & a).
-        |a, b, m| _mm_or_ps(_mm_and_ps(m, b), _mm_andnot_ps(m, a)),
-        _mm_castsi128_ps(_mm_set1_epi32(0x7fff_ffff))
+        _mm_min_ps
     );
 
     lanes_impl!(
@@ -226,12 +272,9 @@ pub(crate) mod x86 {
         _mm256_sub_ps,
         _mm256_mul_ps,
         _mm256_div_ps,
+        _mm256_fmadd_ps,
         _mm256_max_ps,
-        _mm256_min_ps,
-        _mm256_and_ps,
-        |a, b| _mm256_cmp_ps::<_CMP_LT_OQ>(a, b),
-        |a, b, m| _mm256_blendv_ps(a, b, m),
-        _mm256_castsi256_ps(_mm256_set1_epi32(0x7fff_ffff))
+        _mm256_min_ps
     );
 
     impl F32x16 for Avx512 {
@@ -271,6 +314,11 @@ pub(crate) mod x86 {
             unsafe { Avx512(_mm512_div_ps(self.0, o.0)) }
         }
         #[inline(always)]
+        fn fma(self, b: Self, c: Self) -> Self {
+            // SAFETY: as above (AVX-512F has the fused multiply-add).
+            unsafe { Avx512(_mm512_fmadd_ps(self.0, b.0, c.0)) }
+        }
+        #[inline(always)]
         fn max_c(self, c: Self) -> Self {
             // SAFETY: as above. `_mm512_max_ps` returns the second operand for NaN.
             unsafe { Avx512(_mm512_max_ps(self.0, c.0)) }
@@ -281,12 +329,19 @@ pub(crate) mod x86 {
             unsafe { Avx512(_mm512_min_ps(self.0, c.0)) }
         }
         #[inline(always)]
-        fn select_tiny(self, t: Self, other: Self) -> Self {
-            // SAFETY: as above.
+        fn store_rgb(r: Self, g: Self, b: Self, out: &mut [Vec3; W]) {
+            // Two permutes per 16 floats instead of 48 scalar moves.
+            // SAFETY: as above; `out` is 16 `Vec3`s = 48 contiguous f32
+            // (checked above), written by three unaligned 16-float stores.
             unsafe {
-                let abs = _mm512_abs_ps(self.0);
-                let tiny = _mm512_cmp_ps_mask::<_CMP_LT_OQ>(abs, t.0);
-                Avx512(_mm512_mask_blend_ps(tiny, other.0, self.0))
+                let dst = out.as_mut_ptr().cast::<f32>();
+                for (v, (rg, bl, mask)) in RGB.iter().enumerate() {
+                    let rg = _mm512_loadu_si512(rg.as_ptr().cast());
+                    let bl = _mm512_loadu_si512(bl.as_ptr().cast());
+                    let x = _mm512_permutex2var_ps(r.0, rg, g.0);
+                    let x = _mm512_mask_permutexvar_ps(x, *mask, bl, b.0);
+                    _mm512_storeu_ps(dst.add(16 * v), x);
+                }
             }
         }
     }

@@ -3,6 +3,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::arith::{self, Arithmetic, Madd, MaddFn};
+
 /// Which `tanh` the hidden layers use at evaluation.
 ///
 /// Both are evaluated identically by [`crate::Rrf::eval`] and
@@ -19,76 +21,104 @@ pub enum Tanh {
     Fast,
 }
 
-/// Largest `|fast_tanh(x) − tanh(x)|` over every f32 `x`, measured against
-/// f64 `tanh` by the exhaustive test `tests/tanh_exhaustive.rs` (attained
-/// near `x = 5.83`, where the measured error is 4.102e-7). It is also the largest relative error, since it occurs
-/// where `|tanh(x)|` is close to 1; near zero the relative error is below
-/// 2e-7.
-pub const FAST_TANH_MAX_ABS_ERROR: f64 = 4.11e-7;
+/// Largest `|fast_tanh(x) − tanh(x)|` over every f32 `x` and both
+/// [`Arithmetic`]s, measured against f64 `tanh` by the exhaustive test
+/// `tests/tanh_exhaustive.rs`: 5.643e-7 near `x = 4.20` with separate
+/// multiplies and adds, 5.170e-7 near `x = 7.72` fused. Where `|tanh(x)|`
+/// is close to 1 it is also the relative error; for small `x` see
+/// [`FAST_TANH_MAX_ULPS`].
+pub const FAST_TANH_MAX_ABS_ERROR: f64 = 5.65e-7;
 
 /// Largest error of [`fast_tanh`] in units in the last place of the
-/// correctly rounded result, over every f32 input.
-pub const FAST_TANH_MAX_ULPS: u32 = 7;
+/// correctly rounded result, over every f32 input and both
+/// [`Arithmetic`]s (9 separate, 8 fused), so a relative error of at most
+/// `9 · 2⁻²³ ≈ 1.1e-6` wherever the result is a normal number.
+pub const FAST_TANH_MAX_ULPS: u32 = 9;
 
-/// Inputs are clamped to `±CLAMP`, where the rational below reaches 1 to f32
-/// precision.
+/// Inputs are clamped to `±CLAMP`, the end of the interval the rational was
+/// fitted on; there it is within the error bound of 1.
+pub(crate) const CLAMP: f32 = 8.0;
+/// Numerator coefficients in `t = x²`, highest first (p₄ … p₁, then
+/// p₀ = 1): `tanh(x) ≈ x·P(t)/Q(t)`.
 #[allow(clippy::excessive_precision)]
-pub(crate) const CLAMP: f32 = 7.90531110763549805;
-/// Below this magnitude `tanh(x)` rounds to `x` and the rational is skipped
-/// (it would lose relative precision on subnormals).
-pub(crate) const TINY: f32 = 4e-4;
-/// Odd numerator coefficients, highest first (α13 … α1), as published in
-/// Eigen (`generic_fast_tanh_float`); each rounds to the nearest f32.
+pub(crate) const ALPHA: [f32; 5] =
+    [-6.029100273517736e-09, 7.098877729148523e-06, 2.6878954133505726e-03, 1.2703956500468425e-01, 1.0];
+/// Denominator coefficients in `t`, highest first (q₃ … q₁, then q₀ = 1).
 #[allow(clippy::excessive_precision)]
-pub(crate) const ALPHA: [f32; 7] = [
-    -2.76076847742355e-16,
-    2.00018790482477e-13,
-    -8.60467152213735e-11,
-    5.12229709037114e-08,
-    1.48572235717979e-05,
-    6.37261928875436e-04,
-    4.89352455891786e-03,
-];
-/// Even denominator coefficients, highest first (β6 … β0).
-#[allow(clippy::excessive_precision)]
-pub(crate) const BETA: [f32; 4] =
-    [1.19825839466702e-06, 1.18534705686654e-04, 2.26843463243900e-03, 4.89352518554385e-03];
+pub(crate) const BETA: [f32; 4] = [1.9565332841668787e-04, 2.281405335494627e-02, 4.603712476041981e-01, 1.0];
 
-/// A fast `tanh`: the [13/6] rational minimax approximation used by Eigen
-/// and TensorFlow (`generic_fast_tanh_float`), evaluated by Horner's rule
-/// with separate multiplies and adds.
+/// A fast `tanh`: `x·P(x²)/Q(x²)` with `P` of degree 4 and `Q` of degree 3
+/// (a [9/6] rational), the minimax approximation of `tanh` on `[−8, 8]`
+/// in absolute error with `P(0) = Q(0) = 1` and the value at ±8 held
+/// within the bound of ±1, fitted by differential-correction linear
+/// programming (Cheney and Loeb, 1961; `tools/tanh/fit.py`), evaluated by
+/// Horner's rule in the model's [`Arithmetic`] (native here; see
+/// [`fast_tanh_with`]).
 ///
 /// Errors over all f32 inputs: see [`FAST_TANH_MAX_ABS_ERROR`] and
 /// [`FAST_TANH_MAX_ULPS`]. It is odd (`fast_tanh(−x) == −fast_tanh(x)`
-/// exactly), maps `±inf` to `±1`, and NaN to `−1` (the clamp sends NaN to the
-/// lower bound), so it never returns NaN.
-#[inline(always)]
+/// exactly), maps `±inf` to `±tanh(8)` rounded (within the bound of ±1),
+/// NaN to the value at −8 (the clamp sends NaN to the lower bound), so it
+/// never returns NaN; tiny and subnormal `x` give `x` exactly (`x²`
+/// vanishes against the constant terms 1).
+///
+/// Fewer terms than Eigen's [13/6] rational (`generic_fast_tanh_float`),
+/// which this crate used before: 9 multiply-adds instead of 11, and no
+/// separate small-argument branch, for an error of the same order
+/// (5.6e-7 against 4.1e-7 measured over all f32); the batch kernel is
+/// bound by its multiply-add pipes, of which the activation takes a third.
 #[must_use]
 pub fn fast_tanh(x: f32) -> f32 {
+    fast_tanh_with(x, Arithmetic::native())
+}
+
+/// [`fast_tanh`] in the given arithmetic.
+#[must_use]
+pub fn fast_tanh_with(x: f32, arithmetic: Arithmetic) -> f32 {
+    struct F(f32);
+    impl MaddFn<f32> for F {
+        #[inline(always)]
+        fn call<M: Madd>(self) -> f32 {
+            fast_tanh_in::<M>(self.0)
+        }
+    }
+    arith::with(arithmetic, F(x))
+}
+
+/// [`fast_tanh`] with the arithmetic as a type.
+#[inline(always)]
+pub(crate) fn fast_tanh_in<M: Madd>(x: f32) -> f32 {
     #[allow(clippy::manual_clamp)] // `clamp` passes NaN through; see above
     let c = x.max(-CLAMP).min(CLAMP);
-    let x2 = c * c;
+    let t = c * c;
     let mut p = ALPHA[0];
     for &a in &ALPHA[1..] {
-        p = p * x2 + a;
+        p = M::s(p, t, a);
     }
-    p *= c;
     let mut q = BETA[0];
     for &b in &BETA[1..] {
-        q = q * x2 + b;
+        q = M::s(q, t, b);
     }
-    let r = p / q;
-    if x.abs() < TINY { x } else { r }
+    (c * p) / q
 }
 
 impl Tanh {
-    /// The activation of one value.
-    #[inline(always)]
+    /// The activation of one value, in the native [`Arithmetic`].
+    #[inline]
     #[must_use]
     pub fn apply(self, x: f32) -> f32 {
         match self {
             Tanh::Exact => x.tanh(),
             Tanh::Fast => fast_tanh(x),
+        }
+    }
+
+    /// [`Tanh::apply`] with the arithmetic as a type.
+    #[inline(always)]
+    pub(crate) fn apply_in<M: Madd>(self, x: f32) -> f32 {
+        match self {
+            Tanh::Exact => x.tanh(),
+            Tanh::Fast => fast_tanh_in::<M>(x),
         }
     }
 }
@@ -105,9 +135,16 @@ mod tests {
             assert!(err <= FAST_TANH_MAX_ABS_ERROR, "x = {x}: error {err:e}");
             assert_eq!(fast_tanh(-x), -fast_tanh(x));
         }
-        assert_eq!(fast_tanh(f32::INFINITY), 1.0);
-        assert_eq!(fast_tanh(f32::NEG_INFINITY), -1.0);
-        assert_eq!(fast_tanh(f32::NAN), -1.0);
+        for a in [Arithmetic::Fused, Arithmetic::Separate] {
+            let top = fast_tanh_with(f32::INFINITY, a);
+            assert!((1.0 - f64::from(top)) <= FAST_TANH_MAX_ABS_ERROR, "{a:?}: {top}");
+            assert_eq!(top, fast_tanh_with(CLAMP, a));
+            assert_eq!(fast_tanh_with(f32::NEG_INFINITY, a), -top);
+            assert_eq!(fast_tanh_with(f32::NAN, a), -top);
+            for x in [1e-30f32, 1e-40, 3e-4, -2e-38] {
+                assert_eq!(fast_tanh_with(x, a), x, "{a:?}");
+            }
+        }
         assert_eq!(fast_tanh(1e-30), 1e-30);
         assert_eq!(fast_tanh(0.0).to_bits(), 0);
         assert_eq!(fast_tanh(-0.0).to_bits(), (-0.0f32).to_bits());

@@ -40,8 +40,9 @@
 //! the split rule `x[dim] < value` → below (NaN → above), each layer's sum
 //! started at the bias with products added in input order, tanh hidden
 //! layers, and the output de-normalised `(y + 1)/gain + xoffset`. Results
-//! still differ in the last bits: a GPU may fuse a multiply and an add into
-//! one rounding (Rust does not), WGSL division is accurate to 2.5 ulp, and
+//! still differ in the last bits: a GPU may or may not fuse a multiply and
+//! an add into one rounding (the CPU does as its model's
+//! [`Arithmetic`](crate::Arithmetic) says), WGSL division is accurate to 2.5 ulp, and
 //! `rrf_eval_lights` sums the lights in f32 where the CPU sums in f64.
 //!
 //! `tanh` follows [`WgslOptions::tanh`]: [`Tanh::Fast`] (the default, as for

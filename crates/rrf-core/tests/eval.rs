@@ -6,7 +6,7 @@ mod common;
 use common::{Gen, random_rrf};
 use proptest::prelude::*;
 use rrf_core::glam::Vec3;
-use rrf_core::{Isa, Layout, PointLight, Rrf, Tanh};
+use rrf_core::{Arithmetic, Isa, Layout, PointLight, Rrf, Tanh};
 
 fn raw_vec(g: &mut Gen, dim: usize) -> Vec<f32> {
     (0..dim).map(|_| g.range(-2.0, 2.0)).collect()
@@ -73,9 +73,9 @@ fn bits(v: Vec3) -> [u32; 3] {
 proptest! {
     #![proptest_config(ProptestConfig { cases: 128, ..ProptestConfig::default() })]
 
-    /// Every instruction set and both `tanh`s: the batch kernel gives the
-    /// scalar path's bits. Lengths up to 2100 cross the 1024-sample grouping
-    /// chunks; depth-6 trees give up to 64 leaves.
+    /// Every instruction set, both `tanh`s and both arithmetics: the batch
+    /// kernel gives the scalar path's bits. Lengths up to 2100 cross the
+    /// 1024-sample grouping chunks; depth-6 trees give up to 64 leaves.
     #[test]
     fn eval_batch_equals_eval_bit_for_bit(
         seed in any::<u64>(),
@@ -83,10 +83,12 @@ proptest! {
         len in prop_oneof![0usize..70, 1000usize..2100],
         spread in spread(),
         exact in any::<bool>(),
+        fused in any::<bool>(),
         depth in prop_oneof![0usize..4, Just(6)],
     ) {
         let tanh = if exact { Tanh::Exact } else { Tanh::Fast };
-        let rrf = random_rrf(seed, n_p, depth).with_tanh(tanh);
+        let arithmetic = if fused { Arithmetic::Fused } else { Arithmetic::Separate };
+        let rrf = random_rrf(seed, n_p, depth).with_tanh(tanh).with_arithmetic(arithmetic);
         let (rows, columns) = samples(&rrf, seed, len, spread);
         let refs: Vec<&[f32]> = columns.iter().map(Vec::as_slice).collect();
         let want: Vec<[u32; 3]> = rows
@@ -100,7 +102,7 @@ proptest! {
             let mut out = vec![Vec3::NAN; len];
             rrf.eval_batch_on(isa, &refs, &mut out).unwrap();
             for (i, (w, got)) in want.iter().zip(&out).enumerate() {
-                prop_assert_eq!(*w, bits(*got), "{:?}, sample {}", isa, i);
+                prop_assert_eq!(*w, bits(*got), "{:?}, {:?}, sample {}", isa, arithmetic, i);
             }
         }
     }
@@ -228,21 +230,43 @@ fn batch_rejects_bad_shapes() {
 }
 
 /// Fast `tanh` changes the model's output by far less than 1e-5 relative
-/// (over a batch, relative L2), on random networks of the paper's shape.
+/// (over a batch, relative L2), on random networks of the paper's shape, in
+/// either arithmetic; and the two arithmetics differ only by rounding.
 #[test]
+#[allow(clippy::print_stderr)] // reports what it measured
 fn fast_tanh_changes_outputs_by_less_than_1e_5() {
     let mut worst = 0.0f64;
+    let mut arithmetic_change = 0.0f64;
     for seed in 0..40 {
         let rrf = random_rrf(seed, 3, 2);
         let (_, columns) = samples(&rrf, seed, 512, Spread::Scattered);
         let refs: Vec<&[f32]> = columns.iter().map(Vec::as_slice).collect();
-        let mut fast = vec![Vec3::ZERO; 512];
-        let mut exact = vec![Vec3::ZERO; 512];
-        rrf.clone().with_tanh(Tanh::Fast).eval_batch(&refs, &mut fast).unwrap();
-        rrf.with_tanh(Tanh::Exact).eval_batch(&refs, &mut exact).unwrap();
-        worst = worst.max(rrf_core::relative_l2(&fast, &exact).unwrap());
+        let mut out = [vec![Vec3::ZERO; 512], vec![Vec3::ZERO; 512]];
+        for (a, arithmetic) in [Arithmetic::Fused, Arithmetic::Separate].into_iter().enumerate() {
+            let mut exact = vec![Vec3::ZERO; 512];
+            let rrf = rrf.clone().with_arithmetic(arithmetic);
+            rrf.clone().with_tanh(Tanh::Fast).eval_batch(&refs, &mut out[a]).unwrap();
+            rrf.with_tanh(Tanh::Exact).eval_batch(&refs, &mut exact).unwrap();
+            worst = worst.max(rrf_core::relative_l2(&out[a], &exact).unwrap());
+        }
+        arithmetic_change = arithmetic_change.max(rrf_core::relative_l2(&out[0], &out[1]).unwrap());
     }
+    eprintln!("fast tanh: worst relative change {worst:e}; fused vs separate: {arithmetic_change:e}");
     assert!(worst < 1e-5, "worst relative change {worst:e}");
+    assert!(arithmetic_change > 0.0 && arithmetic_change < 1e-6, "fused vs separate {arithmetic_change:e}");
+}
+
+/// The arithmetic is an evaluation setting: the native one by default and
+/// after loading, not stored in the model file.
+#[test]
+fn arithmetic_defaults_to_native_and_is_not_saved() {
+    let rrf = random_rrf(7, 3, 2);
+    assert_eq!(rrf.arithmetic(), Arithmetic::native());
+    let separate = rrf_core::SceneRrf::single(rrf.clone().with_arithmetic(Arithmetic::Separate));
+    let loaded = rrf_core::SceneRrf::from_bytes(&separate.to_bytes().unwrap(), "test").unwrap();
+    let (_, loaded) = loaded.objects().next().unwrap();
+    assert_eq!(loaded.arithmetic(), Arithmetic::native());
+    assert_eq!(*loaded, rrf);
 }
 
 #[cfg(feature = "rayon")]

@@ -5,8 +5,8 @@ mod common;
 
 use rrf_core::glam::Vec3;
 use rrf_core::{
-    Aabb, CoreError, Dataset, InputMask, KdTree, Layout, Leaf, MinMax, Mlp, Partition, Rrf, Sample, SceneRrf, Tanh,
-    relative_l2,
+    Aabb, Arithmetic, CoreError, Dataset, InputMask, KdTree, Layout, Leaf, MinMax, Mlp, Partition, Rrf, Sample,
+    SceneRrf, Tanh, relative_l2,
 };
 
 /// The fixed model of the value-stability test: 15 → 20 → 10 → 3 over the
@@ -33,7 +33,8 @@ fn ulps(a: f32, b: f32) -> u32 {
     (a.to_bits() as i64 - b.to_bits() as i64).unsigned_abs() as u32
 }
 
-/// Pinned so that an accidental change of the arithmetic (operation order,
+/// Pinned, in both arithmetics (each gives the same bits on every CPU), so
+/// that an accidental change of the arithmetic (operation order,
 /// normalisation, clamping) is caught. Two ULPs of slack allow for a
 /// platform `tanhf` that rounds differently; the values were also checked
 /// against an f64 evaluation (below).
@@ -45,8 +46,13 @@ fn value_stability() {
         (Vec3::new(-0.9, 0.9, 0.0), Vec3::Z, Vec3::new(-0.5, 0.0, 0.4), Vec3::X, [0.1, 0.9, 0.2]),
         (Vec3::splat(5.0), -Vec3::Z, Vec3::splat(-5.0), -Vec3::Y, [2.0, -2.0, 0.0]),
     ];
-    for (tanh, pinned) in [(Tanh::Exact, PINNED), (Tanh::Fast, PINNED_FAST)] {
-        let rrf = rrf.clone().with_tanh(tanh);
+    for (arithmetic, tanh, pinned) in [
+        (Arithmetic::Separate, Tanh::Exact, PINNED),
+        (Arithmetic::Separate, Tanh::Fast, PINNED_FAST),
+        (Arithmetic::Fused, Tanh::Exact, PINNED_FUSED),
+        (Arithmetic::Fused, Tanh::Fast, PINNED_FAST_FUSED),
+    ] {
+        let rrf = rrf.clone().with_tanh(tanh).with_arithmetic(arithmetic);
         for ((x, v, l, n, a), want) in inputs.iter().zip(pinned) {
             let got = rrf.eval(*x, *v, *l, *n, a);
             for c in 0..3 {
@@ -76,12 +82,29 @@ const PINNED: [[u32; 3]; 3] = [
     [0x3f06_57ae, 0x3e47_304b, 0xbcac_92a3],
 ];
 
-/// The same with [`Tanh::Fast`] (0.3390088, 0.10513197, -0.010690999;
-/// 0.29960054, 0.10432752, 0.01204421; 0.52477545, 0.19452015, -0.021066053).
+/// The same with [`Tanh::Fast`] (0.33900875, 0.10513195, -0.010690999;
+/// 0.2996005, 0.104327485, 0.012044228; 0.5247754, 0.19452007, -0.021066105).
 const PINNED_FAST: [[u32; 3]; 3] = [
-    [0x3ead_9290, 0x3dd7_4f6e, 0xbc2f_294d],
-    [0x3e99_653e, 0x3dd5_a9ab, 0x3c45_5514],
-    [0x3f06_57af, 0x3e47_304a, 0xbcac_92b7],
+    [0x3ead_928e, 0x3dd7_4f6b, 0xbc2f_294d],
+    [0x3e99_653d, 0x3dd5_a9a6, 0x3c45_5527],
+    [0x3f06_57ae, 0x3e47_3045, 0xbcac_92d3],
+];
+
+/// [`PINNED`] with fused multiply-adds (0.33900884, 0.105132, -0.010691035;
+/// 0.2996006, 0.10432754, 0.012044218; 0.52477545, 0.19452015, -0.021066034).
+const PINNED_FUSED: [[u32; 3]; 3] = [
+    [0x3ead_9291, 0x3dd7_4f72, 0xbc2f_2973],
+    [0x3e99_6540, 0x3dd5_a9ad, 0x3c45_551d],
+    [0x3f06_57af, 0x3e47_304a, 0xbcac_92ad],
+];
+
+/// [`PINNED_FAST`] with fused multiply-adds (0.33900878, 0.10513191,
+/// -0.010691035; 0.29960054, 0.1043275, 0.012044228; 0.5247754, 0.19452009,
+/// -0.021066088).
+const PINNED_FAST_FUSED: [[u32; 3]; 3] = [
+    [0x3ead_928f, 0x3dd7_4f66, 0xbc2f_2973],
+    [0x3e99_653e, 0x3dd5_a9a8, 0x3c45_5527],
+    [0x3f06_57ae, 0x3e47_3046, 0xbcac_92ca],
 ];
 
 /// The leaf evaluated in f64 from its stored f32 parameters.

@@ -1,10 +1,11 @@
-//! `fast_tanh` against f64 `tanh` on every f32 input: the documented error
-//! bounds hold, the function is exactly odd, and it never returns NaN.
-//! (About 20 s on two cores; rrf-core is built with opt-level 2 in tests.)
+//! `fast_tanh` against f64 `tanh` on every f32 input, in both arithmetics:
+//! the documented error bounds hold, the function is exactly odd, and it
+//! never returns NaN. (About 40 s on two cores; rrf-core is built with
+//! opt-level 2 in tests.)
 
 #![allow(clippy::print_stderr)] // the test reports the error it measured
 
-use rrf_core::{FAST_TANH_MAX_ABS_ERROR, FAST_TANH_MAX_ULPS, fast_tanh};
+use rrf_core::{Arithmetic, FAST_TANH_MAX_ABS_ERROR, FAST_TANH_MAX_ULPS, fast_tanh_with};
 
 #[derive(Default)]
 struct Worst {
@@ -18,12 +19,12 @@ struct Worst {
 
 /// Checks the bit patterns `lo..hi` with the sign bit clear, and their
 /// negatives.
-fn check(lo: u32, hi: u32) -> Worst {
+fn check(lo: u32, hi: u32, arithmetic: Arithmetic) -> Worst {
     let mut w = Worst::default();
     for bits in lo..hi {
         let x = f32::from_bits(bits);
-        let y = fast_tanh(x);
-        let neg = fast_tanh(-x);
+        let y = fast_tanh_with(x, arithmetic);
+        let neg = fast_tanh_with(-x, arithmetic);
         if y.is_nan() || neg.is_nan() {
             w.nan += 1;
             continue;
@@ -50,8 +51,7 @@ fn check(lo: u32, hi: u32) -> Worst {
     w
 }
 
-#[test]
-fn fast_tanh_error_over_all_f32() {
+fn over_all_f32(arithmetic: Arithmetic) -> Worst {
     // Every pattern with the sign bit clear: +0 .. +inf and the NaNs.
     let end: u64 = 1 << 31;
     let threads = std::thread::available_parallelism().map_or(2, |n| n.get()).clamp(1, 16) as u64;
@@ -59,7 +59,7 @@ fn fast_tanh_error_over_all_f32() {
         let handles: Vec<_> = (0..threads)
             .map(|t| {
                 let (lo, hi) = (end * t / threads, end * (t + 1) / threads);
-                s.spawn(move || check(lo as u32, hi as u32))
+                s.spawn(move || check(lo as u32, hi as u32, arithmetic))
             })
             .collect();
         handles.into_iter().map(|h| h.join().unwrap()).collect()
@@ -78,7 +78,7 @@ fn fast_tanh_error_over_all_f32() {
         w.nan += p.nan;
     }
     eprintln!(
-        "fast_tanh over all f32: max abs error {:e} at {}, max {} ulps at {}",
+        "fast_tanh ({arithmetic:?}) over all f32: max abs error {:e} at {}, max {} ulps at {}",
         w.abs, w.abs_at, w.ulps, w.ulps_at
     );
     assert_eq!(w.nan, 0, "fast_tanh returned NaN");
@@ -91,7 +91,15 @@ fn fast_tanh_error_over_all_f32() {
         FAST_TANH_MAX_ABS_ERROR
     );
     assert!(w.ulps <= FAST_TANH_MAX_ULPS, "max error {} ulps at {}", w.ulps, w.ulps_at);
-    // The bounds are tight, not loose: they are attained to within 1 %.
-    assert!(w.abs > 0.99 * FAST_TANH_MAX_ABS_ERROR, "documented bound is loose: measured {:e}", w.abs);
-    assert_eq!(w.ulps, FAST_TANH_MAX_ULPS);
+    w
+}
+
+#[test]
+fn fast_tanh_error_over_all_f32() {
+    let fused = over_all_f32(Arithmetic::Fused);
+    let separate = over_all_f32(Arithmetic::Separate);
+    // The bounds are tight, not loose: the worse arithmetic attains them to within 1 %.
+    let abs = fused.abs.max(separate.abs);
+    assert!(abs > 0.99 * FAST_TANH_MAX_ABS_ERROR, "documented bound is loose: measured {abs:e}");
+    assert_eq!(fused.ulps.max(separate.ulps), FAST_TANH_MAX_ULPS);
 }

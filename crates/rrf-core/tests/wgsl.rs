@@ -9,7 +9,7 @@ mod common;
 use common::{Gen, random_scene};
 use proptest::prelude::*;
 use rrf_core::glam::Vec3;
-use rrf_core::{BUFFER_MAGIC, Layout, SceneRrf, Tanh, WgslModel, WgslOptions, fast_tanh};
+use rrf_core::{Arithmetic, BUFFER_MAGIC, Layout, SceneRrf, Tanh, WgslModel, WgslOptions, fast_tanh};
 
 /// The module with a compute and a fragment entry point calling the
 /// library's functions, as a renderer's shader would.
@@ -115,7 +115,8 @@ fn the_source_names_its_constants_and_documents_the_layout() {
         &format!("const RRF_MAX_WIDTH: u32 = {}u;", model.max_width()),
         "// Buffer layout",
         "fn rrf_tanh(x: f32) -> f32",
-        "RRF_TANH_ALPHA6",
+        "RRF_TANH_ALPHA4",
+        "RRF_TANH_BETA3",
         "fn rrf_eval(object: u32, x_p: vec3<f32>, v: vec3<f32>, l: vec3<f32>, n: vec3<f32>, a: array<f32, RRF_N_A>) -> vec3<f32>",
     ] {
         assert!(src.contains(needle), "no {needle:?} in\n{src}");
@@ -127,7 +128,8 @@ fn the_source_names_its_constants_and_documents_the_layout() {
 }
 
 /// `rrf_eval` transcribed from the generated WGSL (`eval.wgsl`) into Rust,
-/// reading only the buffer: the same operations in the same order, so that
+/// reading only the buffer: the same operations in the same order (the
+/// multiply-adds rounded as the CPU's native [`Arithmetic`] does), so that
 /// with `fast_tanh` it must give `Rrf::eval`'s bits exactly.
 fn buffer_eval(w: &[u32], object: u32, raw: &[f32]) -> Vec3 {
     let f = |i: usize| f32::from_bits(w[i]);
@@ -159,7 +161,7 @@ fn buffer_eval(w: &[u32], object: u32, raw: &[f32]) -> Vec3 {
             .map(|j| {
                 let mut acc = f(bias + j);
                 for (k, &x) in act.iter().enumerate().take(width_in) {
-                    acc += f(weights + j * width_in + k) * x;
+                    acc = Arithmetic::native().mul_add(f(weights + j * width_in + k), x, acc);
                 }
                 if l + 1 < n_layers { fast_tanh(acc) } else { acc }
             })

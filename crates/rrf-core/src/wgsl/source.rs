@@ -7,7 +7,7 @@ use std::fmt::Write;
 use super::WgslOptions;
 use super::buffer::{BUFFER_MAGIC, BUFFER_VERSION, LEAF_TAG, Packed};
 use crate::minmax::{YMAX, YMIN};
-use crate::tanh::{ALPHA, BETA, CLAMP, TINY};
+use crate::tanh::{ALPHA, BETA, CLAMP};
 use crate::{GEOMETRY_ATTRIBUTES, Tanh};
 
 /// The evaluation functions, identical for every model.
@@ -124,11 +124,10 @@ pub(crate) fn generate(packed: &Packed, n_p: usize, options: &WgslOptions) -> St
 fn tanh(s: &mut String, tanh: Tanh) {
     match tanh {
         Tanh::Fast => {
-            let _ = writeln!(s, "// tanh as rrf-core's `fast_tanh`: the [13/6] rational of Eigen's");
-            let _ = writeln!(s, "// generic_fast_tanh_float, same coefficients and Horner order (at most");
-            let _ = writeln!(s, "// 4.11e-7 from tanh over all f32; the GPU may fuse multiply-adds).");
+            let _ = writeln!(s, "// tanh as rrf-core's `fast_tanh`: x P(x^2) / Q(x^2), the [9/6] minimax rational");
+            let _ = writeln!(s, "// on [-8, 8], same coefficients and Horner order (at most 5.2e-7 from tanh over");
+            let _ = writeln!(s, "// all f32 on the CPU; the GPU may or may not fuse the multiply-adds).");
             let _ = writeln!(s, "const RRF_TANH_CLAMP: f32 = {};", literal(CLAMP));
-            let _ = writeln!(s, "const RRF_TANH_TINY: f32 = {};", literal(TINY));
             for (k, a) in ALPHA.iter().enumerate() {
                 let _ = writeln!(s, "const RRF_TANH_ALPHA{k}: f32 = {};", literal(*a));
             }
@@ -137,17 +136,16 @@ fn tanh(s: &mut String, tanh: Tanh) {
             }
             let _ = writeln!(s, "fn rrf_tanh(x: f32) -> f32 {{");
             let _ = writeln!(s, "    let c = clamp(x, -RRF_TANH_CLAMP, RRF_TANH_CLAMP);");
-            let _ = writeln!(s, "    let x2 = c * c;");
+            let _ = writeln!(s, "    let t = c * c;");
             let _ = writeln!(s, "    var p = RRF_TANH_ALPHA0;");
             for k in 1..ALPHA.len() {
-                let _ = writeln!(s, "    p = p * x2 + RRF_TANH_ALPHA{k};");
+                let _ = writeln!(s, "    p = p * t + RRF_TANH_ALPHA{k};");
             }
-            let _ = writeln!(s, "    p = p * c;");
             let _ = writeln!(s, "    var q = RRF_TANH_BETA0;");
             for k in 1..BETA.len() {
-                let _ = writeln!(s, "    q = q * x2 + RRF_TANH_BETA{k};");
+                let _ = writeln!(s, "    q = q * t + RRF_TANH_BETA{k};");
             }
-            let _ = writeln!(s, "    return select(p / q, x, abs(x) < RRF_TANH_TINY);");
+            let _ = writeln!(s, "    return (c * p) / q;");
             let _ = writeln!(s, "}}");
         }
         Tanh::Exact => {
