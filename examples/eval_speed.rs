@@ -120,6 +120,18 @@ fn time(quick: bool, mut f: impl FnMut()) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
+/// Seconds of the fastest of `n` single calls.
+fn best_call(n: usize, mut f: impl FnMut()) -> f64 {
+    f();
+    (0..n)
+        .map(|_| {
+            let t = Instant::now();
+            f();
+            t.elapsed().as_secs_f64()
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
 fn refs(c: &[Vec<f32>]) -> Vec<&[f32]> {
     c.iter().map(Vec::as_slice).collect()
 }
@@ -295,8 +307,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         );
     };
     let mut batch_1leaf = 0.0;
-    let mut batch_1leaf_cached = 0.0;
-    let mut batch_1leaf_separate = 0.0;
     let mut scalar_1leaf = 0.0;
     let mut gemm_1leaf = 0.0;
     let mut out = vec![Vec3::ZERO; w * h];
@@ -330,16 +340,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 let m = rrf.clone().with_arithmetic(other);
                 let t = time(quick, || m.eval_batch(&r, o).unwrap());
                 row(&format!("(b) eval_batch, {other:?} arithmetic, {tag}"), len as f64 / t);
-                if other == Arithmetic::Separate {
-                    batch_1leaf_separate = len as f64 / t;
-                }
                 // Batches of 4096 whose inputs stay in L2 (a 64×64 tile), as
                 // sgemm's operands do: the kernel's compute rate without
                 // streaming the 3.9 MB of inputs from memory.
                 let tile: Vec<&[f32]> = r.iter().map(|c| &c[..4096]).collect();
                 let t = time(quick, || rrf.eval_batch(&tile, &mut o[..4096]).unwrap());
                 row(&format!("(b) eval_batch, batches of 4096 in cache, {tag}"), 4096.0 / t);
-                batch_1leaf_cached = 4096.0 / t;
             }
             let exact = rrf.clone().with_tanh(Tanh::Exact);
             let t = time(quick, || exact.eval_batch(&r, o).unwrap());
@@ -432,19 +438,52 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
     }
 
+    // The targets, measured again as the fastest single call of many, with
+    // sgemm and the batch evaluator alternated over several rounds: on a
+    // shared machine contention comes in bursts that a 0.2 s average absorbs
+    // unevenly, while the fastest call of each is what the code can do.
+    let rrf1 = &models[0].1;
+    let separate = rrf1.clone().with_arithmetic(match Arithmetic::native() {
+        Arithmetic::Fused => Arithmetic::Separate,
+        Arithmetic::Separate => Arithmetic::Fused,
+    });
+    let r = refs(&random);
+    let tile: Vec<&[f32]> = r.iter().map(|c| &c[..4096]).collect();
+    let (mut t_gemm, mut t_batch, mut t_tile, mut t_other) =
+        (f64::INFINITY, f64::INFINITY, f64::INFINITY, f64::INFINITY);
+    let rounds = if quick { 2 } else { 5 };
+    for _ in 0..rounds {
+        t_gemm = t_gemm.min(best_call(5, || sgemm(big, big, big, &a, &a, &mut c)));
+        t_batch = t_batch.min(best_call(40, || rrf1.eval_batch(&r, &mut out[..n]).unwrap()));
+        t_tile = t_tile.min(best_call(400, || rrf1.eval_batch(&tile, &mut out[..4096]).unwrap()));
+        t_other = t_other.min(best_call(40, || separate.eval_batch(&r, &mut out[..n]).unwrap()));
+    }
+    let gemm_best = (big * big * big) as f64 / t_gemm;
+    let pct = |samples: f64, t: f64| 100.0 * samples / t * macs / gemm_best;
     println!("\nTargets (issue 8), 1 leaf, random inputs, 1 thread:");
     println!(
-        "  batch MAC rate / sgemm MAC rate: {:.1} % on 65536 samples, {:.1} % on batches of 4096 in cache (target >= 50 %)",
-        100.0 * batch_1leaf * macs / sgemm_rate,
-        100.0 * batch_1leaf_cached * macs / sgemm_rate
+        "  fastest call of each, {rounds} alternating rounds: sgemm {:.1} GMAC/s; batch {:.2} M samples/s on 65536 \
+         samples, {:.2} M/s on batches of 4096 (inputs in cache)",
+        gemm_best / 1e9,
+        n as f64 / t_batch / 1e6,
+        4096.0 / t_tile / 1e6
     );
-    if batch_1leaf_separate > 0.0 {
-        println!(
-            "  fused / separate multiply-adds: {:.2}x (separate: {:.1} % of sgemm)",
-            batch_1leaf / batch_1leaf_separate,
-            100.0 * batch_1leaf_separate * macs / sgemm_rate
-        );
-    }
+    println!(
+        "  batch MAC rate / sgemm MAC rate: {:.1} % on 65536 samples, {:.1} % on batches of 4096 (target >= 50 %)",
+        pct(n as f64, t_batch),
+        pct(4096.0, t_tile)
+    );
+    println!(
+        "  {:?} multiply-adds: {:.1} % of sgemm ({:.2}x the {:?} native ones' time)",
+        separate.arithmetic(),
+        pct(n as f64, t_other),
+        t_other / t_batch,
+        Arithmetic::native()
+    );
+    println!(
+        "  (the table above, 0.2 s rounds: batch {:.1} % of its first sgemm)",
+        100.0 * batch_1leaf * macs / sgemm_rate
+    );
     println!("  batch / scalar eval: {:.1}x (target >= 4x)", batch_1leaf / scalar_1leaf);
     println!("  batch / layer-by-layer gemm: {:.1}x", batch_1leaf / gemm_1leaf);
 

@@ -5,9 +5,9 @@
 //! bits on every instruction set and every CPU; [`crate::Rrf::eval`] and
 //! [`crate::Rrf::eval_batch`] always make the same choice, which is what
 //! their bit-for-bit agreement rests on. Fused is the default where the CPU
-//! does it in hardware (x86-64 with FMA3, AArch64): it is faster in the batch
-//! kernel (one instruction instead of two, see [`Arithmetic`]) and slightly
-//! more accurate. Elsewhere `f32::mul_add` would be a software routine, so
+//! does it in hardware (x86-64 with FMA3, AArch64): it is faster (one
+//! instruction instead of two, see [`Arithmetic`]) and slightly more
+//! accurate. Elsewhere `f32::mul_add` would be a software routine, so
 //! the default there is separate.
 
 #![allow(unsafe_code)]
@@ -18,10 +18,9 @@ use crate::simd::F32x16;
 /// of [`crate::Rrf`], like [`crate::Tanh`]).
 ///
 /// Measured with `cargo run --release --example eval_speed` on the AMD
-/// Zen 4 machine the kernel was tuned on (1 leaf, random inputs, AVX-512):
-/// fused layers and `tanh` polynomial evaluate 15 → 20 → 10 → 3 networks
-/// about 20 % faster than separate multiplies and adds (the README's table
-/// has the numbers of the last run).
+/// Zen 4 machine the kernel was tuned on (1 leaf, random inputs, AVX-512,
+/// fastest call of each): separate multiplies and adds take 1.14× the time
+/// of fused ones (47 % against 53 % of sgemm's multiply-add rate).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Arithmetic {
     /// `a·b + c` rounded once (`f32::mul_add`). Identical bits on every CPU;

@@ -17,7 +17,11 @@
 //!   [`SceneRrf::load`]);
 //! - [`Sample`] and [`Dataset`] with the CSV sample file
 //!   ([`Dataset::read_csv`]) and its binary form;
-//! - the relative L2 error metric ([`relative_l2`], [`ErrorReport`]).
+//! - the relative L2 error metric ([`relative_l2`], [`ErrorReport`]);
+//! - the evaluation settings of a model: [`Tanh`] (the fast rational
+//!   [`fast_tanh`] or the exact one) and [`Arithmetic`] (fused or separate
+//!   multiply-adds), with which [`Rrf::eval`] and [`Rrf::eval_batch`] agree
+//!   bit for bit on every instruction set.
 //!
 //! ```
 //! use rrf_core::{Aabb, InputMask, Layout, Leaf, MinMax, Mlp, Rrf, SceneRrf};

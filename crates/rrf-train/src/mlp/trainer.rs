@@ -3,7 +3,7 @@
 
 use rand::Rng;
 use rand::seq::SliceRandom;
-use rrf_core::{Dataset, InputMask, Leaf, MinMax, Mlp, RelativeL2};
+use rrf_core::{Arithmetic, Dataset, InputMask, Leaf, MinMax, Mlp, RelativeL2, Tanh};
 
 use super::{Initialisation, MlpProblem, Network, Samples};
 use crate::error::{Result, TrainError};
@@ -336,7 +336,10 @@ fn normalised(dataset: &Dataset, mask: &InputMask, input: &MinMax, output: &MinM
     Samples::new(x, y, kept.len(), 3)
 }
 
-/// Relative L2 error of the runtime leaf on the samples at `idx`.
+/// Relative L2 error of the runtime leaf on the samples at `idx`, with the
+/// exact `tanh` and separate multiply-adds: the same bits on every CPU, so
+/// that the stop rules (and so the tree) do not depend on whether the
+/// training machine has FMA.
 fn leaf_error(leaf: &Leaf, dataset: &Dataset, idx: &[usize]) -> Result<f64> {
     let cols = dataset.input_columns();
     let mut raw = vec![0.0f32; cols.len()];
@@ -345,7 +348,7 @@ fn leaf_error(leaf: &Leaf, dataset: &Dataset, idx: &[usize]) -> Result<f64> {
         for (r, c) in raw.iter_mut().zip(&cols) {
             *r = c[i];
         }
-        let predicted = leaf.eval_raw(&raw)?;
+        let predicted = leaf.eval_raw_in(Tanh::Exact, Arithmetic::Separate, &raw)?;
         let reference = dataset.target_rgb(i).unwrap_or_default();
         acc.add(predicted, reference);
     }
