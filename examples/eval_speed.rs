@@ -443,7 +443,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // shared machine contention comes in bursts that a 0.2 s average absorbs
     // unevenly, while the fastest call of each is what the code can do.
     let rrf1 = &models[0].1;
-    let separate = rrf1.clone().with_arithmetic(match Arithmetic::native() {
+    let other = rrf1.clone().with_arithmetic(match Arithmetic::native() {
         Arithmetic::Fused => Arithmetic::Separate,
         Arithmetic::Separate => Arithmetic::Fused,
     });
@@ -456,7 +456,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         t_gemm = t_gemm.min(best_call(5, || sgemm(big, big, big, &a, &a, &mut c)));
         t_batch = t_batch.min(best_call(40, || rrf1.eval_batch(&r, &mut out[..n]).unwrap()));
         t_tile = t_tile.min(best_call(400, || rrf1.eval_batch(&tile, &mut out[..4096]).unwrap()));
-        t_other = t_other.min(best_call(40, || separate.eval_batch(&r, &mut out[..n]).unwrap()));
+        t_other = t_other.min(best_call(40, || other.eval_batch(&r, &mut out[..n]).unwrap()));
     }
     let gemm_best = (big * big * big) as f64 / t_gemm;
     let pct = |samples: f64, t: f64| 100.0 * samples / t * macs / gemm_best;
@@ -475,7 +475,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
     println!(
         "  {:?} multiply-adds: {:.1} % of sgemm ({:.2}x the {:?} native ones' time)",
-        separate.arithmetic(),
+        other.arithmetic(),
         pct(n as f64, t_other),
         t_other / t_batch,
         Arithmetic::native()

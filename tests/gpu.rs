@@ -2,12 +2,17 @@
 //! (Mesa's llvmpipe in CI). Skips, saying so, only when there is no adapter
 //! at all.
 //!
-//! Measured on llvmpipe (Mesa 22.3.6, LLVM 15, Vulkan) with `Tanh::Fast`:
-//! with one light the GPU gives the CPU's bits exactly on the random models
-//! and on the Cornell model; with four lights the largest relative
-//! difference is 4e-7 (the GPU sums the lights in f32, the CPU in f64),
-//! against the stated tolerance of 1e-4 (`rrf::gpu::RELATIVE_TOLERANCE`,
-//! whose documentation says why). Run with `-- --nocapture` to see them.
+//! Each comparison is made against the CPU in both arithmetics
+//! (`Arithmetic::Separate` and `Fused`). Measured on llvmpipe (Mesa 22.3.6,
+//! LLVM 15, Vulkan) with `Tanh::Fast`: against separate multiply-adds (what
+//! llvmpipe does), with one light the GPU gives the CPU's bits exactly on the
+//! random models and on the Cornell model, and with four lights the largest
+//! relative difference is 2.3e-7 (the GPU sums the lights in f32, the CPU in
+//! f64); against fused multiply-adds (the CPU's default where it has FMA)
+//! the largest is 1.2e-5 on the random models and 6.6e-5 on the Cornell
+//! model (one dim pixel), against the stated tolerance of 1e-4
+//! (`rrf::gpu::RELATIVE_TOLERANCE`, whose documentation says why). Run with
+//! `-- --nocapture` to see them.
 #![cfg(feature = "gpu")]
 #![allow(clippy::print_stderr)]
 
@@ -22,10 +27,17 @@ use common::{Gen, random_dataset, random_scene};
 use proptest::prelude::*;
 use rrf::glam::Vec3;
 use rrf::gpu::{GpuError, GpuInput, GpuRrf, RELATIVE_TOLERANCE, compare, shade_gpu};
-use rrf::rrf_core::Tanh;
+use rrf::rrf_core::{Arithmetic, Tanh};
 use rrf::rrf_scene::{ExtractSettings, SceneFile, SphereMethod, extract_scene};
 use rrf::rrf_train::LevenbergMarquardt;
 use rrf::{GBuffer, PointLight, RrfMode, SceneRrf, TrainConfig, shade, train_scene};
+
+/// `scene` with every object evaluating on the CPU in `arithmetic`.
+fn in_arithmetic(scene: &SceneRrf, arithmetic: Arithmetic) -> SceneRrf {
+    let objects: Vec<(u32, rrf::Rrf)> =
+        scene.objects().map(|(id, r)| (id, r.clone().with_arithmetic(arithmetic))).collect();
+    SceneRrf::new(scene.layout(), objects).unwrap()
+}
 
 /// The model on the GPU; `None` (after saying why) when no adapter exists.
 fn gpu(model: &SceneRrf, tanh: Tanh) -> Option<GpuRrf> {
@@ -85,25 +97,36 @@ proptest! {
         let scene = random_scene(seed, n_p, objects);
         let Some(gpu) = gpu(&scene, Tanh::Fast) else { return Ok(()) };
         let data = random_dataset(seed ^ 1, n_p, 3000, Some(objects));
-        let cpu = scene.predict(&data).unwrap();
-        let agreement = compare(&gpu.eval_dataset(&data).unwrap(), &cpu);
-        eprintln!("random model n_p {n_p}, {objects} object(s), rrf_eval: max relative {:.2e}", agreement.max_relative);
-        prop_assert!(agreement.within(RELATIVE_TOLERANCE), "rrf_eval: {agreement:?}");
-
         let (input, pixels) = random_pixels(seed ^ 2, n_p, objects, 2000);
-        let mut g = Gen::new(seed ^ 3);
-        for count in [1, 4] {
-            let lights: Vec<PointLight> = (0..count).map(|_| light(&mut g)).collect();
-            let cpu: Vec<Vec3> = pixels
-                .iter()
-                .map(|(object, [x_p, v, n], a)| {
-                    object.and_then(|o| scene.eval_lights(o, *x_p, *v, *n, a, &lights)).unwrap_or(Vec3::ZERO)
-                })
-                .collect();
-            let (rgb, _) = gpu.eval(&input, &lights).unwrap();
-            let agreement = compare(&rgb, &cpu);
-            eprintln!("random model, {count} light(s): max relative {:.2e}", agreement.max_relative);
-            prop_assert!(agreement.within(RELATIVE_TOLERANCE), "{count} lights: {agreement:?}");
+        // Against the CPU in both arithmetics: the shader's `a * b + c` is
+        // fused or not as the GPU's compiler decides.
+        for arithmetic in [Arithmetic::Separate, Arithmetic::Fused] {
+            let scene = in_arithmetic(&scene, arithmetic);
+            let cpu = scene.predict(&data).unwrap();
+            let agreement = compare(&gpu.eval_dataset(&data).unwrap(), &cpu);
+            eprintln!(
+                "random model n_p {n_p}, {objects} object(s), rrf_eval vs CPU {arithmetic:?}: max relative {:.2e}",
+                agreement.max_relative
+            );
+            prop_assert!(agreement.within(RELATIVE_TOLERANCE), "rrf_eval: {agreement:?}");
+
+            let mut g = Gen::new(seed ^ 3);
+            for count in [1, 4] {
+                let lights: Vec<PointLight> = (0..count).map(|_| light(&mut g)).collect();
+                let cpu: Vec<Vec3> = pixels
+                    .iter()
+                    .map(|(object, [x_p, v, n], a)| {
+                        object.and_then(|o| scene.eval_lights(o, *x_p, *v, *n, a, &lights)).unwrap_or(Vec3::ZERO)
+                    })
+                    .collect();
+                let (rgb, _) = gpu.eval(&input, &lights).unwrap();
+                let agreement = compare(&rgb, &cpu);
+                eprintln!(
+                    "random model, {count} light(s), vs CPU {arithmetic:?}: max relative {:.2e}",
+                    agreement.max_relative
+                );
+                prop_assert!(agreement.within(RELATIVE_TOLERANCE), "{count} lights: {agreement:?}");
+            }
         }
     }
 }
@@ -178,13 +201,15 @@ fn cornell_renders_agree_with_the_cpu() {
         file.scene.set_lights(lights.clone()).unwrap();
         let gbuffer = GBuffer::trace(&file.scene, &camera);
         for mode in [RrfMode::Indirect, RrfMode::Full] {
-            let cpu = shade(&file.scene, &gbuffer, &model, &lights, mode).unwrap();
             let on_gpu = shade_gpu(&file.scene, &gbuffer, &gpu, &lights, mode).unwrap();
-            assert_eq!(on_gpu.missing, cpu.missing);
-            let agreement = compare(on_gpu.image.pixels(), cpu.image.pixels());
-            eprintln!("Cornell, {} light(s), {mode:?}: {agreement:?}", lights.len());
-            assert!(agreement.within(RELATIVE_TOLERANCE), "{} lights, {mode:?}: {agreement:?}", lights.len());
-            assert!(agreement.peak > 0.0);
+            for arithmetic in [Arithmetic::Separate, Arithmetic::Fused] {
+                let cpu = shade(&file.scene, &gbuffer, &in_arithmetic(&model, arithmetic), &lights, mode).unwrap();
+                assert_eq!(on_gpu.missing, cpu.missing);
+                let agreement = compare(on_gpu.image.pixels(), cpu.image.pixels());
+                eprintln!("Cornell, {} light(s), {mode:?}, vs CPU {arithmetic:?}: {agreement:?}", lights.len());
+                assert!(agreement.within(RELATIVE_TOLERANCE), "{} lights, {mode:?}: {agreement:?}", lights.len());
+                assert!(agreement.peak > 0.0);
+            }
         }
     }
 }

@@ -13,13 +13,16 @@ use glam::Vec3;
 /// the magnitudes involved; through a leaf network (sums of up to 24
 /// products whose magnitudes add up to a few tens, tanh, the next layer,
 /// then de-normalisation) they grow to about 1e-6 of the output for
-/// weights of order 1. Measured on llvmpipe (Mesa 22.3.6): 0 with one light
-/// (bit-identical: no fused multiply-adds, correctly rounded division) and
-/// at most 4e-7 with four lights (the f32 sum), on random models and on the
-/// Cornell box. 1e-4 leaves two orders of magnitude for hardware that
-/// fuses and for badly conditioned networks, and still catches every real
-/// error: a wrong weight, input, leaf or tanh branch changes results by
-/// percents.
+/// weights of order 1. Measured on llvmpipe (Mesa 22.3.6), which does not
+/// fuse multiply-adds and divides correctly rounded, against the CPU with
+/// [`Arithmetic::Separate`](rrf_core::Arithmetic): 0 with one light
+/// (bit-identical) and at most 2.3e-7 with four lights (the f32 sum), on
+/// random models and on the Cornell box. Against the CPU with fused
+/// multiply-adds (its default where it has FMA), i.e. the difference that
+/// fusing or not makes: at most 1.2e-5 on random models and 6.6e-5 on the
+/// Cornell model (a dim pixel of a trained network). 1e-4 covers that, and
+/// still catches every real error: a wrong weight, input, leaf or tanh
+/// branch changes results by percents.
 ///
 /// With [`rrf_core::Tanh::Exact`] the builtin `tanh` has the
 /// implementation's accuracy (2.6e-6 relative on llvmpipe), and no

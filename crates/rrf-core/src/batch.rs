@@ -27,7 +27,7 @@ impl Rrf {
     /// Evaluates many samples given as structure of arrays: `columns[k][i]` is
     /// raw attribute `k` (layout order) of sample `i`; `out[i]` receives its
     /// radiance. Bit-identical to [`Rrf::eval`] per sample, with the same
-    /// [`Rrf::tanh`].
+    /// [`Rrf::tanh`] and [`Rrf::arithmetic`].
     ///
     /// Samples are grouped by leaf (per chunk of 1024 consecutive samples) so
     /// that the kernel runs on full blocks of 16; it runs on the fastest

@@ -109,7 +109,9 @@ impl Leaf {
     }
 
     /// Evaluates the leaf on a raw input vector of length `mask().dim()`,
-    /// with the exact `tanh` (the reference for training).
+    /// with the exact `tanh`, in the native [`Arithmetic`] (training's leaf
+    /// errors use [`Leaf::eval_raw_in`] with [`Arithmetic::Separate`], the
+    /// same on every CPU).
     ///
     /// # Errors
     /// [`CoreError::DimensionMismatch`] for a vector of the wrong length.

@@ -537,7 +537,8 @@ mod tests {
         let m = Mlp::from_parameters(0, &[2], 1, &[0.5, -0.5, 2.0, 3.0, 1.0]).unwrap();
         let mut y = [0.0];
         m.forward(&[], &mut y).unwrap();
-        let expected = 1.0 + 2.0 * 0.5f32.tanh() + 3.0 * (-0.5f32).tanh();
+        let a = Arithmetic::native();
+        let expected = a.mul_add(3.0, (-0.5f32).tanh(), a.mul_add(2.0, 0.5f32.tanh(), 1.0));
         assert_eq!(y[0], expected);
     }
 

@@ -119,8 +119,10 @@ impl Rrf {
     /// How evaluation rounds multiply-adds (default [`Arithmetic::native`]:
     /// fused where the CPU has FMA; a setting of this value, not stored in
     /// the model file). [`Rrf::eval`] and [`Rrf::eval_batch`] agree bit for
-    /// bit in either; choose [`Arithmetic::Separate`] for the same bits on
-    /// CPUs with and without FMA.
+    /// bit in either, and either gives the same bits on every CPU; the
+    /// default differs between CPUs with and without FMA, so set one
+    /// explicitly for results that must not depend on the machine
+    /// ([`Arithmetic::Separate`] is fast everywhere).
     #[must_use]
     pub fn arithmetic(&self) -> Arithmetic {
         self.arithmetic

@@ -215,7 +215,6 @@ pub(crate) mod x86 {
                 #[inline(always)]
                 fn fma(self, b: Self, c: Self) -> Self {
                     // SAFETY: as above (the AVX2 lanes are only used where FMA3 was detected too).
-                    #[allow(unused_unsafe)]
                     unsafe { $t($($fma(self.$i, b.$i, c.$i)),+) }
                 }
                 #[inline(always)]

@@ -262,8 +262,12 @@ fn fast_tanh_changes_outputs_by_less_than_1e_5() {
 fn arithmetic_defaults_to_native_and_is_not_saved() {
     let rrf = random_rrf(7, 3, 2);
     assert_eq!(rrf.arithmetic(), Arithmetic::native());
-    let separate = rrf_core::SceneRrf::single(rrf.clone().with_arithmetic(Arithmetic::Separate));
-    let loaded = rrf_core::SceneRrf::from_bytes(&separate.to_bytes().unwrap(), "test").unwrap();
+    let other = match Arithmetic::native() {
+        Arithmetic::Fused => Arithmetic::Separate,
+        Arithmetic::Separate => Arithmetic::Fused,
+    };
+    let saved = rrf_core::SceneRrf::single(rrf.clone().with_arithmetic(other));
+    let loaded = rrf_core::SceneRrf::from_bytes(&saved.to_bytes().unwrap(), "test").unwrap();
     let (_, loaded) = loaded.objects().next().unwrap();
     assert_eq!(loaded.arithmetic(), Arithmetic::native());
     assert_eq!(*loaded, rrf);

@@ -125,7 +125,7 @@ fn tanh(s: &mut String, tanh: Tanh) {
     match tanh {
         Tanh::Fast => {
             let _ = writeln!(s, "// tanh as rrf-core's `fast_tanh`: x P(x^2) / Q(x^2), the [9/6] minimax rational");
-            let _ = writeln!(s, "// on [-8, 8], same coefficients and Horner order (at most 5.2e-7 from tanh over");
+            let _ = writeln!(s, "// on [-8, 8], same coefficients and Horner order (at most 5.65e-7 from tanh over");
             let _ = writeln!(s, "// all f32 on the CPU; the GPU may or may not fuse the multiply-adds).");
             let _ = writeln!(s, "const RRF_TANH_CLAMP: f32 = {};", literal(CLAMP));
             for (k, a) in ALPHA.iter().enumerate() {
