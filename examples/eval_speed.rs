@@ -331,22 +331,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     batch_1leaf = len as f64 / t;
                 }
             }
-            if *leaves == 1 && input_name == "random" {
-                // The other arithmetic, for the cost of the choice.
-                let other = match Arithmetic::native() {
-                    Arithmetic::Fused => Arithmetic::Separate,
-                    Arithmetic::Separate => Arithmetic::Fused,
-                };
-                let m = rrf.clone().with_arithmetic(other);
-                let t = time(quick, || m.eval_batch(&r, o).unwrap());
-                row(&format!("(b) eval_batch, {other:?} arithmetic, {tag}"), len as f64 / t);
-                // Batches of 4096 whose inputs stay in L2 (a 64×64 tile), as
-                // sgemm's operands do: the kernel's compute rate without
-                // streaming the 3.9 MB of inputs from memory.
-                let tile: Vec<&[f32]> = r.iter().map(|c| &c[..4096]).collect();
-                let t = time(quick, || rrf.eval_batch(&tile, &mut o[..4096]).unwrap());
-                row(&format!("(b) eval_batch, batches of 4096 in cache, {tag}"), 4096.0 / t);
-            }
             let exact = rrf.clone().with_tanh(Tanh::Exact);
             let t = time(quick, || exact.eval_batch(&r, o).unwrap());
             row(&format!("(b) eval_batch, Exact tanh, {tag}"), len as f64 / t);

@@ -80,6 +80,8 @@ pub(crate) fn hardware_fma() -> bool {
 /// The rounding of a multiply-add as a type, so that the scalar and SIMD
 /// evaluators are compiled once per arithmetic with no branch inside.
 pub(crate) trait Madd {
+    /// Whether this is [`Arithmetic::Fused`].
+    const FUSED: bool;
     /// `a·b + c`, scalar.
     fn s(a: f32, b: f32, c: f32) -> f32;
     /// `a·b + c`, lane by lane.
@@ -92,6 +94,7 @@ pub(crate) struct Fused;
 pub(crate) struct Separate;
 
 impl Madd for Fused {
+    const FUSED: bool = true;
     #[inline(always)]
     fn s(a: f32, b: f32, c: f32) -> f32 {
         a.mul_add(b, c)
@@ -103,6 +106,7 @@ impl Madd for Fused {
 }
 
 impl Madd for Separate {
+    const FUSED: bool = false;
     #[inline(always)]
     fn s(a: f32, b: f32, c: f32) -> f32 {
         a * b + c

@@ -346,8 +346,8 @@ pub(crate) fn dispatch<J: Job>(isa: Isa, arithmetic: Arithmetic, job: J) {
     }
 }
 
-fn dispatch_in<J: Job, M: Madd + 'static>(isa: Isa, job: J) {
-    let fused_in_hardware = std::any::TypeId::of::<M>() == std::any::TypeId::of::<Fused>() && hardware_fma();
+fn dispatch_in<J: Job, M: Madd>(isa: Isa, job: J) {
+    let fused_in_hardware = M::FUSED && hardware_fma();
     match isa {
         #[cfg(target_arch = "x86_64")]
         // SAFETY: AVX2 and FMA3 were detected at run time.

@@ -170,7 +170,8 @@ impl Dense {
     #[inline(always)]
     fn outputs<M: Madd, const G: usize>(&self, j0: usize, x: &[f32], y: &mut [f32]) {
         let n_out = self.n_out();
-        let mut acc: [f32; G] = self.bias[j0..j0 + G].try_into().unwrap_or([0.0; G]);
+        let mut acc = [0.0; G];
+        acc.copy_from_slice(&self.bias[j0..j0 + G]);
         for (col, &xk) in self.weights_by_input.chunks_exact(n_out).zip(x) {
             let w = &col[j0..j0 + G];
             for u in 0..G {
