@@ -34,7 +34,7 @@ struct Args {
     /// Model file (from the cornell_box example).
     #[arg(long, default_value = "out/cornell_box/model.rrf")]
     model: PathBuf,
-    /// Scene file (default: scenes/cornell/scene.json, else ../shared/data/scenes/cornell/scene.json).
+    /// Scene file (default: the repository's scenes/cornell/scene.json).
     #[arg(long)]
     scene: Option<PathBuf>,
     #[arg(long, default_value_t = 1920)]
@@ -77,8 +77,7 @@ fn network_flops(model: &SceneRrf, file: &SceneFile, gbuffer: &GBuffer, lights: 
 }
 
 fn default_scene() -> PathBuf {
-    let repo = Path::new("scenes/cornell/scene.json");
-    if repo.exists() { repo.to_owned() } else { PathBuf::from("../shared/data/scenes/cornell/scene.json") }
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell/scene.json")
 }
 
 fn run(args: &Args) -> Result<(), String> {

@@ -10,7 +10,7 @@ fn rrf() -> Command {
 }
 
 fn cornell() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/scenes/cornell/scene.json")
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell/scene.json")
 }
 
 fn out(name: &str) -> PathBuf {

@@ -16,7 +16,7 @@
 #![cfg(feature = "gpu")]
 #![allow(clippy::print_stderr)]
 
-#[path = "../crates/rrf-core/tests/common/mod.rs"]
+#[path = "../rrf-core/tests/common/mod.rs"]
 mod common;
 
 use std::path::PathBuf;
@@ -164,7 +164,7 @@ fn special_inputs_and_empty_frames() {
 }
 
 fn cornell() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/scenes/cornell/scene.json")
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell/scene.json")
 }
 
 /// A small Cornell box model trained in-process: the default architecture

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Compare rrf-scene's indirect-only path tracer with Mitsuba 3 on the Cornell box.
 
-Renders the point-light Cornell box of ../shared/data/scenes/cornell/ with both renderers
+Renders the point-light Cornell box of scenes/cornell/ with both renderers
 (Mitsuba: indirect = `path` with a large max_depth minus `path` with max_depth = 2, each pass of
 the two rendered with the same seed so that the direct parts cancel; rrf: `rrf render --mode
 indirect` with the same max_depth), each with two independent seeds, and reports
@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
-SCENE_DIR = ROOT.parent / "shared" / "data" / "scenes" / "cornell"
+SCENE_DIR = ROOT / "scenes" / "cornell"
 
 
 def parse_obj_groups(obj_path):

@@ -20,7 +20,7 @@ How to run (never needed by `cargo test`):
     /work/venv-train/bin/python tools/tanh/fit.py 7 4 8 9    # other degrees / clamp points
 
 It prints the f64 minimax error (before rounding to f32) and the
-coefficients, lowest degree first; `crates/rrf-core/src/tanh.rs` holds them
+coefficients, lowest degree first; `rrf-core/src/tanh.rs` holds them
 highest first, rounded to f32. The error of the f32 evaluation over every
 f32 input is measured by `cargo test -p rrf-core --test tanh_exhaustive`
 (5.65e-7 with separate multiply-adds, 5.17e-7 fused, for m=5, n=4, X=8).

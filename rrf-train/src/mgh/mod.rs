@@ -6,7 +6,7 @@
 //! configurations of the usual protocol (Watson with n = 6, 9, 12;
 //! Chebyquad with n = 8, 9); run each from `x₀`, `10·x₀` and `100·x₀`
 //! ([`MghProblem::start`]) for 114 runs. The known minima are those of
-//! `shared/data/mgh/README.md`.
+//! `tests/data/mgh/README.md`.
 
 mod fixed;
 mod variable;

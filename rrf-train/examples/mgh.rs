@@ -11,7 +11,7 @@
 //! ended with a NaN cost or a non-finite parameter (there must be none) and
 //! the number whose start cannot be evaluated. Solved
 //! means F within 4 correct digits of F*, or F ≤ 1e-4 where F* = 0
-//! (`shared/data/mgh/README.md`, the criterion the scipy counts there use).
+//! (`tests/data/mgh/README.md`, the criterion the scipy counts there use).
 #![allow(clippy::print_stdout, clippy::print_stderr)]
 
 use std::process::ExitCode;

@@ -69,7 +69,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let samples: usize = args.first().map_or(Ok(2000), |a| a.parse())?;
     let paths: u32 = args.get(1).map_or(Ok(256), |a| a.parse())?;
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenes/cornell/scene.json");
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenes/cornell/scene.json");
     let file = SceneFile::load(path)?;
     let mut rng = stream(7, u64::MAX);
     let configs = lhs_configurations(samples, &file.camera_region, &file.light_region, &mut rng)?;

@@ -29,8 +29,7 @@
 //! ```
 //! use rrf_scene::{Mode, RenderSettings, SceneFile, render};
 //!
-//! let file = SceneFile::load("../../../shared/data/scenes/cornell/scene.json")
-//!     .or_else(|_| SceneFile::load("../shared/data/scenes/cornell/scene.json"))?;
+//! let file = SceneFile::load(concat!(env!("CARGO_MANIFEST_DIR"), "/../scenes/cornell/scene.json"))?;
 //! let camera = file.camera.with_size(8, 8)?;
 //! let settings = RenderSettings { spp: 4, mode: Mode::Indirect, ..Default::default() };
 //! let image = render(&file.scene, &camera, &settings, &|_| {})?;
@@ -61,7 +60,7 @@
 //! - BRDFs (`tests/bsdf.rs`): reciprocity, directional albedo ≤ 1, χ² tests
 //!   of every importance sampler against its pdf.
 //! - Against Mitsuba 3.9.1 (`tools/compare_mitsuba.py`, Cornell box of
-//!   `shared/data/scenes/cornell`, point light, 96×96, max_depth 32, box
+//!   `scenes/cornell`, point light, 96×96, max_depth 32, box
 //!   filter; Mitsuba's indirect = `path(32) − path(2)` with equal seeds).
 //!   Each reference is the mean of two seeds of 16384 spp:
 //!

@@ -92,7 +92,7 @@ pub fn mean_and_error(xs: &[f64]) -> (f64, f64) {
     (mean, (var / n).sqrt())
 }
 
-/// The Cornell box scene file of the shared data.
+/// The Cornell box scene file of the repository (`scenes/cornell/`).
 pub fn cornell_path() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/scenes/cornell/scene.json")
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../scenes/cornell/scene.json")
 }

@@ -1,5 +1,5 @@
 //! Every shipped NIST StRD problem from both starts (the files in
-//! `tests/data/nist/`, copies of `shared/data/nist/`). Runs in a few
+//! `tests/data/nist/`, the NIST StRD files with their certified values). Runs in a few
 //! seconds because the workspace builds rrf-train with opt-level 2 in test.
 
 use rrf_train::LevenbergMarquardt;
@@ -8,7 +8,11 @@ use rrf_train::nist::{NistModel, NistProblem};
 #[test]
 fn all_shipped_problems_from_both_starts() {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/nist");
-    let mut paths: Vec<_> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().path()).collect();
+    let mut paths: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "dat"))
+        .collect();
     paths.sort();
     assert_eq!(paths.len(), 16);
     let solver = LevenbergMarquardt::new();

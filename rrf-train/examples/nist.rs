@@ -2,9 +2,9 @@
 //! grades each fit by its log relative error (LRE).
 //!
 //! ```text
-//! cargo run --release -p rrf-train --example nist -- ../shared/data/nist
+//! cargo run --release -p rrf-train --example nist -- rrf-train/tests/data/nist
 //! cargo run --release -p rrf-train --example nist -- path/to/MGH09.dat path/to/BoxBOD.dat
-//! cargo run --release -p rrf-train --example nist -- --no-geodesic --damping=marquardt ../shared/data/nist
+//! cargo run --release -p rrf-train --example nist -- --no-geodesic --damping=marquardt rrf-train/tests/data/nist
 //! ```
 //!
 //! Options change the solver from its defaults, for comparison.

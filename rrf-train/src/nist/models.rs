@@ -2,7 +2,7 @@
 //!
 //! Definitions from the NIST Statistical Reference Datasets, nonlinear
 //! regression (<https://www.itl.nist.gov/div898/strd/nls/nls_main.shtml>);
-//! the list and formulas are in `shared/data/nist/MODELS.md`.
+//! the list and formulas are in `tests/data/nist/MODELS.md`.
 
 use std::f64::consts::PI;
 
