@@ -19,7 +19,7 @@ use std::sync::Mutex;
 use std::time::Duration;
 
 use indicatif::{ProgressBar, ProgressStyle};
-use rrf::demo::{DemoConfig, Progress, run};
+use rrf_lab::{DemoConfig, Progress, run};
 
 /// Progress bars with the time left, one per stage.
 struct Bars(Mutex<Option<ProgressBar>>);
@@ -93,14 +93,9 @@ fn main() -> ExitCode {
             }
         }
     }
-    let mut config = match preset.as_str() {
-        "default" => DemoConfig::default_preset(&scene),
-        "quality" => DemoConfig::quality(&scene),
-        "tiny" => DemoConfig::tiny(&scene),
-        other => {
-            eprintln!("error: unknown preset '{other}' (default, quality or tiny)");
-            return ExitCode::from(2);
-        }
+    let Some(mut config) = DemoConfig::preset(&preset, &scene) else {
+        eprintln!("error: unknown preset '{preset}' (default, quality or tiny)");
+        return ExitCode::from(2);
     };
     if let Some(s) = seed {
         config.seed = s;
@@ -145,7 +140,7 @@ fn main() -> ExitCode {
         }
         Err(e) => {
             eprintln!("error: {e}");
-            ExitCode::from(2)
+            ExitCode::FAILURE
         }
     }
 }

@@ -24,10 +24,10 @@ use std::time::Instant;
 
 use clap::Parser;
 use rrf::glam::Vec3;
-use rrf::gpu::{GpuInput, GpuRrf, RELATIVE_TOLERANCE, compare};
+use rrf::gpu::{GpuRrf, RELATIVE_TOLERANCE, compare, open_default_device};
 use rrf::rrf_core::Tanh;
 use rrf::rrf_scene::SceneFile;
-use rrf::{GBuffer, Layout, PointLight, RrfMode, SceneRrf, shade};
+use rrf::{GBuffer, PointLight, RrfMode, SceneRrf, gpu_pixels, shade};
 
 #[derive(Parser)]
 struct Args {
@@ -57,18 +57,12 @@ fn median(mut v: Vec<f64>) -> f64 {
 /// Two FLOPs per multiply-add of the leaf networks the pixels reach.
 fn network_flops(model: &SceneRrf, file: &SceneFile, gbuffer: &GBuffer, lights: &[PointLight]) -> f64 {
     let mut flops = 0.0;
-    let mut raw = vec![0.0f32; model.layout().dim()];
-    for (sp, v) in gbuffer.points.iter().zip(&gbuffer.view) {
-        let Some(sp) = sp else { continue };
-        let Some(rrf) = model.get(sp.object) else { continue };
-        raw[0..3].copy_from_slice(&sp.p.to_array());
-        raw[3..6].copy_from_slice(&v.to_array());
-        raw[9..12].copy_from_slice(&sp.ns.to_array());
-        for (k, x) in raw[Layout::PARAMS..].iter_mut().enumerate() {
-            *x = file.scene.params(sp.material).get(k).copied().unwrap_or(0.0);
-        }
+    let mut raw = [0.0f32; rrf::rrf_core::MAX_WIDTH];
+    for p in 0..gbuffer.len() {
+        let Some(x) = gbuffer.inputs(&file.scene, p) else { continue };
+        let Some(rrf) = model.get(x.object) else { continue };
         for light in lights {
-            raw[6..9].copy_from_slice(&light.position.to_array());
+            model.layout().assemble(x.x_p, x.v, light.position, x.n, x.a, &mut raw);
             let leaf = &rrf.tree().payloads()[rrf.tree().find_index_by(|d| raw[d])];
             flops += leaf.mlp().layers().iter().map(|l| 2.0 * (l.n_in() * l.n_out()) as f64).sum::<f64>();
         }
@@ -92,7 +86,8 @@ fn run(args: &Args) -> Result<(), String> {
     let scene_path = args.scene.clone().unwrap_or_else(default_scene);
     let file = SceneFile::load(&scene_path).map_err(|e| e.to_string())?;
     let camera = file.camera.with_size(args.width, args.height).map_err(|e| e.to_string())?;
-    let gpu = GpuRrf::new(&model, Tanh::Fast).map_err(|e| e.to_string())?;
+    let (device, queue) = open_default_device().map_err(|e| e.to_string())?;
+    let gpu = GpuRrf::new(&device, &queue, &model, Tanh::Fast).map_err(|e| e.to_string())?;
     println!("adapter: {}", gpu.adapter_summary());
     println!(
         "model: {} ({} objects, {} leaves, {} weights; GPU buffer {} bytes, widest layer {})",
@@ -113,7 +108,7 @@ fn run(args: &Args) -> Result<(), String> {
         scene_path.display(),
         t.elapsed().as_secs_f64()
     );
-    let input = GpuInput::from_gbuffer(&file.scene, &gbuffer, model.layout().n_p());
+    let input = gpu_pixels(&file.scene, &gbuffer, model.layout().n_p());
     let frame = gpu.upload(&input).map_err(|e| e.to_string())?;
     let timer = if gpu.has_timestamps() { "GPU timestamps" } else { "no timestamp queries: wall time only" };
     println!("GPU time: {timer}; {} timed dispatches per row, median\n", args.repeats.max(1));

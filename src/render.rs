@@ -1,15 +1,16 @@
-//! Rendering with an RRF: a G-buffer of visible points, the direct term
-//! from the scene's lights, and the indirect term from the model
-//! (DESIGN §1: `L = direct + Σ_k I_k ⊙ Φ(x_p, v, l_k, n, a)`).
+//! Rendering with an RRF as a renderer does: a G-buffer of visible points,
+//! the direct term from the scene's lights, and the indirect term from the
+//! model (DESIGN §1: `L = direct + Σ_k I_k ⊙ Φ(x_p, v, l_k, n, a)`), the
+//! last on the CPU ([`SceneRrf`]) or, with the `gpu` feature, on the GPU
+//! ([`crate::gpu::GpuRrf`]).
 
+use std::collections::BTreeMap;
 use std::time::Instant;
 
-use glam::{Vec2, Vec3};
+use glam::Vec3;
 use rayon::prelude::*;
-use rrf_core::{Layout, PointLight, SceneRrf};
-use rrf_scene::{Image, PinholeCamera, Scene, SurfacePoint, direct_light};
-
-use crate::PipelineError;
+use rrf_core::{CoreError, Layout, MAX_WIDTH, PointLight, SceneRrf};
+use rrf_scene::{GBuffer, Image, PinholeCamera, Scene, SceneError};
 
 /// What an RRF render computes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -20,43 +21,6 @@ pub enum RrfMode {
     Indirect,
 }
 
-/// The visible point of every pixel through its centre (what a
-/// rasteriser's G-buffer holds), `None` where the ray leaves the scene.
-#[derive(Debug, Clone)]
-pub struct GBuffer {
-    /// Width in pixels.
-    pub width: u32,
-    /// Height in pixels.
-    pub height: u32,
-    /// Row-major visible points.
-    pub points: Vec<Option<SurfacePoint>>,
-    /// Row-major unit directions from the points toward the camera.
-    pub view: Vec<Vec3>,
-}
-
-impl GBuffer {
-    /// Traces one primary ray per pixel centre, in parallel.
-    #[must_use]
-    pub fn trace(scene: &Scene, camera: &PinholeCamera) -> Self {
-        let (w, h) = (camera.width(), camera.height());
-        let (points, view): (Vec<_>, Vec<_>) = (0..w as usize * h as usize)
-            .into_par_iter()
-            .map(|p| {
-                let (i, j) = ((p % w as usize) as f32, (p / w as usize) as f32);
-                let ray = camera.ray(Vec2::new(i + 0.5, j + 0.5));
-                (scene.intersect(&ray), -ray.dir.normalize())
-            })
-            .unzip();
-        Self { width: w, height: h, points, view }
-    }
-
-    /// Which pixels see geometry.
-    #[must_use]
-    pub fn coverage(&self) -> Vec<bool> {
-        self.points.iter().map(Option::is_some).collect()
-    }
-}
-
 /// Seconds spent in each part of an RRF render.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct RrfTiming {
@@ -64,7 +28,8 @@ pub struct RrfTiming {
     pub gbuffer: f64,
     /// Direct light (shadow rays), zero in [`RrfMode::Indirect`].
     pub direct: f64,
-    /// Evaluating the RRF for every pixel and light.
+    /// The RRF's indirect term for every pixel and light (on the GPU: the
+    /// round trip of upload, dispatch and read-back).
     pub rrf: f64,
 }
 
@@ -87,116 +52,187 @@ pub struct RrfFrame {
     pub missing: usize,
 }
 
-/// Shades a G-buffer with the scene's BRDFs for the direct term and `model`
-/// for the indirect term, under `lights`. Pixels whose object has no model
-/// get no indirect light and are counted in [`RrfFrame::missing`].
-///
-/// The RRF term runs through [`rrf_core::Rrf::eval_lights_batch`], one
-/// object at a time, its pixels split over the rayon pool.
+/// Why an RRF render failed.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum RenderError {
+    /// The model does not fit the scene (its material parameters), or the
+    /// batch evaluation refused its input.
+    #[error(transparent)]
+    Core(#[from] CoreError),
+    /// The image could not be assembled.
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    /// The GPU failed.
+    #[cfg(feature = "gpu")]
+    #[error(transparent)]
+    Gpu(#[from] rrf_gpu::GpuError),
+}
+
+/// An evaluator of the RRF's indirect term over a G-buffer: [`SceneRrf`]
+/// on the CPU, [`crate::gpu::GpuRrf`] on the GPU.
+pub trait IndirectTerm {
+    /// The material parameters per point the model reads.
+    fn n_p(&self) -> usize;
+
+    /// Whether the model has an RRF for `object`.
+    fn has_object(&self, object: u32) -> bool;
+
+    /// `Σ_k I_k ⊙ Φ(x_p, v, l_k, n, a)` for every pixel of `gbuffer`
+    /// ([`GBuffer::inputs`]), 0 where it sees no geometry or its object has
+    /// no model.
+    ///
+    /// # Errors
+    /// What the evaluator reports.
+    fn indirect(&self, scene: &Scene, gbuffer: &GBuffer, lights: &[PointLight]) -> Result<Vec<Vec3>, RenderError>;
+}
+
+/// Pixels evaluated per batch call: the split over the rayon pool.
+const CHUNK: usize = 4096;
+
+impl IndirectTerm for SceneRrf {
+    fn n_p(&self) -> usize {
+        self.layout().n_p()
+    }
+
+    fn has_object(&self, object: u32) -> bool {
+        self.get(object).is_some()
+    }
+
+    /// Per object, its pixels' raw inputs as structure of arrays
+    /// ([`Layout::assemble`] without the light, which each light fills in)
+    /// through [`rrf_core::Rrf::eval_lights_batch`], split over the rayon
+    /// pool.
+    fn indirect(&self, scene: &Scene, gbuffer: &GBuffer, lights: &[PointLight]) -> Result<Vec<Vec3>, RenderError> {
+        let layout = self.layout();
+        let mut pixels = vec![Vec3::ZERO; gbuffer.len()];
+        let mut by_object: BTreeMap<u32, Vec<usize>> = BTreeMap::new();
+        for p in 0..gbuffer.len() {
+            if let Some(inputs) = gbuffer.inputs(scene, p) {
+                by_object.entry(inputs.object).or_default().push(p);
+            }
+        }
+        let light = Layout::LIGHT..Layout::LIGHT + 3;
+        for (object, idx) in by_object {
+            let Some(rrf) = self.get(object) else { continue };
+            let mut columns: Vec<Vec<f32>> = (0..layout.dim())
+                .map(|k| if light.contains(&k) { Vec::new() } else { Vec::with_capacity(idx.len()) })
+                .collect();
+            let mut raw = [0.0; MAX_WIDTH];
+            for &p in &idx {
+                let Some(x) = gbuffer.inputs(scene, p) else { continue };
+                layout.assemble(x.x_p, x.v, Vec3::ZERO, x.n, x.a, &mut raw);
+                for (k, col) in columns.iter_mut().enumerate().filter(|(k, _)| !light.contains(k)) {
+                    col.push(raw[k]);
+                }
+            }
+            let mut indirect = vec![Vec3::ZERO; idx.len()];
+            indirect.par_chunks_mut(CHUNK).enumerate().try_for_each(|(c, out)| {
+                let range = c * CHUNK..c * CHUNK + out.len();
+                let part: Vec<&[f32]> =
+                    columns.iter().map(|col| if col.is_empty() { &col[..] } else { &col[range.clone()] }).collect();
+                rrf.eval_lights_batch(&part, lights, out)
+            })?;
+            for (&p, ind) in idx.iter().zip(indirect) {
+                pixels[p] = ind;
+            }
+        }
+        Ok(pixels)
+    }
+}
+
+#[cfg(feature = "gpu")]
+impl IndirectTerm for rrf_gpu::GpuRrf {
+    fn n_p(&self) -> usize {
+        self.model().n_p()
+    }
+
+    fn has_object(&self, object: u32) -> bool {
+        rrf_gpu::GpuRrf::has_object(self, object)
+    }
+
+    /// [`gpu_pixels`], evaluated in one round trip.
+    fn indirect(&self, scene: &Scene, gbuffer: &GBuffer, lights: &[PointLight]) -> Result<Vec<Vec3>, RenderError> {
+        Ok(self.eval(&gpu_pixels(scene, gbuffer, self.model().n_p()), lights)?.0)
+    }
+}
+
+/// The pixels' RRF inputs ([`GBuffer::inputs`]) packed as the GPU shader
+/// reads them, for a model with `n_p` material parameters.
+#[cfg(feature = "gpu")]
+#[must_use]
+pub fn gpu_pixels(scene: &Scene, gbuffer: &GBuffer, n_p: usize) -> rrf_gpu::GpuInput {
+    let mut input = rrf_gpu::GpuInput::pixels(n_p);
+    input.reserve(gbuffer.len());
+    for p in 0..gbuffer.len() {
+        match gbuffer.inputs(scene, p) {
+            Some(x) => input.push_pixel(Some(x.object), x.x_p, x.v, x.n, x.a),
+            None => input.push_pixel(None, Vec3::ZERO, Vec3::ZERO, Vec3::ZERO, &[]),
+        }
+    }
+    input
+}
+
+/// Shades a G-buffer: the direct term with the scene's BRDFs (in
+/// [`RrfMode::Full`]) plus `model`'s indirect term, under `lights`. Pixels
+/// whose object has no model get no indirect light and are counted in
+/// [`RrfFrame::missing`].
 ///
 /// # Errors
-/// [`PipelineError::Core`] when the model's layout does not match the
-/// scene's material parameters.
+/// [`RenderError::Core`] when the model's material parameters are not the
+/// scene's, and the evaluator's errors.
 pub fn shade(
     scene: &Scene,
     gbuffer: &GBuffer,
-    model: &SceneRrf,
+    model: &impl IndirectTerm,
     lights: &[PointLight],
     mode: RrfMode,
-) -> Result<RrfFrame, PipelineError> {
+) -> Result<RrfFrame, RenderError> {
+    let n_p = scene.layout().n_p();
+    if model.n_p() != n_p {
+        return Err(CoreError::DimensionMismatch {
+            what: "material parameters per point (n_p) of the model and the scene".into(),
+            expected: model.n_p(),
+            found: n_p,
+        }
+        .into());
+    }
     let mut timing = RrfTiming::default();
-    let n = gbuffer.points.len();
-    let mut pixels = vec![Vec3::ZERO; n];
-    if mode == RrfMode::Full {
-        let t = Instant::now();
-        pixels.par_iter_mut().zip(&gbuffer.points).zip(&gbuffer.view).for_each(|((px, sp), &v)| {
-            if let Some(sp) = sp {
-                *px = direct_light(scene, sp, v, lights);
-            }
-        });
-        timing.direct = t.elapsed().as_secs_f64();
-    }
     let t = Instant::now();
-    let layout = model.layout();
-    let mut missing = 0;
-    let mut by_object: std::collections::BTreeMap<u32, Vec<usize>> = std::collections::BTreeMap::new();
-    for (p, sp) in gbuffer.points.iter().enumerate() {
-        if let Some(sp) = sp {
-            by_object.entry(sp.object).or_default().push(p);
-        }
-    }
-    for (object, idx) in by_object {
-        let Some(rrf) = model.get(object) else {
-            missing += idx.len();
-            continue;
-        };
-        let columns = gather(scene, gbuffer, &idx, layout);
-        let refs: Vec<&[f32]> = columns.iter().map(Vec::as_slice).collect();
-        let mut indirect = vec![Vec3::ZERO; idx.len()];
-        const CHUNK: usize = 4096;
-        indirect.par_chunks_mut(CHUNK).enumerate().try_for_each(|(c, out)| {
-            let range = c * CHUNK..c * CHUNK + out.len();
-            let part: Vec<&[f32]> =
-                refs.iter().map(|col| if col.is_empty() { *col } else { &col[range.clone()] }).collect();
-            rrf.eval_lights_batch(&part, lights, out)
-        })?;
-        for (&p, ind) in idx.iter().zip(indirect) {
-            pixels[p] += ind;
-        }
-    }
+    let direct = match mode {
+        RrfMode::Full => Some(gbuffer.direct(scene, lights)),
+        RrfMode::Indirect => None,
+    };
+    timing.direct = if direct.is_some() { t.elapsed().as_secs_f64() } else { 0.0 };
+    let t = Instant::now();
+    let mut pixels = model.indirect(scene, gbuffer, lights)?;
     timing.rrf = t.elapsed().as_secs_f64();
+    if let Some(direct) = direct {
+        for (px, d) in pixels.iter_mut().zip(direct) {
+            *px += d;
+        }
+    }
+    let missing = gbuffer.points.iter().flatten().filter(|sp| !model.has_object(sp.object)).count();
     let image = Image::from_pixels(gbuffer.width, gbuffer.height, pixels)?;
     Ok(RrfFrame { image, timing, missing })
 }
 
-/// The raw RRF inputs of the pixels `idx`, structure of arrays; the light
-/// columns are left empty (each light fills them).
-fn gather(scene: &Scene, gbuffer: &GBuffer, idx: &[usize], layout: Layout) -> Vec<Vec<f32>> {
-    let dim = layout.dim();
-    let mut columns = vec![Vec::with_capacity(idx.len()); dim];
-    for &p in idx {
-        let Some(sp) = &gbuffer.points[p] else { continue };
-        let v = gbuffer.view[p];
-        let params = scene.params(sp.material);
-        for (k, col) in columns.iter_mut().enumerate() {
-            let x = match k {
-                0..3 => sp.p[k],
-                3..6 => v[k - 3],
-                6..9 => continue,
-                9..12 => sp.ns[k - 9],
-                _ => params.get(k - Layout::PARAMS).copied().unwrap_or(0.0),
-            };
-            col.push(x);
-        }
-    }
-    columns
-}
-
-/// Traces the G-buffer and shades it: a whole RRF render of `camera`'s view.
+/// Traces the G-buffer and shades it ([`shade`]): a whole RRF render of
+/// `camera`'s view, timed part by part.
 ///
 /// # Errors
 /// As [`shade`].
 pub fn render_rrf(
     scene: &Scene,
     camera: &PinholeCamera,
-    model: &SceneRrf,
+    model: &impl IndirectTerm,
     lights: &[PointLight],
     mode: RrfMode,
-) -> Result<RrfFrame, PipelineError> {
-    traced(scene, camera, |gbuffer| shade(scene, gbuffer, model, lights, mode))
-}
-
-/// Traces the G-buffer, shades it with `shade`, and adds the tracing time
-/// to the frame's timing (shared by the CPU and GPU renders).
-pub(crate) fn traced<E>(
-    scene: &Scene,
-    camera: &PinholeCamera,
-    shade: impl FnOnce(&GBuffer) -> Result<RrfFrame, E>,
-) -> Result<RrfFrame, E> {
+) -> Result<RrfFrame, RenderError> {
     let t = Instant::now();
     let gbuffer = GBuffer::trace(scene, camera);
     let gbuffer_secs = t.elapsed().as_secs_f64();
-    let mut frame = shade(&gbuffer)?;
+    let mut frame = shade(scene, &gbuffer, model, lights, mode)?;
     frame.timing.gbuffer = gbuffer_secs;
     Ok(frame)
 }

@@ -1,167 +1,22 @@
-//! The RRF on the GPU against the CPU `eval`, on whatever adapter exists
-//! (Mesa's llvmpipe in CI). Skips, saying so, only when there is no adapter
-//! at all.
-//!
-//! Each comparison is made against the CPU in both arithmetics
-//! (`Arithmetic::Separate` and `Fused`). Measured on llvmpipe (Mesa 22.3.6,
-//! LLVM 15, Vulkan) with `Tanh::Fast`: against separate multiply-adds (what
-//! llvmpipe does), with one light the GPU gives the CPU's bits exactly on the
-//! random models and on the Cornell model, and with four lights the largest
-//! relative difference is 2.3e-7 (the GPU sums the lights in f32, the CPU in
-//! f64); against fused multiply-adds (the CPU's default where it has FMA)
-//! the largest is 1.2e-5 on the random models and 6.6e-5 on the Cornell
-//! model (one dim pixel), against the stated tolerance of 1e-4
-//! (`rrf::gpu::RELATIVE_TOLERANCE`, whose documentation says why). Run with
-//! `-- --nocapture` to see them.
+//! RRF renders of the Cornell box with the indirect term on the GPU
+//! against the same renders on the CPU, on whatever adapter exists (Mesa's
+//! llvmpipe in CI; skipped, saying so, only when there is none).
 #![cfg(feature = "gpu")]
 #![allow(clippy::print_stderr)]
 
-#[path = "../rrf-core/tests/common/mod.rs"]
-mod common;
+#[path = "../rrf-gpu/tests/support.rs"]
+mod support;
 
 use std::path::PathBuf;
-use std::sync::OnceLock;
 use std::time::Duration;
 
-use common::{Gen, random_dataset, random_scene};
-use proptest::prelude::*;
 use rrf::glam::Vec3;
-use rrf::gpu::{GpuError, GpuInput, GpuRrf, RELATIVE_TOLERANCE, compare, shade_gpu};
+use rrf::gpu::{RELATIVE_TOLERANCE, compare};
 use rrf::rrf_core::{Arithmetic, Tanh};
 use rrf::rrf_scene::{ExtractSettings, SceneFile, SphereMethod, extract_scene};
 use rrf::rrf_train::LevenbergMarquardt;
 use rrf::{GBuffer, PointLight, RrfMode, SceneRrf, TrainConfig, shade, train_scene};
-
-/// `scene` with every object evaluating on the CPU in `arithmetic`.
-fn in_arithmetic(scene: &SceneRrf, arithmetic: Arithmetic) -> SceneRrf {
-    let objects: Vec<(u32, rrf::Rrf)> =
-        scene.objects().map(|(id, r)| (id, r.clone().with_arithmetic(arithmetic))).collect();
-    SceneRrf::new(scene.layout(), objects).unwrap()
-}
-
-/// The model on the GPU; `None` (after saying why) when no adapter exists.
-fn gpu(model: &SceneRrf, tanh: Tanh) -> Option<GpuRrf> {
-    match GpuRrf::new(model, tanh) {
-        Ok(g) => {
-            static SAID: OnceLock<()> = OnceLock::new();
-            SAID.get_or_init(|| eprintln!("GPU tests on {}", g.adapter_summary()));
-            Some(g)
-        }
-        Err(GpuError::NoAdapter { reason }) => {
-            eprintln!("SKIPPED: no GPU adapter ({reason}); install mesa-vulkan-drivers libvulkan1 to run on llvmpipe");
-            None
-        }
-        Err(e) => panic!("GPU setup failed: {e}"),
-    }
-}
-
-fn light(g: &mut Gen) -> PointLight {
-    PointLight {
-        position: Vec3::new(g.range(-1.5, 1.5), g.range(-1.5, 1.5), g.range(-1.5, 1.5)),
-        intensity: Vec3::new(g.range(0.0, 10.0), g.range(0.0, 10.0), g.range(0.0, 10.0)),
-    }
-}
-
-/// A pixel as the CPU evaluates it: object, `[x_p, v, n]`, `a`.
-type Pixel = (Option<u32>, [Vec3; 3], Vec<f32>);
-
-/// Random G-buffer pixels: some without geometry, some of objects without
-/// a model, the rest inside and around the models' training ranges.
-fn random_pixels(seed: u64, n_p: usize, objects: u32, len: usize) -> (GpuInput, Vec<Pixel>) {
-    let mut g = Gen::new(seed);
-    let mut input = GpuInput::pixels(n_p);
-    let mut pixels = Vec::with_capacity(len);
-    for _ in 0..len {
-        let object = match g.below(10) {
-            0 => None,
-            _ => Some(3 * g.below(objects as usize + 1) as u32),
-        };
-        let mut v3 = || Vec3::new(g.range(-1.5, 1.5), g.range(-1.5, 1.5), g.range(-1.5, 1.5));
-        let geometry = [v3(), v3(), v3()];
-        let a: Vec<f32> = (0..n_p).map(|_| g.range(-1.5, 1.5)).collect();
-        input.push_pixel(object, geometry[0], geometry[1], geometry[2], &a);
-        pixels.push((object, geometry, a));
-    }
-    (input, pixels)
-}
-
-proptest! {
-    #![proptest_config(ProptestConfig { cases: 12, ..ProptestConfig::default() })]
-
-    /// Random architectures (1 to 3 hidden layers of 1 to 24 units, random
-    /// masks and kd-trees), n_p 0..=4, 1 to 4 objects: `rrf_eval` per
-    /// sample against `SceneRrf::eval`, and `rrf_eval_lights` for 1 and 4
-    /// lights against `SceneRrf::eval_lights`.
-    #[test]
-    fn random_models_agree_with_the_cpu(seed in any::<u64>(), n_p in 0usize..=4, objects in 1u32..=4) {
-        let scene = random_scene(seed, n_p, objects);
-        let Some(gpu) = gpu(&scene, Tanh::Fast) else { return Ok(()) };
-        let data = random_dataset(seed ^ 1, n_p, 3000, Some(objects));
-        let (input, pixels) = random_pixels(seed ^ 2, n_p, objects, 2000);
-        // Against the CPU in both arithmetics: the shader's `a * b + c` is
-        // fused or not as the GPU's compiler decides.
-        for arithmetic in [Arithmetic::Separate, Arithmetic::Fused] {
-            let scene = in_arithmetic(&scene, arithmetic);
-            let cpu = scene.predict(&data).unwrap();
-            let agreement = compare(&gpu.eval_dataset(&data).unwrap(), &cpu);
-            eprintln!(
-                "random model n_p {n_p}, {objects} object(s), rrf_eval vs CPU {arithmetic:?}: max relative {:.2e}",
-                agreement.max_relative
-            );
-            prop_assert!(agreement.within(RELATIVE_TOLERANCE), "rrf_eval: {agreement:?}");
-
-            let mut g = Gen::new(seed ^ 3);
-            for count in [1, 4] {
-                let lights: Vec<PointLight> = (0..count).map(|_| light(&mut g)).collect();
-                let cpu: Vec<Vec3> = pixels
-                    .iter()
-                    .map(|(object, [x_p, v, n], a)| {
-                        object.and_then(|o| scene.eval_lights(o, *x_p, *v, *n, a, &lights)).unwrap_or(Vec3::ZERO)
-                    })
-                    .collect();
-                let (rgb, _) = gpu.eval(&input, &lights).unwrap();
-                let agreement = compare(&rgb, &cpu);
-                eprintln!(
-                    "random model, {count} light(s), vs CPU {arithmetic:?}: max relative {:.2e}",
-                    agreement.max_relative
-                );
-                prop_assert!(agreement.within(RELATIVE_TOLERANCE), "{count} lights: {agreement:?}");
-            }
-        }
-    }
-}
-
-/// NaN and infinite inputs follow the CPU's rules (NaN reads as the low end
-/// of a range and goes above at splits; ±inf clamps), and an empty input or
-/// no lights give nothing or zeros.
-#[test]
-fn special_inputs_and_empty_frames() {
-    let n_p = 2;
-    let scene = random_scene(77, n_p, 3);
-    let Some(gpu) = gpu(&scene, Tanh::Fast) else { return };
-    let mut g = Gen::new(78);
-    let mut input = GpuInput::samples(n_p);
-    let mut cpu = Vec::new();
-    for i in 0..900 {
-        let mut raw: Vec<f32> = (0..12 + n_p).map(|_| g.range(-1.5, 1.5)).collect();
-        let at = g.below(raw.len());
-        raw[at] = [f32::NAN, f32::INFINITY, f32::NEG_INFINITY][i % 3];
-        let v3 = |k: usize| Vec3::new(raw[k], raw[k + 1], raw[k + 2]);
-        let object = 3 * g.below(3) as u32;
-        input.push_sample(object, v3(0), v3(3), v3(6), v3(9), &raw[12..]);
-        cpu.push(scene.eval(object, v3(0), v3(3), v3(6), v3(9), &raw[12..]).unwrap());
-    }
-    let (rgb, _) = gpu.eval(&input, &[]).unwrap();
-    let agreement = compare(&rgb, &cpu);
-    assert!(agreement.within(RELATIVE_TOLERANCE), "{agreement:?}");
-
-    let (empty, _) = gpu.eval(&GpuInput::pixels(n_p), &[]).unwrap();
-    assert!(empty.is_empty());
-    let (pixels, _) = random_pixels(79, n_p, 3, 100);
-    let (dark, _) = gpu.eval(&pixels, &[]).unwrap();
-    assert_eq!(dark, vec![Vec3::ZERO; 100]);
-    assert!(matches!(gpu.eval(&GpuInput::pixels(3), &[]), Err(GpuError::Mismatch { expected: 2, found: 3, .. })));
-}
+use support::{gpu, in_arithmetic};
 
 fn cornell() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell/scene.json")
@@ -173,14 +28,11 @@ fn cornell() -> PathBuf {
 fn cornell_model(file: &SceneFile) -> SceneRrf {
     let settings = ExtractSettings { dirs: 48, spp: 2, seed: 3, ..ExtractSettings::default() };
     let (samples, _) = extract_scene(file, 256, SphereMethod::Marsaglia, &settings, &|_| {}).unwrap();
-    let config = TrainConfig {
-        max_depth: 0,
-        samples_per_weight: 1,
-        solver: LevenbergMarquardt::new().with_fallback(None).with_max_iterations(8),
-        time_budget: Some(Duration::from_secs(30)),
-        ..TrainConfig::default()
-    };
-    train_scene(&samples, &config).unwrap().0
+    let mut config = TrainConfig { samples_per_weight: 1, ..TrainConfig::default() };
+    config.build.max_depth = 0;
+    config.build.time_budget = Some(Duration::from_secs(30));
+    config.leaf = config.leaf.with_solver(LevenbergMarquardt::new().with_fallback(None).with_max_iterations(8));
+    train_scene(&samples, &config, &|_| {}).unwrap().0
 }
 
 /// The Cornell box through its camera: the GPU render (`rrf render --model
@@ -201,7 +53,7 @@ fn cornell_renders_agree_with_the_cpu() {
         file.scene.set_lights(lights.clone()).unwrap();
         let gbuffer = GBuffer::trace(&file.scene, &camera);
         for mode in [RrfMode::Indirect, RrfMode::Full] {
-            let on_gpu = shade_gpu(&file.scene, &gbuffer, &gpu, &lights, mode).unwrap();
+            let on_gpu = shade(&file.scene, &gbuffer, &gpu, &lights, mode).unwrap();
             for arithmetic in [Arithmetic::Separate, Arithmetic::Fused] {
                 let cpu = shade(&file.scene, &gbuffer, &in_arithmetic(&model, arithmetic), &lights, mode).unwrap();
                 assert_eq!(on_gpu.missing, cpu.missing);
@@ -212,22 +64,4 @@ fn cornell_renders_agree_with_the_cpu() {
             }
         }
     }
-}
-
-/// With the builtin `tanh` the agreement depends on the implementation's
-/// `tanh`; on llvmpipe it is measured and bounded loosely here, so that a
-/// broken builtin path (or a wrong `tanh` branch) is still caught.
-#[test]
-fn builtin_tanh_is_close_on_this_adapter() {
-    let scene = random_scene(91, 3, 3);
-    let exact = {
-        let objects: Vec<(u32, rrf::Rrf)> =
-            scene.objects().map(|(id, r)| (id, r.clone().with_tanh(Tanh::Exact))).collect();
-        SceneRrf::new(scene.layout(), objects).unwrap()
-    };
-    let Some(gpu) = gpu(&exact, Tanh::Exact) else { return };
-    let data = random_dataset(92, 3, 3000, Some(3));
-    let agreement = compare(&gpu.eval_dataset(&data).unwrap(), &exact.predict(&data).unwrap());
-    eprintln!("builtin tanh on {}: {agreement:?}", gpu.adapter().name);
-    assert!(agreement.within(1e-3), "{agreement:?}");
 }

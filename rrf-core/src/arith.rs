@@ -15,12 +15,8 @@
 use crate::simd::F32x16;
 
 /// How multiply-adds are rounded by every evaluator of a model (a setting
-/// of [`crate::Rrf`], like [`crate::Tanh`]).
-///
-/// Measured with `cargo run --release --example eval_speed` on the AMD
-/// Zen 4 machine the kernel was tuned on (1 leaf, random inputs, AVX-512,
-/// fastest call of each): separate multiplies and adds take 1.14× the time
-/// of fused ones (47 % against 53 % of sgemm's multiply-add rate).
+/// of [`crate::Rrf`], like [`crate::Tanh`]). Fused is the faster where the
+/// CPU has FMA (`docs/experiments.md` has the measurement).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Arithmetic {
     /// `a·b + c` rounded once (`f32::mul_add`). Identical bits on every CPU;

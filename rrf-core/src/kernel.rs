@@ -9,25 +9,8 @@
 //! set gives the scalar path's bits. (Both arithmetics are IEEE operations,
 //! so the bits also agree across CPUs for a given arithmetic.)
 //!
-//! Measured on the AMD Zen 4 machine this was tuned on (1 leaf, 65 536
-//! random inputs, AVX-512; baseline and variant binaries alternated, best of
-//! each): fused multiply-adds in the layers and in the `tanh` polynomials
-//! (+16 %), the [9/6] rational of [`crate::fast_tanh`] instead of Eigen's
-//! [13/6] with its small-argument branch (+8 %), the 16 outputs written as
-//! three permuted vectors of 16 floats instead of 48 scalar moves
-//! ([`F32x16::store_rgb`], +6 %) and the input columns looked up once per
-//! run (+2 %) took the kernel from 37–39 % of the gemm crate's sgemm rate to
-//! 53 % (`cargo run --release --example eval_speed`). What is left: the
-//! `tanh` (9 multiply-adds and a divide per hidden unit, 270 of the ~815
-//! multiply-add-pipe operations of a block of 16 samples), loading and
-//! normalising the 15 input columns (~10 % of the time: the same kernel
-//! reading no new inputs ran 10 % faster) and the short dependency chains
-//! of the 3-output layer. Tried and not kept: two blocks interleaved per
-//! tile (same speed with tiles of 5, slower with 10), the layers unrolled
-//! for 20 → 10 → 3 (slower: spills), the divide replaced by `rcp14` and a
-//! Newton step (slower: three more multiply-adds), the normalisation's
-//! constants splat once per run (no gain), software prefetching of the
-//! columns (no gain).
+//! What each part of it gained, and what was tried and not kept:
+//! `docs/experiments.md`, "The batch evaluation kernel".
 
 #![allow(unsafe_code)]
 

@@ -134,10 +134,13 @@ impl Layout {
         (k < self.n_p() && name == format!("a{k}")).then_some(GEOMETRY_ATTRIBUTES + k)
     }
 
-    /// Writes the raw input vector into `out[..dim()]`: `a` shorter than
-    /// `n_p` is padded with zeros, extra entries are ignored.
+    /// Writes the raw input vector of `(x_p, v, l, n, a)` into
+    /// `out[..dim()]` in layout order: `a` shorter than `n_p` is padded with
+    /// zeros, extra entries are ignored. The one place that knows the order
+    /// of the raw input ([`Layout::POSITION`], [`Layout::VIEW`],
+    /// [`Layout::LIGHT`], [`Layout::NORMAL`], [`Layout::PARAMS`]).
     #[inline]
-    pub(crate) fn assemble(
+    pub fn assemble(
         self,
         x_p: glam::Vec3,
         v: glam::Vec3,
@@ -146,14 +149,13 @@ impl Layout {
         a: &[f32],
         out: &mut [f32; MAX_WIDTH],
     ) {
-        out[0..3].copy_from_slice(&x_p.to_array());
-        out[3..6].copy_from_slice(&v.to_array());
-        out[6..9].copy_from_slice(&l.to_array());
-        out[9..12].copy_from_slice(&n.to_array());
+        for (first, u) in [(Self::POSITION, x_p), (Self::VIEW, v), (Self::LIGHT, l), (Self::NORMAL, n)] {
+            out[first..first + 3].copy_from_slice(&u.to_array());
+        }
         let n_p = self.n_p();
         let given = a.len().min(n_p);
-        out[12..12 + given].copy_from_slice(&a[..given]);
-        out[12 + given..12 + n_p].fill(0.0);
+        out[Self::PARAMS..Self::PARAMS + given].copy_from_slice(&a[..given]);
+        out[Self::PARAMS + given..Self::PARAMS + n_p].fill(0.0);
     }
 }
 

@@ -62,11 +62,9 @@ pub(crate) const BETA: [f32; 4] = [1.9565332841668787e-04, 2.281405335494627e-02
 /// never returns NaN; tiny and subnormal `x` give `x` exactly (`x²`
 /// vanishes against the constant terms 1).
 ///
-/// Fewer terms than Eigen's [13/6] rational (`generic_fast_tanh_float`),
-/// which this crate used before: 9 multiply-adds instead of 11, and no
-/// separate small-argument branch, for an error of the same order
-/// (5.6e-7 against 4.1e-7 measured over all f32); the batch kernel is
-/// bound by its multiply-add pipes, of which the activation takes a third.
+/// Fewer terms than Eigen's [13/6] rational (`generic_fast_tanh_float`):
+/// the batch kernel is bound by its multiply-add pipes, of which the
+/// activation takes a third (`docs/experiments.md`).
 #[must_use]
 pub fn fast_tanh(x: f32) -> f32 {
     fast_tanh_with(x, Arithmetic::native())

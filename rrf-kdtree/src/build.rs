@@ -30,6 +30,11 @@ pub trait Fitter: Sync {
     /// # Errors
     /// Whatever keeps the fitter from producing any fit.
     fn fit(&self, indices: &[usize], seed: u64) -> Result<FitOutcome<Self::Fit>, Self::Error>;
+
+    /// Called once a node has become a leaf (from the thread that fitted
+    /// it), so that a caller can show progress: the leaves' samples add up
+    /// to all the samples when the build ends. Does nothing by default.
+    fn leaf_done(&self, _report: &LeafReport) {}
 }
 
 /// A node's fit and its errors (relative L2, DESIGN §3).
@@ -312,6 +317,7 @@ fn node<F: Fitter>(
             stop: stop.unwrap_or(StopReason::MinSamples),
             seconds,
         };
+        ctx.fitter.leaf_done(&report);
         return Ok((Partition::Leaf(outcome.fit), vec![report], 1, seconds));
     };
     drop(outcome);

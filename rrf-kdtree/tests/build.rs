@@ -347,3 +347,40 @@ fn the_tree_does_not_depend_on_the_thread_count() {
     seeds.dedup();
     assert_eq!(seeds.len(), t1.leaf_count());
 }
+
+/// A [`MeanFitter`] that records every `leaf_done` call.
+struct Recording<'a> {
+    inner: MeanFitter<'a>,
+    done: std::sync::Mutex<Vec<(usize, usize)>>,
+}
+
+impl Fitter for Recording<'_> {
+    type Fit = Constant;
+    type Error = NoSamples;
+    fn min_samples(&self) -> usize {
+        self.inner.min_samples()
+    }
+    fn fit(&self, indices: &[usize], seed: u64) -> Result<FitOutcome<Constant>, NoSamples> {
+        self.inner.fit(indices, seed)
+    }
+    fn leaf_done(&self, report: &LeafReport) {
+        self.done.lock().unwrap().push((report.depth, report.samples));
+    }
+}
+
+/// Progress: every leaf is reported once, and their samples add up to all.
+#[test]
+fn every_leaf_is_reported_done_once() {
+    let cols = grid(16);
+    let targets: Vec<f64> = cols[0].iter().zip(&cols[1]).map(|(&x, &y)| 1.0 + f64::from(x * 3.0 + y * y)).collect();
+    let fitter = Recording { inner: MeanFitter { targets: &targets, min: 8 }, done: Default::default() };
+    let config = BuildConfig { max_depth: 4, ..two_d_config() };
+    let (tree, report) = build(&refs(&cols), &fitter, &config).unwrap();
+    let mut done = fitter.done.into_inner().unwrap();
+    let mut expected: Vec<(usize, usize)> = report.leaves.iter().map(|l| (l.depth, l.samples)).collect();
+    done.sort_unstable();
+    expected.sort_unstable();
+    assert!(tree.leaf_count() > 1);
+    assert_eq!(done, expected);
+    assert_eq!(done.iter().map(|d| d.1).sum::<usize>(), 256);
+}

@@ -9,7 +9,9 @@
 //! - ray casting with a SAH [`Bvh`] and the watertight ray–triangle test;
 //! - cameras ([`PinholeCamera`], DESIGN §3, and [`SphericalCamera`]);
 //! - direct shading ([`direct_light`]), the term a renderer adds to an RRF's
-//!   indirect prediction;
+//!   indirect prediction, and the G-buffer ([`GBuffer`]) of the points seen
+//!   through the pixel centres, with its direct term and its RRF inputs
+//!   ([`GBuffer::inputs`]);
 //! - the path tracer ([`PathTracer`]) in [`Mode::Full`], [`Mode::Direct`] and
 //!   [`Mode::Indirect`], optionally with light connections combined by
 //!   multiple importance sampling ([`PathTracer::with_light_connections`],
@@ -59,34 +61,10 @@
 //!   threads.
 //! - BRDFs (`tests/bsdf.rs`): reciprocity, directional albedo ≤ 1, χ² tests
 //!   of every importance sampler against its pdf.
-//! - Against Mitsuba 3.9.1 (`tools/compare_mitsuba.py`, Cornell box of
-//!   `scenes/cornell`, point light, 96×96, max_depth 32, box
-//!   filter; Mitsuba's indirect = `path(32) − path(2)` with equal seeds).
-//!   Each reference is the mean of two seeds of 16384 spp:
-//!
-//!   | quantity | value |
-//!   | --- | --- |
-//!   | relative noise of the rrf reference | 0.883 % |
-//!   | relative noise of the Mitsuba (`llvm_ad_rgb`) reference | 0.861 % |
-//!   | relative L2 difference rrf vs Mitsuba | **1.214 %** |
-//!   | difference expected from the noise alone | 1.233 % |
-//!   | mean rrf / mean Mitsuba (R, G, B) | 1.0000, 1.0000, 0.9999 |
-//!
-//!   The difference is below 2 % and entirely explained by the noise (no
-//!   measurable bias).
-//! - Speed, same script, indirect only, 256 spp, 2 threads on a shared
-//!   2-core machine, best of 5 interleaved runs (median in brackets), ns per
-//!   sample per pixel:
-//!
-//!   | renderer | `path(32)` alone | indirect image | rrf speed-up (indirect, path(32) alone) |
-//!   | --- | --- | --- | --- |
-//!   | rrf (`--mode indirect`, one render) | 631 (875) | 631 (875) | 1 |
-//!   | Mitsuba `scalar_rgb` | 1348 (1416) | 1875 (2011) | 2.97, 2.14 |
-//!   | Mitsuba `llvm_ad_rgb` | 444 (533) | 563 (650) | 0.89, 0.70 |
-//!
-//!   Mitsuba's indirect image needs `path(32)` and `path(2)`; rrf's
-//!   indirect mode is one render. The converged references above took
-//!   199 s (rrf) and 152 s (Mitsuba `llvm_ad_rgb`) of wall time.
+//! - Against Mitsuba 3 (`tools/compare_mitsuba.py`, the Cornell box of
+//!   `scenes/cornell`): the indirect images agree within their noise,
+//!   1.2 % relative L2 at 16384 spp (`docs/experiments.md` has the
+//!   numbers and the speed comparison).
 //!
 //! # Cargo features
 //! None. Rendering and extraction are parallel with rayon; results depend
@@ -99,6 +77,7 @@ mod direct;
 mod error;
 mod extract;
 mod frame;
+mod gbuffer;
 mod image;
 mod integrator;
 mod mesh;
@@ -121,11 +100,12 @@ pub use extract::{
     lhs_configurations, replace_inside,
 };
 pub use frame::Frame;
+pub use gbuffer::{GBuffer, PixelInputs};
 pub use image::{Image, relative_l2, srgb_encode};
 pub use integrator::{Mode, PathTracer};
 pub use mesh::{RAY_EPSILON, SurfacePoint, Triangle};
 pub use obj::{MtlMaterial, ObjMesh, load_obj};
 pub use ray::{Ray, ShearedRay, TriangleHit};
-pub use render::{PixelFilter, RenderSettings, coverage, edge_pixels, render};
+pub use render::{PixelFilter, RenderSettings, edge_pixels, render};
 pub use scene::{Material, Scene};
 pub use scene_file::{Region, SceneFile};

@@ -91,17 +91,6 @@ pub fn render(
     Image::from_pixels(w, h, pixels)
 }
 
-/// Which pixels see geometry through their centre: the mask for
-/// [`crate::image::relative_l2`] that leaves out the background.
-#[must_use]
-pub fn coverage(scene: &Scene, camera: &PinholeCamera) -> Vec<bool> {
-    let (w, h) = (camera.width(), camera.height());
-    (0..h)
-        .flat_map(|j| (0..w).map(move |i| (i, j)))
-        .map(|(i, j)| scene.intersect(&camera.ray(Vec2::new(i as f32 + 0.5, j as f32 + 0.5))).is_some())
-        .collect()
-}
-
 /// Which pixels' centres lie within `within` pixels of an edge between two
 /// objects (the centre ray and a ray `within` pixels away along x or y hit
 /// different objects). A path started exactly on such an edge — the

@@ -11,7 +11,7 @@ use glam::{Vec2, Vec3};
 use rand::rngs::SmallRng;
 use rand::{RngExt, SeedableRng};
 use rrf_scene::rng::stream;
-use rrf_scene::{Image, Mode, PathTracer, RenderSettings, SceneFile, coverage, relative_l2, render};
+use rrf_scene::{GBuffer, Image, Mode, PathTracer, RenderSettings, SceneFile, relative_l2, render};
 
 fn small(mode: Mode, seed: u64) -> (SceneFile, Image) {
     small_spp(mode, seed, 4)
@@ -88,7 +88,7 @@ fn cornell_box_looks_right_in_all_modes() {
     let (file, full) = small(Mode::Full, 1);
     let (_, indirect) = small_spp(Mode::Indirect, 1, 32);
     let camera = file.camera.with_size(24, 24).unwrap();
-    let covered = coverage(&file.scene, &camera);
+    let covered = GBuffer::trace(&file.scene, &camera).coverage();
     assert!(covered.iter().filter(|&&c| c).count() > 24 * 24 * 8 / 10);
     let left = full.get(2, 12).unwrap();
     let right = full.get(21, 12).unwrap();
@@ -109,7 +109,7 @@ fn cornell_box_looks_right_in_all_modes() {
 /// With the centre filter every path of a pixel starts at the point seen
 /// through the pixel centre: the direct term of a point-lit scene is then
 /// exactly `direct_light` there (what an RRF renderer adds), the background
-/// is exactly the pixels that `coverage` leaves out, and the box filter's
+/// is exactly the pixels that `GBuffer::coverage` leaves out, and the box filter's
 /// image differs at the edges where a pixel straddles two surfaces.
 #[test]
 fn centre_filter_starts_every_path_at_the_pixel_centre() {
@@ -119,7 +119,7 @@ fn centre_filter_starts_every_path_at_the_pixel_centre() {
     let settings = |filter| RenderSettings { spp: 2, mode: Mode::Direct, seed: 5, filter, ..Default::default() };
     let centre = render(&file.scene, &camera, &settings(PixelFilter::Centre), &|_| {}).unwrap();
     let boxed = render(&file.scene, &camera, &settings(PixelFilter::Box), &|_| {}).unwrap();
-    let mask = coverage(&file.scene, &camera);
+    let mask = GBuffer::trace(&file.scene, &camera).coverage();
     let mut differ = 0;
     for (p, (&c, &b)) in centre.pixels().iter().zip(boxed.pixels()).enumerate() {
         let (i, j) = ((p % 24) as f32, (p / 24) as f32);
@@ -148,7 +148,7 @@ fn edge_pixels_are_those_centred_on_an_edge_between_objects() {
     let file = SceneFile::load(cornell_path()).unwrap();
     let camera = file.camera.with_size(64, 64).unwrap();
     let edges = rrf_scene::edge_pixels(&file.scene, &camera, 1e-3);
-    let mask = coverage(&file.scene, &camera);
+    let mask = GBuffer::trace(&file.scene, &camera).coverage();
     let flagged: Vec<(usize, usize)> = (0..64 * 64).filter(|&p| edges[p]).map(|p| (p % 64, p / 64)).collect();
     assert!(flagged.len() >= 8 && flagged.len() < 64, "{} flagged: {flagged:?}", flagged.len());
     for &(i, j) in &flagged {

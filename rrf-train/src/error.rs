@@ -78,6 +78,16 @@ pub enum TrainError {
     /// Building the runtime model failed (see the wrapped error).
     #[error("building the rrf-core leaf: {0}")]
     Core(#[from] rrf_core::CoreError),
+
+    /// The kd-tree build of an object failed ([`crate::train_scene`]).
+    #[error("object {object}: {source}")]
+    Build {
+        /// The object id.
+        object: u32,
+        /// What failed.
+        #[source]
+        source: Box<rrf_kdtree::BuildError<TrainError>>,
+    },
 }
 
 /// `Result` with [`TrainError`].

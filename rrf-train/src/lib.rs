@@ -11,6 +11,11 @@
 //!   ([`mlp::Network`]), its streaming least-squares problem
 //!   ([`mlp::MlpProblem`]) and the leaf trainer ([`mlp::MlpTrainer`]) that
 //!   turns an [`rrf_core::Dataset`] into an [`rrf_core::Leaf`].
+//! - [`train_scene`]: partitioned training of a whole scene, one kd-tree of
+//!   leaf networks per object ([`rrf_kdtree::build`] with the leaf trainer
+//!   as its fitter), configured by a [`TrainConfig`] that composes the
+//!   kd-tree's [`rrf_kdtree::BuildConfig`] and the [`mlp::MlpTrainer`], and
+//!   reported leaf by leaf in a [`TrainReport`].
 //! - [`numerical_jacobian`]: central differences, to check a Jacobian.
 //! - [`nist`] and [`mgh`]: the NIST StRD nonlinear regression problems and
 //!   the Moré–Garbow–Hillstrom problems 1–35, with analytic Jacobians.
@@ -45,7 +50,8 @@
 //!
 //! # Cargo features
 //! - `rayon` (default): [`accumulate_blocks`] and [`sum_blocks`] (and so
-//!   [`mlp::MlpProblem`]) run groups of blocks in parallel. Results are
+//!   [`mlp::MlpProblem`]) run groups of blocks in parallel, and
+//!   [`train_scene`] fits sibling kd-tree nodes in parallel. Results are
 //!   bit-identical without it and for any number of threads: the blocks are
 //!   split into a fixed partition summed in a fixed order.
 
@@ -57,6 +63,7 @@ pub mod mlp;
 pub mod nist;
 mod numdiff;
 mod problem;
+mod scene;
 
 pub use accumulate::{accumulate_blocks, sum_blocks};
 pub use error::{Result, TrainError};
@@ -66,3 +73,5 @@ pub use lm::{
 pub use nalgebra;
 pub use numdiff::{max_relative_difference, numerical_jacobian};
 pub use problem::{LeastSquaresProblem, NormalEquations, NormalEquationsProblem, PANEL};
+pub use rrf_kdtree;
+pub use scene::{LeafRow, TrainConfig, TrainReport, train_scene};

@@ -272,6 +272,12 @@ impl LevenbergMarquardt {
         self
     }
 
+    /// The iteration limit.
+    #[must_use]
+    pub fn max_iterations(&self) -> usize {
+        self.max_iterations
+    }
+
     /// The schedule in use.
     #[must_use]
     pub fn schedule(&self) -> Schedule {

@@ -77,6 +77,23 @@ impl Termination {
     pub fn was_successful(&self) -> bool {
         matches!(self, Termination::Converged(_) | Termination::ValidationStop { .. })
     }
+
+    /// The variant's name without its data (`"Converged"`, `"Stalled"`, …),
+    /// as reports and CSV files print it.
+    #[must_use]
+    pub fn name(&self) -> &'static str {
+        match self {
+            Termination::Converged(_) => "Converged",
+            Termination::ValidationStop { .. } => "ValidationStop",
+            Termination::MaxIterations => "MaxIterations",
+            Termination::MaxEvaluations => "MaxEvaluations",
+            Termination::TimeBudget => "TimeBudget",
+            Termination::LambdaOverflow { .. } => "LambdaOverflow",
+            Termination::Stalled { .. } => "Stalled",
+            Termination::Degenerate { .. } => "Degenerate",
+            Termination::NonFiniteStart => "NonFiniteStart",
+        }
+    }
 }
 
 /// One point of the error-against-time trace, recorded at the start (row 0)
@@ -143,5 +160,31 @@ impl Report {
     #[must_use]
     pub fn was_successful(&self) -> bool {
         self.termination.was_successful()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_are_the_variants_without_their_data() {
+        let all = [
+            Termination::Converged(Convergence::Gradient),
+            Termination::ValidationStop { best_iteration: 3 },
+            Termination::MaxIterations,
+            Termination::MaxEvaluations,
+            Termination::TimeBudget,
+            Termination::LambdaOverflow { lambda: 1e16 },
+            Termination::Stalled { cosine: 0.5, gauss_newton_step: 1e30 },
+            Termination::Degenerate { dead_parameters: 2 },
+            Termination::NonFiniteStart,
+        ];
+        for t in all {
+            let debug = format!("{t:?}");
+            assert!(debug.starts_with(t.name()), "{debug} vs {}", t.name());
+            let rest = &debug[t.name().len()..];
+            assert!(rest.is_empty() || rest.starts_with(['(', ' ']), "{debug}");
+        }
     }
 }

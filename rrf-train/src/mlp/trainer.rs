@@ -30,7 +30,8 @@ pub enum TrainWarning {
 ///
 /// Inputs and outputs are normalised to `[−1, 1]` per column (MATLAB
 /// `mapminmax`, fitted on the whole dataset), constant input columns are
-/// dropped (DESIGN §5), the samples are split at random into training and
+/// dropped (DESIGN §5) and so are the columns the trainer is told to ignore
+/// ([`MlpTrainer::with_ignored_inputs`]), the samples are split at random into training and
 /// validation sets (70/30 by default), and the network (default 20, 10 tanh
 /// hidden units, 3 linear outputs) is fitted from random initial weights by
 /// [`LevenbergMarquardt::minimize_streaming`] with early stopping on the
@@ -67,6 +68,7 @@ pub struct MlpTrainer {
     ensemble: usize,
     init: Initialisation,
     block_samples: usize,
+    ignored_inputs: Vec<usize>,
 }
 
 impl Default for MlpTrainer {
@@ -132,7 +134,32 @@ impl MlpTrainer {
             ensemble: 1,
             init: Initialisation::Uniform,
             block_samples: super::DEFAULT_BLOCK_SAMPLES,
+            ignored_inputs: Vec::new(),
         }
+    }
+
+    /// The hidden layer widths of one network.
+    #[must_use]
+    pub fn hidden(&self) -> &[usize] {
+        &self.hidden
+    }
+
+    /// The solver.
+    #[must_use]
+    pub fn solver(&self) -> &LevenbergMarquardt {
+        &self.solver
+    }
+
+    /// Networks averaged per leaf.
+    #[must_use]
+    pub fn ensemble(&self) -> usize {
+        self.ensemble
+    }
+
+    /// The raw input columns left out of every network's input.
+    #[must_use]
+    pub fn ignored_inputs(&self) -> &[usize] {
+        &self.ignored_inputs
     }
 
     /// Hidden layer widths.
@@ -201,6 +228,20 @@ impl MlpTrainer {
         self
     }
 
+    /// Raw input columns (layout order) that the networks must not read,
+    /// left out of every leaf's [`InputMask`] as constant columns are. For a
+    /// scene of Lambertian materials the radiance leaving a point does not
+    /// depend on the view direction, so leaving out `v`
+    /// ([`rrf_core::Layout::VIEW`] and the next two columns) removes three
+    /// inputs that could only be over-fitted.
+    #[must_use]
+    pub fn with_ignored_inputs(mut self, columns: impl IntoIterator<Item = usize>) -> Self {
+        self.ignored_inputs = columns.into_iter().collect();
+        self.ignored_inputs.sort_unstable();
+        self.ignored_inputs.dedup();
+        self
+    }
+
     fn validate(&self) -> Result<()> {
         let bad = |parameter, value: String, reason| Err(TrainError::InvalidParameter { parameter, value, reason });
         if !(0.0..1.0).contains(&self.validation_fraction) {
@@ -243,7 +284,14 @@ impl MlpTrainer {
             return Err(TrainError::TooFewSamples { samples: 0, weights });
         }
         let columns = dataset.input_columns();
-        let (mask, input_norm) = MinMax::fit_inputs(&columns)?;
+        if let Some(&k) = self.ignored_inputs.iter().find(|&&k| k >= columns.len()) {
+            return Err(TrainError::InvalidParameter {
+                parameter: "ignored_inputs",
+                value: k.to_string(),
+                reason: "past the last raw input column",
+            });
+        }
+        let (mask, input_norm) = without_ignored(MinMax::fit_inputs(&columns)?, &self.ignored_inputs)?;
         let targets: Vec<&[f32]> = (0..3).filter_map(|c| dataset.target(c)).collect();
         let output_norm = MinMax::fit(&targets)?;
         let net = Network::new(mask.len(), &self.hidden, 3)?;
@@ -315,6 +363,23 @@ impl MlpTrainer {
             warnings,
         })
     }
+}
+
+/// `fitted` (the mask of non-constant columns and their normalisation)
+/// without the columns `ignored`.
+fn without_ignored((mask, norm): (InputMask, MinMax), ignored: &[usize]) -> Result<(InputMask, MinMax)> {
+    if ignored.is_empty() {
+        return Ok((mask, norm));
+    }
+    let (mut kept, mut xoffset, mut gain) = (Vec::new(), Vec::new(), Vec::new());
+    for (c, k) in mask.kept().enumerate() {
+        if ignored.binary_search(&k).is_err() {
+            kept.push(k);
+            xoffset.push(norm.xoffset()[c]);
+            gain.push(norm.gain()[c]);
+        }
+    }
+    Ok((InputMask::new(mask.dim(), kept)?, MinMax::new(xoffset, gain)?))
 }
 
 /// The samples at `idx`, inputs masked and normalised exactly as the

@@ -1,9 +1,10 @@
 //! Partitioned training end to end with the Levenberg-Marquardt leaf fitter.
 
-use rrf::glam::Vec3;
-use rrf::rrf_kdtree::StopReason;
-use rrf::rrf_train::LevenbergMarquardt;
-use rrf::{Dataset, Layout, Sample, SceneRrf, TrainConfig, relative_l2, train_scene};
+use rrf_core::glam::Vec3;
+use rrf_core::{Dataset, Layout, Sample, SceneRrf, relative_l2};
+use rrf_kdtree::{BuildConfig, StopReason};
+use rrf_train::mlp::MlpTrainer;
+use rrf_train::{LevenbergMarquardt, TrainConfig, TrainError, TrainReport, train_scene};
 
 /// Uniform numbers from a seeded `rand` generator.
 struct Gen(rand::rngs::StdRng);
@@ -56,16 +57,27 @@ fn dataset(n: usize, seed: u64) -> Dataset {
     d
 }
 
-fn config() -> TrainConfig {
+/// A configuration of leaves of `hidden` units, at least `min_samples`
+/// samples each, at most `max_depth` splits deep, LM iterations at most
+/// `iterations`.
+fn small(hidden: &[usize], min_samples: usize, max_depth: usize, iterations: usize, seed: u64) -> TrainConfig {
     TrainConfig {
-        hidden: vec![20, 10],
-        // 2× the weights per leaf instead of 10× keeps the test within CI time.
-        min_samples: Some(1200),
-        max_depth: 2,
-        solver: LevenbergMarquardt::new().with_fallback(None).with_max_iterations(60),
-        seed: 11,
+        build: BuildConfig { min_samples: Some(min_samples), max_depth, seed, ..TrainConfig::default().build },
+        leaf: MlpTrainer::new()
+            .with_hidden(hidden)
+            .with_solver(LevenbergMarquardt::new().with_fallback(None).with_max_iterations(iterations)),
         ..TrainConfig::default()
     }
+}
+
+/// 2× the weights per leaf instead of 10× keeps the test within CI time.
+fn config() -> TrainConfig {
+    small(&[20, 10], 1200, 2, 60, 11)
+}
+
+/// Trains without progress reports.
+fn train(data: &Dataset, config: &TrainConfig) -> Result<(SceneRrf, TrainReport), TrainError> {
+    train_scene(data, config, &|_| {})
 }
 
 fn held_out_error(scene: &SceneRrf, data: &Dataset) -> f64 {
@@ -81,13 +93,21 @@ fn a_partition_fits_what_one_network_cannot() {
     let data = dataset(6000, 1);
     let held = dataset(2000, 2);
 
-    let (single, single_report) = train_scene(&data, &TrainConfig { max_depth: 0, ..config() }).unwrap();
+    let mut one = config();
+    one.build.max_depth = 0;
+    let (single, single_report) = train(&data, &one).unwrap();
     assert_eq!(single_report.leaf_count(), 1);
     assert_eq!(single_report.leaves[0].stop, StopReason::MaxDepth);
     assert!(single_report.leaves[0].validation_error > 0.05, "{:?}", single_report.leaves[0]);
     assert!(held_out_error(&single, &held) > 0.05);
 
-    let (scene, report) = train_scene(&data, &config()).unwrap();
+    let settled = std::sync::atomic::AtomicUsize::new(0);
+    let (scene, report) = train_scene(&data, &config(), &|n| {
+        settled.fetch_add(n, std::sync::atomic::Ordering::Relaxed);
+    })
+    .unwrap();
+    // Progress: the finished leaves' samples add up to the dataset.
+    assert_eq!(settled.into_inner(), data.len());
     assert!(report.leaf_count() > 1);
     for leaf in &report.leaves {
         assert_eq!(leaf.stop, StopReason::Converged, "{leaf:?}");
@@ -124,17 +144,10 @@ fn the_model_does_not_depend_on_the_thread_count() {
         other.push(&s).unwrap();
     }
     data = with_objects;
-    let config = TrainConfig {
-        hidden: vec![5],
-        min_samples: Some(300),
-        max_depth: 3,
-        solver: LevenbergMarquardt::new().with_fallback(None).with_max_iterations(30),
-        seed: 3,
-        ..TrainConfig::default()
-    };
+    let config = small(&[5], 300, 3, 30, 3);
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-        pool.install(|| train_scene(&data, &config).unwrap())
+        pool.install(|| train(&data, &config).unwrap())
     };
     let (a, ra) = run(1);
     let (b, rb) = run(2);
@@ -148,52 +161,62 @@ fn the_model_does_not_depend_on_the_thread_count() {
 #[test]
 fn bad_input_is_an_error() {
     let empty = Dataset::new(Layout::new(3).unwrap(), false);
-    assert!(train_scene(&empty, &TrainConfig::default()).is_err());
-    let small = dataset(100, 1);
-    let e = train_scene(&small, &TrainConfig::default()).unwrap_err();
+    assert!(matches!(
+        train(&empty, &TrainConfig::default()),
+        Err(TrainError::InvalidParameter { parameter: "dataset", .. })
+    ));
+    let few = dataset(100, 1);
+    let e = train(&few, &TrainConfig::default()).unwrap_err();
+    assert!(matches!(e, TrainError::Build { object: 0, .. }), "{e}");
     assert!(e.to_string().contains("object 0"), "{e}");
     let bad = TrainConfig { samples_per_weight: 0, ..TrainConfig::default() };
-    assert!(train_scene(&small, &bad).is_err());
-    let bad = TrainConfig { split_dims: vec![40], ..TrainConfig::default() };
-    assert!(train_scene(&dataset(20_000, 3), &TrainConfig { hidden: vec![2], ..bad }).is_err());
+    assert!(matches!(train(&few, &bad), Err(TrainError::InvalidParameter { parameter: "samples_per_weight", .. })));
+    let mut bad = small(&[2], 100, 8, 5, 0);
+    bad.build.split_dims = vec![40];
+    assert!(train(&dataset(2_000, 3), &bad).unwrap_err().to_string().contains("split_dims"));
 }
 
 /// A spent time budget keeps the fits made so far as leaves.
 #[test]
 fn the_time_budget_stops_splitting() {
     let data = dataset(1500, 8);
-    let config = TrainConfig {
-        hidden: vec![3],
-        min_samples: Some(200),
-        time_budget: Some(std::time::Duration::ZERO),
-        solver: LevenbergMarquardt::new().with_fallback(None).with_max_iterations(5),
-        ..TrainConfig::default()
-    };
-    let (scene, report) = train_scene(&data, &config).unwrap();
+    let mut config = small(&[3], 200, 8, 5, 0);
+    config.build.time_budget = Some(std::time::Duration::ZERO);
+    let (scene, report) = train(&data, &config).unwrap();
     assert_eq!(report.leaf_count(), 1);
     assert_eq!(report.leaves[0].stop, StopReason::TimeBudget);
     assert_eq!(scene.leaf_count(), 1);
 }
 
-/// Ignored columns never reach a leaf's input mask.
+/// Ignored columns never reach a leaf's input mask, and the model is the
+/// one trained on data where those columns are constant (which the trainer
+/// drops too), weight for weight: the mask does what zeroing the data did.
 #[test]
 fn ignored_columns_are_not_inputs() {
     let data = dataset(1500, 9);
-    let config = TrainConfig {
-        hidden: vec![3],
-        min_samples: Some(300),
-        max_depth: 1,
-        ignore_columns: vec![3, 4, 5],
-        solver: LevenbergMarquardt::new().with_fallback(None).with_max_iterations(5),
-        ..TrainConfig::default()
-    };
-    let (scene, _) = train_scene(&data, &config).unwrap();
+    let view = Layout::VIEW..Layout::VIEW + 3;
+    let mut config = small(&[3], 300, 1, 5, 0);
+    config.leaf = config.leaf.with_ignored_inputs(view.clone());
+    let (scene, report) = train(&data, &config).unwrap();
     for (_, rrf) in scene.objects() {
         for leaf in rrf.tree().payloads() {
-            assert!(leaf.mask().kept().all(|k| !(3..6).contains(&k)));
+            assert!(leaf.mask().kept().all(|k| !view.contains(&k)));
             assert!(leaf.mask().kept().any(|k| k == 0));
         }
     }
-    let bad = TrainConfig { ignore_columns: vec![15], ..config };
-    assert!(train_scene(&data, &bad).is_err());
+    // The same samples with v constant, trained without ignoring anything.
+    let mut constant = Dataset::new(data.layout(), false);
+    for i in 0..data.len() {
+        constant.push(&Sample { v: Vec3::Z, ..data.sample(i).unwrap() }).unwrap();
+    }
+    let (plain, plain_report) = train(&constant, &small(&[3], 300, 1, 5, 0)).unwrap();
+    let leaves = |m: &SceneRrf| m.objects().flat_map(|(_, r)| r.tree().payloads().to_vec()).collect::<Vec<_>>();
+    assert!(leaves(&scene).len() > 1);
+    assert_eq!(leaves(&scene), leaves(&plain));
+    let errors = |r: &TrainReport| r.leaves.iter().map(|l| (l.train_error, l.validation_error)).collect::<Vec<_>>();
+    assert_eq!(errors(&report), errors(&plain_report));
+
+    config.leaf = config.leaf.with_ignored_inputs([15]);
+    let e = train(&data, &config).unwrap_err();
+    assert!(matches!(e, TrainError::InvalidParameter { parameter: "ignored_inputs", .. }), "{e}");
 }

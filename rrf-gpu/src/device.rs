@@ -82,54 +82,69 @@ fn block_on<F: std::future::Future>(f: F) -> F::Output {
     pollster::block_on(f)
 }
 
+/// Opens a device on the default adapter (high-performance preference;
+/// `WGPU_BACKEND` and the other wgpu variables are honoured), as
+/// [`open_device`] does.
+///
+/// # Errors
+/// [`GpuError::NoAdapter`] when there is no adapter at all, otherwise as
+/// [`open_device`].
+pub fn open_default_device() -> Result<(wgpu::Device, wgpu::Queue), GpuError> {
+    let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+    let options = wgpu::RequestAdapterOptions {
+        power_preference: wgpu::PowerPreference::HighPerformance,
+        ..wgpu::RequestAdapterOptions::default()
+    };
+    let adapter =
+        block_on(instance.request_adapter(&options)).map_err(|e| GpuError::NoAdapter { reason: e.to_string() })?;
+    open_device(&adapter)
+}
+
+/// Opens a device on `adapter` with the adapter's limits and, where
+/// available, timestamp queries (so that [`DispatchTiming::gpu`] is
+/// measured).
+///
+/// # Errors
+/// [`GpuError::Device`] when the device cannot be opened.
+pub fn open_device(adapter: &wgpu::Adapter) -> Result<(wgpu::Device, wgpu::Queue), GpuError> {
+    open_device_with_limits(adapter, adapter.limits())
+}
+
+/// [`open_device`] with lower `limits` (the tests use it to exercise
+/// chunked and two-dimensional dispatches).
+fn open_device_with_limits(
+    adapter: &wgpu::Adapter,
+    limits: wgpu::Limits,
+) -> Result<(wgpu::Device, wgpu::Queue), GpuError> {
+    let has_timestamps = adapter.features().contains(wgpu::Features::TIMESTAMP_QUERY);
+    let descriptor = wgpu::DeviceDescriptor {
+        label: Some("rrf"),
+        required_features: if has_timestamps { wgpu::Features::TIMESTAMP_QUERY } else { wgpu::Features::empty() },
+        required_limits: limits,
+        ..wgpu::DeviceDescriptor::default()
+    };
+    block_on(adapter.request_device(&descriptor))
+        .map_err(|e| GpuError::Device { adapter: adapter.get_info().name, reason: e.to_string() })
+}
+
 impl GpuRrf {
-    /// The model on the default adapter (high-performance preference;
-    /// `WGPU_BACKEND` and the other wgpu variables are honoured), with the
-    /// given `tanh` (see [`rrf_core::WgslOptions::tanh`]).
+    /// The model on an application's device: builds the model buffer and
+    /// the pipelines there, evaluating with the given `tanh` (see
+    /// [`rrf_core::WgslOptions::tanh`]). The device's limits bound the
+    /// buffers; dispatches are timed on the GPU when the device was opened
+    /// with [`wgpu::Features::TIMESTAMP_QUERY`] ([`open_device`] asks for
+    /// it where the adapter has it). `device` and `queue` are shared
+    /// handles: the application keeps using its own.
     ///
     /// # Errors
-    /// [`GpuError::NoAdapter`] when there is no adapter at all, otherwise as
-    /// [`GpuRrf::with_adapter`].
-    pub fn new(model: &SceneRrf, tanh: Tanh) -> Result<Self, GpuError> {
-        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
-        let options = wgpu::RequestAdapterOptions {
-            power_preference: wgpu::PowerPreference::HighPerformance,
-            ..wgpu::RequestAdapterOptions::default()
-        };
-        let adapter =
-            block_on(instance.request_adapter(&options)).map_err(|e| GpuError::NoAdapter { reason: e.to_string() })?;
-        Self::with_adapter(&adapter, model, tanh)
-    }
-
-    /// The model on a chosen adapter. The device gets the adapter's limits
-    /// and, where available, timestamp queries.
-    ///
-    /// # Errors
-    /// [`GpuError::Device`] when the device cannot be opened,
-    /// [`GpuError::TooLarge`] for a model the adapter cannot bind,
+    /// [`GpuError::TooLarge`] for a model the device cannot bind,
+    /// [`GpuError::Core`] for a model that cannot become WGSL,
     /// [`GpuError::Gpu`] when the shader or pipelines fail to build.
-    pub fn with_adapter(adapter: &wgpu::Adapter, model: &SceneRrf, tanh: Tanh) -> Result<Self, GpuError> {
-        Self::with_limits(adapter, model, tanh, adapter.limits())
-    }
-
-    /// [`GpuRrf::with_adapter`] with a device of lower `limits` (the tests
-    /// use it to exercise chunked and two-dimensional dispatches).
-    fn with_limits(
-        adapter: &wgpu::Adapter,
-        model: &SceneRrf,
-        tanh: Tanh,
-        limits: wgpu::Limits,
-    ) -> Result<Self, GpuError> {
-        let info = adapter.get_info();
-        let has_timestamps = adapter.features().contains(wgpu::Features::TIMESTAMP_QUERY);
-        let descriptor = wgpu::DeviceDescriptor {
-            label: Some("rrf"),
-            required_features: if has_timestamps { wgpu::Features::TIMESTAMP_QUERY } else { wgpu::Features::empty() },
-            required_limits: limits.clone(),
-            ..wgpu::DeviceDescriptor::default()
-        };
-        let (device, queue) = block_on(adapter.request_device(&descriptor))
-            .map_err(|e| GpuError::Device { adapter: info.name.clone(), reason: e.to_string() })?;
+    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, model: &SceneRrf, tanh: Tanh) -> Result<Self, GpuError> {
+        let (device, queue) = (device.clone(), queue.clone());
+        let info = device.adapter_info();
+        let limits = device.limits();
+        let has_timestamps = device.features().contains(wgpu::Features::TIMESTAMP_QUERY);
         let wgsl = WgslModel::new(model, &WgslOptions { tanh, ..WgslOptions::default() })?;
         let bytes = wgsl.byte_len() as u64;
         if bytes > limits.max_storage_buffer_binding_size {
@@ -486,12 +501,13 @@ mod tests {
             max_compute_workgroups_per_dimension: 4,
             ..adapter.limits()
         };
-        let gpu = GpuRrf::with_limits(&adapter, &model, Tanh::Fast, limits).unwrap();
+        let (device, queue) = open_device_with_limits(&adapter, limits).unwrap();
+        let gpu = GpuRrf::new(&device, &queue, &model, Tanh::Fast).unwrap();
         assert_eq!(gpu.chunk(stride), 512);
         assert_eq!(gpu.workgroups(512), (4, 2));
         let (rgb, _) = gpu.eval(&input, &[]).unwrap();
-        let agreement = super::super::compare(&rgb, &cpu);
+        let agreement = crate::compare(&rgb, &cpu);
         assert_eq!(agreement.compared, 1700);
-        assert!(agreement.within(super::super::RELATIVE_TOLERANCE), "{agreement:?}");
+        assert!(agreement.within(crate::RELATIVE_TOLERANCE), "{agreement:?}");
     }
 }

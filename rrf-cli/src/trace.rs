@@ -4,7 +4,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use clap::ValueEnum;
-use rrf_scene::{ExtractSettings, PathTracer, SphereMethod, extract_scene};
+use rrf::rrf_scene::{ExtractSettings, PathTracer, SphereMethod, extract_scene};
 
 use crate::common::{ThreadArgs, check_output, load_scene, progress_bar};
 

@@ -13,7 +13,7 @@ fn rrf() -> Command {
 }
 
 fn cornell() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell/scene.json")
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../scenes/cornell/scene.json")
 }
 
 /// A fresh directory per test (tests run in parallel).

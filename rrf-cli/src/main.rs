@@ -25,17 +25,11 @@ use std::process::ExitCode;
 use clap::error::ErrorKind;
 use clap::{Parser, Subcommand};
 
-#[path = "rrf/common.rs"]
 mod common;
-#[path = "rrf/eval.rs"]
 mod eval;
-#[path = "rrf/inspect.rs"]
 mod inspect;
-#[path = "rrf/render.rs"]
 mod render;
-#[path = "rrf/trace.rs"]
 mod trace;
-#[path = "rrf/train.rs"]
 mod train;
 
 #[derive(Parser)]

@@ -4,10 +4,10 @@ use std::path::Path;
 
 use glam::Vec3;
 use plotters::prelude::*;
-use rrf_scene::Image;
+use rrf::TrainReport;
+use rrf::rrf_scene::Image;
 
-use super::DemoReport;
-use crate::{PipelineError, TrainReport};
+use crate::{CurvePoint, DemoReport, LabError};
 
 /// A blue → cyan → green → yellow → red ramp of `t ∈ [0, 1]`.
 fn ramp(t: f32) -> Vec3 {
@@ -30,8 +30,8 @@ fn ramp(t: f32) -> Vec3 {
 /// (the sRGB encoding of the writer is undone here).
 ///
 /// # Errors
-/// [`PipelineError::Scene`] for images of different sizes.
-pub(crate) fn false_colour(image: &Image, reference: &Image, mask: &[bool], full: f32) -> Result<Image, PipelineError> {
+/// [`LabError::Scene`] for images of different sizes.
+pub(crate) fn false_colour(image: &Image, reference: &Image, mask: &[bool], full: f32) -> Result<Image, LabError> {
     let mean = reference.pixels().iter().map(|p| p.length()).sum::<f32>() / reference.pixels().len().max(1) as f32;
     let floor = 0.01 * mean.max(1e-12);
     let pixels = image
@@ -56,36 +56,32 @@ fn srgb_decode(c: f32) -> f32 {
     if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
 }
 
-fn plot_error(e: impl std::fmt::Display) -> PipelineError {
-    PipelineError::InvalidParameter {
-        parameter: "plot",
-        value: e.to_string(),
-        reason: "the SVG plot could not be drawn",
-    }
+fn plot_error(e: impl std::fmt::Display) -> String {
+    e.to_string()
 }
 
-/// Writes `svg` atomically.
-fn write_svg(path: &Path, svg: &str) -> Result<(), PipelineError> {
-    rrf_core::write_atomically(path, |f| std::io::Write::write_all(f, svg.as_bytes()))?;
+/// Draws an SVG with `draw` and writes it atomically to `path`.
+fn write_svg(path: &Path, draw: impl FnOnce(&mut String) -> Result<(), String>) -> Result<(), LabError> {
+    let mut svg = String::new();
+    draw(&mut svg).map_err(|reason| LabError::Plot { file: path.display().to_string(), reason })?;
+    rrf::rrf_core::write_atomically(path, |f| std::io::Write::write_all(f, svg.as_bytes()))?;
     Ok(())
 }
 
 /// The path tracer's relative error against render time (log–log) as the
 /// sample count doubles, with the RRF's (time, error) point.
-pub(crate) fn error_against_time(report: &DemoReport, path: &Path) -> Result<(), PipelineError> {
+pub(crate) fn error_against_time(report: &DemoReport, path: &Path) -> Result<(), LabError> {
     let Some(first) = report.held_out.first() else { return Ok(()) };
     let rrf = (first.rrf_indirect_seconds.max(1e-6), first.indirect_error.max(1e-6));
-    let points = |c: &[super::CurvePoint]| -> Vec<(f64, f64)> {
-        c.iter().map(|p| (p.seconds.max(1e-6), p.error.max(1e-6))).collect()
-    };
+    let points =
+        |c: &[CurvePoint]| -> Vec<(f64, f64)> { c.iter().map(|p| (p.seconds.max(1e-6), p.error.max(1e-6))).collect() };
     let (pts, conn) = (points(&report.curve), points(&report.curve_connected));
     let xs = pts.iter().chain(&conn).map(|p| p.0).chain([rrf.0]);
     let ys = pts.iter().chain(&conn).map(|p| p.1).chain([rrf.1]);
     let (x0, x1) = xs.fold((f64::INFINITY, 0.0f64), |(a, b), x| (a.min(x), b.max(x)));
     let (y0, y1) = ys.fold((f64::INFINITY, 0.0f64), |(a, b), y| (a.min(y), b.max(y)));
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (720, 480)).into_drawing_area();
+    write_svg(path, |svg| {
+        let root = SVGBackend::with_string(svg, (720, 480)).into_drawing_area();
         root.fill(&WHITE).map_err(plot_error)?;
         let mut chart = ChartBuilder::on(&root)
             .caption(format!("Indirect light, {}: relative error against render time", first.name), ("sans-serif", 18))
@@ -114,14 +110,13 @@ pub(crate) fn error_against_time(report: &DemoReport, path: &Path) -> Result<(),
             .label("RRF (G-buffer + network)")
             .legend(|(x, y)| Circle::new((x + 10, y), 5, RED.filled()));
         chart.configure_series_labels().border_style(BLACK).background_style(WHITE).draw().map_err(plot_error)?;
-        root.present().map_err(plot_error)?;
-    }
-    write_svg(path, &svg)
+        root.present().map_err(plot_error)
+    })
 }
 
 /// Every leaf's validation RMSE (normalised outputs) against its fit's
 /// seconds.
-pub(crate) fn training_trace(train: &TrainReport, path: &Path) -> Result<(), PipelineError> {
+pub(crate) fn training_trace(train: &TrainReport, path: &Path) -> Result<(), LabError> {
     let series: Vec<Vec<(f64, f64)>> = train
         .leaves
         .iter()
@@ -139,9 +134,8 @@ pub(crate) fn training_trace(train: &TrainReport, path: &Path) -> Result<(), Pip
     let (x1, y0, y1) =
         all.fold((1e-3f64, f64::INFINITY, 0.0f64), |(x1, y0, y1), &(x, y)| (x1.max(x), y0.min(y), y1.max(y)));
     let y0 = if y0.is_finite() { y0 } else { 1e-3 };
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (720, 480)).into_drawing_area();
+    write_svg(path, |svg| {
+        let root = SVGBackend::with_string(svg, (720, 480)).into_drawing_area();
         root.fill(&WHITE).map_err(plot_error)?;
         let mut chart = ChartBuilder::on(&root)
             .caption("Training: validation error of each leaf's (first network's) fit", ("sans-serif", 18))
@@ -160,7 +154,6 @@ pub(crate) fn training_trace(train: &TrainReport, path: &Path) -> Result<(), Pip
             let colour = Palette99::pick(i);
             chart.draw_series(LineSeries::new(s.iter().copied(), &colour)).map_err(plot_error)?;
         }
-        root.present().map_err(plot_error)?;
-    }
-    write_svg(path, &svg)
+        root.present().map_err(plot_error)
+    })
 }

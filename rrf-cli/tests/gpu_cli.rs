@@ -4,7 +4,7 @@
 #![cfg(feature = "gpu")]
 #![allow(clippy::print_stderr)]
 
-#[path = "../rrf-core/tests/common/mod.rs"]
+#[path = "../../rrf-core/tests/common/mod.rs"]
 mod common;
 
 use std::path::{Path, PathBuf};
@@ -14,7 +14,7 @@ use rrf::gpu::{RELATIVE_TOLERANCE, compare};
 use rrf::rrf_scene::Image;
 
 fn cornell() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell/scene.json")
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../scenes/cornell/scene.json")
 }
 
 fn render(model: &Path, out: &Path, extra: &[&str]) -> Output {

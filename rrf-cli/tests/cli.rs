@@ -10,7 +10,7 @@ fn rrf() -> Command {
 }
 
 fn cornell() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell/scene.json")
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../scenes/cornell/scene.json")
 }
 
 fn out(name: &str) -> PathBuf {
@@ -114,14 +114,11 @@ fn extracted_samples_train() {
     let o = extract(&["--configs", "8", "--dirs", "128", "--spp", "2", "--seed", "5"], &path);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let data = Dataset::read_csv(&path).unwrap();
-    let config = rrf::TrainConfig {
-        max_depth: 0,
-        hidden: vec![3],
-        samples_per_weight: 1,
-        time_budget: Some(std::time::Duration::from_secs(5)),
-        ..Default::default()
-    };
-    let (model, _) = rrf::train_scene(&data, &config).unwrap();
+    let mut config = rrf::TrainConfig { samples_per_weight: 1, ..Default::default() };
+    config.build.max_depth = 0;
+    config.build.time_budget = Some(std::time::Duration::from_secs(5));
+    config.leaf = config.leaf.with_hidden(&[3]);
+    let (model, _) = rrf::train_scene(&data, &config, &|_| {}).unwrap();
     let predicted = model.predict(&data).unwrap();
     assert_eq!(predicted.len(), data.len());
     assert!(predicted.iter().all(|p| p.is_finite()));

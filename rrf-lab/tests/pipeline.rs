@@ -1,11 +1,11 @@
 //! The main job end to end at a tiny size: extraction, training, held-out
 //! renders, the error curve and the report, all written and sensible.
 
-use rrf::demo::{DemoConfig, Quiet, run};
+use rrf_lab::{DemoConfig, Quiet, run};
 
 #[test]
 fn the_whole_pipeline_runs_and_writes_its_report() {
-    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/cornell/scene.json");
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenes/cornell/scene.json");
     let out = std::env::temp_dir().join(format!("rrf-pipeline-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
     let report = run(&DemoConfig::tiny(scene), &out, &Quiet).unwrap();

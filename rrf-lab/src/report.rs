@@ -4,10 +4,66 @@ use std::fmt::Write as _;
 use std::io::{self, Write};
 use std::path::Path;
 
-use rrf_scene::ExtractReport;
+use rrf::rrf_scene::ExtractReport;
+use rrf::{PointLight, TrainReport};
 
-use super::{CurvePoint, DemoConfig, HeldOut, time_to_error};
-use crate::{PipelineError, TrainReport};
+use crate::{DemoConfig, LabError};
+
+/// One held-out configuration's renders and numbers.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HeldOut {
+    /// A name for files and the report (`light0`, `two_lights`, …).
+    pub name: String,
+    /// The lights.
+    pub lights: Vec<PointLight>,
+    /// Seconds of the RRF render (G-buffer, direct light, RRF).
+    pub rrf_seconds: f64,
+    /// Seconds of the RRF's indirect term alone (G-buffer and RRF).
+    pub rrf_indirect_seconds: f64,
+    /// Seconds of the path-traced references (indirect and direct).
+    pub reference_seconds: f64,
+    /// Relative L2 error of the RRF's indirect term against the reference.
+    pub indirect_error: f64,
+    /// Relative L2 error of the full RRF image (direct + RRF) against the
+    /// full reference.
+    pub full_error: f64,
+    /// Relative noise of the indirect reference itself (from its two halves).
+    pub reference_noise: f64,
+    /// Relative L2 error of the RRF's indirect term against a box-filtered
+    /// (anti-aliased) indirect reference: the model's error plus the edge
+    /// aliasing of an image with one sample per pixel.
+    pub box_indirect_error: f64,
+    /// Relative noise of the box-filtered reference.
+    pub box_reference_noise: f64,
+    /// Covered pixels whose object had no model.
+    pub missing_pixels: usize,
+}
+
+/// One point of the path tracer's error-against-time curve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CurvePoint {
+    /// Paths per pixel.
+    pub spp: u32,
+    /// Render seconds.
+    pub seconds: f64,
+    /// Relative L2 error against the converged reference.
+    pub error: f64,
+}
+
+/// The path tracer's time to reach `error`, interpolated log-log between the
+/// two curve points around it; `None` when the curve never gets that low.
+#[must_use]
+pub fn time_to_error(curve: &[CurvePoint], error: f64) -> Option<f64> {
+    let first = curve.first()?;
+    if first.error <= error {
+        return Some(first.seconds);
+    }
+    curve.windows(2).find(|w| w[1].error <= error).map(|w| {
+        let (a, b) = (w[0], w[1]);
+        let f = (error.ln() - a.error.ln()) / (b.error.ln() - a.error.ln());
+        (a.seconds.ln() + f * (b.seconds.ln() - a.seconds.ln())).exp()
+    })
+}
 
 /// Everything the main job measured.
 #[derive(Debug, Clone, PartialEq)]
@@ -146,14 +202,16 @@ impl DemoReport {
                 "network",
                 format!(
                     "{} hidden, tanh; inputs per leaf after dropping constant columns{}",
-                    if c.train.ensemble > 1 {
-                        let wide: Vec<usize> = c.train.hidden.iter().map(|h| h * c.train.ensemble).collect();
+                    if c.train.leaf.ensemble() > 1 {
+                        let wide: Vec<usize> =
+                            c.train.leaf.hidden().iter().map(|h| h * c.train.leaf.ensemble()).collect();
                         format!(
                             "{} networks of {:?} averaged per leaf (stored as one {wide:?} network)",
-                            c.train.ensemble, c.train.hidden
+                            c.train.leaf.ensemble(),
+                            c.train.leaf.hidden()
                         )
                     } else {
-                        format!("{:?}", c.train.hidden)
+                        format!("{:?}", c.train.leaf.hidden())
                     },
                     if self.ignored_view { " and the view direction (Lambertian scene)" } else { "" }
                 ),
@@ -271,17 +329,32 @@ impl DemoReport {
     /// Writes `report.md` atomically.
     ///
     /// # Errors
-    /// [`PipelineError::Core`] naming the path.
-    pub fn write_markdown(&self, path: &Path) -> Result<(), PipelineError> {
+    /// [`LabError::Core`] naming the path.
+    pub fn write_markdown(&self, path: &Path) -> Result<(), LabError> {
         let text = self.markdown();
-        rrf_core::write_atomically(path, |f| -> io::Result<()> { f.write_all(text.as_bytes()) })?;
+        rrf::rrf_core::write_atomically(path, |f| -> io::Result<()> { f.write_all(text.as_bytes()) })?;
         Ok(())
     }
 }
 
 #[cfg(test)]
 mod tests {
-    use super::faster;
+    use super::*;
+
+    #[test]
+    fn time_to_error_interpolates_log_log() {
+        let curve = [
+            CurvePoint { spp: 1, seconds: 1.0, error: 0.4 },
+            CurvePoint { spp: 4, seconds: 4.0, error: 0.2 },
+            CurvePoint { spp: 16, seconds: 16.0, error: 0.1 },
+        ];
+        // Error ∝ t^(-1/2): 0.1414 is reached at t = 8.
+        let t = time_to_error(&curve, 0.2f64 / 2f64.sqrt()).unwrap();
+        assert!((t - 8.0).abs() < 1e-9, "{t}");
+        assert_eq!(time_to_error(&curve, 0.5), Some(1.0));
+        assert_eq!(time_to_error(&curve, 0.05), None);
+        assert_eq!(time_to_error(&[], 0.1), None);
+    }
 
     #[test]
     fn the_faster_tracer_is_known_only_when_both_curves_decide_it() {

@@ -9,8 +9,8 @@ use std::time::Duration;
 use glam::Vec3;
 use indicatif::{ProgressBar, ProgressStyle};
 use rrf::rrf_core::MAX_WIDTH;
+use rrf::rrf_scene::SceneFile;
 use rrf::{Dataset, Layout, SceneRrf};
-use rrf_scene::SceneFile;
 
 /// Worker-thread option shared by every subcommand that computes.
 #[derive(clap::Args)]

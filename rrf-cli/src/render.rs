@@ -7,8 +7,8 @@ use std::time::Instant;
 
 use clap::ValueEnum;
 use glam::Vec3;
+use rrf::rrf_scene::{Image, Mode, PinholeCamera, PixelFilter, RenderSettings, SceneFile, render};
 use rrf::{PointLight, RrfMode, render_rrf};
-use rrf_scene::{Image, Mode, PinholeCamera, PixelFilter, RenderSettings, SceneFile, render};
 
 use crate::common::{check_layout, check_output, load_model, load_scene, parse_vec3, progress_bar};
 use crate::trace::TraceArgs;
@@ -214,26 +214,29 @@ fn run_model(a: &RenderArgs, model_path: &Path) -> Result<(), String> {
 /// CPU render uses for a loaded model.
 #[cfg(feature = "gpu")]
 fn render_gpu(
-    scene: &rrf_scene::Scene,
+    scene: &rrf::rrf_scene::Scene,
     camera: &PinholeCamera,
     model: &rrf::SceneRrf,
     mode: RrfMode,
     pool: &rayon::ThreadPool,
 ) -> Result<(rrf::RrfFrame, String), String> {
-    let gpu = rrf::gpu::GpuRrf::new(model, rrf::rrf_core::Tanh::Fast).map_err(|e| format!("--gpu: {e}"))?;
-    let frame = pool
-        .install(|| rrf::gpu::render_rrf_gpu(scene, camera, &gpu, scene.lights(), mode))
-        .map_err(|e| format!("--gpu: {e}"))?;
+    let (device, queue) = rrf::gpu::open_default_device().map_err(|e| format!("--gpu: {e}"))?;
+    let gpu =
+        rrf::gpu::GpuRrf::new(&device, &queue, model, rrf::rrf_core::Tanh::Fast).map_err(|e| format!("--gpu: {e}"))?;
+    let frame =
+        pool.install(|| render_rrf(scene, camera, &gpu, scene.lights(), mode)).map_err(|e| format!("--gpu: {e}"))?;
     Ok((frame, format!("the GPU ({})", gpu.adapter_summary())))
 }
 
 #[cfg(not(feature = "gpu"))]
 fn render_gpu(
-    _: &rrf_scene::Scene,
+    _: &rrf::rrf_scene::Scene,
     _: &PinholeCamera,
     _: &rrf::SceneRrf,
     _: RrfMode,
     _: &rayon::ThreadPool,
 ) -> Result<(rrf::RrfFrame, String), String> {
-    Err("--gpu: this rrf was built without the `gpu` feature".into())
+    Err("--gpu: this rrf was built without GPU support; build it with the `gpu` feature: \
+         cargo build --release -p rrf-cli --features gpu (or cargo install rrf-cli --features gpu)"
+        .into())
 }

@@ -6,7 +6,9 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use clap::ValueEnum;
+use rrf::rrf_kdtree::BuildConfig;
 use rrf::rrf_train::Schedule;
+use rrf::rrf_train::mlp::MlpTrainer;
 use rrf::rrf_train::mlp::TrainWarning;
 use rrf::{Dataset, LeafRow, Mlp, TrainConfig, train_scene};
 
@@ -50,10 +52,10 @@ pub struct TrainArgs {
           default_value_t = Widths(Mlp::DEFAULT_HIDDEN.to_vec()))]
     hidden: Widths,
     /// A leaf stops splitting when its training and validation relative L2 errors are both below this.
-    #[arg(long, allow_negative_numbers = true, value_parser = parse_non_negative, default_value_t = TrainConfig::default().error_threshold)]
+    #[arg(long, allow_negative_numbers = true, value_parser = parse_non_negative, default_value_t = TrainConfig::default().build.error_threshold)]
     threshold: f64,
     /// Deepest kd-tree split level (0: one network per object).
-    #[arg(long, default_value_t = TrainConfig::default().max_depth)]
+    #[arg(long, default_value_t = TrainConfig::default().build.max_depth)]
     max_depth: usize,
     /// Fewest samples a leaf may have [default: --samples-per-weight × the weights of a leaf network
     /// that reads every input].
@@ -82,25 +84,25 @@ pub struct TrainArgs {
     #[arg(long, value_parser = parse_at_least_one)]
     max_iterations: Option<usize>,
     /// Fraction of each leaf's samples held out for validation (early stopping and the stop rule).
-    #[arg(long, allow_negative_numbers = true, value_parser = parse_fraction, default_value_t = TrainConfig::default().validation_fraction)]
+    #[arg(long, allow_negative_numbers = true, value_parser = parse_fraction, default_value_t = 0.3)]
     validation_fraction: f64,
     /// L2 weight decay.
-    #[arg(long, allow_negative_numbers = true, value_parser = parse_non_negative, default_value_t = TrainConfig::default().weight_decay)]
+    #[arg(long, allow_negative_numbers = true, value_parser = parse_non_negative, default_value_t = 0.0)]
     weight_decay: f64,
     /// Initial weight draws per leaf; the best is kept.
-    #[arg(long, value_parser = parse_at_least_one, default_value_t = TrainConfig::default().restarts)]
+    #[arg(long, value_parser = parse_at_least_one, default_value_t = 1)]
     restarts: usize,
     /// Networks fitted per leaf (each the best of --restarts) and averaged
     /// into one network this many times as wide: less variance against
     /// noisy targets, for this many times the training.
-    #[arg(long, value_parser = parse_at_least_one, default_value_t = TrainConfig::default().ensemble)]
+    #[arg(long, value_parser = parse_at_least_one, default_value_t = 1)]
     ensemble: usize,
     /// Wall-clock budget of the whole run in seconds; once spent, nodes stop splitting and keep their
     /// fits (a run that hits it is not reproducible).
     #[arg(long, value_name = "SECONDS", allow_negative_numbers = true, value_parser = parse_seconds)]
     time_budget: Option<Duration>,
     /// Seed of every random choice; the same seed gives the same model on any number of threads.
-    #[arg(long, default_value_t = TrainConfig::default().seed)]
+    #[arg(long, default_value_t = TrainConfig::default().build.seed)]
     seed: u64,
     /// Per-leaf report (CSV: object, leaf, depth, samples, errors, LM iterations, termination, stop
     /// reason, seconds, box), written atomically.
@@ -131,11 +133,11 @@ impl TrainArgs {
                 .collect()
         };
         let split_dims = match &self.split_dims {
-            None => defaults.split_dims.clone(),
+            None => defaults.build.split_dims.clone(),
             Some(names) => columns("--split-dims", names)?,
         };
-        let ignore_columns = match &self.ignore_columns {
-            None => defaults.ignore_columns.clone(),
+        let ignored = match &self.ignore_columns {
+            None => Vec::new(),
             Some(names) => columns("--ignore-columns", names)?,
         };
         let schedule = match self.schedule {
@@ -143,26 +145,29 @@ impl TrainArgs {
             ScheduleArg::Trainlm => Schedule::TRAINLM,
             ScheduleArg::Nielsen => Schedule::Nielsen,
         };
-        let mut solver = defaults.solver.clone().with_schedule(schedule);
+        let mut solver = defaults.leaf.solver().clone().with_schedule(schedule);
         if let Some(n) = self.max_iterations {
             solver = solver.with_max_iterations(n);
         }
         Ok(TrainConfig {
-            error_threshold: self.threshold,
-            max_depth: self.max_depth,
-            min_samples: self.min_samples,
-            max_leaf_samples: self.max_leaf_samples,
+            build: BuildConfig {
+                error_threshold: self.threshold,
+                max_depth: self.max_depth,
+                min_samples: self.min_samples,
+                max_leaf_samples: self.max_leaf_samples,
+                split_dims,
+                time_budget: self.time_budget,
+                seed: self.seed,
+            },
+            leaf: MlpTrainer::new()
+                .with_hidden(&self.hidden.0)
+                .with_solver(solver)
+                .with_validation_fraction(self.validation_fraction)
+                .with_weight_decay(self.weight_decay)
+                .with_restarts(self.restarts)
+                .with_ensemble(self.ensemble)
+                .with_ignored_inputs(ignored),
             samples_per_weight: self.samples_per_weight,
-            split_dims,
-            ignore_columns,
-            hidden: self.hidden.0.clone(),
-            solver,
-            validation_fraction: self.validation_fraction,
-            weight_decay: self.weight_decay,
-            restarts: self.restarts,
-            ensemble: self.ensemble,
-            time_budget: self.time_budget,
-            seed: self.seed,
         })
     }
 }
@@ -191,7 +196,7 @@ pub fn run(a: &TrainArgs) -> Result<(), String> {
         a.hidden,
         pool.current_num_threads()
     ));
-    let result = pool.install(|| train_scene(&data, &config));
+    let result = pool.install(|| train_scene(&data, &config, &|_| {}));
     bar.finish_and_clear();
     let (model, report) = result.map_err(|e| format!("{}: {e}", a.samples.display()))?;
     let errors = model.evaluate(&data).map_err(|e| e.to_string())?;

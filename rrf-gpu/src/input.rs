@@ -3,9 +3,6 @@
 
 use glam::Vec3;
 use rrf_core::{Dataset, Layout};
-use rrf_scene::Scene;
-
-use crate::GBuffer;
 
 /// Words before the material parameters in a pixel record:
 /// `x_p.xyz, object, v.xyz, n.xyz`.
@@ -105,9 +102,9 @@ impl Kind {
 
 /// Points to evaluate on the GPU, packed as the shader reads them.
 ///
-/// Either G-buffer pixels ([`GpuInput::pixels`], [`GpuInput::from_gbuffer`]:
+/// Either G-buffer pixels ([`GpuInput::pixels`], [`GpuInput::push_pixel`]:
 /// `x_p`, `v`, `n`, `a` and the object id, evaluated under the lights of
-/// [`crate::gpu::GpuRrf::dispatch`]) or samples with their own light
+/// [`crate::GpuRrf::dispatch`]) or samples with their own light
 /// position ([`GpuInput::from_dataset`], one unit-intensity light each).
 #[derive(Debug, Clone, PartialEq)]
 pub struct GpuInput {
@@ -135,24 +132,13 @@ impl GpuInput {
         self.push_params(a);
     }
 
-    fn push_params(&mut self, a: &[f32]) {
-        self.words.extend((0..self.n_p).map(|k| a.get(k).copied().unwrap_or(0.0).to_bits()));
+    /// Makes room for `records` more records.
+    pub fn reserve(&mut self, records: usize) {
+        self.words.reserve(records.saturating_mul(self.stride()));
     }
 
-    /// The pixels of a G-buffer as `shade` reads them: `x_p = p`, `v` the
-    /// view direction, `n` the shading normal, `a` the material's
-    /// parameters.
-    #[must_use]
-    pub fn from_gbuffer(scene: &Scene, gbuffer: &GBuffer, n_p: usize) -> Self {
-        let mut input = Self::pixels(n_p);
-        input.words.reserve(gbuffer.points.len() * (PIXEL_HEAD + n_p));
-        for (sp, &v) in gbuffer.points.iter().zip(&gbuffer.view) {
-            match sp {
-                Some(sp) => input.push_pixel(Some(sp.object), sp.p, v, sp.ns, scene.params(sp.material)),
-                None => input.push_pixel(None, Vec3::ZERO, v, Vec3::ZERO, &[]),
-            }
-        }
-        input
+    fn push_params(&mut self, a: &[f32]) {
+        self.words.extend((0..self.n_p).map(|k| a.get(k).copied().unwrap_or(0.0).to_bits()));
     }
 
     /// No samples yet, for a model with `n_p` material parameters.

@@ -1,0 +1,31 @@
+//! What the GPU tests share: the model on whatever adapter exists, and
+//! models evaluating in a chosen arithmetic on the CPU.
+
+#![allow(dead_code, clippy::print_stderr)]
+
+use std::sync::OnceLock;
+
+use rrf_core::{Arithmetic, Rrf, SceneRrf, Tanh};
+use rrf_gpu::{GpuError, GpuRrf, open_default_device};
+
+/// `scene` with every object evaluating on the CPU in `arithmetic`.
+pub fn in_arithmetic(scene: &SceneRrf, arithmetic: Arithmetic) -> SceneRrf {
+    let objects: Vec<(u32, Rrf)> = scene.objects().map(|(id, r)| (id, r.clone().with_arithmetic(arithmetic))).collect();
+    SceneRrf::new(scene.layout(), objects).unwrap()
+}
+
+/// The model on the GPU; `None` (after saying why) when no adapter exists.
+pub fn gpu(model: &SceneRrf, tanh: Tanh) -> Option<GpuRrf> {
+    let (device, queue) = match open_default_device() {
+        Ok(dq) => dq,
+        Err(GpuError::NoAdapter { reason }) => {
+            eprintln!("SKIPPED: no GPU adapter ({reason}); install mesa-vulkan-drivers libvulkan1 to run on llvmpipe");
+            return None;
+        }
+        Err(e) => panic!("GPU setup failed: {e}"),
+    };
+    let g = GpuRrf::new(&device, &queue, model, tanh).unwrap_or_else(|e| panic!("GPU setup failed: {e}"));
+    static SAID: OnceLock<()> = OnceLock::new();
+    SAID.get_or_init(|| eprintln!("GPU tests on {}", g.adapter_summary()));
+    Some(g)
+}

@@ -1,0 +1,162 @@
+//! The main job's sizes and its presets.
+
+use std::path::PathBuf;
+
+use glam::Vec3;
+use rrf::{Layout, TrainConfig};
+
+/// Sizes of a run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DemoConfig {
+    /// The preset's name, for the report.
+    pub name: String,
+    /// The scene file.
+    pub scene: PathBuf,
+    /// Camera/light configurations of the training design.
+    pub configs: usize,
+    /// Directions (samples) per configuration.
+    pub dirs: usize,
+    /// Paths per training sample.
+    pub extract_spp: u32,
+    /// Whether extraction's path tracer uses light connections
+    /// ([`rrf::rrf_scene::PathTracer::with_light_connections`]); the
+    /// references and the error-against-time curve's first tracer never do.
+    pub light_connections: bool,
+    /// Partitioned training. Its `build.seed` is replaced by [`Self::seed`];
+    /// in a scene of Lambertian materials the view direction is added to
+    /// the leaves' ignored inputs unless they already name some.
+    pub train: TrainConfig,
+    /// Nodes with more than this many times the minimum leaf size are split
+    /// without being fitted (`train.build.max_leaf_samples`, unless that is
+    /// set); `None` fits every node. The model is the same as long as no
+    /// node that large would reach the error threshold, which `report.md`
+    /// checks against the leaves.
+    pub split_unfitted_above: Option<usize>,
+    /// Image width and height of the held-out renders.
+    pub size: (u32, u32),
+    /// Paths per pixel of each reference (two independent halves, whose
+    /// difference estimates the reference's own noise).
+    pub reference_spp: u32,
+    /// The largest sample count of the error-against-time curve.
+    pub curve_max_spp: u32,
+    /// Held-out light positions (at least 3).
+    pub lights: Vec<Vec3>,
+    /// Radiant intensity of each light.
+    pub intensity: Vec3,
+    /// Seed of everything.
+    pub seed: u64,
+}
+
+/// Held-out light positions: none lies on the Latin hypercube of the
+/// training design (a continuous draw hits a given point with probability
+/// zero); they sit near the ceiling, beside the tall block and low between
+/// the blocks, all outside the geometry ([`crate::run`] checks).
+fn held_out_lights() -> Vec<Vec3> {
+    vec![Vec3::new(0.3, 0.6, -0.2), Vec3::new(-0.5, 0.0, 0.4), Vec3::new(0.5, -0.55, -0.45)]
+}
+
+/// The default preset's training: every choice below was measured against
+/// its alternatives (`docs/experiments.md`, "The default preset").
+fn default_training() -> TrainConfig {
+    let mut train = TrainConfig::default();
+    // Leaves never reach 5 % against noisy targets, so they split down to
+    // this minimum; two averaged networks allow smaller leaves.
+    train.samples_per_weight = 6;
+    train.leaf = train.leaf.with_ensemble(2);
+    train.build.max_depth = 6;
+    // Surface position, light position and normal: a block's faces get
+    // leaves of their own, where the indirect light is smooth.
+    train.build.split_dims =
+        [Layout::POSITION, Layout::LIGHT, Layout::NORMAL].into_iter().flat_map(|first| first..first + 3).collect();
+    train
+}
+
+impl DemoConfig {
+    /// The default preset: about 4 minutes on two cores.
+    #[must_use]
+    pub fn default_preset(scene: impl Into<PathBuf>) -> Self {
+        Self {
+            name: "default".into(),
+            scene: scene.into(),
+            configs: 8192,
+            dirs: 24,
+            // 768 paths per sample was no robust gain for 70 s more.
+            extract_spp: 384,
+            light_connections: true,
+            train: default_training(),
+            split_unfitted_above: Some(2),
+            size: (64, 64),
+            reference_spp: 4096,
+            curve_max_spp: 1024,
+            lights: held_out_lights(),
+            intensity: Vec3::splat(10.0),
+            seed: 1,
+        }
+    }
+
+    /// Better numbers, in about 24 minutes on two cores: twice the
+    /// configurations at 2048 paths per sample, deeper trees, 96×96
+    /// references of 16 384 paths; leaves as the default's (two networks
+    /// averaged, 6 samples per weight).
+    #[must_use]
+    pub fn quality(scene: impl Into<PathBuf>) -> Self {
+        let mut c = Self::default_preset(scene);
+        c.name = "quality".into();
+        c.configs = 16384;
+        c.extract_spp = 2048;
+        c.train.build.max_depth = 8;
+        c.size = (96, 96);
+        c.reference_spp = 16384;
+        c.curve_max_spp = 4096;
+        c
+    }
+
+    /// A run of a few seconds, for the integration test.
+    #[must_use]
+    pub fn tiny(scene: impl Into<PathBuf>) -> Self {
+        let mut c = Self::default_preset(scene);
+        c.name = "tiny".into();
+        c.configs = 512;
+        c.dirs = 8;
+        c.extract_spp = 32;
+        let solver = c.train.leaf.solver().clone().with_max_iterations(30);
+        c.train.leaf = c.train.leaf.clone().with_hidden(&[8]).with_solver(solver);
+        c.train.build.min_samples = Some(400);
+        c.train.build.max_depth = 2;
+        c.size = (24, 24);
+        c.reference_spp = 256;
+        c.curve_max_spp = 128;
+        c
+    }
+
+    /// The configuration `name` (`default`, `quality` or `tiny`), `None`
+    /// for another name.
+    #[must_use]
+    pub fn preset(name: &str, scene: impl Into<PathBuf>) -> Option<Self> {
+        match name {
+            "default" => Some(Self::default_preset(scene)),
+            "quality" => Some(Self::quality(scene)),
+            "tiny" => Some(Self::tiny(scene)),
+            _ => None,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn presets_differ_where_they_say() {
+        let d = DemoConfig::default_preset("s.json");
+        assert_eq!(d.train.build.split_dims, vec![0, 1, 2, 6, 7, 8, 9, 10, 11]);
+        assert_eq!((d.train.leaf.ensemble(), d.train.samples_per_weight, d.train.build.max_depth), (2, 6, 6));
+        let q = DemoConfig::quality("s.json");
+        assert_eq!((q.train.build.max_depth, q.train.leaf.hidden()), (8, &[20, 10][..]));
+        let t = DemoConfig::tiny("s.json");
+        assert_eq!((t.train.leaf.hidden(), t.train.build.min_samples), (&[8][..], Some(400)));
+        assert_eq!(t.train.leaf.solver().max_iterations(), 30);
+        assert_eq!(DemoConfig::preset("quality", "s.json"), Some(q));
+        assert!(DemoConfig::preset("fast", "s.json").is_none());
+    }
+}

@@ -1,0 +1,275 @@
+//! The run: extraction, training, held-out renders and the error curve,
+//! everything written under the output directory.
+
+use std::path::Path;
+use std::time::Instant;
+
+use rand::SeedableRng;
+use rrf::rrf_sampling::sphere::Marsaglia;
+use rrf::rrf_scene::{
+    Bsdf, ExtractReport, ExtractSettings, GBuffer, Image, InsideTest, Mode, PathTracer, PinholeCamera, PixelFilter,
+    RenderSettings, Scene, SceneFile, SphereMethod, edge_pixels, extract_scene, is_inside, relative_l2, render,
+};
+use rrf::{Layout, PointLight, RrfMode, SceneRrf, TrainReport, render_rrf, train_scene};
+
+use crate::plot;
+use crate::{CurvePoint, DemoConfig, DemoReport, HeldOut, LabError, Progress};
+
+fn write_image(dir: &Path, name: &str, image: &Image, exposure: f32) -> Result<(), LabError> {
+    image.write_exr(dir.join(format!("{name}.exr")))?;
+    image.write_png(dir.join(format!("{name}.png")), exposure)?;
+    Ok(())
+}
+
+/// The PNG exposure that maps the 95th percentile of the covered pixels'
+/// brightest channel to 0.9.
+fn exposure(image: &Image, mask: &[bool]) -> f32 {
+    let mut v: Vec<f32> = image.pixels().iter().zip(mask).filter(|(_, m)| **m).map(|(p, _)| p.max_element()).collect();
+    v.sort_by(f32::total_cmp);
+    let p95 = v.get(v.len() * 95 / 100).copied().unwrap_or(1.0);
+    if p95 > 0.0 { 0.9 / p95 } else { 1.0 }
+}
+
+/// A converged reference: the mean of two independent halves, and the
+/// relative noise of that mean estimated from their difference.
+fn reference(
+    scene: &Scene,
+    camera: &PinholeCamera,
+    (mode, filter): (Mode, PixelFilter),
+    spp: u32,
+    seed: u64,
+    mask: &[bool],
+) -> Result<(Image, f64, f64), LabError> {
+    let t = Instant::now();
+    let half = (spp / 2).max(1);
+    let a = render(scene, camera, &RenderSettings { spp: half, mode, seed, filter, ..Default::default() }, &|_| {})?;
+    let b = render(
+        scene,
+        camera,
+        &RenderSettings { spp: half, mode, seed: seed ^ 0xABCD_EF01, filter, ..Default::default() },
+        &|_| {},
+    )?;
+    let seconds = t.elapsed().as_secs_f64();
+    let mean = Image::from_pixels(
+        a.width(),
+        a.height(),
+        a.pixels().iter().zip(b.pixels()).map(|(x, y)| 0.5 * (*x + *y)).collect(),
+    )?;
+    // With per-half relative noise σ, ||a − b||/||b|| ≈ √2·σ while the
+    // mean's noise is σ/√2: half the relative difference.
+    let noise = relative_l2(&a, &b, Some(mask))? / 2.0;
+    Ok((mean, seconds, noise))
+}
+
+/// Runs the main job, writing everything under `out`.
+///
+/// # Errors
+/// Any failure to read the scene, extract, train, render or write a file,
+/// as a [`LabError`] naming what failed.
+pub fn run(config: &DemoConfig, out: &Path, progress: &dyn Progress) -> Result<DemoReport, LabError> {
+    let started = Instant::now();
+    std::fs::create_dir_all(out).map_err(|source| rrf::CoreError::Io { path: out.to_owned(), source })?;
+    let file = SceneFile::load(&config.scene)?;
+    let mut rng = rand::rngs::StdRng::seed_from_u64(config.seed);
+    for (k, &p) in config.lights.iter().enumerate() {
+        if is_inside(&file.scene, p, &InsideTest::default(), &Marsaglia, &mut rng) {
+            return Err(LabError::InvalidParameter {
+                parameter: "lights",
+                value: format!("light {k} at {:?}", p.to_array()),
+                reason: "the held-out light lies inside closed geometry",
+            });
+        }
+    }
+    let lambertian = file.scene.materials().iter().all(|m| matches!(m.bsdf, Bsdf::Lambert(_)));
+
+    // 1. Extraction.
+    let total = (config.configs * config.dirs) as u64;
+    progress.start("extracting training samples", total);
+    let settings = ExtractSettings {
+        dirs: config.dirs,
+        spp: config.extract_spp,
+        seed: config.seed,
+        tracer: PathTracer::default().with_light_connections(config.light_connections),
+        ..Default::default()
+    };
+    let t = Instant::now();
+    let (samples, extract_report): (_, ExtractReport) =
+        extract_scene(&file, config.configs, SphereMethod::Marsaglia, &settings, &|n| progress.advance(n as u64))?;
+    let extract_seconds = t.elapsed().as_secs_f64();
+    progress.finish();
+    samples.write_csv(out.join("samples.csv"))?;
+
+    // 2. Training. A Lambertian scene's outgoing radiance does not depend on
+    // the view direction: leave `v` out rather than let the networks over-fit it.
+    let mut train_config = config.train.clone();
+    train_config.build.seed = config.seed;
+    let view = Layout::VIEW..Layout::VIEW + 3;
+    if lambertian && train_config.leaf.ignored_inputs().is_empty() {
+        train_config.leaf = train_config.leaf.with_ignored_inputs(view.clone());
+    }
+    // Against noisy targets no node reaches the 5 % threshold (the smallest
+    // leaves do not), so large nodes are split without being fitted: the
+    // same tree, without fits that took about three quarters of the
+    // training time of the default preset.
+    if let Some(factor) = config.split_unfitted_above
+        && train_config.build.max_leaf_samples.is_none()
+    {
+        train_config.build.max_leaf_samples = Some(factor * train_config.leaf_min_samples(samples.layout().dim()));
+    }
+    progress.start("training the partitioned RRF (samples in finished leaves)", samples.len() as u64);
+    let (model, train_report): (SceneRrf, TrainReport) =
+        train_scene(&samples, &train_config, &|n| progress.advance(n as u64))?;
+    progress.finish();
+    model.save(out.join("model.rrf"))?;
+    train_report.write_csv(out.join("leaves.csv"))?;
+
+    // 3. Held-out configurations.
+    let camera = file.camera.with_size(config.size.0, config.size.1)?;
+    // Pixels whose centre lies on an edge between two objects are left out
+    // of every metric: a path started there loses the directions that leave
+    // through the other surface (`rrf_scene::edge_pixels`), so the
+    // pixel-centre reference is wrong there, not the RRF.
+    let edges = edge_pixels(&file.scene, &camera, 1e-3);
+    let covered = GBuffer::trace(&file.scene, &camera).coverage();
+    let mask: Vec<bool> = covered.iter().zip(&edges).map(|(&c, &e)| c && !e).collect();
+    let edge_count = edges.iter().filter(|&&e| e).count();
+    let mut configurations: Vec<(String, Vec<PointLight>)> = config
+        .lights
+        .iter()
+        .enumerate()
+        .map(|(k, &position)| (format!("light{k}"), vec![PointLight { position, intensity: config.intensity }]))
+        .collect();
+    if config.lights.len() >= 2 {
+        let two = config.lights[..2].iter().map(|&position| PointLight { position, intensity: config.intensity });
+        configurations.push(("two_lights".into(), two.collect()));
+    }
+    progress.start("rendering held-out configurations", configurations.len() as u64);
+    let mut held_out = Vec::new();
+    let (mut curve, mut curve_connected) = (Vec::new(), Vec::new());
+    for (index, (name, lights)) in configurations.iter().enumerate() {
+        let mut scene = file.scene.clone();
+        scene.set_lights(lights.clone())?;
+        let seed = config.seed.wrapping_add(1000 + index as u64);
+        // The references start every path at the pixel centre, where the
+        // RRF render evaluates direct light and the model; a box-filtered
+        // one adds edge aliasing, which is not the model's error, so it is
+        // reported beside it (`docs/experiments.md`, "Which reference").
+        let centre = PixelFilter::Centre;
+        let (ref_indirect, t_ind, noise) =
+            reference(&scene, &camera, (Mode::Indirect, centre), config.reference_spp, seed, &mask)?;
+        // Direct light from point lights at a fixed point is one shadow ray
+        // per light, without sampling: one path per half is exact (the test
+        // `centre_filter_starts_every_path_at_the_pixel_centre` checks it
+        // against `direct_light`).
+        let (ref_direct, t_dir, _) = reference(&scene, &camera, (Mode::Direct, centre), 2, seed, &mask)?;
+        // Half the samples: this column is for comparison, and its own
+        // noise is reported beside it.
+        let box_spp = config.reference_spp / 2;
+        let (box_indirect, _, box_noise) =
+            reference(&scene, &camera, (Mode::Indirect, PixelFilter::Box), box_spp, seed ^ 0xB0C5, &mask)?;
+        let ref_full = Image::from_pixels(
+            ref_direct.width(),
+            ref_direct.height(),
+            ref_direct.pixels().iter().zip(ref_indirect.pixels()).map(|(d, i)| *d + *i).collect(),
+        )?;
+        // Each RRF render traces its own G-buffer: its time is a frame's.
+        let frame_full = render_rrf(&scene, &camera, &model, lights, RrfMode::Full)?;
+        let frame_ind = render_rrf(&scene, &camera, &model, lights, RrfMode::Indirect)?;
+        let rrf_seconds = frame_full.timing.total();
+        let rrf_indirect_seconds = frame_ind.timing.total();
+        let indirect_error = relative_l2(&frame_ind.image, &ref_indirect, Some(&mask))?;
+        let box_error = relative_l2(&frame_ind.image, &box_indirect, Some(&mask))?;
+        let full_error = relative_l2(&frame_full.image, &ref_full, Some(&mask))?;
+        // One exposure per pair, from the reference, so that the two PNGs
+        // of a pair compare directly.
+        let (full_exposure, ind_exposure) = (exposure(&ref_full, &mask), exposure(&ref_indirect, &mask));
+        write_image(out, &format!("{name}_rrf_full"), &frame_full.image, full_exposure)?;
+        write_image(out, &format!("{name}_rrf_indirect"), &frame_ind.image, ind_exposure)?;
+        write_image(out, &format!("{name}_reference_full"), &ref_full, full_exposure)?;
+        write_image(out, &format!("{name}_reference_indirect"), &ref_indirect, ind_exposure)?;
+        plot::false_colour(&frame_ind.image, &ref_indirect, &mask, 0.5)?
+            .write_png(out.join(format!("{name}_indirect_error.png")), 1.0)?;
+        if index == 0 {
+            let plain = PathTracer::default();
+            curve = error_curve(&scene, &camera, config, plain, &ref_indirect, &mask)?;
+            curve_connected =
+                error_curve(&scene, &camera, config, plain.with_light_connections(true), &ref_indirect, &mask)?;
+        }
+        held_out.push(HeldOut {
+            name: name.clone(),
+            lights: lights.clone(),
+            rrf_seconds,
+            rrf_indirect_seconds,
+            reference_seconds: t_ind + t_dir,
+            indirect_error,
+            full_error,
+            reference_noise: noise,
+            box_indirect_error: box_error,
+            box_reference_noise: box_noise,
+            missing_pixels: frame_full.missing,
+        });
+        progress.advance(1);
+    }
+    progress.finish();
+
+    let report = DemoReport {
+        config: config.clone(),
+        samples: samples.len(),
+        extract: extract_report,
+        extract_seconds,
+        train: train_report,
+        held_out,
+        curve,
+        curve_connected,
+        edge_pixels: edge_count,
+        wall_seconds: started.elapsed().as_secs_f64(),
+        ignored_view: train_config.leaf.ignored_inputs() == view.collect::<Vec<_>>(),
+    };
+    plot::error_against_time(&report, &out.join("error_vs_time.svg"))?;
+    plot::training_trace(&report.train, &out.join("training_trace.svg"))?;
+    report.write_markdown(&out.join("report.md"))?;
+    Ok(report)
+}
+
+/// `tracer`'s indirect error against render time as spp doubles, paths
+/// starting at the pixel centres like the reference's.
+fn error_curve(
+    scene: &Scene,
+    camera: &PinholeCamera,
+    config: &DemoConfig,
+    tracer: PathTracer,
+    reference: &Image,
+    mask: &[bool],
+) -> Result<Vec<CurvePoint>, LabError> {
+    let mut points = Vec::new();
+    let mut spp = 1;
+    while spp <= config.curve_max_spp {
+        let settings = RenderSettings {
+            spp,
+            mode: Mode::Indirect,
+            seed: config.seed ^ 0x5EED,
+            tracer,
+            filter: PixelFilter::Centre,
+        };
+        let t = Instant::now();
+        let image = render(scene, camera, &settings, &|_| {})?;
+        let seconds = t.elapsed().as_secs_f64();
+        points.push(CurvePoint { spp, seconds, error: relative_l2(&image, reference, Some(mask))? });
+        spp *= 2;
+    }
+    Ok(points)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec3;
+
+    #[test]
+    fn exposure_maps_the_95th_percentile() {
+        let img = Image::from_pixels(10, 10, (0..100).map(|i| Vec3::splat(i as f32)).collect()).unwrap();
+        let e = exposure(&img, &[true; 100]);
+        assert!((e * 95.0 - 0.9).abs() < 1e-6, "{e}");
+        assert_eq!(exposure(&img, &[false; 100]), 0.9);
+    }
+}

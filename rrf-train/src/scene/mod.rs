@@ -1,0 +1,147 @@
+//! Partitioned training of a whole scene: one kd-tree of leaf networks per
+//! object, each leaf fitted by Levenberg-Marquardt, split where its errors
+//! exceed 5 % (Ren et al. 2013 §5; seed report §4.1; DESIGN §1).
+
+mod config;
+mod fitter;
+mod report;
+
+use std::borrow::Cow;
+use std::time::Instant;
+
+use rrf_core::{Dataset, Rrf, SceneRrf};
+use rrf_kdtree::BuildConfig;
+
+pub use config::TrainConfig;
+pub use report::{LeafRow, TrainReport};
+
+use crate::TrainError;
+use fitter::LeafFitter;
+
+/// Seed of an object's tree, so that objects do not share random streams.
+fn object_seed(seed: u64, object: u32) -> u64 {
+    seed ^ u64::from(object).wrapping_add(1).wrapping_mul(0xD1B5_4A32_D192_ED03)
+}
+
+/// Trains a partitioned RRF for every object of `dataset` (samples without
+/// an object column form object 0): per object a kd-tree over its samples'
+/// bounding box, each node fitted by [`crate::mlp::MlpTrainer`] and split at
+/// the midpoint of its longest side (among `config.build.split_dims`) until
+/// its training and validation errors are both below
+/// `config.build.error_threshold`, it reaches `config.build.max_depth`, or a
+/// split would leave fewer than [`TrainConfig::leaf_min_samples`].
+///
+/// `progress` is called (from any thread) with the samples of every leaf as
+/// it is finished; they add up to `dataset.len()` by the end, which is what
+/// a progress bar with the time left needs.
+///
+/// The result depends only on the data, `config` and `config.build.seed`,
+/// not on the number of threads (unless the time budget runs out).
+///
+/// ```
+/// use rrf_core::glam::Vec3;
+/// use rrf_core::{Dataset, Layout, Sample};
+/// use rrf_train::{TrainConfig, train_scene};
+///
+/// let mut samples = Dataset::new(Layout::new(3)?, false);
+/// for i in 0..400 {
+///     let x = i as f32 / 200.0 - 1.0;
+///     let rgb = Vec3::splat(0.05 + 0.02 * x * x);
+///     let (v, l, n, a) = (Vec3::Y, Vec3::new(0.0, 0.9, 0.0), Vec3::Y, vec![0.7; 3]);
+///     samples.push(&Sample { object: 0, x_p: Vec3::new(x, -1.0, 0.5 * x), v, l, n, a, rgb })?;
+/// }
+/// let mut config = TrainConfig::default();
+/// config.leaf = config.leaf.with_hidden(&[4]);
+/// config.build.min_samples = Some(100);
+/// let (model, report) = train_scene(&samples, &config, &|_| {})?;
+/// assert_eq!(report.converged_leaves(), report.leaf_count());
+/// let rgb = model.eval(0, Vec3::new(0.5, -1.0, 0.25), Vec3::Y, Vec3::new(0.0, 0.9, 0.0), Vec3::Y, &[0.7; 3]);
+/// assert!((rgb.unwrap().x - 0.055).abs() < 0.005);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+///
+/// # Errors
+/// [`TrainError::InvalidParameter`] for an empty dataset or invalid
+/// settings; [`TrainError::TooFewSamples`] and the trainer's other errors
+/// when a leaf cannot be trained at all; [`TrainError::Build`] naming the
+/// object whose kd-tree build failed.
+pub fn train_scene(
+    dataset: &Dataset,
+    config: &TrainConfig,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<(SceneRrf, TrainReport), TrainError> {
+    let start = Instant::now();
+    if dataset.is_empty() {
+        return Err(TrainError::InvalidParameter {
+            parameter: "dataset",
+            value: "0 samples".into(),
+            reason: "there is nothing to train on",
+        });
+    }
+    if config.samples_per_weight == 0 {
+        return Err(TrainError::InvalidParameter {
+            parameter: "samples_per_weight",
+            value: "0".into(),
+            reason: "must be at least 1",
+        });
+    }
+    let layout = dataset.layout();
+    if let Some(&k) = config.leaf.ignored_inputs().iter().find(|&&k| k >= layout.dim()) {
+        return Err(TrainError::InvalidParameter {
+            parameter: "ignored_inputs",
+            value: k.to_string(),
+            reason: "past the last raw input column",
+        });
+    }
+    let min_samples = config.leaf_min_samples(layout.dim());
+
+    let mut objects = Vec::new();
+    let mut leaves = Vec::new();
+    let mut nodes_fitted = 0;
+    for (object, indices) in dataset.indices_by_object() {
+        let data =
+            if indices.len() == dataset.len() { Cow::Borrowed(dataset) } else { Cow::Owned(dataset.subset(&indices)?) };
+        let columns = data.input_columns();
+        let fitter = LeafFitter { data: &data, trainer: &config.leaf, min_samples, progress };
+        let build = BuildConfig {
+            min_samples: Some(min_samples),
+            time_budget: config.build.time_budget.map(|b| b.saturating_sub(start.elapsed())),
+            seed: object_seed(config.build.seed, object),
+            ..config.build.clone()
+        };
+        let (tree, report) = rrf_kdtree::build(&columns, &fitter, &build)
+            .map_err(|source| TrainError::Build { object, source: Box::new(source) })?;
+        nodes_fitted += report.nodes_fitted;
+        for (rep, fit) in report.leaves.iter().zip(tree.payloads()) {
+            leaves.push(LeafRow {
+                object,
+                leaf: rep.payload,
+                depth: rep.depth,
+                bounds: rep.bounds.clone(),
+                samples: rep.samples,
+                train_error: rep.train_error,
+                validation_error: rep.validation_error,
+                iterations: fit.iterations,
+                termination: fit.termination,
+                stop: rep.stop,
+                seconds: rep.seconds,
+                warnings: fit.warnings.clone(),
+                trace: fit.trace.clone(),
+                validation_samples: fit.validation_samples,
+            });
+        }
+        objects.push((object, Rrf::new(layout, tree.map(|f| f.leaf))?));
+    }
+    let scene = SceneRrf::new(layout, objects)?;
+    let report = TrainReport {
+        leaves,
+        samples: dataset.len(),
+        objects: scene.objects().len(),
+        weights: scene.n_params(),
+        model_bytes: scene.to_bytes()?.len(),
+        nodes_fitted,
+        wall_seconds: start.elapsed().as_secs_f64(),
+        error_threshold: config.build.error_threshold,
+    };
+    Ok((scene, report))
+}

@@ -1,0 +1,152 @@
+//! What a partitioned training run did, leaf by leaf.
+
+use std::io::{self, Write};
+use std::path::Path;
+
+use rrf_core::{Aabb, CoreError, Layout};
+use rrf_kdtree::StopReason;
+
+use crate::mlp::TrainWarning;
+use crate::{Termination, TraceEntry};
+
+/// One leaf of the trained model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LeafRow {
+    /// Object id.
+    pub object: u32,
+    /// Index of the leaf in its object's tree.
+    pub leaf: usize,
+    /// Number of splits above it.
+    pub depth: usize,
+    /// Its box in raw input space (the object's bounding box cut by the
+    /// splits above it).
+    pub bounds: Aabb,
+    /// Samples it was trained and validated on.
+    pub samples: usize,
+    /// Relative L2 error on its training samples.
+    pub train_error: f64,
+    /// Relative L2 error on its validation samples (the training error when
+    /// the validation fraction is 0).
+    pub validation_error: f64,
+    /// Levenberg-Marquardt iterations (accepted steps; of the first network
+    /// with an ensemble).
+    pub iterations: usize,
+    /// How the solver stopped (the first network with an ensemble).
+    pub termination: Termination,
+    /// Why the leaf was not split further.
+    pub stop: StopReason,
+    /// Seconds spent fitting it.
+    pub seconds: f64,
+    /// Trainer warnings (too few samples per weight).
+    pub warnings: Vec<TrainWarning>,
+    /// The solver's error-against-time trace of the leaf's fit (costs on
+    /// the normalised outputs; of the first network with an ensemble).
+    pub trace: Vec<TraceEntry>,
+    /// Samples held out for validation in the fit.
+    pub validation_samples: usize,
+}
+
+/// What a partitioned training run did: every leaf, and the totals.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrainReport {
+    /// Every leaf, by object then leaf index.
+    pub leaves: Vec<LeafRow>,
+    /// Samples in the dataset.
+    pub samples: usize,
+    /// Objects (trees).
+    pub objects: usize,
+    /// Network weights in the model.
+    pub weights: usize,
+    /// Size of the model file in bytes.
+    pub model_bytes: usize,
+    /// Nodes fitted: the leaves and the inner nodes fitted before being split
+    /// (all of them unless `max_leaf_samples` is set).
+    pub nodes_fitted: usize,
+    /// Wall-clock seconds of the run.
+    pub wall_seconds: f64,
+    /// The error threshold the run used.
+    pub error_threshold: f64,
+}
+
+impl TrainReport {
+    /// Number of leaves.
+    #[must_use]
+    pub fn leaf_count(&self) -> usize {
+        self.leaves.len()
+    }
+
+    /// Leaves whose training and validation errors are both below the
+    /// threshold.
+    #[must_use]
+    pub fn converged_leaves(&self) -> usize {
+        self.leaves.iter().filter(|l| l.stop.converged()).count()
+    }
+
+    /// A one-line summary.
+    #[must_use]
+    pub fn summary(&self) -> String {
+        format!(
+            "{} samples, {} objects, {} leaves ({} below {:.0} %), {} weights, {} bytes, {} nodes fitted in {:.1} s",
+            self.samples,
+            self.objects,
+            self.leaf_count(),
+            self.converged_leaves(),
+            100.0 * self.error_threshold,
+            self.weights,
+            self.model_bytes,
+            self.nodes_fitted,
+            self.wall_seconds
+        )
+    }
+
+    /// Writes the per-leaf table as CSV: `object,leaf,depth,samples,
+    /// train_error,validation_error,lm_iterations,termination,stop,seconds`,
+    /// then `<column>_lo,<column>_hi` of the leaf's box for every raw input
+    /// column (`px_lo,px_hi,…`).
+    ///
+    /// # Errors
+    /// The writer's I/O errors.
+    pub fn write_csv_to(&self, mut w: impl Write) -> io::Result<()> {
+        let dim = self.leaves.first().map_or(0, |l| l.bounds.dim());
+        let layout = Layout::new(dim.saturating_sub(rrf_core::GEOMETRY_ATTRIBUTES)).ok();
+        write!(w, "object,leaf,depth,samples,train_error,validation_error,lm_iterations,termination,stop,seconds")?;
+        for k in 0..dim {
+            let name = layout.and_then(|l| l.column_name(k)).unwrap_or_else(|| format!("x{k}"));
+            write!(w, ",{name}_lo,{name}_hi")?;
+        }
+        writeln!(w)?;
+        for l in &self.leaves {
+            write!(
+                w,
+                "{},{},{},{},{:e},{:e},{},{},{:?},{:.3}",
+                l.object,
+                l.leaf,
+                l.depth,
+                l.samples,
+                l.train_error,
+                l.validation_error,
+                l.iterations,
+                l.termination.name(),
+                l.stop,
+                l.seconds
+            )?;
+            for (lo, hi) in l.bounds.min().iter().zip(l.bounds.max()) {
+                write!(w, ",{lo:?},{hi:?}")?;
+            }
+            writeln!(w)?;
+        }
+        Ok(())
+    }
+
+    /// Writes the per-leaf CSV atomically.
+    ///
+    /// # Errors
+    /// [`CoreError::Io`] naming the path.
+    pub fn write_csv(&self, path: impl AsRef<Path>) -> Result<(), CoreError> {
+        rrf_core::write_atomically(path.as_ref(), |f| {
+            let mut w = io::BufWriter::new(f);
+            self.write_csv_to(&mut w)?;
+            w.flush()
+        })
+    }
+}
