@@ -44,6 +44,7 @@
 //!         n: Vec3::Y,
 //!         a: vec![0.7, 0.7, 0.7],
 //!         rgb: Vec3::splat(0.05 + 0.02 * x * x),
+//!         var: None,
 //!     })?;
 //! }
 //! let mut csv = Vec::new();

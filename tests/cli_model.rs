@@ -43,7 +43,7 @@ fn synthetic(path: &Path, offset: f32) {
             let (x_p, n) =
                 if object == 0 { (Vec3::new(u, -1.0, w), Vec3::Y) } else { (Vec3::new(-1.0, u, w), Vec3::X) };
             let rgb = Vec3::new(0.10 + 0.03 * u * u, 0.08 + 0.02 * w, 0.05 + 0.01 * u * w) * (1 + object) as f32;
-            let s = Sample { object, x_p, v: Vec3::Y, l: Vec3::new(0.0, 0.9, 0.0), n, a: vec![0.7; 3], rgb };
+            let s = Sample { object, x_p, v: Vec3::Y, l: Vec3::new(0.0, 0.9, 0.0), n, a: vec![0.7; 3], rgb, var: None };
             d.push(&s).unwrap();
         }
     }
@@ -332,7 +332,16 @@ fn bad_input_gives_one_line_exit_code_2_and_no_output() {
     );
     let other = d.join("n_p2.csv");
     let mut two = Dataset::new(Layout::new(2).unwrap(), false);
-    let s = Sample { object: 0, x_p: Vec3::ONE, v: Vec3::Y, l: Vec3::Y, n: Vec3::Y, a: vec![0.5; 2], rgb: Vec3::ONE };
+    let s = Sample {
+        object: 0,
+        x_p: Vec3::ONE,
+        v: Vec3::Y,
+        l: Vec3::Y,
+        n: Vec3::Y,
+        a: vec![0.5; 2],
+        rgb: Vec3::ONE,
+        var: None,
+    };
     two.push(&s).unwrap();
     two.write_csv(&other).unwrap();
     fails(

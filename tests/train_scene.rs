@@ -49,6 +49,7 @@ fn dataset(n: usize, seed: u64) -> Dataset {
             n: g.v3(),
             a: vec![g.unit(), g.unit(), g.unit()],
             rgb: Vec3::ZERO,
+            var: None,
         };
         s.rgb = radiance(&s);
         d.push(&s).unwrap();

@@ -1,9 +1,11 @@
 //! The sample file: CSV with a header row (DESIGN §4).
 //!
 //! Columns `px,py,pz,vx,vy,vz,lx,ly,lz,nx,ny,nz,a0,…,a{n_p−1},r,g,b`, with an
-//! optional `object` column (a non-negative integer id). Columns are matched
-//! by name, so their order is free; the writer uses the order above with
-//! `object` first. Fields are plain numbers (no quoting); surrounding spaces
+//! optional `object` column (a non-negative integer id) and optional
+//! variance columns `var_r,var_g,var_b` (all three or none; each value
+//! finite and `>= 0`). Columns are matched by name, so their order is free;
+//! the writer uses the order above with `object` first and the variance
+//! last. Fields are plain numbers (no quoting); surrounding spaces
 //! and blank lines are ignored, and `\r\n` line ends are accepted.
 //!
 //! The format is written by hand rather than with the `csv` crate because it
@@ -14,7 +16,7 @@ use std::fs::File;
 use std::io::{self, BufRead, BufReader, BufWriter, Read, Write};
 use std::path::Path;
 
-use crate::dataset::TARGET_NAMES;
+use crate::dataset::{TARGET_NAMES, VARIANCE_NAMES};
 use crate::{CoreError, CsvProblem, Dataset, Layout, Result, atomic};
 
 /// The longest line the reader accepts, in bytes.
@@ -27,6 +29,7 @@ enum Role {
     Geometry(usize),
     Param(usize),
     Target(usize),
+    Variance(usize),
 }
 
 const GEOMETRY: [&str; 12] = ["px", "py", "pz", "vx", "vy", "vz", "lx", "ly", "lz", "nx", "ny", "nz"];
@@ -40,6 +43,9 @@ fn role_of(name: &str) -> Option<Role> {
     }
     if let Some(c) = TARGET_NAMES.iter().position(|&t| t == name) {
         return Some(Role::Target(c));
+    }
+    if let Some(c) = VARIANCE_NAMES.iter().position(|&t| t == name) {
+        return Some(Role::Variance(c));
     }
     let k: usize = name.strip_prefix('a')?.parse().ok()?;
     (name == format!("a{k}") && k < crate::MAX_PARAMS).then_some(Role::Param(k))
@@ -100,6 +106,18 @@ fn parse_header(r: &Reader<'_>, text: &str, expected: Option<Layout>) -> Result<
             return Err(r.err(0, CsvProblem::MissingColumn { name: name.to_owned() }));
         }
     }
+    let variance: Vec<usize> = (0..3).filter(|&c| roles.contains(&Role::Variance(c))).collect();
+    if !variance.is_empty() && variance.len() != 3 {
+        let missing = (0..3).find(|c| !variance.contains(c)).unwrap_or(0);
+        let column = roles.iter().position(|&r| r == Role::Variance(variance[0])).map_or(0, |c| c + 1);
+        return Err(r.err(
+            column,
+            CsvProblem::PartialVariance {
+                present: VARIANCE_NAMES[variance[0]].to_owned(),
+                missing: VARIANCE_NAMES[missing].to_owned(),
+            },
+        ));
+    }
     let params: Vec<(usize, usize)> = roles
         .iter()
         .enumerate()
@@ -130,6 +148,7 @@ fn role_name(role: Role) -> String {
         Role::Geometry(i) => GEOMETRY[i].into(),
         Role::Param(k) => format!("a{k}"),
         Role::Target(c) => TARGET_NAMES[c].into(),
+        Role::Variance(c) => VARIANCE_NAMES[c].into(),
     }
 }
 
@@ -181,6 +200,7 @@ impl Dataset {
         let mut inputs = vec![Vec::new(); layout.dim()];
         let mut targets = [Vec::new(), Vec::new(), Vec::new()];
         let mut objects = has_objects.then(Vec::new);
+        let mut variance = roles.contains(&Role::Variance(0)).then(|| [Vec::new(), Vec::new(), Vec::new()]);
         while r.next_line(&mut input, &mut buf)? {
             let text = std::str::from_utf8(&buf).map_err(|_| r.err(0, CsvProblem::NotUtf8))?;
             if text.trim().is_empty() {
@@ -215,10 +235,26 @@ impl Dataset {
                     Role::Geometry(k) => inputs[k].push(number()?),
                     Role::Param(k) => inputs[Layout::PARAMS + k].push(number()?),
                     Role::Target(c) => targets[c].push(number()?),
+                    Role::Variance(c) => {
+                        let x = number()?;
+                        if x < 0.0 {
+                            return Err(r.err(
+                                column,
+                                CsvProblem::NegativeVariance { name: role_name(role), text: field.to_owned() },
+                            ));
+                        }
+                        if let Some(v) = &mut variance {
+                            v[c].push(x);
+                        }
+                    }
                 }
             }
         }
-        Dataset::from_columns(layout, inputs, targets, objects)
+        let data = Dataset::from_columns(layout, inputs, targets, objects)?;
+        match variance {
+            Some(v) => data.with_variance(v),
+            None => Ok(data),
+        }
     }
 
     /// Writes the sample file, atomically: the data go to a temporary file
@@ -248,6 +284,9 @@ impl Dataset {
         }
         header.extend((0..layout.dim()).filter_map(|k| layout.column_name(k)));
         header.extend(TARGET_NAMES.iter().map(|&t| t.to_owned()));
+        if self.has_variance() {
+            header.extend(VARIANCE_NAMES.iter().map(|&t| t.to_owned()));
+        }
         writeln!(w, "{}", header.join(","))?;
         let columns = self.input_columns();
         for i in 0..self.len() {
@@ -269,6 +308,12 @@ impl Dataset {
             for c in 0..3 {
                 sep(&mut w)?;
                 write!(w, "{:?}", self.target(c).map_or(0.0, |t| t[i]))?;
+            }
+            for c in 0..3 {
+                if let Some(v) = self.variance(c) {
+                    sep(&mut w)?;
+                    write!(w, "{:?}", v[i])?;
+                }
             }
             w.write_all(b"\n")?;
         }

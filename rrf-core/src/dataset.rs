@@ -5,6 +5,7 @@ use std::collections::BTreeMap;
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
+use crate::meta::{self, MaterialParam};
 use crate::mlp::check_len;
 use crate::{CoreError, Layout, Result};
 
@@ -26,14 +27,22 @@ pub struct Sample {
     pub a: Vec<f32>,
     /// Indirect radiance (RGB).
     pub rgb: Vec3,
+    /// The variance of each channel's estimate of `rgb`, for a dataset that
+    /// records it ([`Dataset::variance`]); `None` otherwise.
+    pub var: Option<Vec3>,
 }
 
 /// Samples as structure of arrays, f32: one column per raw attribute (layout
-/// order), three target columns (RGB), and optionally an object id per
-/// sample.
+/// order), three target columns (RGB), optionally an object id per sample,
+/// and optionally the variance of each target ([`Dataset::variance`]).
 ///
-/// Every value is finite; constructors and readers reject NaN and infinity
-/// with an error that says where.
+/// Every value is finite (and every variance `>= 0`); constructors and
+/// readers reject NaN and infinity with an error that says where.
+///
+/// A dataset also carries the metadata a model records, so that extraction
+/// can record it and training copy it into the model: object names
+/// ([`Dataset::object_name`]) and the material parameters' names and
+/// meanings ([`Dataset::material_params`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "RawDataset")]
 pub struct Dataset {
@@ -41,6 +50,13 @@ pub struct Dataset {
     inputs: Vec<Vec<f32>>,
     targets: [Vec<f32>; 3],
     objects: Option<Vec<u32>>,
+    #[serde(skip)]
+    variance: Option<[Vec<f32>; 3]>,
+    /// Sorted by id, names non-empty.
+    #[serde(skip)]
+    object_names: Vec<(u32, String)>,
+    #[serde(skip)]
+    material_params: Vec<MaterialParam>,
 }
 
 #[derive(Deserialize)]
@@ -67,8 +83,30 @@ fn check_column(values: &[f32], name: &str) -> Result<()> {
     }
 }
 
+fn check_variance(values: &[f32], name: &str, first_row: usize) -> Result<()> {
+    match values.iter().position(|x| !x.is_finite()) {
+        Some(i) => Err(CoreError::NonFinite {
+            what: format!("column {name}"),
+            index: first_row + i,
+            value: f64::from(values[i]),
+        }),
+        None => match values.iter().position(|&x| x < 0.0) {
+            Some(i) => Err(CoreError::InvalidParameter {
+                parameter: "variance",
+                value: format!("{name}[{}] = {}", first_row + i, values[i]),
+                reason: "a variance must not be negative",
+            }),
+            None => Ok(()),
+        },
+    }
+}
+
 /// Names of the target columns in the sample file.
 pub const TARGET_NAMES: [&str; 3] = ["r", "g", "b"];
+
+/// Names of the optional variance columns in the sample file, in target
+/// order.
+pub const VARIANCE_NAMES: [&str; 3] = ["var_r", "var_g", "var_b"];
 
 impl Dataset {
     /// An empty dataset. `with_objects` says whether samples carry an object
@@ -80,6 +118,9 @@ impl Dataset {
             inputs: vec![Vec::new(); layout.dim()],
             targets: [Vec::new(), Vec::new(), Vec::new()],
             objects: with_objects.then(Vec::new),
+            variance: None,
+            object_names: Vec::new(),
+            material_params: meta::default_params(layout),
         }
     }
 
@@ -109,18 +150,123 @@ impl Dataset {
         if let Some(o) = &objects {
             check_len("length of column object", n, o.len())?;
         }
-        Ok(Self { layout, inputs, targets, objects })
+        Ok(Self {
+            layout,
+            inputs,
+            targets,
+            objects,
+            variance: None,
+            object_names: Vec::new(),
+            material_params: meta::default_params(layout),
+        })
+    }
+
+    /// The same samples with a variance per target (`var_r`, `var_g`,
+    /// `var_b`: how uncertain each channel's estimate is), replacing any
+    /// they had.
+    ///
+    /// # Errors
+    /// [`CoreError::DimensionMismatch`] for a column whose length is not
+    /// [`Dataset::len`], [`CoreError::NonFinite`] and
+    /// [`CoreError::InvalidParameter`] naming the column and row of the
+    /// first value that is not finite or is negative.
+    pub fn with_variance(mut self, variance: [Vec<f32>; 3]) -> Result<Self> {
+        for (c, name) in variance.iter().zip(VARIANCE_NAMES) {
+            check_len(&format!("length of column {name}"), self.len(), c.len())?;
+            check_variance(c, name, 0)?;
+        }
+        self.variance = Some(variance);
+        Ok(self)
+    }
+
+    /// The same samples without variance.
+    #[must_use]
+    pub fn without_variance(mut self) -> Self {
+        self.variance = None;
+        self
+    }
+
+    /// The variance of target `c` (0 = r, 1 = g, 2 = b); `None` past the
+    /// end or when the dataset records no variance.
+    #[must_use]
+    pub fn variance(&self, c: usize) -> Option<&[f32]> {
+        self.variance.as_ref()?.get(c).map(Vec::as_slice)
+    }
+
+    /// Whether the dataset records a variance per target.
+    #[must_use]
+    pub fn has_variance(&self) -> bool {
+        self.variance.is_some()
+    }
+
+    /// The variance of sample `i` as RGB; `None` past the end or without
+    /// variance.
+    #[must_use]
+    pub fn variance_rgb(&self, i: usize) -> Option<Vec3> {
+        let v = self.variance.as_ref()?;
+        Some(Vec3::new(*v[0].get(i)?, v[1][i], v[2][i]))
+    }
+
+    /// The same samples with these object names, replacing any they had (as
+    /// [`crate::SceneRrf::with_object_names`]; an id need not occur in the
+    /// samples).
+    ///
+    /// # Errors
+    /// As [`crate::SceneRrf::with_object_names`].
+    pub fn with_object_names<S: Into<String>>(mut self, names: impl IntoIterator<Item = (u32, S)>) -> Result<Self> {
+        self.object_names = meta::object_names(names)?;
+        Ok(self)
+    }
+
+    /// The name of an object, `None` when it has none.
+    #[must_use]
+    pub fn object_name(&self, object: u32) -> Option<&str> {
+        meta::find_name(&self.object_names, object)
+    }
+
+    /// The named objects, in increasing id order.
+    pub fn object_names(&self) -> impl ExactSizeIterator<Item = (u32, &str)> {
+        self.object_names.iter().map(|(id, n)| (*id, n.as_str()))
+    }
+
+    /// The same samples with these descriptions of the material parameters.
+    ///
+    /// # Errors
+    /// As [`crate::SceneRrf::with_material_params`].
+    pub fn with_material_params(mut self, params: Vec<MaterialParam>) -> Result<Self> {
+        meta::check_params(self.layout, &params)?;
+        self.material_params = params;
+        Ok(self)
+    }
+
+    /// The names and meanings of the material parameters, one per `a_k`
+    /// (by default `a0`, `a1`, … with empty meanings).
+    #[must_use]
+    pub fn material_params(&self) -> &[MaterialParam] {
+        &self.material_params
     }
 
     /// Appends a sample.
     ///
     /// # Errors
-    /// [`CoreError::DimensionMismatch`] when `sample.a.len() != n_p`,
-    /// [`CoreError::NonFinite`] for a NaN or infinite value (the dataset is
-    /// then unchanged).
+    /// [`CoreError::DimensionMismatch`] when `sample.a.len() != n_p`, or
+    /// when the sample has a variance and the dataset does not record one
+    /// or the other way round; [`CoreError::NonFinite`] for a NaN or
+    /// infinite value and [`CoreError::InvalidParameter`] for a negative
+    /// variance (the dataset is then unchanged).
     pub fn push(&mut self, sample: &Sample) -> Result<()> {
         check_len("material parameters of the sample", self.layout.n_p(), sample.a.len())?;
+        check_len(
+            "variance of the sample (1 = present, 0 = absent, as in the dataset)",
+            usize::from(self.variance.is_some()),
+            usize::from(sample.var.is_some()),
+        )?;
         let row = self.len();
+        if let Some(var) = sample.var {
+            for (c, name) in VARIANCE_NAMES.iter().enumerate() {
+                check_variance(&[var[c]], name, row)?;
+            }
+        }
         let mut raw = Vec::with_capacity(self.layout.dim());
         for v in [sample.x_p, sample.v, sample.l, sample.n] {
             raw.extend_from_slice(&v.to_array());
@@ -144,6 +290,11 @@ impl Dataset {
         }
         if let Some(o) = &mut self.objects {
             o.push(sample.object);
+        }
+        if let (Some(v), Some(var)) = (&mut self.variance, sample.var) {
+            for (c, x) in v.iter_mut().zip(var.to_array()) {
+                c.push(x);
+            }
         }
         Ok(())
     }
@@ -216,6 +367,7 @@ impl Dataset {
             n: v3(Layout::NORMAL),
             a: (Layout::PARAMS..self.layout.dim()).map(col).collect(),
             rgb,
+            var: self.variance_rgb(i),
         })
     }
 
@@ -229,7 +381,8 @@ impl Dataset {
         map
     }
 
-    /// The samples at `indices`, in that order (repeats allowed).
+    /// The samples at `indices`, in that order (repeats allowed), with
+    /// their variance and the dataset's metadata.
     ///
     /// # Errors
     /// [`CoreError::InvalidParameter`] for an index past the end.
@@ -247,20 +400,30 @@ impl Dataset {
             inputs: self.inputs.iter().map(pick).collect(),
             targets: [pick(&self.targets[0]), pick(&self.targets[1]), pick(&self.targets[2])],
             objects: self.objects.as_ref().map(|o| indices.iter().map(|&i| o[i]).collect()),
+            variance: self.variance.as_ref().map(|v| [pick(&v[0]), pick(&v[1]), pick(&v[2])]),
+            object_names: self.object_names.clone(),
+            material_params: self.material_params.clone(),
         })
     }
 
-    /// Appends all samples of `other`.
+    /// Appends all samples of `other` (with their variance). The metadata
+    /// of `self` (object names, material parameters) is kept; that of
+    /// `other` is not looked at.
     ///
     /// # Errors
-    /// [`CoreError::DimensionMismatch`] when the layouts differ or one
-    /// dataset has an object column and the other does not.
+    /// [`CoreError::DimensionMismatch`] when the layouts differ, or one
+    /// dataset has an object column or variance and the other does not.
     pub fn append(&mut self, other: &Dataset) -> Result<()> {
         check_len("n_p of the appended dataset", self.layout.n_p(), other.layout.n_p())?;
         check_len(
             "object columns of the appended dataset",
             usize::from(self.objects.is_some()),
             usize::from(other.objects.is_some()),
+        )?;
+        check_len(
+            "variance columns of the appended dataset (1 = present, 0 = absent)",
+            usize::from(self.variance.is_some()),
+            usize::from(other.variance.is_some()),
         )?;
         for (c, o) in self.inputs.iter_mut().zip(&other.inputs) {
             c.extend_from_slice(o);
@@ -270,6 +433,11 @@ impl Dataset {
         }
         if let (Some(c), Some(o)) = (&mut self.objects, &other.objects) {
             c.extend_from_slice(o);
+        }
+        if let (Some(c), Some(o)) = (&mut self.variance, &other.variance) {
+            for (c, o) in c.iter_mut().zip(o) {
+                c.extend_from_slice(o);
+            }
         }
         Ok(())
     }
@@ -288,6 +456,7 @@ mod tests {
             n: Vec3::Y,
             a: vec![0.5, 0.25],
             rgb: Vec3::new(0.1 * i, 0.2, 0.3),
+            var: None,
         }
     }
 
@@ -327,6 +496,56 @@ mod tests {
         assert!(d.push(&s).unwrap_err().to_string().contains("column nz"));
         assert_eq!(d.len(), 1);
         assert_eq!(d.object(0), 0);
+    }
+
+    #[test]
+    fn variance_is_carried_through_push_subset_and_append() {
+        let l = Layout::new(2).unwrap();
+        let mut d = Dataset::new(l, true).with_variance([vec![], vec![], vec![]]).unwrap();
+        assert!(d.push(&sample(0.0)).is_err(), "a sample without variance");
+        for i in 0..3 {
+            d.push(&Sample { var: Some(Vec3::new(0.0, 0.5, i as f32)), ..sample(i as f32) }).unwrap();
+        }
+        assert_eq!(d.variance(2).unwrap(), &[0.0, 1.0, 2.0]);
+        assert_eq!(d.sample(1).unwrap().var, Some(Vec3::new(0.0, 0.5, 1.0)));
+        let bad = Sample { var: Some(Vec3::new(0.0, -1.0, 0.0)), ..sample(9.0) };
+        let e = d.push(&bad).unwrap_err();
+        assert!(e.to_string().contains("var_g[3]"), "{e}");
+        let bad = Sample { var: Some(Vec3::new(f32::NAN, 0.0, 0.0)), ..sample(9.0) };
+        assert!(matches!(d.push(&bad), Err(CoreError::NonFinite { index: 3, .. })));
+        assert_eq!(d.len(), 3);
+        let s = d.subset(&[2, 0]).unwrap();
+        assert_eq!(s.variance(2).unwrap(), &[2.0, 0.0]);
+        let mut e = d.clone();
+        e.append(&s).unwrap();
+        assert_eq!(e.variance(2).unwrap(), &[0.0, 1.0, 2.0, 2.0, 0.0]);
+        assert!(e.append(&s.clone().without_variance()).is_err());
+        let mut plain = Dataset::new(l, false);
+        plain.push(&sample(0.0)).unwrap();
+        assert!(plain.push(&Sample { var: Some(Vec3::ZERO), ..sample(0.0) }).is_err());
+        assert!(plain.variance(0).is_none() && !plain.has_variance());
+        assert!(plain.clone().with_variance([vec![0.0], vec![0.0], vec![]]).is_err());
+        assert!(plain.clone().with_variance([vec![0.0], vec![-0.5], vec![0.0]]).is_err());
+        assert!(plain.with_variance([vec![0.0], vec![0.5], vec![0.0]]).unwrap().has_variance());
+    }
+
+    #[test]
+    fn metadata_is_validated_and_kept_by_subset() {
+        let l = Layout::new(2).unwrap();
+        let d = Dataset::new(l, true)
+            .with_object_names([(3, "lamp"), (1, "floor")])
+            .unwrap()
+            .with_material_params(vec![MaterialParam::new("rho", "albedo"), MaterialParam::new("a1", "")])
+            .unwrap();
+        assert_eq!(d.object_name(1), Some("floor"));
+        assert_eq!(d.object_names().collect::<Vec<_>>(), vec![(1, "floor"), (3, "lamp")]);
+        assert_eq!(d.material_params()[0].meaning, "albedo");
+        let s = d.subset(&[]).unwrap();
+        assert_eq!(s.object_name(3), Some("lamp"));
+        assert_eq!(s.material_params(), d.material_params());
+        assert!(d.clone().with_material_params(vec![]).is_err());
+        assert!(d.with_object_names([(1, "a\u{7}")]).is_err());
+        assert_eq!(Dataset::new(l, false).material_params()[1], MaterialParam::default_for(1));
     }
 
     #[test]

@@ -123,7 +123,9 @@ pub enum CsvProblem {
     #[error("the file is empty; a header row naming the columns is required")]
     Empty,
     /// The header lacks a required column.
-    #[error("header has no column '{name}' (required: object?,px,py,pz,vx,vy,vz,lx,ly,lz,nx,ny,nz,a0..,r,g,b)")]
+    #[error(
+        "header has no column '{name}' (required: object?,px,py,pz,vx,vy,vz,lx,ly,lz,nx,ny,nz,a0..,r,g,b, optionally var_r,var_g,var_b)"
+    )]
     MissingColumn {
         /// The missing column.
         name: String,
@@ -147,6 +149,25 @@ pub enum CsvProblem {
         present: String,
         /// The lower-numbered one that is missing.
         missing: String,
+    },
+    /// Some but not all of the variance columns `var_r,var_g,var_b` are
+    /// present.
+    #[error(
+        "the variance columns come as all three of var_r,var_g,var_b or none: '{present}' is present but '{missing}' is not"
+    )]
+    PartialVariance {
+        /// A variance column that is present.
+        present: String,
+        /// One that is missing.
+        missing: String,
+    },
+    /// A variance is negative.
+    #[error("column '{name}': '{text}' is negative, a variance must be >= 0")]
+    NegativeVariance {
+        /// The column's name.
+        name: String,
+        /// The field's text.
+        text: String,
     },
     /// The file's n_p differs from the one the caller requires.
     #[error("the header has {found} material parameters (n_p), the layout requires {expected}")]

@@ -3,6 +3,7 @@
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
+use crate::meta::{self, MaterialParam};
 use crate::metric::ErrorReport;
 use crate::mlp::check_len;
 use crate::rrf::PointLight;
@@ -11,12 +12,20 @@ use crate::{CoreError, Dataset, Layout, Result, Rrf};
 /// The trained model of a scene: one [`Rrf`] per object id (objects are
 /// topologically disconnected, so each gets its own partition; Ren et al.
 /// 2013 §5), all with the same attribute layout. This is what a model file
-/// holds.
+/// holds, together with metadata that does not change evaluation: the
+/// objects' names ([`SceneRrf::object_name`]) and the names and meanings of
+/// the material parameters ([`SceneRrf::material_params`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "RawScene")]
 pub struct SceneRrf {
     layout: Layout,
     objects: Vec<(u32, Rrf)>,
+    /// Sorted by id, names non-empty.
+    #[serde(skip)]
+    object_names: Vec<(u32, String)>,
+    /// One per material parameter.
+    #[serde(skip)]
+    material_params: Vec<MaterialParam>,
 }
 
 #[derive(Deserialize)]
@@ -47,13 +56,64 @@ impl SceneRrf {
         for (id, rrf) in &objects {
             check_len(&format!("n_p of object {id}"), layout.n_p(), rrf.layout().n_p())?;
         }
-        Ok(Self { layout, objects })
+        Ok(Self { layout, objects, object_names: Vec::new(), material_params: meta::default_params(layout) })
     }
 
     /// A scene with a single object, id 0.
     #[must_use]
     pub fn single(rrf: Rrf) -> Self {
-        Self { layout: rrf.layout(), objects: vec![(0, rrf)] }
+        let layout = rrf.layout();
+        Self {
+            layout,
+            objects: vec![(0, rrf)],
+            object_names: Vec::new(),
+            material_params: meta::default_params(layout),
+        }
+    }
+
+    /// The same model with these object names, replacing any it had. An
+    /// empty name is the same as no name; a name may be given for an object
+    /// without a model (the scene's object list is usually longer than the
+    /// list of objects with samples).
+    ///
+    /// # Errors
+    /// [`CoreError::InvalidParameter`] for an id named twice, or a name that
+    /// is longer than [`crate::MAX_NAME_BYTES`] or has control characters.
+    pub fn with_object_names<S: Into<String>>(mut self, names: impl IntoIterator<Item = (u32, S)>) -> Result<Self> {
+        self.object_names = meta::object_names(names)?;
+        Ok(self)
+    }
+
+    /// The name of an object, `None` when it has none.
+    #[must_use]
+    pub fn object_name(&self, object: u32) -> Option<&str> {
+        meta::find_name(&self.object_names, object)
+    }
+
+    /// The named objects, in increasing id order.
+    pub fn object_names(&self) -> impl ExactSizeIterator<Item = (u32, &str)> {
+        self.object_names.iter().map(|(id, n)| (*id, n.as_str()))
+    }
+
+    /// The same model with these descriptions of its material parameters,
+    /// one per `a_k` in order.
+    ///
+    /// # Errors
+    /// [`CoreError::DimensionMismatch`] unless there are `n_p` of them,
+    /// [`CoreError::InvalidParameter`] for an empty, repeated, too long or
+    /// control-character name, or a too long or control-character meaning
+    /// (see [`MaterialParam`]).
+    pub fn with_material_params(mut self, params: Vec<MaterialParam>) -> Result<Self> {
+        meta::check_params(self.layout, &params)?;
+        self.material_params = params;
+        Ok(self)
+    }
+
+    /// The names and meanings of the material parameters, one per `a_k`
+    /// (by default `a0`, `a1`, … with empty meanings).
+    #[must_use]
+    pub fn material_params(&self) -> &[MaterialParam] {
+        &self.material_params
     }
 
     /// The attribute layout shared by all objects.

@@ -122,6 +122,33 @@ fn messages_say_what_and_where() {
 }
 
 #[test]
+fn variance_columns_are_optional_all_three_and_checked() {
+    let text = format!("var_b,{HEADER},var_r,var_g\n0.5,{ROW},0,0.25\n");
+    let d = read(&text).unwrap();
+    assert!(d.has_variance());
+    assert_eq!(d.variance(0).unwrap(), &[0.0]);
+    assert_eq!(d.variance(1).unwrap(), &[0.25]);
+    assert_eq!(d.variance(2).unwrap(), &[0.5]);
+    assert!(!read(&with_rows(&[ROW])).unwrap().has_variance());
+    // Two of three.
+    let (line, col, p) = where_(&format!("{HEADER},var_r,var_b\n{ROW},0,0\n"));
+    assert_eq!((line, col), (1, 17));
+    assert_eq!(p, CsvProblem::PartialVariance { present: "var_r".into(), missing: "var_g".into() });
+    // Negative and non-finite values.
+    let header = format!("{HEADER},var_r,var_g,var_b");
+    let (line, col, p) = where_(&format!("{header}\n{ROW},0,0,0\n{ROW},0,-1e-9,0\n"));
+    assert_eq!((line, col), (3, 18));
+    assert_eq!(p, CsvProblem::NegativeVariance { name: "var_g".into(), text: "-1e-9".into() });
+    let (line, col, p) = where_(&format!("{header}\n{ROW},0,0,inf\n"));
+    assert_eq!((line, col), (2, 19));
+    assert_eq!(p, CsvProblem::NonFinite { name: "var_b".into(), text: "inf".into() });
+    // -0 is not negative.
+    assert!(read(&format!("{header}\n{ROW},-0,0,0\n")).is_ok());
+    let e = read(&format!("{header}\n{ROW},0,-2,0\n")).unwrap_err();
+    assert_eq!(e.to_string(), "test.csv: line 2, column 18: column 'var_g': '-2' is negative, a variance must be >= 0");
+}
+
+#[test]
 fn overlong_lines_are_refused() {
     let long = "1".repeat(rrf_core::MAX_LINE_BYTES + 10);
     let (line, _, p) = where_(&with_rows(&[&long]));
@@ -140,7 +167,12 @@ proptest! {
         let back = Dataset::from_csv_reader(&text[..], "rt", Some(d.layout())).unwrap();
         prop_assert_eq!(&back, &d);
         let bin = Dataset::from_bytes(&d.to_bytes().unwrap(), "rt").unwrap();
-        prop_assert_eq!(bin, d);
+        prop_assert_eq!(bin, d.clone());
+        let d = common::with_random_variance(d, seed);
+        let mut text = Vec::new();
+        d.write_csv_to(&mut text).unwrap();
+        let back = Dataset::from_csv_reader(&text[..], "rt", Some(d.layout())).unwrap();
+        prop_assert_eq!(&back, &d);
     }
 
     #[test]

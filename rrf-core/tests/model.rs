@@ -5,8 +5,8 @@ mod common;
 
 use rrf_core::glam::Vec3;
 use rrf_core::{
-    Aabb, Arithmetic, CoreError, Dataset, InputMask, KdTree, Layout, Leaf, MinMax, Mlp, Partition, Rrf, Sample,
-    SceneRrf, Tanh, relative_l2,
+    Aabb, Arithmetic, CoreError, Dataset, InputMask, KdTree, Layout, Leaf, MaterialParam, MinMax, Mlp, Partition, Rrf,
+    Sample, SceneRrf, Tanh, relative_l2,
 };
 
 /// The fixed model of the value-stability test: 15 → 20 → 10 → 3 over the
@@ -199,7 +199,16 @@ fn predict_and_evaluate_per_object() {
     // An object without a model is an error naming it.
     let mut other = Dataset::new(Layout::new(1).unwrap(), true);
     other
-        .push(&Sample { object: 1, x_p: Vec3::ZERO, v: Vec3::Z, l: Vec3::Y, n: Vec3::Y, a: vec![0.5], rgb: Vec3::ONE })
+        .push(&Sample {
+            object: 1,
+            x_p: Vec3::ZERO,
+            v: Vec3::Z,
+            l: Vec3::Y,
+            n: Vec3::Y,
+            a: vec![0.5],
+            rgb: Vec3::ONE,
+            var: None,
+        })
         .unwrap();
     assert!(matches!(scene.predict(&other), Err(CoreError::UnknownObject { object: 1 })));
     assert!(scene.predict(&common::random_dataset(1, 2, 3, None)).is_err());
@@ -230,4 +239,41 @@ fn a_partitioned_rrf_routes_to_the_right_leaf() {
         let v = |k: usize| Vec3::from_slice(&r[k..k + 3]);
         assert_eq!(rrf.eval(v(0), v(3), v(6), v(9), &[]), want);
     }
+}
+
+#[test]
+fn scene_metadata_defaults_and_validation() {
+    let scene = common::random_scene(3, 2, 2);
+    assert_eq!(scene.material_params(), &[MaterialParam::new("a0", ""), MaterialParam::new("a1", "")]);
+    assert_eq!(scene.object_name(0), None);
+    assert_eq!(scene.object_names().len(), 0);
+    let named = scene
+        .clone()
+        .with_object_names([(3, "back wall"), (0, "floor"), (9, "lamp, no model"), (4, "")])
+        .unwrap()
+        .with_material_params(vec![MaterialParam::new("rho", "albedo"), MaterialParam::new("s", "")])
+        .unwrap();
+    assert_eq!(named.object_name(0), Some("floor"));
+    assert_eq!(named.object_name(4), None);
+    assert_eq!(named.object_names().map(|(id, _)| id).collect::<Vec<_>>(), vec![0, 3, 9]);
+    assert_eq!(named.material_params()[0].meaning, "albedo");
+    assert_ne!(named, scene);
+    // Evaluation does not depend on metadata.
+    let a = [0.5, 0.5];
+    assert_eq!(
+        named.eval(3, Vec3::ONE, Vec3::Y, Vec3::Y, Vec3::Y, &a),
+        scene.eval(3, Vec3::ONE, Vec3::Y, Vec3::Y, Vec3::Y, &a)
+    );
+    for bad in [vec![(1, "a\nb")], vec![(1, "x"), (1, "y")], vec![(2, &*"n".repeat(256))]] {
+        let e = scene.clone().with_object_names(bad).unwrap_err();
+        assert!(matches!(e, CoreError::InvalidParameter { .. }), "{e}");
+    }
+    let e = scene.clone().with_material_params(vec![MaterialParam::default_for(0)]).unwrap_err();
+    assert!(matches!(e, CoreError::DimensionMismatch { expected: 2, found: 1, .. }), "{e}");
+    let same = vec![MaterialParam::new("x", ""), MaterialParam::new("x", "")];
+    assert!(scene.clone().with_material_params(same).is_err());
+    let empty = vec![MaterialParam::new("", ""), MaterialParam::new("x", "")];
+    assert!(scene.clone().with_material_params(empty).is_err());
+    let tab = vec![MaterialParam::new("x", "a\tb"), MaterialParam::new("y", "")];
+    assert!(scene.with_material_params(tab).is_err());
 }

@@ -296,6 +296,7 @@ pub fn extract<D: Distribution<Vec3> + Sync + ?Sized>(
                     n: sp.ns,
                     a: scene.params(sp.material).to_vec(),
                     rgb: (sum / f64::from(settings.spp)).as_vec3(),
+                    var: None,
                 }
             });
             progress(1);

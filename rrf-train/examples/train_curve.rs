@@ -65,7 +65,7 @@ fn synthetic(count: usize) -> Dataset {
             a[1] * shade + 0.05 * (2.0 * x_p.y + v.x).cos(),
             a[2] * shade * (1.0 + 0.3 * n.y),
         );
-        d.push(&Sample { object: 0, x_p, v, l, n, a, rgb }).expect("finite sample");
+        d.push(&Sample { object: 0, x_p, v, l, n, a, rgb, var: None }).expect("finite sample");
     }
     d
 }

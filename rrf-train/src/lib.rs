@@ -33,7 +33,7 @@
 //!     let x = i as f32 / 150.0 - 1.0;
 //!     let x_p = Vec3::new(x, 0.5 * x * x, 0.0);
 //!     let rgb = Vec3::splat(0.3 + 0.2 * (2.0 * x).sin());
-//!     data.push(&Sample { object: 0, x_p, v: Vec3::Z, l: Vec3::Y, n: Vec3::Y, a: vec![], rgb })?;
+//!     data.push(&Sample { object: 0, x_p, v: Vec3::Z, l: Vec3::Y, n: Vec3::Y, a: vec![], rgb, var: None })?;
 //! }
 //! let trainer = MlpTrainer::new().with_hidden(&[5]).with_solver(LevenbergMarquardt::new().with_max_iterations(50));
 //! let fit = trainer.train(&data, &mut rand::rngs::StdRng::seed_from_u64(7))?;

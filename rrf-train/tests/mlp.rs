@@ -87,7 +87,8 @@ fn rrf_dataset(count: usize, seed: u64) -> Dataset {
         let n = Vec3::new(r(), 1.0, r()).normalize();
         let s = (2.0 * x_p.x).sin() * v.z + 0.5 * n.x * x_p.y;
         let rgb = Vec3::new(0.6 + 0.3 * s, 0.5 + 0.2 * (x_p.z * n.z), 0.4 + 0.1 * s * s);
-        d.push(&Sample { object: 0, x_p, v, l: Vec3::new(0.0, 0.9, 0.0), n, a: vec![0.7, 0.7, 0.7], rgb }).unwrap();
+        d.push(&Sample { object: 0, x_p, v, l: Vec3::new(0.0, 0.9, 0.0), n, a: vec![0.7, 0.7, 0.7], rgb, var: None })
+            .unwrap();
     }
     d
 }

@@ -247,6 +247,7 @@ mod tests {
             n: Vec3::splat(6.0),
             a: vec![7.0],
             rgb: Vec3::ZERO,
+            var: None,
         };
         d.push(&s).unwrap();
         let q = GpuInput::from_dataset(&d);

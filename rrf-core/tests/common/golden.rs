@@ -136,7 +136,7 @@ pub fn sample(i: usize) -> Sample {
     let l = Vec3::new(wide(7) * 0.5, 0.9 + f(8).abs() * 0.1, wide(9) * 0.5);
     let a = vec![f(10).abs(), f(11).abs() * 1.25, f(12).abs()];
     let rgb = Vec3::new(f(13).abs() * 0.5, f(14).abs() * 0.4, f(15).abs() * 0.3);
-    Sample { object, x_p, v, l, n, a, rgb }
+    Sample { object, x_p, v, l, n, a, rgb, var: None }
 }
 
 /// The golden samples without variance or metadata: what a format-1 binary

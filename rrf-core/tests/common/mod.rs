@@ -94,8 +94,18 @@ pub fn random_dataset(seed: u64, n_p: usize, len: usize, objects: Option<u32>) -
             n: v3(&mut g),
             a: (0..n_p).map(|_| g.range(-1.5, 1.5)).collect(),
             rgb: v3(&mut g),
+            var: None,
         };
         d.push(&s).unwrap();
     }
     d
+}
+
+/// `d` with a random variance per target in [0, 2) (some exactly 0).
+pub fn with_random_variance(d: Dataset, seed: u64) -> Dataset {
+    let mut g = Gen::new(seed ^ 0x5eed);
+    let mut column =
+        || (0..d.len()).map(|_| if g.below(4) == 0 { 0.0 } else { g.range(0.0, 2.0) }).collect::<Vec<f32>>();
+    let v = [column(), column(), column()];
+    d.with_variance(v).unwrap()
 }

@@ -47,7 +47,7 @@ pub enum TrainWarning {
 ///     let t = i as f32 / 400.0;
 ///     let x_p = Vec3::new(t, (7.0 * t).sin(), 0.0);
 ///     let rgb = Vec3::splat(0.5 + 0.4 * (3.0 * t).sin() * x_p.y);
-///     data.push(&Sample { object: 0, x_p, v: Vec3::Z, l: Vec3::Y, n: Vec3::Y, a: vec![0.5], rgb })?;
+///     data.push(&Sample { object: 0, x_p, v: Vec3::Z, l: Vec3::Y, n: Vec3::Y, a: vec![0.5], rgb, var: None })?;
 /// }
 /// let trainer = MlpTrainer::new()
 ///     .with_hidden(&[6])
