@@ -3,7 +3,6 @@
 use std::collections::BTreeMap;
 
 use glam::Vec3;
-use serde::{Deserialize, Serialize};
 
 use crate::meta::{self, MaterialParam};
 use crate::mlp::check_len;
@@ -43,35 +42,16 @@ pub struct Sample {
 /// can record it and training copy it into the model: object names
 /// ([`Dataset::object_name`]) and the material parameters' names and
 /// meanings ([`Dataset::material_params`]).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(try_from = "RawDataset")]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Dataset {
     layout: Layout,
     inputs: Vec<Vec<f32>>,
     targets: [Vec<f32>; 3],
     objects: Option<Vec<u32>>,
-    #[serde(skip)]
     variance: Option<[Vec<f32>; 3]>,
     /// Sorted by id, names non-empty.
-    #[serde(skip)]
     object_names: Vec<(u32, String)>,
-    #[serde(skip)]
     material_params: Vec<MaterialParam>,
-}
-
-#[derive(Deserialize)]
-struct RawDataset {
-    layout: Layout,
-    inputs: Vec<Vec<f32>>,
-    targets: [Vec<f32>; 3],
-    objects: Option<Vec<u32>>,
-}
-
-impl TryFrom<RawDataset> for Dataset {
-    type Error = CoreError;
-    fn try_from(r: RawDataset) -> Result<Self> {
-        Dataset::from_columns(r.layout, r.inputs, r.targets, r.objects)
-    }
 }
 
 fn check_column(values: &[f32], name: &str) -> Result<()> {

@@ -219,6 +219,8 @@ pub enum CsvProblem {
 }
 
 /// What is wrong in a model or binary sample file, see [`CoreError::Format`].
+///
+/// Byte offsets count from the start of the file.
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
 #[non_exhaustive]
 pub enum FormatProblem {
@@ -231,12 +233,20 @@ pub enum FormatProblem {
         magic: &'static str,
     },
     /// The file's format version is not supported by this build.
-    #[error("format version {found} is not supported (this build reads version {supported})")]
+    #[error("format version {found} is not supported (this build reads versions 1 to {supported})")]
     UnsupportedVersion {
         /// The file's version.
         found: u32,
-        /// The version this build reads.
+        /// The newest version this build reads.
         supported: u32,
+    },
+    /// The file is too short to hold its header.
+    #[error("the file has {found} bytes, fewer than the {minimum} of its header: the file is truncated")]
+    TooShort {
+        /// The file's size.
+        found: u64,
+        /// The size of the header (and, in format 2, the checksum).
+        minimum: u64,
     },
     /// The file is shorter or longer than its header says.
     #[error("the header announces {expected} bytes, the file has {found}: the file is truncated or has trailing data")]
@@ -254,18 +264,19 @@ pub enum FormatProblem {
         /// The limit.
         limit: u64,
     },
-    /// The payload's checksum does not match the header's.
+    /// The stored checksum does not match the content.
     #[error("checksum mismatch (stored {stored:#010x}, computed {computed:#010x}): the file is corrupted")]
     Checksum {
-        /// CRC-32 in the header.
+        /// The CRC-32 stored in the file.
         stored: u32,
-        /// CRC-32 of the payload as read.
+        /// The CRC-32 of the content as read.
         computed: u32,
     },
-    /// A reserved header field is not zero.
+    /// A reserved header field (format 1) or the flags (format 2) are not
+    /// zero.
     #[error("reserved header bytes are not zero: the file is corrupted or from a newer writer")]
     Reserved,
-    /// The header's layout disagrees with the payload's.
+    /// The header's layout disagrees with the payload's (format 1).
     #[error("the header says n_p = {header}, the payload says n_p = {payload}")]
     LayoutMismatch {
         /// n_p in the header.
@@ -273,11 +284,98 @@ pub enum FormatProblem {
         /// n_p in the payload.
         payload: u32,
     },
-    /// The payload passed the checksum but does not decode to a valid value.
+    /// The content passed the checksum but does not decode to a valid value
+    /// (format 1, whose payload has no named fields).
     #[error("the payload does not decode: {reason}")]
     Payload {
         /// The decoder's or validator's message.
         reason: String,
+    },
+    /// A section header is damaged: its tag is not four ASCII letters or
+    /// digits starting with a letter, or its length runs past the last
+    /// section.
+    #[error("section header at byte {offset}: {reason}")]
+    SectionHeader {
+        /// Offset of the section header.
+        offset: u64,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A section this build does not know is marked required (its tag
+    /// starts with an upper-case letter): the file needs a newer reader.
+    #[error(
+        "section '{tag}' at byte {offset} is required to read the file (its tag starts with an upper-case letter) but unknown to this build: the file needs a newer reader"
+    )]
+    UnknownRequiredSection {
+        /// The tag.
+        tag: String,
+        /// Offset of the section header.
+        offset: u64,
+    },
+    /// A section that may appear once appears again.
+    #[error("section '{tag}' appears a second time, at byte {offset}")]
+    DuplicateSection {
+        /// The tag.
+        tag: String,
+        /// Offset of the second section's header.
+        offset: u64,
+    },
+    /// A required section is missing.
+    #[error("the file has no '{tag}' section")]
+    MissingSection {
+        /// The missing section's tag.
+        tag: &'static str,
+    },
+    /// A field runs past the end of its section.
+    #[error("section {section}, {field} at byte {offset}: needs {needed} bytes, the section has {available} left")]
+    Truncated {
+        /// The section, e.g. `OBJT #1 (object 5)`.
+        section: String,
+        /// The field, e.g. `leaf 0, layer 1 weights`.
+        field: String,
+        /// Offset of the field.
+        offset: u64,
+        /// Bytes the field needs (as claimed by the counts before it).
+        needed: u64,
+        /// Bytes left in the section.
+        available: u64,
+    },
+    /// A field holds a value the format does not allow, or the values do not
+    /// make a valid model or dataset.
+    #[error("section {section}, {field} at byte {offset}: {reason}")]
+    Invalid {
+        /// The section, e.g. `OBJT #1 (object 5)`.
+        section: String,
+        /// The field, e.g. `leaf 0, input normalisation`.
+        field: String,
+        /// Offset of the field (of the first field of a group).
+        offset: u64,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A network layer names an activation this build cannot evaluate.
+    #[error(
+        "section {section}, {field} at byte {offset}: activation code {code} is not one this build can evaluate (0 = identity, 1 = tanh)"
+    )]
+    UnknownActivation {
+        /// The section.
+        section: String,
+        /// The field, e.g. `leaf 0, layer 1 activation`.
+        field: String,
+        /// Offset of the code.
+        offset: u64,
+        /// The code.
+        code: u32,
+    },
+    /// A known section is longer than its content.
+    #[error("section {section}: {count} unexpected bytes at byte {offset} after its last field")]
+    TrailingBytes {
+        /// The section.
+        section: String,
+        /// Offset of the first unexpected byte.
+        offset: u64,
+        /// How many bytes follow the last field.
+        count: u64,
     },
 }
 

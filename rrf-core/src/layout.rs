@@ -1,7 +1,5 @@
 //! The attribute layout of an RRF input vector and per-leaf column masks.
 
-use serde::{Deserialize, Serialize};
-
 use crate::{CoreError, Result};
 
 /// The largest layer width (inputs included) a network may have.
@@ -40,8 +38,7 @@ pub enum Attribute {
 ///
 /// `n_p`, the number of BRDF parameters, is chosen per scene (3 for a
 /// Lambertian albedo). The layout is stored in every model and sample file.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(try_from = "u32", into = "u32")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct Layout {
     n_p: u16,
 }
@@ -163,24 +160,10 @@ impl Layout {
 /// `a`; a fixed light: constant `l`) carry no information and cannot be
 /// normalised, so training drops them per leaf (DESIGN §5). The mask lists
 /// the kept indices of the raw vector in increasing order.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(try_from = "RawMask")]
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub struct InputMask {
     dim: u16,
     kept: Vec<u16>,
-}
-
-#[derive(Deserialize)]
-struct RawMask {
-    dim: u16,
-    kept: Vec<u16>,
-}
-
-impl TryFrom<RawMask> for InputMask {
-    type Error = CoreError;
-    fn try_from(raw: RawMask) -> Result<Self> {
-        InputMask::new(usize::from(raw.dim), raw.kept.into_iter().map(usize::from).collect())
-    }
 }
 
 impl InputMask {

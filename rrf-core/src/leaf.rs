@@ -1,7 +1,6 @@
 //! One leaf of an RRF: input mask, normalisation and network.
 
 use glam::Vec3;
-use serde::{Deserialize, Serialize};
 
 use crate::arith::{self, Arithmetic, Madd, MaddFn};
 use crate::minmax::{self, YMAX, YMIN};
@@ -25,28 +24,12 @@ pub const OUTPUT_LIMIT: f64 = 1e37;
 /// [`crate::mlp::ACTIVATION_LIMIT`] and [`OUTPUT_LIMIT`]), the result is
 /// always finite. Outputs are not clamped to be non-negative; a renderer may
 /// clamp the summed radiance.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(try_from = "RawLeaf")]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Leaf {
     mask: InputMask,
     input: MinMax,
     output: MinMax,
     mlp: Mlp,
-}
-
-#[derive(Deserialize)]
-struct RawLeaf {
-    mask: InputMask,
-    input: MinMax,
-    output: MinMax,
-    mlp: Mlp,
-}
-
-impl TryFrom<RawLeaf> for Leaf {
-    type Error = CoreError;
-    fn try_from(r: RawLeaf) -> Result<Self> {
-        Leaf::new(r.mask, r.input, r.output, r.mlp)
-    }
 }
 
 /// Clamps to `[YMIN, YMAX]`, sending NaN to `YMIN`.

@@ -61,26 +61,32 @@
 //!   for any input (inputs are clamped to each leaf's training range; NaN
 //!   reads as the low end of the range). [`Rrf::eval_batch`] gives the same
 //!   bits per sample.
-//! - Loading a model file checks magic bytes, version, length and a CRC-32
-//!   before decoding, and validates every structure it decodes; a damaged
-//!   file is an error, never a panic. Saving is atomic.
+//! - Model and binary sample files have an explicit byte layout
+//!   ([`mod@format`], specified in `docs/model-format.md`): tagged sections that
+//!   a later version can extend, a CRC-32 over the whole file. Loading
+//!   checks magic bytes, version, lengths and the checksum before decoding,
+//!   and validates every structure it decodes through the same constructors
+//!   that build models; a damaged file is an error naming the section, field
+//!   and byte offset, never a panic. Format-1 files still load. Saving is
+//!   atomic.
 //!
 //! # Cargo features
 //! - `rayon`: `Rrf::eval_batch_par`, batch evaluation on a rayon pool.
 //! - `wgsl`: `WgslModel`, the model as a WGSL function and a storage-buffer
 //!   byte array for GPU evaluation (text and bytes only, no dependency).
 //!
-//! Dependencies are `glam`, `serde`, `bincode`, `thiserror` and
-//! `rrf-kdtree`, nothing else: no RNG, linear algebra or thread pool.
+//! Dependencies are `glam`, `serde` and `bincode` (only to read format-1
+//! files), `thiserror` and `rrf-kdtree`, nothing else: no RNG, linear
+//! algebra or thread pool.
 
 mod arith;
 mod atomic;
 mod batch;
-pub mod container;
 mod crc32;
 mod csv;
 mod dataset;
 mod error;
+pub mod format;
 mod kernel;
 mod layout;
 mod leaf;

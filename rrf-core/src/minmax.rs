@@ -1,7 +1,5 @@
 //! Per-column min–max normalisation with MATLAB `mapminmax` semantics.
 
-use serde::{Deserialize, Serialize};
-
 use crate::{CoreError, InputMask, Result};
 
 /// Lower end of the normalised range.
@@ -23,24 +21,10 @@ pub const MAX_GAIN: f64 = 1e14;
 /// (`gain = 1`, `xoffset = YMIN`). Network inputs never contain such columns,
 /// because [`MinMax::fit_inputs`] drops them through an [`InputMask`];
 /// outputs may (a colour channel that is black everywhere).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(try_from = "RawMinMax")]
+#[derive(Debug, Clone, PartialEq)]
 pub struct MinMax {
     xoffset: Vec<f32>,
     gain: Vec<f32>,
-}
-
-#[derive(Deserialize)]
-struct RawMinMax {
-    xoffset: Vec<f32>,
-    gain: Vec<f32>,
-}
-
-impl TryFrom<RawMinMax> for MinMax {
-    type Error = CoreError;
-    fn try_from(raw: RawMinMax) -> Result<Self> {
-        MinMax::new(raw.xoffset, raw.gain)
-    }
 }
 
 /// Smallest and largest value of a column, computed in one pass.

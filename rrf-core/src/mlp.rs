@@ -1,7 +1,5 @@
 //! The multilayer perceptron of an RRF leaf, in f32.
 
-use serde::{Deserialize, Serialize};
-
 use crate::arith::{self, Arithmetic, Madd, MaddFn};
 use crate::kernel::Isa;
 use crate::minmax::check_finite;
@@ -23,29 +21,13 @@ pub const ACTIVATION_LIMIT: f64 = 1e37;
 /// still starts at the bias and adds the products in input order, the same
 /// operations as the lane kernel, which is why batch and single evaluation
 /// agree bit for bit.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(try_from = "RawDense")]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Dense {
     n_in: u16,
     n_out: u16,
     /// `weights_by_input[k * n_out + j] = W[j][k]`.
     weights_by_input: Vec<f32>,
     bias: Vec<f32>,
-}
-
-#[derive(Deserialize)]
-struct RawDense {
-    n_in: u16,
-    n_out: u16,
-    weights_by_input: Vec<f32>,
-    bias: Vec<f32>,
-}
-
-impl TryFrom<RawDense> for Dense {
-    type Error = CoreError;
-    fn try_from(r: RawDense) -> Result<Self> {
-        Dense::validated(usize::from(r.n_in), usize::from(r.n_out), r.weights_by_input, r.bias)
-    }
 }
 
 impl Dense {
@@ -188,22 +170,9 @@ impl Dense {
 /// Parameters are ordered layer by layer, each layer's weights row-major and
 /// then its biases; [`Mlp::from_parameters`] and [`Mlp::parameters`] use this
 /// order, and so does training.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(try_from = "RawMlp")]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Mlp {
     layers: Vec<Dense>,
-}
-
-#[derive(Deserialize)]
-struct RawMlp {
-    layers: Vec<Dense>,
-}
-
-impl TryFrom<RawMlp> for Mlp {
-    type Error = CoreError;
-    fn try_from(r: RawMlp) -> Result<Self> {
-        Mlp::new(r.layers)
-    }
 }
 
 /// Stack buffers for one sample's activations.

@@ -1,8 +1,9 @@
-//! Model files and binary sample files on disk (layout in [`crate::container`]).
+//! Model files and binary sample files on disk (byte layout in
+//! [`crate::format`] and `docs/model-format.md`).
 
 use std::path::Path;
 
-use crate::container::{self, MODEL, SAMPLES};
+use crate::format::{self, MODEL, SAMPLES};
 use crate::{CoreError, Dataset, FormatProblem, Result, SceneRrf, atomic};
 
 /// The largest model file [`SceneRrf::load`] reads (1 GiB).
@@ -10,32 +11,38 @@ pub const MAX_MODEL_BYTES: u64 = 1 << 30;
 /// The largest binary sample file [`Dataset::load_bin`] reads (16 GiB).
 pub const MAX_SAMPLE_BYTES: u64 = 16 << 30;
 
-fn check_layout(header: u32, payload: u32, origin: &str) -> Result<()> {
-    if header == payload {
-        Ok(())
-    } else {
-        Err(CoreError::Format { origin: origin.to_owned(), problem: FormatProblem::LayoutMismatch { header, payload } })
+fn unsupported(found: u32, origin: &str) -> CoreError {
+    CoreError::Format {
+        origin: origin.to_owned(),
+        problem: FormatProblem::UnsupportedVersion { found, supported: format::VERSION },
     }
 }
 
 impl SceneRrf {
-    /// The model as model-file bytes.
+    /// The model as model-file bytes, format [`format::VERSION`], with its
+    /// metadata (object names, material parameters).
     ///
     /// # Errors
-    /// [`CoreError::Format`] if encoding fails (it does not for valid models).
+    /// None for a valid model; the `Result` is kept for compatibility.
     pub fn to_bytes(&self) -> Result<Vec<u8>> {
-        container::encode(MODEL, self.layout().n_p() as u32, self)
+        Ok(format::encode_scene(self))
     }
 
-    /// A model from model-file bytes; `origin` names them in errors.
+    /// A model from model-file bytes of format 1 or 2; `origin` names them
+    /// in errors. A format-1 model has no object names and the default
+    /// material parameter descriptions.
     ///
     /// # Errors
     /// [`CoreError::Format`] for bytes that are not a model file, of another
-    /// version, truncated, corrupted, or describing an invalid model.
+    /// version, truncated, corrupted, needing a section this build does not
+    /// know, or describing an invalid model; the [`FormatProblem`] names the
+    /// section, field and byte offset.
     pub fn from_bytes(bytes: &[u8], origin: &str) -> Result<Self> {
-        let (n_p, scene): (u32, SceneRrf) = container::decode(MODEL, bytes, origin)?;
-        check_layout(n_p, scene.layout().n_p() as u32, origin)?;
-        Ok(scene)
+        match format::version(MODEL, bytes, origin)? {
+            1 => format::decode_scene_v1(bytes, origin),
+            format::VERSION => format::decode_scene(bytes, origin),
+            v => Err(unsupported(v, origin)),
+        }
     }
 
     /// Saves the model file atomically: a failed save leaves any existing
@@ -55,29 +62,32 @@ impl SceneRrf {
     /// [`MAX_MODEL_BYTES`].
     pub fn load(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
-        let bytes = container::read_file(path, MAX_MODEL_BYTES)?;
+        let bytes = format::read_file(path, MAX_MODEL_BYTES)?;
         Self::from_bytes(&bytes, &path.display().to_string())
     }
 }
 
 impl Dataset {
-    /// The samples in the binary sample-file form (the same content as the
-    /// CSV, read and written much faster).
+    /// The samples in the binary sample-file form, format
+    /// [`format::VERSION`]: the content of the CSV (variance included) and
+    /// the metadata, read and written much faster.
     ///
     /// # Errors
-    /// [`CoreError::Format`] if encoding fails.
+    /// None; the `Result` is kept for compatibility.
     pub fn to_bytes(&self) -> Result<Vec<u8>> {
-        container::encode(SAMPLES, self.layout().n_p() as u32, self)
+        Ok(format::encode_dataset(self))
     }
 
-    /// Samples from binary sample-file bytes.
+    /// Samples from binary sample-file bytes of format 1 or 2.
     ///
     /// # Errors
     /// As [`SceneRrf::from_bytes`].
     pub fn from_bytes(bytes: &[u8], origin: &str) -> Result<Self> {
-        let (n_p, data): (u32, Dataset) = container::decode(SAMPLES, bytes, origin)?;
-        check_layout(n_p, data.layout().n_p() as u32, origin)?;
-        Ok(data)
+        match format::version(SAMPLES, bytes, origin)? {
+            1 => format::decode_dataset_v1(bytes, origin),
+            format::VERSION => format::decode_dataset(bytes, origin),
+            v => Err(unsupported(v, origin)),
+        }
     }
 
     /// Saves a binary sample file atomically.
@@ -94,7 +104,7 @@ impl Dataset {
     /// As [`SceneRrf::load`], with the limit [`MAX_SAMPLE_BYTES`].
     pub fn load_bin(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
-        let bytes = container::read_file(path, MAX_SAMPLE_BYTES)?;
+        let bytes = format::read_file(path, MAX_SAMPLE_BYTES)?;
         Self::from_bytes(&bytes, &path.display().to_string())
     }
 }

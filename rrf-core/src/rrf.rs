@@ -2,11 +2,10 @@
 
 use glam::Vec3;
 use rrf_kdtree::{Aabb, KdTree};
-use serde::{Deserialize, Serialize};
 
 use crate::mlp::check_len;
 use crate::tanh::Tanh;
-use crate::{Arithmetic, CoreError, Layout, Leaf, MAX_WIDTH, Result};
+use crate::{Arithmetic, Layout, Leaf, MAX_WIDTH, Result};
 
 /// The f64 light sum as f32, saturating at `±f32::MAX` (NaN, impossible for
 /// finite intensities, reads as 0).
@@ -28,7 +27,7 @@ pub(crate) fn accumulate(sum: &mut [f64; 3], intensity: Vec3, phi: Vec3) {
 ///
 /// The RRF is trained for a light of unit intensity, so by linearity a
 /// light's indirect contribution is `intensity ⊙ Φ(…, position, …)`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PointLight {
     /// Position in scene units.
     pub position: Vec3,
@@ -48,37 +47,21 @@ pub struct PointLight {
 /// the result is finite (see [`Leaf`] for the clamping that guarantees it,
 /// and [`rrf_kdtree::KdTree`] for how points outside the training box and
 /// NaN are routed).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(try_from = "RawRrf")]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Rrf {
     layout: Layout,
     tree: KdTree<Leaf>,
     /// An evaluation setting, not part of the model file.
-    #[serde(skip)]
     tanh: Tanh,
     /// An evaluation setting, not part of the model file.
-    #[serde(skip)]
     arithmetic: Arithmetic,
-}
-
-#[derive(Deserialize)]
-struct RawRrf {
-    layout: Layout,
-    tree: KdTree<Leaf>,
-}
-
-impl TryFrom<RawRrf> for Rrf {
-    type Error = CoreError;
-    fn try_from(r: RawRrf) -> Result<Self> {
-        Rrf::new(r.layout, r.tree)
-    }
 }
 
 impl Rrf {
     /// An RRF from its partition.
     ///
     /// # Errors
-    /// [`CoreError::DimensionMismatch`] when the tree or a leaf's mask is not
+    /// [`crate::CoreError::DimensionMismatch`] when the tree or a leaf's mask is not
     /// of dimension `layout.dim()`.
     pub fn new(layout: Layout, tree: KdTree<Leaf>) -> Result<Self> {
         check_len("kd-tree dimension", layout.dim(), tree.dim())?;

@@ -1,7 +1,6 @@
 //! A scene's model: one RRF per object id.
 
 use glam::Vec3;
-use serde::{Deserialize, Serialize};
 
 use crate::meta::{self, MaterialParam};
 use crate::metric::ErrorReport;
@@ -15,30 +14,14 @@ use crate::{CoreError, Dataset, Layout, Result, Rrf};
 /// holds, together with metadata that does not change evaluation: the
 /// objects' names ([`SceneRrf::object_name`]) and the names and meanings of
 /// the material parameters ([`SceneRrf::material_params`]).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(try_from = "RawScene")]
+#[derive(Debug, Clone, PartialEq)]
 pub struct SceneRrf {
     layout: Layout,
     objects: Vec<(u32, Rrf)>,
     /// Sorted by id, names non-empty.
-    #[serde(skip)]
     object_names: Vec<(u32, String)>,
     /// One per material parameter.
-    #[serde(skip)]
     material_params: Vec<MaterialParam>,
-}
-
-#[derive(Deserialize)]
-struct RawScene {
-    layout: Layout,
-    objects: Vec<(u32, Rrf)>,
-}
-
-impl TryFrom<RawScene> for SceneRrf {
-    type Error = CoreError;
-    fn try_from(r: RawScene) -> Result<Self> {
-        SceneRrf::new(r.layout, r.objects)
-    }
 }
 
 impl SceneRrf {

@@ -1,15 +1,13 @@
 //! The hidden layers' activation: exact `tanh`, or a fast rational
 //! approximation that vectorises.
 
-use serde::{Deserialize, Serialize};
-
 use crate::arith::{self, Arithmetic, Madd, MaddFn};
 
 /// Which `tanh` the hidden layers use at evaluation.
 ///
 /// Both are evaluated identically by [`crate::Rrf::eval`] and
 /// [`crate::Rrf::eval_batch`] (bit for bit); only the function differs.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash)]
 pub enum Tanh {
     /// The platform's `tanhf` (correctly rounded or within 1 ulp on glibc):
     /// the reference, and what training uses. Scalar even in the batch

@@ -173,6 +173,8 @@ proptest! {
         d.write_csv_to(&mut text).unwrap();
         let back = Dataset::from_csv_reader(&text[..], "rt", Some(d.layout())).unwrap();
         prop_assert_eq!(&back, &d);
+        let bin = Dataset::from_bytes(&d.to_bytes().unwrap(), "rt").unwrap();
+        prop_assert_eq!(bin, d);
     }
 
     #[test]

@@ -1,28 +1,496 @@
 //! The golden files of `tests/data/golden/`, written by
 //! `cargo run -p rrf-core --example write_golden -- rrf-core/tests/data/golden`
-//! from the values of `tests/common/golden.rs`.
+//! from the values of `tests/common/golden.rs` (the format-1 files by the
+//! format-1 writer, before format 2 replaced it).
 //!
 //! These tests only read the golden files, never write them. A golden file
 //! that no longer matches means the format changed: that takes a new format
 //! version (docs/model-format.md), not a regenerated file.
+//!
+//! The helpers `split` and `join` transcribe the container layout of
+//! docs/model-format.md independently of the library, so that sections can
+//! be added, removed and edited with a valid checksum.
 
 mod common;
 
 use std::path::PathBuf;
 
 use common::golden;
-use rrf_core::{Dataset, SceneRrf};
+use rrf_core::glam::Vec3;
+use rrf_core::{Arithmetic, CoreError, Dataset, FormatProblem, MaterialParam, SceneRrf, Tanh};
 
 fn path(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/golden").join(name)
 }
 
-#[test]
-fn format_1_model_loads() {
-    assert_eq!(SceneRrf::load(path("model-v1.rrf")).unwrap(), golden::scene_plain());
+fn read(name: &str) -> Vec<u8> {
+    std::fs::read(path(name)).unwrap()
+}
+
+fn problem(e: CoreError) -> FormatProblem {
+    match e {
+        CoreError::Format { problem, .. } => problem,
+        other => panic!("expected a format error, got {other}"),
+    }
+}
+
+/// CRC-32 as zlib, bit by bit (not the library's table).
+fn crc32(bytes: &[u8]) -> u32 {
+    let mut c = !0u32;
+    for &b in bytes {
+        c ^= u32::from(b);
+        for _ in 0..8 {
+            c = if c & 1 != 0 { 0xEDB8_8320 ^ (c >> 1) } else { c >> 1 };
+        }
+    }
+    !c
+}
+
+type Sections = Vec<([u8; 4], Vec<u8>)>;
+
+/// The sections of a valid format-2 file.
+fn split(file: &[u8]) -> Sections {
+    assert_eq!(u32::from_le_bytes(file[8..12].try_into().unwrap()), 2);
+    let len = u64::from_le_bytes(file[16..24].try_into().unwrap()) as usize;
+    assert_eq!(file.len(), 24 + len + 4);
+    let mut out = Vec::new();
+    let mut at = 24;
+    while at < 24 + len {
+        let tag: [u8; 4] = file[at..at + 4].try_into().unwrap();
+        let n = u64::from_le_bytes(file[at + 4..at + 12].try_into().unwrap()) as usize;
+        out.push((tag, file[at + 12..at + 12 + n].to_vec()));
+        at += 12 + n;
+    }
+    out
+}
+
+/// A format-2 file from its magic and sections.
+fn join(magic: &[u8; 8], sections: &Sections) -> Vec<u8> {
+    let mut b = magic.to_vec();
+    b.extend_from_slice(&2u32.to_le_bytes());
+    b.extend_from_slice(&0u32.to_le_bytes());
+    let len: usize = sections.iter().map(|(_, s)| 12 + s.len()).sum();
+    b.extend_from_slice(&(len as u64).to_le_bytes());
+    for (tag, body) in sections {
+        b.extend_from_slice(tag);
+        b.extend_from_slice(&(body.len() as u64).to_le_bytes());
+        b.extend_from_slice(body);
+    }
+    let crc = crc32(&b);
+    b.extend_from_slice(&crc.to_le_bytes());
+    b
+}
+
+/// `file` with `new` written at `at` and the checksum recomputed.
+fn patch(file: &[u8], at: usize, new: &[u8]) -> Vec<u8> {
+    let mut b = file[..file.len() - 4].to_vec();
+    b[at..at + new.len()].copy_from_slice(new);
+    let crc = crc32(&b);
+    b.extend_from_slice(&crc.to_le_bytes());
+    b
+}
+
+fn model(bytes: &[u8]) -> Result<SceneRrf, CoreError> {
+    SceneRrf::from_bytes(bytes, "golden")
+}
+
+/// Every golden sample evaluated by `scene` in every setting, as bits.
+fn eval_bits(scene: &SceneRrf) -> Vec<u32> {
+    let data = golden::samples();
+    let mut out = Vec::new();
+    for tanh in [Tanh::Exact, Tanh::Fast] {
+        for arithmetic in [Arithmetic::Separate, Arithmetic::Fused] {
+            for i in 0..data.len() {
+                let s = data.sample(i).unwrap();
+                let rrf = scene.get(s.object).unwrap().clone().with_tanh(tanh).with_arithmetic(arithmetic);
+                out.extend(rrf.eval(s.x_p, s.v, s.l, s.n, &s.a).to_array().map(f32::to_bits));
+            }
+        }
+    }
+    out
 }
 
 #[test]
-fn format_1_samples_load() {
+fn model_v2_is_the_golden_model_byte_for_byte() {
+    assert_eq!(golden::scene().to_bytes().unwrap(), read("model-v2.rrf"));
+    assert_eq!(golden::tiny_scene().to_bytes().unwrap(), read("tiny-v2.rrf"));
+    // The test-side transcription of the layout agrees.
+    let file = read("model-v2.rrf");
+    let sections = split(&file);
+    let tags: Vec<&[u8]> = sections.iter().map(|(t, _)| &t[..]).collect();
+    assert_eq!(tags, [&b"LAYT"[..], b"onam", b"OBJT", b"OBJT"]);
+    assert_eq!(join(b"RRFMODEL", &sections), file);
+}
+
+#[test]
+fn model_v2_reads_back_to_the_same_values() {
+    let scene = SceneRrf::load(path("model-v2.rrf")).unwrap();
+    assert_eq!(scene, golden::scene());
+    assert_eq!(scene.object_name(golden::WALL), Some("mur du fond — back wall"));
+    assert_eq!(scene.material_params()[0], MaterialParam::new("albedo_r", "diffuse albedo, red (linear, 0..1)"));
+    assert_eq!(scene.get(golden::FLOOR).unwrap().tree().leaf_count(), 2);
+    assert_eq!(eval_bits(&scene), eval_bits(&golden::scene()));
+}
+
+#[test]
+fn the_worked_example_evaluates_as_documented() {
+    let tiny = SceneRrf::load(path("tiny-v2.rrf")).unwrap();
+    assert_eq!(tiny, golden::tiny_scene());
+    let rrf = tiny.get(7).unwrap().clone().with_tanh(Tanh::Exact);
+    let rgb = rrf.eval(Vec3::new(0.5, 0.0, 0.0), Vec3::Z, Vec3::Y, Vec3::Y, &[0.3]);
+    // docs/model-format.md, "Worked example": h = tanh(2·0.5 + 0.5).
+    let h = 1.5f64.tanh();
+    let expected = [(0.25 + 0.5 * h + 1.0) / 2.0, (0.5 - 0.25 * h + 1.0) / 4.0, h + 1.0];
+    for c in 0..3 {
+        assert!((f64::from(rgb[c]) - expected[c]).abs() < 1e-6, "{c}: {} vs {}", rgb[c], expected[c]);
+    }
+    // Outside the training range px is clamped: px = 7 reads as px = 1.
+    let far = rrf.eval(Vec3::new(7.0, 0.0, 0.0), Vec3::Z, Vec3::Y, Vec3::Y, &[0.3]);
+    assert_eq!(far, rrf.eval(Vec3::X, Vec3::Z, Vec3::Y, Vec3::Y, &[0.3]));
+}
+
+#[test]
+fn samples_v2_and_csv_are_the_golden_samples() {
+    let samples = golden::samples();
+    assert_eq!(samples.to_bytes().unwrap(), read("samples-v2.bin"));
+    assert_eq!(Dataset::load_bin(path("samples-v2.bin")).unwrap(), samples);
+    let sections = split(&read("samples-v2.bin"));
+    let tags: Vec<&[u8]> = sections.iter().map(|(t, _)| &t[..]).collect();
+    assert_eq!(tags, [&b"LAYT"[..], b"onam", b"DATA", b"OBJS", b"vari"]);
+    let mut csv = Vec::new();
+    samples.write_csv_to(&mut csv).unwrap();
+    assert_eq!(csv, read("samples.csv"));
+    // The CSV has no metadata.
+    let back = Dataset::read_csv(path("samples.csv")).unwrap();
+    assert_eq!(back.object_names().len(), 0);
+    let back = back.with_object_names(golden::object_names()).unwrap();
+    assert_eq!(back.with_material_params(golden::material_params()).unwrap(), samples);
+}
+
+/// `expected-eval.csv` is what an independent reader compares with. It
+/// depends on the platform's `tanhf`, so it is compared within 1e-6 here.
+#[test]
+fn expected_evaluation_is_within_1e_6() {
+    let text = String::from_utf8(read("expected-eval.csv")).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("object,r,g,b"));
+    let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
+    let computed = golden::expected_eval();
+    assert_eq!(rows.len(), computed.len());
+    for (i, (row, (object, rgb))) in rows.iter().zip(&computed).enumerate() {
+        assert_eq!(row[0], f64::from(*object));
+        for c in 0..3 {
+            let (want, got) = (row[1 + c], f64::from(rgb[c]));
+            assert!((want - got).abs() <= 1e-6 * (1.0 + want.abs()), "sample {i} channel {c}: {got} vs {want}");
+        }
+    }
+    // Some samples are outside their leaf's ranges, and the tie on the
+    // split goes above: samples 0 and 1 (px = 0.25) use the second leaf,
+    // sample 2 (the f32 below) the first.
+    let floor = golden::scene();
+    let tree = floor.get(golden::FLOOR).unwrap().tree();
+    let leaf_of = |i: usize| {
+        let s = golden::sample(i);
+        let mut raw = vec![s.x_p.x, s.x_p.y, s.x_p.z, s.v.x, s.v.y, s.v.z, s.l.x, s.l.y, s.l.z, s.n.x, s.n.y, s.n.z];
+        raw.extend(s.a);
+        tree.find_index(&raw).unwrap()
+    };
+    assert_eq!([leaf_of(0), leaf_of(1), leaf_of(2), leaf_of(3)], [1, 1, 0, 0]);
+}
+
+#[test]
+fn format_1_files_load() {
+    let v1 = SceneRrf::load(path("model-v1.rrf")).unwrap();
+    assert_eq!(v1, golden::scene_plain());
+    assert_eq!(
+        v1.material_params(),
+        &[MaterialParam::default_for(0), MaterialParam::default_for(1), MaterialParam::default_for(2)]
+    );
+    // The same model as format 2, without the metadata format 1 lacks.
+    assert_eq!(eval_bits(&v1), eval_bits(&golden::scene()));
+    let v1 = v1.with_object_names(golden::object_names()).unwrap();
+    assert_eq!(v1.with_material_params(golden::material_params()).unwrap(), golden::scene());
     assert_eq!(Dataset::load_bin(path("samples-v1.bin")).unwrap(), golden::samples_plain());
+}
+
+#[test]
+fn damaged_format_1_files_are_named_errors() {
+    let good = read("model-v1.rrf");
+    let mut b = good.clone();
+    b[12..16].copy_from_slice(&4u32.to_le_bytes());
+    assert_eq!(problem(model(&b).unwrap_err()), FormatProblem::LayoutMismatch { header: 4, payload: 3 });
+    let mut b = good.clone();
+    b[16..24].copy_from_slice(&u64::MAX.to_le_bytes());
+    assert!(matches!(problem(model(&b).unwrap_err()), FormatProblem::Length { .. }));
+    let mut b = good.clone();
+    b[30] = 1;
+    assert_eq!(problem(model(&b).unwrap_err()), FormatProblem::Reserved);
+    let mut b = good.clone();
+    let last = b.len() - 1;
+    b[last] ^= 1;
+    assert!(matches!(problem(model(&b).unwrap_err()), FormatProblem::Checksum { .. }));
+    for len in 0..good.len() {
+        assert!(model(&good[..len]).is_err(), "len {len}");
+    }
+    // A payload that passes the checksum but claims a huge vector fails
+    // without reserving memory for it: the payload starts with the layout
+    // (u32 n_p), then the object vector's u64 length.
+    let mut payload = good[32..].to_vec();
+    payload[4..12].copy_from_slice(&(u64::MAX / 2).to_le_bytes());
+    let mut b = good[..32].to_vec();
+    b[24..28].copy_from_slice(&crc32(&payload).to_le_bytes());
+    b.extend_from_slice(&payload);
+    assert!(matches!(problem(model(&b).unwrap_err()), FormatProblem::Payload { .. }));
+    let samples = read("samples-v1.bin");
+    for len in 0..samples.len() {
+        assert!(Dataset::from_bytes(&samples[..len], "golden").is_err(), "len {len}");
+    }
+}
+
+#[test]
+fn every_truncation_is_an_error_not_a_panic() {
+    for name in ["model-v2.rrf", "tiny-v2.rrf"] {
+        let file = read(name);
+        for len in 0..file.len() {
+            assert!(model(&file[..len]).is_err(), "{name}: len {len}");
+        }
+    }
+    let file = read("samples-v2.bin");
+    for len in 0..file.len() {
+        assert!(Dataset::from_bytes(&file[..len], "golden").is_err(), "len {len}");
+    }
+}
+
+#[test]
+fn a_flipped_byte_anywhere_is_an_error() {
+    let file = read("model-v2.rrf");
+    let samples = read("samples-v2.bin");
+    for at in 0..file.len() {
+        for mask in [0x01u8, 0x80, 0xFF] {
+            let mut b = file.clone();
+            b[at] ^= mask;
+            assert!(model(&b).is_err(), "byte {at} ^ {mask:#x}");
+        }
+    }
+    for at in 0..samples.len() {
+        let mut b = samples.clone();
+        b[at] ^= 0x10;
+        assert!(Dataset::from_bytes(&b, "golden").is_err(), "byte {at}");
+    }
+}
+
+#[test]
+fn unknown_optional_sections_are_skipped() {
+    let file = read("model-v2.rrf");
+    let sections = split(&file);
+    for at in 0..=sections.len() {
+        let mut s = sections.clone();
+        s.insert(at, (*b"xtra", b"a later version's optional data".to_vec()));
+        s.insert(at, (*b"z9Q0", Vec::new()));
+        assert_eq!(model(&join(b"RRFMODEL", &s)).unwrap(), golden::scene(), "at {at}");
+    }
+    // Sections may come in any order, as long as objects increase.
+    let mut s = sections.clone();
+    s.rotate_left(1);
+    assert_eq!(model(&join(b"RRFMODEL", &s)).unwrap(), golden::scene());
+    let mut s = split(&read("samples-v2.bin"));
+    s.insert(3, (*b"note", b"skip me".to_vec()));
+    s.reverse();
+    assert_eq!(Dataset::from_bytes(&join(b"RRFSAMPL", &s), "golden").unwrap(), golden::samples());
+}
+
+#[test]
+fn unknown_required_sections_are_refused() {
+    let sections = split(&read("model-v2.rrf"));
+    let mut s = sections.clone();
+    s.insert(1, (*b"XTRA", vec![1, 2, 3]));
+    let e = model(&join(b"RRFMODEL", &s)).unwrap_err();
+    let offset = 24 + 12 + sections[0].1.len() as u64;
+    assert_eq!(problem(e), FormatProblem::UnknownRequiredSection { tag: "XTRA".into(), offset });
+    // A model section in a sample file is unknown there, and required.
+    let mut s = split(&read("samples-v2.bin"));
+    s.push(sections[2].clone());
+    let e = Dataset::from_bytes(&join(b"RRFSAMPL", &s), "golden").unwrap_err();
+    assert!(matches!(problem(e), FormatProblem::UnknownRequiredSection { .. }));
+}
+
+#[test]
+fn section_rules_are_enforced() {
+    let sections = split(&read("model-v2.rrf"));
+    let mut s = sections.clone();
+    s.push(sections[0].clone());
+    assert!(matches!(problem(model(&join(b"RRFMODEL", &s)).unwrap_err()), FormatProblem::DuplicateSection { .. }));
+    let mut s = sections.clone();
+    s.push(sections[1].clone());
+    assert!(matches!(problem(model(&join(b"RRFMODEL", &s)).unwrap_err()), FormatProblem::DuplicateSection { .. }));
+    let s = sections[1..].to_vec();
+    assert_eq!(problem(model(&join(b"RRFMODEL", &s)).unwrap_err()), FormatProblem::MissingSection { tag: "LAYT" });
+    // Objects out of order, and the same object twice.
+    let mut s = sections.clone();
+    s.swap(2, 3);
+    let p = problem(model(&join(b"RRFMODEL", &s)).unwrap_err());
+    assert!(matches!(&p, FormatProblem::Invalid { section, .. } if section == "OBJT #1"), "{p}");
+    let mut s = sections.clone();
+    s[3] = s[2].clone();
+    assert!(model(&join(b"RRFMODEL", &s)).is_err());
+    // A known section with bytes after its last field.
+    let mut s = sections.clone();
+    s[0].1.push(0);
+    let p = problem(model(&join(b"RRFMODEL", &s)).unwrap_err());
+    assert!(matches!(p, FormatProblem::TrailingBytes { count: 1, .. }), "{p}");
+    // No objects is a valid (empty) model; no names is valid too.
+    let s = vec![sections[0].clone()];
+    let empty = model(&join(b"RRFMODEL", &s)).unwrap();
+    assert_eq!(empty.objects().len(), 0);
+    assert_eq!(empty.material_params(), golden::material_params());
+    let s = vec![sections[0].clone(), sections[2].clone()];
+    assert_eq!(model(&join(b"RRFMODEL", &s)).unwrap().object_name(golden::FLOOR), None);
+    // Samples: DATA is required, OBJS and vari must agree on the count.
+    let samples = split(&read("samples-v2.bin"));
+    let s: Sections = samples.iter().filter(|(t, _)| t != b"DATA").cloned().collect();
+    let e = Dataset::from_bytes(&join(b"RRFSAMPL", &s), "golden").unwrap_err();
+    assert_eq!(problem(e), FormatProblem::MissingSection { tag: "DATA" });
+    let mut s = samples.clone();
+    s[3].1[0] ^= 1; // OBJS's sample count
+    let p = problem(Dataset::from_bytes(&join(b"RRFSAMPL", &s), "golden").unwrap_err());
+    assert!(
+        matches!(&p, FormatProblem::Invalid { section, field, offset, .. } if section == "OBJS" && field == "sample count" && *offset > 24),
+        "{p}"
+    );
+    // Without OBJS and vari the samples have no objects and no variance.
+    let s: Sections = samples.iter().filter(|(t, _)| t != b"OBJS" && t != b"vari").cloned().collect();
+    let d = Dataset::from_bytes(&join(b"RRFSAMPL", &s), "golden").unwrap();
+    assert!(d.objects().is_none() && !d.has_variance());
+    // A negative variance.
+    let mut s = samples.clone();
+    s[4].1[8 + 3] = 0xBF; // var_r of sample 0 becomes negative (sign bit)
+    s[4].1[8 + 2] = 0x80;
+    let p = problem(Dataset::from_bytes(&join(b"RRFSAMPL", &s), "golden").unwrap_err());
+    assert!(matches!(&p, FormatProblem::Invalid { section, .. } if section == "vari"), "{p}");
+}
+
+/// Offsets in `tiny-v2.rrf`, from the worked example in
+/// docs/model-format.md.
+mod tiny {
+    /// `OBJT`'s node count.
+    pub const NODE_COUNT: usize = 207;
+    /// The first node's kind.
+    pub const NODE_KIND: usize = 211;
+    /// The leaf's kept-column count.
+    pub const KEPT_COUNT: usize = 235;
+    /// The leaf's input gain.
+    pub const INPUT_GAIN: usize = 247;
+    /// Layer 0's activation, inputs and weight.
+    pub const LAYER0_ACTIVATION: usize = 279;
+    pub const LAYER0_WEIGHT: usize = 291;
+    /// Layer 1's activation and output count.
+    pub const LAYER1_ACTIVATION: usize = 299;
+    pub const LAYER1_OUTPUTS: usize = 307;
+    /// `LAYT`'s n_p and the first name's length.
+    pub const N_P: usize = 36;
+    pub const NAME_LEN: usize = 40;
+    /// The `OBJT` section's length field.
+    pub const OBJT_LENGTH: usize = 87;
+}
+
+#[test]
+fn the_worked_example_offsets_are_right() {
+    let file = read("tiny-v2.rrf");
+    let u32_at = |at: usize| u32::from_le_bytes(file[at..at + 4].try_into().unwrap());
+    assert_eq!(file.len(), 339);
+    assert_eq!(u32_at(tiny::N_P), 1);
+    assert_eq!(u32_at(tiny::NODE_COUNT), 1);
+    assert_eq!(u32_at(tiny::NODE_KIND), 0);
+    assert_eq!(u32_at(tiny::KEPT_COUNT), 1);
+    assert_eq!(f32::from_bits(u32_at(tiny::INPUT_GAIN)), 1.0);
+    assert_eq!(u32_at(tiny::LAYER0_ACTIVATION), 1);
+    assert_eq!(f32::from_bits(u32_at(tiny::LAYER0_WEIGHT)), 2.0);
+    assert_eq!(u32_at(tiny::LAYER1_ACTIVATION), 0);
+    assert_eq!(u32_at(tiny::LAYER1_OUTPUTS), 3);
+    assert_eq!(u32_at(tiny::OBJT_LENGTH), 240);
+}
+
+#[test]
+fn lying_counts_with_a_valid_checksum_are_errors_without_allocation() {
+    let file = read("tiny-v2.rrf");
+    let fails = |at: usize, new: &[u8]| problem(model(&patch(&file, at, new)).unwrap_err());
+    for (at, field) in [(tiny::NODE_COUNT, "nodes"), (tiny::KEPT_COUNT, "leaf 0, kept columns")] {
+        let p = fails(at, &u32::MAX.to_le_bytes());
+        assert!(matches!(&p, FormatProblem::Truncated { field: f, .. } if f == field), "{p}");
+    }
+    let p = fails(tiny::LAYER1_OUTPUTS, &u32::MAX.to_le_bytes());
+    assert!(matches!(&p, FormatProblem::Truncated { field, .. } if field == "leaf 0, layer 1 weights"), "{p}");
+    let p = fails(tiny::NAME_LEN, &u32::MAX.to_le_bytes());
+    assert!(matches!(&p, FormatProblem::Invalid { section, .. } if section == "LAYT"), "{p}");
+    let p = fails(tiny::OBJT_LENGTH, &u64::MAX.to_le_bytes());
+    assert!(matches!(p, FormatProblem::SectionHeader { offset: 83, .. }), "{p}");
+    let p = fails(tiny::N_P, &1000u32.to_le_bytes());
+    assert!(matches!(&p, FormatProblem::Invalid { field, offset: 36, .. } if field == "n_p"), "{p}");
+    let samples = read("samples-v2.bin");
+    let data_at = {
+        let s = split(&samples);
+        24 + s.iter().take_while(|(t, _)| t != b"DATA").map(|(_, b)| 12 + b.len()).sum::<usize>() + 12
+    };
+    let e = Dataset::from_bytes(&patch(&samples, data_at, &u64::MAX.to_le_bytes()), "golden").unwrap_err();
+    assert!(matches!(problem(e), FormatProblem::Truncated { .. }));
+}
+
+#[test]
+fn activations_are_recorded_and_checked() {
+    let file = read("tiny-v2.rrf");
+    let e = model(&patch(&file, tiny::LAYER0_ACTIVATION, &7u32.to_le_bytes())).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "golden: section OBJT #0 (object 7), leaf 0, layer 0 activation at byte 279: activation code 7 is not one \
+         this build can evaluate (0 = identity, 1 = tanh)"
+    );
+    // Known codes in an arrangement this version does not evaluate.
+    for (at, code) in [(tiny::LAYER0_ACTIVATION, 0u32), (tiny::LAYER1_ACTIVATION, 1)] {
+        let p = problem(model(&patch(&file, at, &code.to_le_bytes())).unwrap_err());
+        assert!(
+            matches!(&p, FormatProblem::Invalid { reason, offset, .. } if reason.contains("identity output") && *offset == at as u64),
+            "{p}"
+        );
+    }
+}
+
+#[test]
+fn invalid_values_name_their_section_and_field() {
+    let file = read("tiny-v2.rrf");
+    let fails = |at: usize, new: &[u8]| problem(model(&patch(&file, at, new)).unwrap_err());
+    let p = fails(tiny::INPUT_GAIN, &0f32.to_le_bytes());
+    assert!(matches!(&p, FormatProblem::Invalid { field, .. } if field == "leaf 0, input normalisation"), "{p}");
+    let p = fails(tiny::LAYER0_WEIGHT, &f32::NAN.to_le_bytes());
+    assert!(matches!(&p, FormatProblem::Invalid { field, .. } if field == "leaf 0, layer 0 weights"), "{p}");
+    let p = fails(tiny::NODE_KIND, &2u32.to_le_bytes());
+    assert!(matches!(&p, FormatProblem::Invalid { field, offset: 211, .. } if field == "node 0"), "{p}");
+    let p = fails(tiny::NODE_KIND + 8, &1u32.to_le_bytes());
+    assert!(matches!(&p, FormatProblem::Invalid { field, .. } if field == "node 0"), "{p}");
+    // The golden model's split: a dimension past the layout, a NaN value.
+    let sections = split(&read("model-v2.rrf"));
+    let split_record = 4 + 4 + 2 * 15 * 4 + 4;
+    for (offset, value) in [(4, 15u32), (8, f32::NAN.to_bits())] {
+        let mut s = sections.clone();
+        s[2].1[split_record + offset..split_record + offset + 4].copy_from_slice(&value.to_le_bytes());
+        let p = problem(model(&join(b"RRFMODEL", &s)).unwrap_err());
+        assert!(
+            matches!(&p, FormatProblem::Invalid { section, field, .. } if section == "OBJT #0 (object 2)" && field == "nodes"),
+            "{p}"
+        );
+    }
+    // Names with control characters, and names that are not UTF-8.
+    let mut s = sections.clone();
+    let name_at = 4 + 4 + 4; // onam: count, id, length
+    s[1].1[name_at] = b'\n';
+    let p = problem(model(&join(b"RRFMODEL", &s)).unwrap_err());
+    assert!(
+        matches!(&p, FormatProblem::Invalid { section, field, .. } if section == "onam" && field == "name 0, name"),
+        "{p}"
+    );
+    s[1].1[name_at] = 0xFF;
+    assert!(model(&join(b"RRFMODEL", &s)).is_err());
+    // A layout that does not match a model's dimension.
+    let mut s = sections;
+    s[0].1[..4].copy_from_slice(&2u32.to_le_bytes());
+    assert!(model(&join(b"RRFMODEL", &s)).is_err());
 }

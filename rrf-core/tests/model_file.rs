@@ -5,8 +5,7 @@ mod common;
 
 use common::random_scene;
 use proptest::prelude::*;
-use rrf_core::container::HEADER_BYTES;
-use rrf_core::{CoreError, FormatProblem, SceneRrf};
+use rrf_core::{CoreError, Dataset, FormatProblem, MaterialParam, SceneRrf};
 
 fn tmp_dir(name: &str) -> std::path::PathBuf {
     let d = std::env::temp_dir().join(format!("rrf-core-test-{}-{name}", std::process::id()));
@@ -26,8 +25,9 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
 
     #[test]
-    fn round_trip_is_exact(seed in any::<u64>(), n_p in 0usize..4, objects in 1u32..4) {
+    fn round_trip_is_exact(seed in any::<u64>(), n_p in 0usize..4, objects in 1u32..4, named in any::<bool>()) {
         let scene = random_scene(seed, n_p, objects);
+        let scene = if named { common::with_random_metadata(scene, seed) } else { scene };
         let bytes = scene.to_bytes().unwrap();
         let back = SceneRrf::from_bytes(&bytes, "mem").unwrap();
         // PartialEq on f32 would accept -0.0 == 0.0; compare encodings too.
@@ -54,38 +54,37 @@ fn every_truncation_is_an_error() {
     for len in 0..bytes.len() {
         let e = SceneRrf::from_bytes(&bytes[..len], "mem").unwrap_err();
         let p = problem(e);
-        assert!(matches!(p, FormatProblem::Length { .. } | FormatProblem::WrongMagic { .. }), "len {len}: {p}");
+        assert!(
+            matches!(
+                p,
+                FormatProblem::Length { .. } | FormatProblem::WrongMagic { .. } | FormatProblem::TooShort { .. }
+            ),
+            "len {len}: {p}"
+        );
     }
 }
 
 #[test]
-fn corrupted_fields_are_named() {
+fn corrupted_header_fields_are_named() {
     let good = random_scene(1, 3, 1).to_bytes().unwrap();
     let mut b = good.clone();
     b[0] = b'X';
     assert!(matches!(problem(SceneRrf::from_bytes(&b, "m").unwrap_err()), FormatProblem::WrongMagic { .. }));
     let mut b = good.clone();
-    b[8..12].copy_from_slice(&2u32.to_le_bytes());
+    b[8..12].copy_from_slice(&3u32.to_le_bytes());
     assert_eq!(
         problem(SceneRrf::from_bytes(&b, "m").unwrap_err()),
-        FormatProblem::UnsupportedVersion { found: 2, supported: 1 }
-    );
-    let mut b = good.clone();
-    b[12..16].copy_from_slice(&4u32.to_le_bytes());
-    assert_eq!(
-        problem(SceneRrf::from_bytes(&b, "m").unwrap_err()),
-        FormatProblem::LayoutMismatch { header: 4, payload: 3 }
+        FormatProblem::UnsupportedVersion { found: 3, supported: 2 }
     );
     let mut b = good.clone();
     b[16..24].copy_from_slice(&u64::MAX.to_le_bytes());
     assert!(matches!(problem(SceneRrf::from_bytes(&b, "m").unwrap_err()), FormatProblem::Length { .. }));
-    let mut b = good.clone();
-    let last = b.len() - 1;
-    b[last] ^= 1;
-    assert!(matches!(problem(SceneRrf::from_bytes(&b, "m").unwrap_err()), FormatProblem::Checksum { .. }));
-    let mut b = good.clone();
-    b[30] = 1;
-    assert_eq!(problem(SceneRrf::from_bytes(&b, "m").unwrap_err()), FormatProblem::Reserved);
+    // The checksum covers everything before it, the header included.
+    for at in [12, 30, good.len() - 5, good.len() - 1] {
+        let mut b = good.clone();
+        b[at] ^= 1;
+        assert!(matches!(problem(SceneRrf::from_bytes(&b, "m").unwrap_err()), FormatProblem::Checksum { .. }), "{at}");
+    }
     // A binary sample file is not a model file, and text is not either.
     let samples = common::random_dataset(1, 3, 5, None).to_bytes().unwrap();
     assert!(matches!(problem(SceneRrf::from_bytes(&samples, "m").unwrap_err()), FormatProblem::WrongMagic { .. }));
@@ -95,32 +94,23 @@ fn corrupted_fields_are_named() {
     ));
 }
 
-/// A payload that passes the checksum but claims a huge vector must fail
-/// without trying to reserve memory for it.
 #[test]
-fn a_valid_checksum_over_a_lying_length_is_an_error() {
-    let good = random_scene(9, 0, 1).to_bytes().unwrap();
-    let mut payload = good[HEADER_BYTES..].to_vec();
-    // The payload starts with the layout (u32 n_p), then the object vector's
-    // u64 length.
-    payload[4..12].copy_from_slice(&(u64::MAX / 2).to_le_bytes());
-    let mut b = good[..HEADER_BYTES].to_vec();
-    b[24..28].copy_from_slice(&crc32(&payload).to_le_bytes());
-    b.extend_from_slice(&payload);
-    let p = problem(SceneRrf::from_bytes(&b, "m").unwrap_err());
-    assert!(matches!(p, FormatProblem::Payload { .. }), "{p}");
-}
-
-/// Reference CRC-32 (bitwise, as zlib) to forge headers in tests.
-fn crc32(bytes: &[u8]) -> u32 {
-    let mut c = !0u32;
-    for &b in bytes {
-        c ^= u32::from(b);
-        for _ in 0..8 {
-            c = if c & 1 != 0 { 0xEDB8_8320 ^ (c >> 1) } else { c >> 1 };
+fn sample_files_round_trip_with_variance_and_metadata() {
+    for (seed, objects) in [(1, None), (2, Some(3)), (3, Some(1))] {
+        let d = common::random_dataset(seed, 2, 40, objects);
+        let d = common::with_random_variance(d, seed);
+        let d = d.with_object_names([(0, "floor"), (3, "wall")]).unwrap();
+        let d = d.with_material_params(vec![MaterialParam::new("k", "gloss"), MaterialParam::new("a1", "")]).unwrap();
+        let bytes = d.to_bytes().unwrap();
+        let back = Dataset::from_bytes(&bytes, "mem").unwrap();
+        assert_eq!(back, d);
+        assert_eq!(back.to_bytes().unwrap(), bytes);
+        for len in 0..bytes.len() {
+            assert!(Dataset::from_bytes(&bytes[..len], "mem").is_err(), "len {len}");
         }
     }
-    !c
+    let empty = Dataset::new(rrf_core::Layout::new(0).unwrap(), false);
+    assert_eq!(Dataset::from_bytes(&empty.to_bytes().unwrap(), "mem").unwrap(), empty);
 }
 
 #[test]

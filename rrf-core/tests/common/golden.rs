@@ -10,7 +10,10 @@
 #![allow(dead_code)]
 
 use rrf_core::glam::Vec3;
-use rrf_core::{Aabb, Dataset, InputMask, KdTree, Layout, Leaf, MinMax, Mlp, Partition, Rrf, Sample, SceneRrf};
+use rrf_core::{
+    Aabb, Arithmetic, Dataset, InputMask, KdTree, Layout, Leaf, MaterialParam, MinMax, Mlp, Partition, Rrf, Sample,
+    SceneRrf, Tanh,
+};
 
 /// Material parameters of the golden model: an RGB albedo.
 pub const N_P: usize = 3;
@@ -109,6 +112,25 @@ pub fn scene_plain() -> SceneRrf {
     SceneRrf::new(layout(), [(FLOOR, floor_rrf()), (WALL, wall_rrf())]).unwrap()
 }
 
+/// The object names of the golden model and samples (one not ASCII).
+pub fn object_names() -> Vec<(u32, &'static str)> {
+    vec![(FLOOR, "floor"), (WALL, "mur du fond — back wall")]
+}
+
+/// The material parameters of the golden model and samples.
+pub fn material_params() -> Vec<MaterialParam> {
+    vec![
+        MaterialParam::new("albedo_r", "diffuse albedo, red (linear, 0..1)"),
+        MaterialParam::new("albedo_g", "diffuse albedo, green"),
+        MaterialParam::new("albedo_b", "diffuse albedo, blue"),
+    ]
+}
+
+/// The golden model: `model-v2.rrf`.
+pub fn scene() -> SceneRrf {
+    scene_plain().with_object_names(object_names()).unwrap().with_material_params(material_params()).unwrap()
+}
+
 /// Number of golden samples.
 pub const SAMPLES: usize = 36;
 
@@ -139,6 +161,12 @@ pub fn sample(i: usize) -> Sample {
     Sample { object, x_p, v, l, n, a, rgb, var: None }
 }
 
+/// The variance of sample `i` (some exactly 0).
+pub fn variance(i: usize) -> Vec3 {
+    let f = |k: usize| fixed(300 + i as u64, k).abs() * 0.01;
+    Vec3::new(if i.is_multiple_of(5) { 0.0 } else { f(0) }, f(1), f(2))
+}
+
 /// The golden samples without variance or metadata: what a format-1 binary
 /// sample file can hold.
 pub fn samples_plain() -> Dataset {
@@ -147,4 +175,61 @@ pub fn samples_plain() -> Dataset {
         d.push(&sample(i)).unwrap();
     }
     d
+}
+
+/// The golden samples with variance and metadata: `samples-v2.bin`, and
+/// `samples.csv` (which has no metadata).
+pub fn samples() -> Dataset {
+    let mut d = Dataset::new(layout(), true).with_variance([vec![], vec![], vec![]]).unwrap();
+    for i in 0..SAMPLES {
+        d.push(&Sample { var: Some(variance(i)), ..sample(i) }).unwrap();
+    }
+    d.with_object_names(object_names()).unwrap().with_material_params(material_params()).unwrap()
+}
+
+/// The golden model's evaluation of every golden sample, with the exact
+/// `tanh` and separate multiply-adds: `expected-eval.csv`. It depends on the
+/// platform's `tanhf` (correctly rounded or within an ulp), so it is
+/// compared within a tolerance, never byte for byte.
+pub fn expected_eval() -> Vec<(u32, Vec3)> {
+    let model = scene();
+    let data = samples();
+    (0..data.len())
+        .map(|i| {
+            let s = data.sample(i).unwrap();
+            let rrf = model.get(s.object).unwrap().clone().with_tanh(Tanh::Exact).with_arithmetic(Arithmetic::Separate);
+            (s.object, rrf.eval(s.x_p, s.v, s.l, s.n, &s.a))
+        })
+        .collect()
+}
+
+/// `expected-eval.csv` as text: `object,r,g,b`, one row per golden sample,
+/// each value in the shortest form that reads back to the same f32.
+pub fn expected_eval_csv(rows: &[(u32, Vec3)]) -> String {
+    let mut out = String::from("object,r,g,b\n");
+    for (object, rgb) in rows {
+        out.push_str(&format!("{object},{:?},{:?},{:?}\n", rgb.x, rgb.y, rgb.z));
+    }
+    out
+}
+
+/// The tiny model of the worked example in docs/model-format.md
+/// (`tiny-v2.rrf`): `n_p = 1`, one object (id 7, "box") with one leaf that
+/// reads only `px`, a network 1 → 1 (tanh) → 3 (identity).
+pub fn tiny_scene() -> SceneRrf {
+    let layout = Layout::new(1).unwrap();
+    let dim = layout.dim();
+    let mask = InputMask::new(dim, vec![0]).unwrap();
+    let input = MinMax::new(vec![-1.0], vec![1.0]).unwrap();
+    let output = MinMax::new(vec![0.0, 0.0, 0.0], vec![2.0, 4.0, 1.0]).unwrap();
+    let params = [2.0, 0.5, 0.5, -0.25, 1.0, 0.25, 0.5, 0.0];
+    let mlp = Mlp::from_parameters(1, &[1], 3, &params).unwrap();
+    let leaf = Leaf::new(mask, input, output, mlp).unwrap();
+    let bounds = Aabb::new(vec![-1.0; dim], vec![1.0; dim]).unwrap();
+    SceneRrf::new(layout, [(7, Rrf::single(layout, bounds, leaf).unwrap())])
+        .unwrap()
+        .with_object_names([(7, "box")])
+        .unwrap()
+        .with_material_params(vec![MaterialParam::new("a0", "albedo")])
+        .unwrap()
 }

@@ -7,7 +7,9 @@
 pub mod golden;
 
 use rrf_core::glam::Vec3;
-use rrf_core::{Aabb, Dataset, InputMask, KdTree, Layout, Leaf, MinMax, Mlp, Partition, Rrf, Sample, SceneRrf};
+use rrf_core::{
+    Aabb, Dataset, InputMask, KdTree, Layout, Leaf, MaterialParam, MinMax, Mlp, Partition, Rrf, Sample, SceneRrf,
+};
 
 /// SplitMix64 (Steele, Lea, Flood 2014).
 pub struct Gen(u64);
@@ -108,4 +110,29 @@ pub fn with_random_variance(d: Dataset, seed: u64) -> Dataset {
         || (0..d.len()).map(|_| if g.below(4) == 0 { 0.0 } else { g.range(0.0, 2.0) }).collect::<Vec<f32>>();
     let v = [column(), column(), column()];
     d.with_variance(v).unwrap()
+}
+
+/// `scene` with random object names (for some of its objects and one
+/// without a model, some not ASCII) and material parameter descriptions.
+pub fn with_random_metadata(scene: SceneRrf, seed: u64) -> SceneRrf {
+    let mut g = Gen::new(seed ^ 0xa11ce);
+    let words = ["floor", "wall", "Wand (hinten)", "mur — fond", "lamp", "glänzend", "x"];
+    let pick = |g: &mut Gen| words[g.below(words.len())].to_owned();
+    let mut names: Vec<(u32, String)> = Vec::new();
+    for (id, _) in scene.objects() {
+        if g.below(3) > 0 {
+            names.push((id, pick(&mut g)));
+        }
+    }
+    names.push((1000 + g.below(5) as u32, pick(&mut g)));
+    let n_p = scene.layout().n_p();
+    let params = (0..n_p)
+        .map(|k| {
+            MaterialParam::new(
+                format!("p{k}_{}", g.below(100)),
+                if g.below(2) == 0 { String::new() } else { pick(&mut g) },
+            )
+        })
+        .collect();
+    scene.with_object_names(names).unwrap().with_material_params(params).unwrap()
 }

@@ -1,0 +1,214 @@
+//! The model file's sections: `LAYT`, `onam` and one `OBJT` per object.
+
+use rrf_kdtree::{Aabb, KdTree, Node};
+
+use super::bytes::{Reader, Writer};
+use super::{
+    Activation, MODEL, TAG_LAYOUT, TAG_OBJECT, TAG_OBJECT_NAMES, at_most_one, begin, exactly_one, finish, payload,
+    sections, shared,
+};
+use crate::{Dense, FormatProblem, InputMask, Layout, Leaf, MinMax, Mlp, Result, Rrf, SceneRrf};
+
+/// Node kinds in `OBJT`.
+const NODE_LEAF: u32 = 0;
+const NODE_SPLIT: u32 = 1;
+/// Size of a node record.
+const NODE_BYTES: u64 = 20;
+
+/// The model as a format-2 file.
+pub(crate) fn encode_scene(scene: &SceneRrf) -> Vec<u8> {
+    let mut w = begin(MODEL);
+    shared::write_layout(&mut w, scene.layout(), scene.material_params());
+    shared::write_names(&mut w, scene.object_names());
+    for (id, rrf) in scene.objects() {
+        let at = w.begin_section(&TAG_OBJECT);
+        write_object(&mut w, id, rrf);
+        w.end_section(at);
+    }
+    finish(w)
+}
+
+fn write_object(w: &mut Writer, id: u32, rrf: &Rrf) {
+    let tree = rrf.tree();
+    w.u32(id);
+    w.count(tree.dim());
+    w.f32s(tree.bounds().min());
+    w.f32s(tree.bounds().max());
+    w.count(tree.nodes().len());
+    for node in tree.nodes() {
+        match *node {
+            Node::Split { dim, value, below, above } => {
+                w.u32(NODE_SPLIT);
+                w.u32(dim);
+                w.f32(value);
+                w.u32(below);
+                w.u32(above);
+            }
+            Node::Leaf { payload } => {
+                w.u32(NODE_LEAF);
+                w.u32(payload);
+                w.u32(0);
+                w.u32(0);
+                w.u32(0);
+            }
+        }
+    }
+    w.count(tree.payloads().len());
+    for leaf in tree.payloads() {
+        write_leaf(w, leaf);
+    }
+}
+
+fn write_leaf(w: &mut Writer, leaf: &Leaf) {
+    w.count(leaf.mask().len());
+    for k in leaf.mask().kept() {
+        w.count(k);
+    }
+    w.f32s(leaf.input_normalisation().xoffset());
+    w.f32s(leaf.input_normalisation().gain());
+    w.f32s(leaf.output_normalisation().xoffset());
+    w.f32s(leaf.output_normalisation().gain());
+    let layers = leaf.mlp().layers();
+    w.count(layers.len());
+    for (i, layer) in layers.iter().enumerate() {
+        let activation = if i + 1 < layers.len() { Activation::Tanh } else { Activation::Identity };
+        w.u32(activation.code());
+        w.count(layer.n_in());
+        w.count(layer.n_out());
+        w.f32s(&layer.weights_row_major());
+        w.f32s(layer.bias());
+    }
+}
+
+/// A model from format-2 bytes.
+pub(crate) fn decode_scene(bytes: &[u8], origin: &str) -> Result<SceneRrf> {
+    let all = sections(MODEL, bytes, origin, &[TAG_LAYOUT, TAG_OBJECT_NAMES, TAG_OBJECT])?;
+    let (layout, params) = shared::read_layout(exactly_one(&all, TAG_LAYOUT, "LAYT", origin)?, origin)?;
+    let names = match at_most_one(&all, TAG_OBJECT_NAMES, origin)? {
+        Some(s) => shared::read_names(s, origin)?,
+        None => Vec::new(),
+    };
+    let mut objects: Vec<(u32, Rrf)> = Vec::new();
+    for (i, section) in all.iter().filter(|s| s.tag == TAG_OBJECT).enumerate() {
+        let mut r = section.reader(origin, format!("OBJT #{i}"));
+        let at = r.offset();
+        let id = r.u32("object id")?;
+        if let Some(&(last, _)) = objects.last()
+            && id <= last
+        {
+            return Err(r.invalid(
+                "object id",
+                at,
+                format!("object ids must increase from section to section, {id} follows {last}"),
+            ));
+        }
+        r.section = format!("OBJT #{i} (object {id})");
+        objects.push((id, read_object(&mut r, layout)?));
+        r.finish()?;
+    }
+    // Ids increase, the layout is shared and the metadata was validated as
+    // it was read, so this does not fail.
+    SceneRrf::new(layout, objects)
+        .and_then(|s| s.with_object_names(names))
+        .and_then(|s| s.with_material_params(params))
+        .map_err(|e| payload(origin, e))
+}
+
+fn read_object(r: &mut Reader<'_>, layout: Layout) -> Result<Rrf> {
+    let at = r.offset();
+    let dim = r.u32("dimension")?;
+    if dim as usize != layout.dim() {
+        return Err(r.invalid(
+            "dimension",
+            at,
+            format!("{dim}, but the layout (n_p = {}) has {}", layout.n_p(), layout.dim()),
+        ));
+    }
+    let at = r.offset();
+    let min = r.f32s(u64::from(dim), "bounds min")?;
+    let max = r.f32s(u64::from(dim), "bounds max")?;
+    let bounds = Aabb::new(min, max).map_err(|e| r.invalid("bounds", at, e))?;
+    let nodes_at = r.offset();
+    let count = r.u32("node count")?;
+    // Checked against the bytes left before anything is reserved.
+    let records = r.u32s(u64::from(count) * (NODE_BYTES / 4), "nodes")?;
+    let mut nodes = Vec::with_capacity(count as usize);
+    for (i, rec) in records.chunks_exact(5).enumerate() {
+        let node_at = nodes_at + 4 + i as u64 * NODE_BYTES;
+        nodes.push(match rec[0] {
+            NODE_SPLIT => Node::Split { dim: rec[1], value: f32::from_bits(rec[2]), below: rec[3], above: rec[4] },
+            NODE_LEAF if rec[2..] == [0, 0, 0] => Node::Leaf { payload: rec[1] },
+            NODE_LEAF => {
+                return Err(r.invalid(&format!("node {i}"), node_at, "a leaf record's last 12 bytes must be zero"));
+            }
+            kind => {
+                return Err(r.invalid(
+                    &format!("node {i}"),
+                    node_at,
+                    format!("node kind {kind} is neither 0 (leaf) nor 1 (split)"),
+                ));
+            }
+        });
+    }
+    let count = r.u32("leaf count")?;
+    let mut leaves = Vec::new();
+    for i in 0..count {
+        r.context = format!("leaf {i}, ");
+        leaves.push(read_leaf(r, layout)?);
+    }
+    r.context.clear();
+    let tree = KdTree::from_nodes(bounds, nodes, leaves).map_err(|e| r.invalid("nodes", nodes_at, e))?;
+    Rrf::new(layout, tree).map_err(|e| r.invalid("tree", nodes_at, e))
+}
+
+fn read_leaf(r: &mut Reader<'_>, layout: Layout) -> Result<Leaf> {
+    let at = r.offset();
+    let n = r.u32("kept column count")?;
+    let kept = r.u32s(u64::from(n), "kept columns")?;
+    let mask = InputMask::new(layout.dim(), kept.into_iter().map(|k| k as usize).collect())
+        .map_err(|e| r.invalid("kept columns", at, e))?;
+    let at = r.offset();
+    let xoffset = r.f32s(u64::from(n), "input xoffset")?;
+    let gain = r.f32s(u64::from(n), "input gain")?;
+    let input = MinMax::new(xoffset, gain).map_err(|e| r.invalid("input normalisation", at, e))?;
+    let at = r.offset();
+    let xoffset = r.f32s(3, "output xoffset")?;
+    let gain = r.f32s(3, "output gain")?;
+    let output = MinMax::new(xoffset, gain).map_err(|e| r.invalid("output normalisation", at, e))?;
+    let mlp_at = r.offset();
+    let count = r.u32("layer count")?;
+    let mut layers = Vec::new();
+    for i in 0..count {
+        let at = r.offset();
+        let field = |name: &str| format!("layer {i} {name}");
+        let code = r.u32(&field("activation"))?;
+        let activation = Activation::from_code(code).ok_or_else(|| {
+            r.fail(FormatProblem::UnknownActivation {
+                section: r.section.clone(),
+                field: format!("{}{}", r.context, field("activation")),
+                offset: at,
+                code,
+            })
+        })?;
+        let expected = if i + 1 < count { Activation::Tanh } else { Activation::Identity };
+        if activation != expected {
+            return Err(r.invalid(
+                &field("activation"),
+                at,
+                format!(
+                    "{activation:?} on layer {i} of {count}: this version evaluates tanh hidden layers and an identity output layer"
+                ),
+            ));
+        }
+        let n_in = r.u32(&field("inputs"))?;
+        let n_out = r.u32(&field("outputs"))?;
+        let weights = r.f32s(u64::from(n_in) * u64::from(n_out), &field("weights"))?;
+        let bias = r.f32s(u64::from(n_out), &field("biases"))?;
+        layers.push(
+            Dense::new(n_in as usize, n_out as usize, weights, bias)
+                .map_err(|e| r.invalid(&field("weights"), at, e))?,
+        );
+    }
+    let mlp = Mlp::new(layers).map_err(|e| r.invalid("network", mlp_at, e))?;
+    Leaf::new(mask, input, output, mlp).map_err(|e| r.invalid("leaf", mlp_at, e))
+}
