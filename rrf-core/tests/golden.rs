@@ -16,6 +16,7 @@ mod common;
 use std::path::PathBuf;
 
 use common::golden;
+use proptest::prelude::*;
 use rrf_core::glam::Vec3;
 use rrf_core::{Arithmetic, CoreError, Dataset, FormatProblem, MaterialParam, SceneRrf, Tanh};
 
@@ -418,12 +419,25 @@ fn lying_counts_with_a_valid_checksum_are_errors_without_allocation() {
         let p = fails(at, &u32::MAX.to_le_bytes());
         assert!(matches!(&p, FormatProblem::Truncated { field: f, .. } if f == field), "{p}");
     }
+    let p = fails(tiny::LAYER1_OUTPUTS, &128u32.to_le_bytes());
+    assert!(
+        matches!(&p, FormatProblem::Truncated { field, needed: 512, .. } if field == "leaf 0, layer 1 weights"),
+        "{p}"
+    );
     let p = fails(tiny::LAYER1_OUTPUTS, &u32::MAX.to_le_bytes());
-    assert!(matches!(&p, FormatProblem::Truncated { field, .. } if field == "leaf 0, layer 1 weights"), "{p}");
+    assert!(matches!(&p, FormatProblem::Invalid { field, .. } if field == "leaf 0, layer 1 widths"), "{p}");
     let p = fails(tiny::NAME_LEN, &u32::MAX.to_le_bytes());
     assert!(matches!(&p, FormatProblem::Invalid { section, .. } if section == "LAYT"), "{p}");
     let p = fails(tiny::OBJT_LENGTH, &u64::MAX.to_le_bytes());
     assert!(matches!(p, FormatProblem::SectionHeader { offset: 83, .. }), "{p}");
+    // A layer of u32::MAX inputs and no outputs claims no weight bytes.
+    let mut widths = u32::MAX.to_le_bytes().to_vec();
+    widths.extend_from_slice(&0u32.to_le_bytes());
+    let p = fails(tiny::LAYER0_ACTIVATION + 4, &widths);
+    assert!(
+        matches!(&p, FormatProblem::Invalid { field, offset: 283, .. } if field == "leaf 0, layer 0 widths"),
+        "{p}"
+    );
     let p = fails(tiny::N_P, &1000u32.to_le_bytes());
     assert!(matches!(&p, FormatProblem::Invalid { field, offset: 36, .. } if field == "n_p"), "{p}");
     let samples = read("samples-v2.bin");
@@ -493,4 +507,37 @@ fn invalid_values_name_their_section_and_field() {
     let mut s = sections;
     s[0].1[..4].copy_from_slice(&2u32.to_le_bytes());
     assert!(model(&join(b"RRFMODEL", &s)).is_err());
+}
+
+/// The golden files with random bytes changed after the header and the
+/// checksum recomputed, so that the decoders (not the checksum) meet the
+/// damage: they must return, with an error or a valid value, never panic.
+fn damaged(file: &[u8], edits: &[(prop::sample::Index, u8)]) -> Vec<u8> {
+    let mut b = file.to_vec();
+    for (i, x) in edits {
+        let at = 24 + i.index(b.len() - 28);
+        b[at] = *x;
+    }
+    patch(&b, 0, &b[..4])
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 512, ..ProptestConfig::default() })]
+
+    #[test]
+    fn damage_under_a_valid_checksum_never_panics(
+        which in 0usize..3,
+        edits in prop::collection::vec((any::<prop::sample::Index>(), any::<u8>()), 1..6),
+    ) {
+        let name = ["tiny-v2.rrf", "model-v2.rrf", "samples-v2.bin"][which];
+        let bad = damaged(&read(name), &edits);
+        if which == 2 {
+            let _ = Dataset::from_bytes(&bad, "fuzz");
+        } else if let Ok(m) = model(&bad) {
+            // Whatever decodes is a valid model that evaluates to finite values.
+            for (_, rrf) in m.objects() {
+                prop_assert!(rrf.eval(Vec3::ONE, Vec3::Y, Vec3::Y, Vec3::Y, &[0.5; 3]).is_finite());
+            }
+        }
+    }
 }

@@ -7,7 +7,7 @@ use super::{
     Activation, MODEL, TAG_LAYOUT, TAG_OBJECT, TAG_OBJECT_NAMES, at_most_one, begin, exactly_one, finish, payload,
     sections, shared,
 };
-use crate::{Dense, FormatProblem, InputMask, Layout, Leaf, MinMax, Mlp, Result, Rrf, SceneRrf};
+use crate::{Dense, FormatProblem, InputMask, Layout, Leaf, MAX_WIDTH, MinMax, Mlp, Result, Rrf, SceneRrf};
 
 /// Node kinds in `OBJT`.
 const NODE_LEAF: u32 = 0;
@@ -202,6 +202,14 @@ fn read_leaf(r: &mut Reader<'_>, layout: Layout) -> Result<Leaf> {
         }
         let n_in = r.u32(&field("inputs"))?;
         let n_out = r.u32(&field("outputs"))?;
+        // Checked before Dense::new, whose work grows with the widths.
+        if n_in as usize > MAX_WIDTH || n_out == 0 || n_out as usize > MAX_WIDTH {
+            return Err(r.invalid(
+                &field("widths"),
+                at + 4,
+                format!("{n_in} → {n_out}: inputs must be in 0..={MAX_WIDTH}, outputs in 1..={MAX_WIDTH}"),
+            ));
+        }
         let weights = r.f32s(u64::from(n_in) * u64::from(n_out), &field("weights"))?;
         let bias = r.f32s(u64::from(n_out), &field("biases"))?;
         layers.push(
