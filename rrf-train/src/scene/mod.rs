@@ -48,7 +48,7 @@ fn object_seed(seed: u64, object: u32) -> u64 {
 ///     let x = i as f32 / 200.0 - 1.0;
 ///     let rgb = Vec3::splat(0.05 + 0.02 * x * x);
 ///     let (v, l, n, a) = (Vec3::Y, Vec3::new(0.0, 0.9, 0.0), Vec3::Y, vec![0.7; 3]);
-///     samples.push(&Sample { object: 0, x_p: Vec3::new(x, -1.0, 0.5 * x), v, l, n, a, rgb })?;
+///     samples.push(&Sample { object: 0, x_p: Vec3::new(x, -1.0, 0.5 * x), v, l, n, a, rgb, var: None })?;
 /// }
 /// let mut config = TrainConfig::default();
 /// config.leaf = config.leaf.with_hidden(&[4]);
