@@ -257,7 +257,9 @@ pub fn replace_inside<D: Distribution<Vec3> + Sync + ?Sized>(
 ///
 /// Sample `c · dirs + m` draws from the random stream `(seed, c · dirs + m)`,
 /// so the result does not depend on the number of threads; samples are in
-/// that order. `progress(n)` reports `n` more directions done.
+/// that order. `progress(n)` reports `n` more directions done. The dataset
+/// records the scene's object names and what its material parameters mean
+/// ([`Scene::material_params`]), which training copies into the model.
 ///
 /// # Errors
 /// [`crate::SceneError::InvalidParameter`] for `dirs == 0` or `spp == 0`.
@@ -303,7 +305,9 @@ pub fn extract<D: Distribution<Vec3> + Sync + ?Sized>(
             sample
         })
         .collect();
-    let mut data = Dataset::new(scene.layout(), true);
+    let names = scene.objects().iter().enumerate().map(|(id, name)| (id as u32, name.as_str()));
+    let mut data =
+        Dataset::new(scene.layout(), true).with_object_names(names)?.with_material_params(scene.material_params())?;
     let mut report = ExtractReport::default();
     for s in samples {
         match s {

@@ -1,7 +1,7 @@
 //! Scenes: triangles, materials, point lights and ray queries.
 
 use glam::Vec3;
-use rrf_core::{Layout, PointLight};
+use rrf_core::{Layout, MaterialParam, PointLight};
 
 use crate::bsdf::Bsdf;
 use crate::bvh::{Bounds, Bvh};
@@ -124,6 +124,27 @@ impl Scene {
     #[must_use]
     pub fn params(&self, id: u32) -> &[f32] {
         &self.params[id as usize]
+    }
+
+    /// The names and meanings of the RRF material parameters `a` of this
+    /// scene's layout (the sample file's columns `a0…`): the diffuse albedo,
+    /// then for a scene with [`crate::BurleyGgx`] materials the specular
+    /// reflectance at normal incidence and the roughness (Lambertian
+    /// materials read 0 there).
+    #[must_use]
+    pub fn material_params(&self) -> Vec<MaterialParam> {
+        const MEANINGS: [&str; 7] = [
+            "diffuse albedo, red",
+            "diffuse albedo, green",
+            "diffuse albedo, blue",
+            "specular reflectance at normal incidence (F0), red",
+            "specular reflectance at normal incidence (F0), green",
+            "specular reflectance at normal incidence (F0), blue",
+            "GGX roughness (alpha = roughness^2)",
+        ];
+        (0..self.layout.n_p())
+            .map(|k| MaterialParam::new(format!("a{k}"), MEANINGS.get(k).copied().unwrap_or_default()))
+            .collect()
     }
 
     /// Object names; object id `k` is `objects()[k]`.

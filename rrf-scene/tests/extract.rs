@@ -72,10 +72,22 @@ fn samples_describe_the_visible_points_and_read_back() {
         assert!((c - s.x_p).normalize().dot(s.v) > 0.9999);
     }
     assert!(data.objects().is_some());
+    // The dataset names the scene's objects and its material parameters.
+    let names: Vec<(u32, &str)> = data.object_names().collect();
+    assert_eq!(names.len(), f.scene.objects().len());
+    assert_eq!(names[0], (0, f.scene.objects()[0].as_str()));
+    assert_eq!(data.material_params(), &f.scene.material_params()[..]);
+    assert_eq!(data.material_params()[0].meaning, "diffuse albedo, red");
+    // The binary sample file keeps all of it; the CSV keeps the samples.
+    let bin = std::env::temp_dir().join(format!("rrf-extract-{}.bin", std::process::id()));
+    data.save_bin(&bin).unwrap();
+    assert_eq!(Dataset::load_bin(&bin).unwrap(), data);
     let path = std::env::temp_dir().join(format!("rrf-extract-{}.csv", std::process::id()));
     data.write_csv(&path).unwrap();
     let back = Dataset::read_csv(&path).unwrap();
-    assert_eq!(back, data);
+    assert_eq!(back.input_columns(), data.input_columns());
+    assert_eq!((0..3).map(|c| back.target(c)).collect::<Vec<_>>(), (0..3).map(|c| data.target(c)).collect::<Vec<_>>());
+    assert_eq!(back.objects(), data.objects());
     // Deterministic whatever the thread count.
     let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
     let (again, _) = one.install(|| extract(&f.scene, &configs, &Uniform, &settings, &|_| {}).unwrap());

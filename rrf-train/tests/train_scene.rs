@@ -1,7 +1,7 @@
 //! Partitioned training end to end with the Levenberg-Marquardt leaf fitter.
 
 use rrf_core::glam::Vec3;
-use rrf_core::{Dataset, Layout, Sample, SceneRrf, relative_l2};
+use rrf_core::{Dataset, Layout, MaterialParam, Sample, SceneRrf, relative_l2};
 use rrf_kdtree::{BuildConfig, StopReason};
 use rrf_train::mlp::MlpTrainer;
 use rrf_train::{LevenbergMarquardt, TrainConfig, TrainError, TrainReport, train_scene};
@@ -153,6 +153,24 @@ fn the_model_does_not_depend_on_the_thread_count() {
     let (a, ra) = run(1);
     let (b, rb) = run(2);
     assert_eq!(a.objects().map(|(id, _)| id).collect::<Vec<_>>(), vec![1, 4]);
+    // The model keeps the dataset's names of its objects and parameters.
+    let named = data
+        .clone()
+        .with_object_names([(1, "floor"), (4, "wall"), (7, "no samples")])
+        .unwrap()
+        .with_material_params(
+            ["red", "green", "blue"]
+                .iter()
+                .enumerate()
+                .map(|(k, c)| MaterialParam::new(format!("a{k}"), format!("albedo {c}")))
+                .collect(),
+        )
+        .unwrap();
+    let (m, _) = train(&named, &config).unwrap();
+    assert_eq!(m.object_names().collect::<Vec<_>>(), vec![(1, "floor"), (4, "wall")]);
+    assert_eq!(m.material_params(), named.material_params());
+    let (unnamed, _) = run(1);
+    assert_eq!(unnamed.object_names().count(), 0);
     assert!(ra.leaf_count() > 2, "{}", ra.summary());
     assert_eq!(a.to_bytes().unwrap(), b.to_bytes().unwrap());
     assert_eq!(ra.leaves.len(), rb.leaves.len());

@@ -35,6 +35,9 @@ fn object_seed(seed: u64, object: u32) -> u64 {
 /// it is finished; they add up to `dataset.len()` by the end, which is what
 /// a progress bar with the time left needs.
 ///
+/// The model carries the dataset's material parameter names and meanings and
+/// the names of its objects (those that have samples).
+///
 /// The result depends only on the data, `config` and `config.build.seed`,
 /// not on the number of threads (unless the time budget runs out).
 ///
@@ -132,7 +135,11 @@ pub fn train_scene(
         }
         objects.push((object, Rrf::new(layout, tree.map(|f| f.leaf))?));
     }
-    let scene = SceneRrf::new(layout, objects)?;
+    let trained: Vec<u32> = objects.iter().map(|(id, _)| *id).collect();
+    let names = dataset.object_names().filter(|(id, _)| trained.binary_search(id).is_ok());
+    let scene = SceneRrf::new(layout, objects)?
+        .with_object_names(names)?
+        .with_material_params(dataset.material_params().to_vec())?;
     let report = TrainReport {
         leaves,
         samples: dataset.len(),
