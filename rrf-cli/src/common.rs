@@ -1,6 +1,8 @@
 //! What the subcommands share: value parsers, progress display, the thread
-//! pool, and reading inputs with one-line errors.
+//! pool, reading inputs with one-line errors (all of them input errors,
+//! exit status 2), and what a subcommand prints on stdout.
 
+use std::fmt::Display;
 use std::fs::File;
 use std::io::Read;
 use std::path::Path;
@@ -12,6 +14,8 @@ use rrf::rrf_core::MAX_WIDTH;
 use rrf::rrf_scene::SceneFile;
 use rrf::{Dataset, Layout, SceneRrf};
 
+use crate::error::{CliError, CliResult, ResultExt};
+
 /// Worker-thread option shared by every subcommand that computes.
 #[derive(clap::Args)]
 pub struct ThreadArgs {
@@ -21,13 +25,14 @@ pub struct ThreadArgs {
 }
 
 impl ThreadArgs {
-    /// The rayon pool to run the work on.
-    pub fn pool(&self) -> Result<rayon::ThreadPool, String> {
+    /// The rayon pool to run the work on. Failing to start its threads is a
+    /// run-time failure.
+    pub fn pool(&self) -> CliResult<rayon::ThreadPool> {
         let mut b = rayon::ThreadPoolBuilder::new();
         if let Some(n) = self.threads {
             b = b.num_threads(n);
         }
-        b.build().map_err(|e| format!("thread pool: {e}"))
+        b.build().map_err(|e| CliError::run(format!("thread pool: {e}")))
     }
 }
 
@@ -116,20 +121,24 @@ pub fn spinner(message: String) -> ProgressBar {
 /// Fails early, before any long work, when `path` cannot be an output file:
 /// its directory does not exist or it is a directory. (The write itself is
 /// atomic either way; this only saves the user a wasted run.)
-pub fn check_output(flag: &str, path: &Path) -> Result<(), String> {
+pub fn check_output(flag: &str, path: &Path) -> CliResult<()> {
     if path.is_dir() {
-        return Err(format!("{flag} {}: is a directory", path.display()));
+        return Err(CliError::input(format!("{flag} {}: is a directory", path.display())));
     }
     let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
     if !dir.is_dir() {
-        return Err(format!("{flag} {}: directory {} does not exist", path.display(), dir.display()));
+        return Err(CliError::input(format!("{flag} {}: directory {} does not exist", path.display(), dir.display())));
     }
     Ok(())
 }
 
-/// Fails when two output flags name the same file.
-pub fn check_distinct(a: (&str, &Path), b: (&str, &Path)) -> Result<(), String> {
-    if a.1 == b.1 { Err(format!("{} and {} name the same file {}", a.0, b.0, a.1.display())) } else { Ok(()) }
+/// Fails when two file flags name the same file.
+pub fn check_distinct(a: (&str, &Path), b: (&str, &Path)) -> CliResult<()> {
+    if a.1 == b.1 {
+        Err(CliError::input(format!("{} and {} name the same file {}", a.0, b.0, a.1.display())))
+    } else {
+        Ok(())
+    }
 }
 
 /// Magic bytes of a binary sample file (rrf-core's container layout).
@@ -137,44 +146,63 @@ const SAMPLES_MAGIC: &[u8; 8] = b"RRFSAMPL";
 
 /// Reads a sample file: the CSV sample-file format, or its binary form
 /// (recognised by its magic bytes). An empty file is an error.
-pub fn read_samples(path: &Path) -> Result<Dataset, String> {
+pub fn read_samples(path: &Path) -> CliResult<Dataset> {
     let mut magic = [0u8; 8];
     let binary = File::open(path).and_then(|mut f| f.read_exact(&mut magic)).is_ok() && &magic == SAMPLES_MAGIC;
-    let data = if binary { Dataset::load_bin(path) } else { Dataset::read_csv(path) }.map_err(|e| e.to_string())?;
+    let data = if binary { Dataset::load_bin(path) } else { Dataset::read_csv(path) }.or_input()?;
     if data.is_empty() {
-        return Err(format!("{}: the file has no samples", path.display()));
+        return Err(CliError::input(format!("{}: the file has no samples", path.display())));
     }
     Ok(data)
 }
 
 /// Fails unless a dataset and a model have the same material parameters.
-pub fn check_layout(what: &Path, found: Layout, model: &Path, expected: Layout) -> Result<(), String> {
+pub fn check_layout(what: &Path, found: Layout, model: &Path, expected: Layout) -> CliResult<()> {
     if found == expected {
         Ok(())
     } else {
-        Err(format!(
+        Err(CliError::input(format!(
             "{}: {} material parameters (n_p), but the model {} has {}",
             what.display(),
             found.n_p(),
             model.display(),
             expected.n_p()
-        ))
+        )))
     }
 }
 
 /// Loads a model file.
-pub fn load_model(path: &Path) -> Result<SceneRrf, String> {
-    SceneRrf::load(path).map_err(|e| e.to_string())
+pub fn load_model(path: &Path) -> CliResult<SceneRrf> {
+    SceneRrf::load(path).or_input()
 }
 
 /// Loads a scene file and warns about skipped degenerate triangles.
-pub fn load_scene(path: &Path) -> Result<SceneFile, String> {
-    let file = SceneFile::load(path).map_err(|e| e.to_string())?;
+pub fn load_scene(path: &Path) -> CliResult<SceneFile> {
+    let file = SceneFile::load(path).or_input()?;
     let skipped = file.scene.degenerate_triangles();
     if skipped > 0 {
         eprintln!("warning: {}: {skipped} degenerate triangles skipped", path.display());
     }
     Ok(file)
+}
+
+/// What a subcommand prints on stdout: `main` writes it once the
+/// subcommand has succeeded (a failure to write it is a run-time failure,
+/// exit status 1).
+#[derive(Debug, Default)]
+pub struct Stdout(String);
+
+impl Stdout {
+    /// Appends one line.
+    pub fn line(&mut self, line: impl Display) {
+        self.0.push_str(&line.to_string());
+        self.0.push('\n');
+    }
+
+    /// The text.
+    pub fn as_str(&self) -> &str {
+        &self.0
+    }
 }
 
 #[cfg(test)]
@@ -203,5 +231,13 @@ mod tests {
         assert_eq!(parse_seconds("1.5"), Ok(Duration::from_millis(1500)));
         assert!(parse_seconds("1e300").is_err());
         assert!(parse_at_least_one("0").is_err());
+    }
+
+    #[test]
+    fn stdout_collects_lines() {
+        let mut out = Stdout::default();
+        out.line("a");
+        out.line(format_args!("b {}", 1));
+        assert_eq!(out.as_str(), "a\nb 1\n");
     }
 }

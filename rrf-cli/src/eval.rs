@@ -4,9 +4,10 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use rrf::{Dataset, ErrorReport};
+use rrf::{CoreError, Dataset, ErrorReport};
 
-use crate::common::{check_distinct, check_layout, check_output, load_model, read_samples};
+use crate::common::{Stdout, check_distinct, check_layout, check_output, load_model, read_samples};
+use crate::error::{CliError, CliResult, ResultExt};
 
 #[derive(clap::Args)]
 pub struct EvalArgs {
@@ -23,14 +24,14 @@ pub struct EvalArgs {
 }
 
 /// `data` with its rgb replaced by `rgb`.
-fn with_rgb(data: &Dataset, rgb: &[glam::Vec3]) -> Result<Dataset, String> {
+fn with_rgb(data: &Dataset, rgb: &[glam::Vec3]) -> CliResult<Dataset> {
     let inputs = data.input_columns().iter().map(|c| c.to_vec()).collect();
     let targets = [0, 1, 2].map(|c| rgb.iter().map(|p| p[c]).collect());
     Dataset::from_columns(data.layout(), inputs, targets, data.objects().map(<[u32]>::to_vec))
-        .map_err(|e| format!("predictions: {e}"))
+        .map_err(|e| CliError::run(format!("predictions: {e}")))
 }
 
-pub fn run(a: &EvalArgs) -> Result<(), String> {
+pub fn run(a: &EvalArgs) -> CliResult<Stdout> {
     if let Some(out) = &a.out {
         check_output("--out", out)?;
         check_distinct(("--out", out), ("--samples", &a.samples))?;
@@ -40,7 +41,15 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
     let data = read_samples(&a.samples)?;
     check_layout(&a.samples, data.layout(), &a.model, model.layout())?;
     let start = Instant::now();
-    let predicted = model.predict(&data).map_err(|e| format!("{}: {e}", a.samples.display()))?;
+    // A sample of an object the model lacks, or another layout: the model
+    // and the samples do not fit together.
+    let predicted = model.predict(&data).map_err(|e| {
+        let message = format!("{}: {e}", a.samples.display());
+        match e {
+            CoreError::UnknownObject { .. } | CoreError::DimensionMismatch { .. } => CliError::input(message),
+            _ => CliError::run(message),
+        }
+    })?;
     let seconds = start.elapsed().as_secs_f64();
     let mut errors = ErrorReport::default();
     for (i, &p) in predicted.iter().enumerate() {
@@ -49,20 +58,21 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
         }
     }
     if let Some(out) = &a.out {
-        with_rgb(&data, &predicted)?.write_csv(out).map_err(|e| e.to_string())?;
+        with_rgb(&data, &predicted)?.write_csv(out).or_run()?;
     }
-    println!("relative_l2_error: {:.6} ({} samples)", errors.overall.value(), errors.overall.count);
+    let mut out = Stdout::default();
+    out.line(format_args!("relative_l2_error: {:.6} ({} samples)", errors.overall.value(), errors.overall.count));
     for (id, e) in &errors.per_object {
-        println!("object {id}: relative_l2_error: {:.6} ({} samples)", e.value(), e.count);
+        out.line(format_args!("object {id}: relative_l2_error: {:.6} ({} samples)", e.value(), e.count));
     }
-    println!(
+    out.line(format_args!(
         "evaluated {} samples in {:.3} ms ({:.1} ns per sample, one thread)",
         data.len(),
         1e3 * seconds,
         1e9 * seconds / data.len() as f64
-    );
-    if let Some(out) = &a.out {
-        println!("{}: {} predictions", out.display(), data.len());
+    ));
+    if let Some(path) = &a.out {
+        out.line(format_args!("{}: {} predictions", path.display(), data.len()));
     }
-    Ok(())
+    Ok(out)
 }

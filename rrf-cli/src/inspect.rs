@@ -5,7 +5,8 @@ use std::path::PathBuf;
 
 use rrf::{Layout, Rrf};
 
-use crate::common::load_model;
+use crate::common::{Stdout, load_model};
+use crate::error::{CliError, CliResult};
 
 #[derive(clap::Args)]
 pub struct InspectArgs {
@@ -64,26 +65,32 @@ fn hidden_summary(rrf: &Rrf) -> String {
     counts.iter().map(|(h, n)| format!("{} ({n} leaves)", widths(h))).collect::<Vec<_>>().join(", ")
 }
 
-pub fn run(a: &InspectArgs) -> Result<(), String> {
+pub fn run(a: &InspectArgs) -> CliResult<Stdout> {
     let model = load_model(&a.model)?;
-    let bytes = std::fs::metadata(&a.model).map_err(|e| format!("{}: {e}", a.model.display()))?.len();
+    let bytes = std::fs::metadata(&a.model).map_err(|e| CliError::input(format!("{}: {e}", a.model.display())))?.len();
     let layout = model.layout();
     let columns: Vec<String> = (0..layout.dim()).map(|k| name(layout, k)).collect();
-    println!("{}: {bytes} bytes", a.model.display());
-    println!("layout: n_p = {}, {} inputs: {}", layout.n_p(), layout.dim(), columns.join(","));
-    println!("objects: {}, leaves: {}, weights: {}", model.objects().len(), model.leaf_count(), model.n_params());
+    let mut out = Stdout::default();
+    out.line(format_args!("{}: {bytes} bytes", a.model.display()));
+    out.line(format_args!("layout: n_p = {}, {} inputs: {}", layout.n_p(), layout.dim(), columns.join(",")));
+    out.line(format_args!(
+        "objects: {}, leaves: {}, weights: {}",
+        model.objects().len(),
+        model.leaf_count(),
+        model.n_params()
+    ));
     let mut all_dropped = Vec::new();
     for (id, rrf) in model.objects() {
         let tree = rrf.tree();
         let dropped = dropped(rrf);
-        println!(
+        out.line(format_args!(
             "object {id}: {} leaves, depth {}, {} weights, hidden {}, dropped columns: {}",
             tree.leaf_count(),
             tree.depth(),
             rrf.n_params(),
             hidden_summary(rrf),
             summarise(layout, &dropped)
-        );
+        ));
         if a.leaves {
             for info in tree.leaves() {
                 let leaf = &tree.payloads()[info.payload];
@@ -95,7 +102,7 @@ pub fn run(a: &InspectArgs) -> Result<(), String> {
                     })
                     .collect();
                 let names: Vec<String> = dropped[info.payload].iter().map(|&k| name(layout, k)).collect();
-                println!(
+                out.line(format_args!(
                     "  leaf {}: depth {}, {} inputs, {} weights, dropped: {}, box: {}",
                     info.payload,
                     info.depth,
@@ -103,11 +110,15 @@ pub fn run(a: &InspectArgs) -> Result<(), String> {
                     leaf.mlp().n_params(),
                     if names.is_empty() { "none".into() } else { names.join(",") },
                     if sides.is_empty() { "the object's box".into() } else { sides.join(" ") }
-                );
+                ));
             }
         }
         all_dropped.extend(dropped);
     }
-    println!("dropped columns over all {} leaves: {}", all_dropped.len(), summarise(layout, &all_dropped));
-    Ok(())
+    out.line(format_args!(
+        "dropped columns over all {} leaves: {}",
+        all_dropped.len(),
+        summarise(layout, &all_dropped)
+    ));
+    Ok(out)
 }

@@ -15,17 +15,32 @@
 //! rrf inspect M.rrf [--leaves]
 //! ```
 //!
-//! Every failure prints one line, `error: …`, on stderr and exits with
-//! status 2; output files are written atomically and only once the work
-//! has succeeded.
+//! Every failure prints one line, `error: …`, on stderr; output files are
+//! written atomically and only once the work has succeeded, so a failed run
+//! leaves no partial file (and an existing file at the output path as it
+//! was).
+//!
+//! # Exit status
+//!
+//! | status | meaning |
+//! |---|---|
+//! | 0 | success |
+//! | 1 | the run failed after its inputs were accepted: training failed (a fitted network the runtime model cannot hold), a render failed, writing an output file or stdout failed (a full disk), the GPU failed (no adapter, a lost device), threads could not be started |
+//! | 2 | usage or input error, for the user to fix: a clap error (unknown flag, missing or invalid value), an invalid value found later (an unknown image extension, `--split-dims` naming no column, `--mode direct` with `--model`, `--gpu` without `--model` or in a build without the `gpu` feature), an input file that cannot be read or parsed (a malformed CSV, a file that is not a model, a missing scene), a model and samples or a scene that do not fit together (other material parameters, an object without a model), an output path in a missing directory or naming an input, a network with more weights than a leaf has samples |
+//!
+//! The kinds are [`error::CliError`]'s `Input` (2) and `Run` (1); every
+//! place that can fail chooses one.
+//!
 #![allow(clippy::print_stdout, clippy::print_stderr)]
 
+use std::io::Write;
 use std::process::ExitCode;
 
 use clap::error::ErrorKind;
 use clap::{Parser, Subcommand};
 
 mod common;
+mod error;
 mod eval;
 mod inspect;
 mod render;
@@ -36,7 +51,8 @@ mod train;
 #[command(
     name = "rrf",
     version,
-    about = "Radiance regression functions: reference renders, training data, training, evaluation and RRF renders"
+    about = "Radiance regression functions: reference renders, training data, training, evaluation and RRF renders",
+    after_help = EXIT_STATUS
 )]
 struct Cli {
     #[command(subcommand)]
@@ -58,8 +74,25 @@ enum Command {
     Inspect(inspect::InspectArgs),
 }
 
-/// Exit status of every failure, as clap's usage errors.
-const FAILURE: u8 = 2;
+/// The exit statuses, as `rrf --help` ends.
+const EXIT_STATUS: &str = "Exit status:
+  0  success
+  1  the run failed after its inputs were accepted (training or a render failed, writing an
+     output file or stdout failed, the GPU failed)
+  2  usage or input error: a bad flag or value, an input file that cannot be read or parsed,
+     a model and samples or a scene that do not fit together, an output path in a missing
+     directory, a network with more weights than a leaf has samples
+
+Every failure prints one line `error: ...` on stderr and leaves no partial output file.";
+
+/// Writes what a subcommand printed; a failure is a run-time failure.
+fn print(out: &common::Stdout) -> Result<(), error::CliError> {
+    let mut stdout = std::io::stdout().lock();
+    stdout
+        .write_all(out.as_str().as_bytes())
+        .and_then(|()| stdout.flush())
+        .map_err(|e| error::CliError::run(format!("writing to stdout: {e}")))
+}
 
 /// A clap error as one line: its message without the usage and tips.
 fn one_line(rendered: &str) -> String {
@@ -84,7 +117,7 @@ fn main() -> ExitCode {
             | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => e.exit(),
             _ => {
                 eprintln!("{}", one_line(&e.render().to_string()));
-                return ExitCode::from(FAILURE);
+                return ExitCode::from(error::CliError::INPUT_STATUS);
             }
         },
     };
@@ -95,11 +128,11 @@ fn main() -> ExitCode {
         Command::Eval(a) => eval::run(a),
         Command::Inspect(a) => inspect::run(a),
     };
-    match result {
+    match result.and_then(|out| print(&out)) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {}", e.replace('\n', " "));
-            ExitCode::from(FAILURE)
+            eprintln!("error: {}", e.message());
+            ExitCode::from(e.status())
         }
     }
 }

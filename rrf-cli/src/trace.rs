@@ -4,9 +4,10 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use clap::ValueEnum;
-use rrf::rrf_scene::{ExtractSettings, PathTracer, SphereMethod, extract_scene};
+use rrf::rrf_scene::{ExtractSettings, PathTracer, SceneError, SphereMethod, extract_scene};
 
-use crate::common::{ThreadArgs, check_output, load_scene, progress_bar};
+use crate::common::{Stdout, ThreadArgs, check_output, load_scene, parse_at_least_one, progress_bar};
+use crate::error::{CliError, CliResult, ResultExt};
 
 /// Path tracer and thread options.
 #[derive(clap::Args)]
@@ -35,10 +36,10 @@ pub enum Switch {
 
 impl TraceArgs {
     /// The path tracer; light connections as `--light-connections` says, or
-    /// `connections` when it is not given.
-    pub fn tracer(&self, connections: bool) -> Result<PathTracer, String> {
+    /// `connections` when it is not given. Depths it refuses are input.
+    pub fn tracer(&self, connections: bool) -> CliResult<PathTracer> {
         let on = self.light_connections.map_or(connections, |s| s == Switch::On);
-        Ok(PathTracer::new(self.max_depth, self.rr_depth).map_err(|e| e.to_string())?.with_light_connections(on))
+        Ok(PathTracer::new(self.max_depth, self.rr_depth).or_input()?.with_light_connections(on))
     }
 }
 
@@ -54,14 +55,14 @@ pub struct ExtractArgs {
     /// Scene file (JSON, DESIGN §4); its camera_region and light_region bound the configurations.
     #[arg(long)]
     scene: PathBuf,
-    /// Camera/light configurations, drawn with a Latin hypercube.
-    #[arg(long)]
+    /// Camera/light configurations, drawn with a Latin hypercube (at least 1).
+    #[arg(long, value_parser = parse_at_least_one)]
     configs: usize,
-    /// Directions (samples) per configuration, uniform on the sphere around the camera.
-    #[arg(long)]
+    /// Directions (samples) per configuration, uniform on the sphere around the camera (at least 1).
+    #[arg(long, value_parser = parse_at_least_one)]
     dirs: usize,
-    /// Paths per sample.
-    #[arg(long)]
+    /// Paths per sample (at least 1).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
     spp: u32,
     /// Random seed; the same seed gives the same file on any number of threads.
     #[arg(long, default_value_t = 0)]
@@ -76,7 +77,13 @@ pub struct ExtractArgs {
     out: PathBuf,
 }
 
-pub fn run_extract(a: &ExtractArgs) -> Result<(), String> {
+/// Whether an extraction error is the request's or the scene file's
+/// (regions that cannot be sampled, no free position in a region): input.
+fn is_input_error(e: &SceneError) -> bool {
+    matches!(e, SceneError::InvalidParameter { .. } | SceneError::Sampling(_))
+}
+
+pub fn run_extract(a: &ExtractArgs) -> CliResult<Stdout> {
     check_output("--out", &a.out)?;
     let file = load_scene(&a.scene)?;
     let tracer = a.trace.tracer(true)?;
@@ -86,17 +93,18 @@ pub fn run_extract(a: &ExtractArgs) -> Result<(), String> {
         SphereArg::Cook => SphereMethod::Cook,
         SphereArg::Muller => SphereMethod::Muller,
     };
-    let total = a.configs.checked_mul(a.dirs).ok_or("--configs x --dirs overflows")?;
+    let total = a.configs.checked_mul(a.dirs).ok_or_else(|| CliError::input("--configs x --dirs overflows"))?;
     let pool = a.trace.threads.pool()?;
     let bar = progress_bar(total as u64, "extracting");
     let start = Instant::now();
     let (data, report) = pool
         .install(|| extract_scene(&file, a.configs, sphere, &settings, &|n| bar.inc(n as u64)))
-        .map_err(|e| e.to_string())?;
+        .map_err(|e| if is_input_error(&e) { CliError::input(e.to_string()) } else { CliError::run(e.to_string()) })?;
     let seconds = start.elapsed().as_secs_f64();
     bar.finish_and_clear();
-    data.write_csv(&a.out).map_err(|e| e.to_string())?;
-    println!(
+    data.write_csv(&a.out).or_run()?;
+    let mut out = Stdout::default();
+    out.line(format_args!(
         "{}: {} samples ({} directions hit nothing), {} camera and {} light positions inside closed geometry replaced, \
          {} configs x {} dirs x {} spp, {} threads, {:.2} s",
         a.out.display(),
@@ -109,6 +117,6 @@ pub fn run_extract(a: &ExtractArgs) -> Result<(), String> {
         a.spp,
         pool.current_num_threads(),
         seconds
-    );
-    Ok(())
+    ));
+    Ok(out)
 }

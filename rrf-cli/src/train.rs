@@ -6,16 +6,17 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use clap::ValueEnum;
-use rrf::rrf_kdtree::BuildConfig;
+use rrf::rrf_kdtree::{BuildConfig, BuildError};
 use rrf::rrf_train::Schedule;
 use rrf::rrf_train::mlp::MlpTrainer;
 use rrf::rrf_train::mlp::TrainWarning;
-use rrf::{Dataset, LeafRow, Mlp, TrainConfig, train_scene};
+use rrf::{Dataset, LeafRow, Mlp, TrainConfig, TrainError, train_scene};
 
 use crate::common::{
-    ThreadArgs, check_distinct, check_output, parse_at_least_one, parse_fraction, parse_hidden, parse_non_negative,
-    parse_seconds, read_samples, spinner,
+    Stdout, ThreadArgs, check_distinct, check_output, parse_at_least_one, parse_fraction, parse_hidden,
+    parse_non_negative, parse_seconds, read_samples, spinner,
 };
+use crate::error::{CliError, CliResult, ResultExt};
 
 /// Hidden layer widths, shown as `20,10`.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -112,22 +113,41 @@ pub struct TrainArgs {
     threads: ThreadArgs,
 }
 
+/// Whether a training error is the user's to fix (exit status 2): the
+/// settings are invalid, or the data cannot support the network asked for
+/// (fewer samples in a leaf than its network has weights; the message says
+/// how many). Anything else failed while training ran on accepted inputs
+/// (exit status 1): a fitted network that the runtime model cannot hold
+/// (weights beyond f32, outputs beyond rrf-core's bound), numbers that
+/// became non-finite, an inconsistent model.
+fn is_input_error(e: &TrainError) -> bool {
+    match e {
+        TrainError::InvalidParameter { .. } | TrainError::TooFewSamples { .. } => true,
+        TrainError::Build { source, .. } => match source.as_ref() {
+            BuildError::Config { .. } | BuildError::Tree(_) => true,
+            BuildError::Fit { source, .. } => is_input_error(source),
+            _ => false,
+        },
+        _ => false,
+    }
+}
+
 impl TrainArgs {
     /// The training configuration, with the split columns resolved against
     /// the dataset's layout.
-    fn config(&self, data: &Dataset) -> Result<TrainConfig, String> {
+    fn config(&self, data: &Dataset) -> CliResult<TrainConfig> {
         let defaults = TrainConfig::default();
         let layout = data.layout();
-        let columns = |flag: &str, names: &[String]| -> Result<Vec<usize>, String> {
+        let columns = |flag: &str, names: &[String]| -> CliResult<Vec<usize>> {
             names
                 .iter()
                 .map(|n| {
                     layout.column_index(n.trim()).ok_or_else(|| {
                         let last = layout.column_name(layout.dim() - 1).unwrap_or_default();
-                        format!(
+                        CliError::input(format!(
                             "{flag}: {n:?} is not an input column of {} (px,py,pz,vx,…,nz,a0..{last})",
                             self.samples.display()
-                        )
+                        ))
                     })
                 })
                 .collect()
@@ -172,7 +192,7 @@ impl TrainArgs {
     }
 }
 
-pub fn run(a: &TrainArgs) -> Result<(), String> {
+pub fn run(a: &TrainArgs) -> CliResult<Stdout> {
     check_output("--out", &a.out)?;
     check_distinct(("--out", &a.out), ("--samples", &a.samples))?;
     if let Some(report) = &a.report {
@@ -198,14 +218,20 @@ pub fn run(a: &TrainArgs) -> Result<(), String> {
     ));
     let result = pool.install(|| train_scene(&data, &config, &|_| {}));
     bar.finish_and_clear();
-    let (model, report) = result.map_err(|e| format!("{}: {e}", a.samples.display()))?;
-    let errors = model.evaluate(&data).map_err(|e| e.to_string())?;
-    model.save(&a.out).map_err(|e| e.to_string())?;
+    let (model, report) = result.map_err(|e| {
+        let message = format!("{}: {e}", a.samples.display());
+        if is_input_error(&e) { CliError::input(message) } else { CliError::run(message) }
+    })?;
+    let errors = model.evaluate(&data).or_run()?;
+    model.save(&a.out).or_run()?;
     if let Some(path) = &a.report {
-        report.write_csv(path).map_err(|e| format!("{e} (the model was saved to {})", a.out.display()))?;
+        report
+            .write_csv(path)
+            .map_err(|e| CliError::run(format!("{e} (the model was saved to {})", a.out.display())))?;
     }
 
-    println!("{}", report.summary());
+    let mut out = Stdout::default();
+    out.line(report.summary());
     let mut by_object: BTreeMap<u32, Vec<&LeafRow>> = BTreeMap::new();
     for leaf in &report.leaves {
         by_object.entry(leaf.object).or_default().push(leaf);
@@ -214,7 +240,7 @@ pub fn run(a: &TrainArgs) -> Result<(), String> {
         let leaves = by_object.get(&id).map_or(&[][..], Vec::as_slice);
         let worst = |f: fn(&LeafRow) -> f64| leaves.iter().map(|l| f(l)).fold(0.0, f64::max);
         let error = errors.per_object.get(&id).map_or(0.0, |e| e.value());
-        println!(
+        out.line(format_args!(
             "object {id}: {} leaves ({} below {}), depth {}, {} weights, {} samples; worst leaf: train {:.4}, \
              validation {:.4}; relative_l2_error: {error:.4}",
             leaves.len(),
@@ -225,15 +251,19 @@ pub fn run(a: &TrainArgs) -> Result<(), String> {
             leaves.iter().map(|l| l.samples).sum::<usize>(),
             worst(|l| l.train_error),
             worst(|l| l.validation_error),
-        );
+        ));
     }
     let mut stops: BTreeMap<String, usize> = BTreeMap::new();
     for leaf in &report.leaves {
         *stops.entry(format!("{:?}", leaf.stop)).or_default() += 1;
     }
     let stops: Vec<String> = stops.iter().map(|(k, n)| format!("{k} {n}")).collect();
-    println!("leaves stopped by: {}", stops.join(", "));
-    println!("relative_l2_error: {:.6} (all {} training and validation samples)", errors.overall.value(), data.len());
+    out.line(format_args!("leaves stopped by: {}", stops.join(", ")));
+    out.line(format_args!(
+        "relative_l2_error: {:.6} (all {} training and validation samples)",
+        errors.overall.value(),
+        data.len()
+    ));
     let few = report.leaves.iter().filter(|l| l.warnings.iter().any(|w| matches!(w, TrainWarning::FewSamples { .. })));
     let few = few.count();
     if few > 0 {
@@ -242,9 +272,9 @@ pub fn run(a: &TrainArgs) -> Result<(), String> {
             rrf::rrf_train::mlp::SAMPLES_PER_WEIGHT
         );
     }
-    println!("{}: {} bytes", a.out.display(), report.model_bytes);
+    out.line(format_args!("{}: {} bytes", a.out.display(), report.model_bytes));
     if let Some(path) = &a.report {
-        println!("{}: {} leaves", path.display(), report.leaf_count());
+        out.line(format_args!("{}: {} leaves", path.display(), report.leaf_count()));
     }
-    Ok(())
+    Ok(out)
 }

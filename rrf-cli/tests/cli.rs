@@ -1,4 +1,5 @@
-//! The `rrf` command-line tool: `render` in its three modes and `extract`.
+//! The `rrf` command-line tool: `render` in its three modes and `extract`,
+//! and their exit statuses.
 
 use std::path::PathBuf;
 use std::process::Command;
@@ -122,4 +123,72 @@ fn extracted_samples_train() {
     let predicted = model.predict(&data).unwrap();
     assert_eq!(predicted.len(), data.len());
     assert!(predicted.iter().all(|p| p.is_finite()));
+}
+
+/// Exit statuses of `render` and `extract`: 2 for what the user must fix
+/// (clap errors, values checked later, a missing scene), 1 when writing the
+/// result fails after the work succeeded: stdout is `/dev/full`, where every
+/// write fails with "no space left on device", as on a full disk.
+#[test]
+fn render_and_extract_exit_statuses() {
+    let status = |cmd: &mut Command| {
+        let o = cmd.output().unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert!(o.status.success() || (stderr.lines().count() == 1 && stderr.starts_with("error: ")), "{stderr}");
+        o.status.code()
+    };
+    let image = out("status.pfm");
+    let render = || {
+        let mut c = rrf();
+        c.args(["render", "--mode", "direct", "--width", "4", "--height", "4", "--scene"]).arg(cornell());
+        c
+    };
+    assert_eq!(status(render().args(["--spp", "1", "--out"]).arg(&image)), Some(0));
+    for bad in [&["--spp", "0"][..], &["--mode", "sideways"], &["--light", "1,2"], &["--width", "0"]] {
+        let path = out("status-bad.pfm");
+        assert_eq!(status(render().args(bad).arg("--out").arg(&path)), Some(2), "{bad:?}");
+        assert!(!path.exists());
+    }
+    assert_eq!(status(rrf().args(["render", "--scene", "/nonexistent.json", "--out"]).arg(out("m.pfm"))), Some(2));
+
+    let samples = out("status.csv");
+    let small = ["--configs", "2", "--dirs", "4", "--spp", "1"];
+    assert_eq!(extract(&small, &samples).status.code(), Some(0));
+    for bad in [&["--configs", "0", "--dirs", "4", "--spp", "1"][..], &["--configs", "2", "--dirs", "4", "--spp", "0"]]
+    {
+        let path = out("status-bad.csv");
+        assert_eq!(extract(bad, &path).status.code(), Some(2), "{bad:?}");
+        assert!(!path.exists());
+    }
+
+    #[cfg(target_os = "linux")]
+    {
+        let full = || std::fs::OpenOptions::new().write(true).open("/dev/full").unwrap();
+        let o = render().args(["--spp", "1", "--out"]).arg(&image).stdout(full()).output().unwrap();
+        assert_eq!(o.status.code(), Some(1), "{}", String::from_utf8_lossy(&o.stderr));
+        assert!(String::from_utf8_lossy(&o.stderr).contains("writing to stdout"));
+        let o = rrf()
+            .args(["extract", "--scene"])
+            .arg(cornell())
+            .args(small)
+            .arg("--out")
+            .arg(&samples)
+            .stdout(full())
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(1), "{}", String::from_utf8_lossy(&o.stderr));
+        assert!(String::from_utf8_lossy(&o.stderr).contains("writing to stdout"));
+    }
+}
+
+/// `rrf --help` documents the exit statuses.
+#[test]
+fn help_documents_the_exit_statuses() {
+    let o = rrf().arg("--help").output().unwrap();
+    assert!(o.status.success());
+    let help = String::from_utf8_lossy(&o.stdout);
+    assert!(help.contains("Exit status:"), "{help}");
+    for line in ["  0  success", "  1  the run failed", "  2  usage or input error"] {
+        assert!(help.contains(line), "{line:?} not in {help}");
+    }
 }

@@ -1,6 +1,6 @@
 //! The `rrf` command-line tool on models: `train`, `eval`, `inspect`,
-//! `render --model`, and their error paths (one line on stderr, exit code
-//! 2, no output file).
+//! `render --model`, and their error paths (one line on stderr, no output file;
+//! exit status 2 for input errors, 1 for failures while running).
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -402,4 +402,125 @@ fn train_with_an_ensemble_stores_wider_networks_and_render_takes_a_pixel_filter(
         &["--filter"],
         &[&image],
     );
+}
+
+/// Runs a command that must fail with exit `status`: one line on stderr
+/// that contains every `needles`, nothing on stdout.
+fn fails_with(status: i32, cmd: &mut Command, needles: &[&str]) -> String {
+    let o = cmd.output().unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(o.status.code(), Some(status), "{cmd:?}: {stderr}");
+    assert_eq!(stderr.lines().count(), 1, "{cmd:?}: not one line: {stderr}");
+    assert!(stderr.starts_with("error: "), "{stderr}");
+    for needle in needles {
+        assert!(stderr.contains(needle), "{needle:?} not in {stderr}");
+    }
+    stderr
+}
+
+/// Exit status 1, a failure while training: the samples are valid (finite
+/// f32 radiance, in the sample-file format) and accepted, but the red
+/// targets span [0, 2e37], so the fitted network's de-normalised output
+/// can exceed rrf-core's bound on what a leaf may produce
+/// (`OUTPUT_LIMIT` = 1e37) and the trainer cannot form the runtime leaf
+/// (`TrainError::Core`). Deterministic: the bound is at least the target
+/// range times (1 + the network's output bound) / 2 > 1e37 for any fit.
+/// Compare `--hidden 100` on 400 samples per object, which is a request the
+/// data cannot satisfy (more weights than samples) and so exit status 2.
+#[test]
+fn a_training_failure_exits_1_and_leaves_no_model() {
+    let d = dir("train-fails");
+    let mut huge = Dataset::new(Layout::new(3).unwrap(), false);
+    for i in 0..400 {
+        let (u, w) = ((i % 20) as f32 / 10.0 - 1.0, (i / 20) as f32 / 10.0 - 1.0);
+        let red = if i % 2 == 0 { 0.0 } else { 2e37 };
+        let s = Sample {
+            object: 0,
+            x_p: Vec3::new(u, -1.0, w),
+            v: Vec3::Y,
+            l: Vec3::new(0.0, 0.9, 0.0),
+            n: Vec3::Y,
+            a: vec![0.7; 3],
+            rgb: Vec3::new(red, 0.1 + 0.02 * w, 0.05),
+        };
+        huge.push(&s).unwrap();
+    }
+    let samples = d.join("huge.csv");
+    huge.write_csv(&samples).unwrap();
+    let (model, report) = (d.join("model.rrf"), d.join("leaves.csv"));
+    fails_with(
+        1,
+        rrf()
+            .args(["train", "--hidden", "4", "--max-depth", "0", "--samples"])
+            .arg(&samples)
+            .arg("--out")
+            .arg(&model)
+            .arg("--report")
+            .arg(&report),
+        &["huge.csv", "object 0", "output 0 can reach"],
+    );
+    assert!(!model.exists() && !report.exists());
+    // The same file trains when the request is one the data cannot satisfy:
+    // that is the user's to fix (exit status 2), not a failure of the run.
+    fails_with(
+        2,
+        rrf()
+            .args(["train", "--hidden", "100", "--max-depth", "0", "--samples"])
+            .arg(&samples)
+            .arg("--out")
+            .arg(&model),
+        &["huge.csv", "cannot determine", "weights"],
+    );
+    assert!(!model.exists());
+}
+
+/// Exit status 1 when writing the output fails after the work succeeded:
+/// stdout is `/dev/full`, where every write fails with "no space left on
+/// device", as on a full disk. The files written before stdout (the model
+/// of `rrf train`) are complete.
+#[cfg(target_os = "linux")]
+#[test]
+fn a_full_stdout_exits_1() {
+    let full = || std::fs::OpenOptions::new().write(true).open("/dev/full").unwrap();
+    let d = dir("full");
+    let model = train_synthetic(&d);
+    let samples = d.join("train.csv");
+    let trained = d.join("again.rrf");
+    for (cmd, needles) in [
+        (rrf().args(["eval", "--model"]).arg(&model).arg("--samples").arg(&samples), &["stdout"][..]),
+        (rrf().arg("inspect").arg(&model), &["stdout"]),
+        (
+            rrf()
+                .args(["train", "--hidden", "2", "--max-depth", "0", "--samples"])
+                .arg(&samples)
+                .arg("--out")
+                .arg(&trained),
+            &["stdout"],
+        ),
+    ] {
+        fails_with(1, cmd.stdout(full()), needles);
+    }
+    assert_eq!(SceneRrf::load(&trained).unwrap().leaf_count(), 2);
+}
+
+/// `--gpu` in a build without the `gpu` feature is a usage error (exit 2):
+/// the build cannot do what was asked.
+#[cfg(not(feature = "gpu"))]
+#[test]
+fn gpu_without_the_feature_is_a_usage_error() {
+    let d = dir("no-gpu");
+    let model = train_synthetic(&d);
+    let image = d.join("gpu.pfm");
+    fails_with(
+        2,
+        rrf()
+            .args(["render", "--gpu", "--width", "4", "--height", "4", "--scene"])
+            .arg(cornell())
+            .arg("--model")
+            .arg(&model)
+            .arg("--out")
+            .arg(&image),
+        &["--gpu", "features gpu"],
+    );
+    assert!(!image.exists());
 }
