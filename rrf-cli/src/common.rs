@@ -13,6 +13,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use rrf::rrf_core::MAX_WIDTH;
 use rrf::rrf_scene::SceneFile;
 use rrf::{Dataset, Layout, SceneRrf};
+use serde::Serialize;
 
 use crate::error::{CliError, CliResult, ResultExt};
 
@@ -188,7 +189,8 @@ pub fn load_scene(path: &Path) -> CliResult<SceneFile> {
 
 /// What a subcommand prints on stdout: `main` writes it once the
 /// subcommand has succeeded (a failure to write it is a run-time failure,
-/// exit status 1).
+/// exit status 1), so that stdout is either lines of text or, with
+/// `--json`, exactly one JSON document.
 #[derive(Debug, Default)]
 pub struct Stdout(String);
 
@@ -199,10 +201,34 @@ impl Stdout {
         self.0.push('\n');
     }
 
+    /// Stdout holding `value` as one pretty-printed JSON document. serde_json
+    /// writes a non-finite number (an error of `inf`) as `null`.
+    pub fn json(value: &impl Serialize) -> CliResult<Self> {
+        let mut text = serde_json::to_string_pretty(value).map_err(|e| CliError::run(format!("JSON output: {e}")))?;
+        text.push('\n');
+        Ok(Stdout(text))
+    }
+
     /// The text.
     pub fn as_str(&self) -> &str {
         &self.0
     }
+}
+
+/// A JSON object whose keys keep the order given (columns in input order,
+/// not alphabetically as a `BTreeMap` would have them).
+#[derive(Debug, Default)]
+pub struct OrderedMap<V>(pub Vec<(String, V)>);
+
+impl<V: Serialize> Serialize for OrderedMap<V> {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.collect_map(self.0.iter().map(|(k, v)| (k, v)))
+    }
+}
+
+/// A path as JSON shows it (lossy for paths that are not UTF-8).
+pub fn path_string(path: &Path) -> String {
+    path.display().to_string()
 }
 
 #[cfg(test)]
@@ -234,10 +260,21 @@ mod tests {
     }
 
     #[test]
-    fn stdout_collects_lines() {
+    fn stdout_collects_lines_or_one_json_document() {
         let mut out = Stdout::default();
         out.line("a");
         out.line(format_args!("b {}", 1));
         assert_eq!(out.as_str(), "a\nb 1\n");
+        #[derive(Serialize)]
+        struct T {
+            x: f64,
+            y: f32,
+        }
+        let doc = Stdout::json(&T { x: f64::NAN, y: 0.1 }).unwrap();
+        let v: serde_json::Value = serde_json::from_str(doc.as_str()).unwrap();
+        assert_eq!(v, serde_json::json!({"x": null, "y": 0.1}));
+        assert!(doc.as_str().contains("0.1\n") && !doc.as_str().contains("0.100000"), "f32 as its shortest form");
+        let map = OrderedMap(vec![("py".to_owned(), 1), ("a0".to_owned(), 2)]);
+        assert_eq!(serde_json::to_string(&map).unwrap(), r#"{"py":1,"a0":2}"#);
     }
 }

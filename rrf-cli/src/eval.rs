@@ -5,8 +5,9 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use rrf::{CoreError, Dataset, ErrorReport};
+use serde::Serialize;
 
-use crate::common::{Stdout, check_distinct, check_layout, check_output, load_model, read_samples};
+use crate::common::{Stdout, check_distinct, check_layout, check_output, load_model, path_string, read_samples};
 use crate::error::{CliError, CliResult, ResultExt};
 
 #[derive(clap::Args)]
@@ -21,6 +22,36 @@ pub struct EvalArgs {
     /// atomically.
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Print one JSON document on stdout instead of text (its fields with --help).
+    ///
+    /// Fields:
+    ///
+    ///   samples            number of samples evaluated
+    ///   relative_l2_error  sqrt(Σ|ŷ−y|²)/sqrt(Σ|y|²) over all of them
+    ///   objects            [{object: id, samples: n, relative_l2_error: x}], by increasing id
+    ///   seconds            wall time of the predictions (one thread)
+    ///   predictions        the --out path, or null
+    ///
+    /// An error that is not finite (every reference 0, some prediction not) is null.
+    #[arg(long, verbatim_doc_comment)]
+    json: bool,
+}
+
+/// The `--json` document of `rrf eval`.
+#[derive(Serialize)]
+struct EvalJson {
+    samples: usize,
+    relative_l2_error: f64,
+    objects: Vec<ObjectError>,
+    seconds: f64,
+    predictions: Option<String>,
+}
+
+#[derive(Serialize)]
+struct ObjectError {
+    object: u32,
+    samples: usize,
+    relative_l2_error: f64,
 }
 
 /// `data` with its rgb replaced by `rgb`.
@@ -59,6 +90,19 @@ pub fn run(a: &EvalArgs) -> CliResult<Stdout> {
     }
     if let Some(out) = &a.out {
         with_rgb(&data, &predicted)?.write_csv(out).or_run()?;
+    }
+    if a.json {
+        return Stdout::json(&EvalJson {
+            samples: errors.overall.count,
+            relative_l2_error: errors.overall.value(),
+            objects: errors
+                .per_object
+                .iter()
+                .map(|(&object, e)| ObjectError { object, samples: e.count, relative_l2_error: e.value() })
+                .collect(),
+            seconds,
+            predictions: a.out.as_deref().map(path_string),
+        });
     }
     let mut out = Stdout::default();
     out.line(format_args!("relative_l2_error: {:.6} ({} samples)", errors.overall.value(), errors.overall.count));

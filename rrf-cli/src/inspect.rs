@@ -3,9 +3,11 @@
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
-use rrf::{Layout, Rrf};
+use rrf::rrf_kdtree::LeafInfo;
+use rrf::{Layout, Leaf, Rrf};
+use serde::Serialize;
 
-use crate::common::{Stdout, load_model};
+use crate::common::{OrderedMap, Stdout, load_model, path_string};
 use crate::error::{CliError, CliResult};
 
 #[derive(clap::Args)]
@@ -15,6 +17,73 @@ pub struct InspectArgs {
     /// Also list every leaf: depth, inputs, weights, dropped columns and the box of its split sides.
     #[arg(long)]
     leaves: bool,
+    /// Print one JSON document on stdout instead of text (its fields with --help).
+    ///
+    /// Fields:
+    ///
+    ///   file             the model path as given
+    ///   bytes            its size
+    ///   layout           {n_p: material parameters, inputs: [column names, in input order]}
+    ///   leaves, weights  totals over all objects
+    ///   dropped_columns  {column: number of leaves (of all objects) that do not read it}
+    ///   objects          [{object: id, leaves, depth: deepest leaf, weights,
+    ///                      hidden: [{widths: [hidden layer widths], leaves: how many have them}],
+    ///                      dropped_columns: {column: number of its leaves that do not read it},
+    ///                      leaf_list: [...] with --leaves, else absent}], by increasing id
+    ///   leaf_list        [{payload: leaf index, depth, inputs: columns read (count), weights,
+    ///                      hidden: [widths], dropped_columns: [names],
+    ///                      box: {column: [lo, hi]} for every column a split bounds, clipped to the
+    ///                      object's training box; {} for a leaf without splits}]
+    #[arg(long, verbatim_doc_comment)]
+    json: bool,
+}
+
+/// The `--json` document of `rrf inspect`.
+#[derive(Serialize)]
+struct InspectJson {
+    file: String,
+    bytes: u64,
+    layout: LayoutJson,
+    leaves: usize,
+    weights: usize,
+    dropped_columns: OrderedMap<usize>,
+    objects: Vec<ObjectJson>,
+}
+
+#[derive(Serialize)]
+struct LayoutJson {
+    n_p: usize,
+    inputs: Vec<String>,
+}
+
+#[derive(Serialize)]
+struct ObjectJson {
+    object: u32,
+    leaves: usize,
+    depth: usize,
+    weights: usize,
+    hidden: Vec<HiddenJson>,
+    dropped_columns: OrderedMap<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    leaf_list: Option<Vec<LeafJson>>,
+}
+
+#[derive(Serialize)]
+struct HiddenJson {
+    widths: Vec<usize>,
+    leaves: usize,
+}
+
+#[derive(Serialize)]
+struct LeafJson {
+    payload: usize,
+    depth: usize,
+    inputs: usize,
+    weights: usize,
+    hidden: Vec<usize>,
+    dropped_columns: Vec<String>,
+    #[serde(rename = "box")]
+    bounds: OrderedMap<[f32; 2]>,
 }
 
 /// The dropped (constant, left out of the network's input) columns of each
@@ -38,12 +107,23 @@ fn name(layout: Layout, k: usize) -> String {
     layout.column_name(k).unwrap_or_else(|| format!("x{k}"))
 }
 
-/// `a0 3/3, lz 1/3`: how many of `leaves` leaves drop each column.
-fn summarise(layout: Layout, dropped: &[Vec<usize>]) -> String {
+/// How many of the leaves `dropped` drop each column, by column index.
+fn drop_counts(dropped: &[Vec<usize>]) -> BTreeMap<usize, usize> {
     let mut counts: BTreeMap<usize, usize> = BTreeMap::new();
     for k in dropped.iter().flatten() {
         *counts.entry(*k).or_default() += 1;
     }
+    counts
+}
+
+/// The counts of [`drop_counts`] by column name, in input order.
+fn named_counts(layout: Layout, dropped: &[Vec<usize>]) -> OrderedMap<usize> {
+    OrderedMap(drop_counts(dropped).into_iter().map(|(k, n)| (name(layout, k), n)).collect())
+}
+
+/// `a0 3/3, lz 1/3`: how many of `leaves` leaves drop each column.
+fn summarise(layout: Layout, dropped: &[Vec<usize>]) -> String {
+    let counts = drop_counts(dropped);
     if counts.is_empty() {
         return "none".into();
     }
@@ -52,17 +132,47 @@ fn summarise(layout: Layout, dropped: &[Vec<usize>]) -> String {
     parts.join(", ")
 }
 
-/// `20,10` or `20,10 (3 leaves), 8 (1 leaf)` when leaves differ.
-fn hidden_summary(rrf: &Rrf) -> String {
+/// How many leaves have each list of hidden widths.
+fn hidden_counts(rrf: &Rrf) -> BTreeMap<Vec<usize>, usize> {
     let mut counts: BTreeMap<Vec<usize>, usize> = BTreeMap::new();
     for leaf in rrf.tree().payloads() {
         *counts.entry(leaf.mlp().hidden()).or_default() += 1;
     }
+    counts
+}
+
+/// `20,10` or `20,10 (3 leaves), 8 (1 leaf)` when leaves differ.
+fn hidden_summary(rrf: &Rrf) -> String {
+    let counts = hidden_counts(rrf);
     let widths = |h: &[usize]| h.iter().map(usize::to_string).collect::<Vec<_>>().join(",");
     if counts.len() == 1 {
         return counts.keys().next().map_or_else(String::new, |h| widths(h));
     }
     counts.iter().map(|(h, n)| format!("{} ({n} leaves)", widths(h))).collect::<Vec<_>>().join(", ")
+}
+
+/// The sides of a leaf's cell that splits bound, clipped to the tree's
+/// box: `(column, lo, hi)`.
+fn split_sides(rrf: &Rrf, info: &LeafInfo) -> Vec<(usize, f32, f32)> {
+    let tree = rrf.tree();
+    let Some(cut) = info.cell.clip(tree.bounds()) else { return Vec::new() };
+    (0..rrf.layout().dim())
+        .filter(|&d| info.cell.lo[d].is_finite() || info.cell.hi[d].is_finite())
+        .map(|d| (d, cut.min()[d], cut.max()[d]))
+        .collect()
+}
+
+fn leaf_json(rrf: &Rrf, info: &LeafInfo, leaf: &Leaf, dropped: &[usize]) -> LeafJson {
+    let layout = rrf.layout();
+    LeafJson {
+        payload: info.payload,
+        depth: info.depth,
+        inputs: leaf.mask().len(),
+        weights: leaf.mlp().n_params(),
+        hidden: leaf.mlp().hidden(),
+        dropped_columns: dropped.iter().map(|&k| name(layout, k)).collect(),
+        bounds: OrderedMap(split_sides(rrf, info).into_iter().map(|(d, lo, hi)| (name(layout, d), [lo, hi])).collect()),
+    }
 }
 
 pub fn run(a: &InspectArgs) -> CliResult<Stdout> {
@@ -80,6 +190,7 @@ pub fn run(a: &InspectArgs) -> CliResult<Stdout> {
         model.n_params()
     ));
     let mut all_dropped = Vec::new();
+    let mut objects = Vec::new();
     for (id, rrf) in model.objects() {
         let tree = rrf.tree();
         let dropped = dropped(rrf);
@@ -91,15 +202,14 @@ pub fn run(a: &InspectArgs) -> CliResult<Stdout> {
             hidden_summary(rrf),
             summarise(layout, &dropped)
         ));
+        let mut leaf_list = Vec::new();
         if a.leaves {
             for info in tree.leaves() {
                 let leaf = &tree.payloads()[info.payload];
-                let cut = info.cell.clip(tree.bounds());
-                let sides: Vec<String> = (0..layout.dim())
-                    .filter(|&d| info.cell.lo[d].is_finite() || info.cell.hi[d].is_finite())
-                    .filter_map(|d| {
-                        cut.as_ref().map(|b| format!("{} [{:.4}, {:.4}]", name(layout, d), b.min()[d], b.max()[d]))
-                    })
+                leaf_list.push(leaf_json(rrf, &info, leaf, &dropped[info.payload]));
+                let sides: Vec<String> = split_sides(rrf, &info)
+                    .into_iter()
+                    .map(|(d, lo, hi)| format!("{} [{lo:.4}, {hi:.4}]", name(layout, d)))
                     .collect();
                 let names: Vec<String> = dropped[info.payload].iter().map(|&k| name(layout, k)).collect();
                 out.line(format_args!(
@@ -113,6 +223,15 @@ pub fn run(a: &InspectArgs) -> CliResult<Stdout> {
                 ));
             }
         }
+        objects.push(ObjectJson {
+            object: id,
+            leaves: tree.leaf_count(),
+            depth: tree.depth(),
+            weights: rrf.n_params(),
+            hidden: hidden_counts(rrf).into_iter().map(|(widths, leaves)| HiddenJson { widths, leaves }).collect(),
+            dropped_columns: named_counts(layout, &dropped),
+            leaf_list: a.leaves.then_some(leaf_list),
+        });
         all_dropped.extend(dropped);
     }
     out.line(format_args!(
@@ -120,5 +239,16 @@ pub fn run(a: &InspectArgs) -> CliResult<Stdout> {
         all_dropped.len(),
         summarise(layout, &all_dropped)
     ));
+    if a.json {
+        return Stdout::json(&InspectJson {
+            file: path_string(&a.model),
+            bytes,
+            layout: LayoutJson { n_p: layout.n_p(), inputs: columns },
+            leaves: model.leaf_count(),
+            weights: model.n_params(),
+            dropped_columns: named_counts(layout, &all_dropped),
+            objects,
+        });
+    }
     Ok(out)
 }

@@ -10,9 +10,9 @@
 //!             --out samples.csv
 //! rrf train --samples train.csv --out M.rrf [--hidden 20,10] [--threshold 0.05] [--max-depth D]
 //!           [--min-samples N] [--schedule marquardt|trainlm|nielsen] [--time-budget SECONDS] [--seed s]
-//!           [--report leaves.csv]
-//! rrf eval --model M.rrf --samples test.csv [--out predictions.csv]
-//! rrf inspect M.rrf [--leaves]
+//!           [--report leaves.csv] [--json]
+//! rrf eval --model M.rrf --samples test.csv [--out predictions.csv] [--json]
+//! rrf inspect M.rrf [--leaves] [--json]
 //! ```
 //!
 //! Every failure prints one line, `error: …`, on stderr; output files are
@@ -31,6 +31,64 @@
 //! The kinds are [`error::CliError`]'s `Input` (2) and `Run` (1); every
 //! place that can fail chooses one.
 //!
+//! # JSON output
+//!
+//! `rrf eval`, `rrf inspect` and `rrf train` take `--json`: stdout is then
+//! exactly one JSON document (pretty-printed; progress and warnings go to
+//! stderr, and nothing is printed on stdout when the command fails).
+//! Numbers that are not finite (a relative error of `inf` when every
+//! reference is 0 and a prediction is not) are written as `null`, as
+//! serde_json writes them, so the document is always valid JSON. `f32`
+//! values (box bounds) are written in their shortest form that reads back to
+//! the same `f32`. Paths are as given on the command line. Fields may be
+//! added in later versions; those below keep their names and meanings.
+//!
+//! `rrf eval --json`:
+//! - `samples`: number of samples evaluated;
+//! - `relative_l2_error`: `sqrt(Σ|ŷ−y|²) / sqrt(Σ|y|²)` over all of them;
+//! - `objects`: `[{"object": id, "samples": n, "relative_l2_error": x}]`,
+//!   by increasing id;
+//! - `seconds`: wall time of the predictions (one thread);
+//! - `predictions`: the `--out` path, or `null`.
+//!
+//! `rrf inspect --json`:
+//! - `file`: the model path; `bytes`: its size;
+//! - `layout`: `{"n_p": material parameters, "inputs": [column names in
+//!   input order: px, py, pz, vx, …, nz, a0, …]}`;
+//! - `leaves`, `weights`: totals over all objects;
+//! - `dropped_columns`: `{column: number of leaves (of all objects) whose
+//!   network does not read it}` (constant in the leaf's training samples, or
+//!   ignored in training);
+//! - `objects`: by increasing id, `[{"object": id, "leaves": n, "depth":
+//!   deepest leaf, "weights": n, "hidden": [{"widths": [hidden layer widths],
+//!   "leaves": how many leaves have them}], "dropped_columns": {column:
+//!   leaves}}]`, and with `--leaves` also `"leaf_list"`: `[{"payload": leaf
+//!   index, "depth": splits above it, "inputs": columns its network reads,
+//!   "weights": n, "hidden": [widths], "dropped_columns": [column names],
+//!   "box": {column: [lo, hi]}}]` where the box has the sides that splits
+//!   bound, clipped to the object's training box (`{}` for a leaf without
+//!   splits).
+//!
+//! `rrf train --json` (after the model and `--report` are written):
+//! - `samples`: samples in the file (training and validation);
+//! - `leaves`, `converged_leaves`: leaves, and those whose training and
+//!   validation errors are both below the threshold;
+//! - `threshold`: `--threshold`;
+//! - `weights`: network weights in the model; `model_bytes`: the model
+//!   file's size; `nodes_fitted`: kd-tree nodes fitted (the leaves and the
+//!   inner nodes fitted before being split);
+//! - `seconds`: wall time of the training;
+//! - `relative_l2_error`: the model's on all samples of the file;
+//! - `objects`: by increasing id, `[{"object": id, "samples": n, "leaves":
+//!   n, "converged_leaves": n, "depth": n, "weights": n,
+//!   "relative_l2_error": x, "worst_train_error": x,
+//!   "worst_validation_error": x}]` (the worst over its leaves);
+//! - `stop_reasons`: `{reason: leaves}` for the reasons that occur, among
+//!   `Converged`, `MaxDepth`, `MinSamples`, `TimeBudget` (the `stop` column
+//!   of `--report`);
+//! - `few_samples_leaves`: leaves with fewer than
+//!   `rrf_train::mlp::SAMPLES_PER_WEIGHT` (8) samples per weight;
+//! - `model`: the `--out` path; `report`: the `--report` path or `null`.
 #![allow(clippy::print_stdout, clippy::print_stderr)]
 
 use std::io::Write;
@@ -83,7 +141,8 @@ const EXIT_STATUS: &str = "Exit status:
      a model and samples or a scene that do not fit together, an output path in a missing
      directory, a network with more weights than a leaf has samples
 
-Every failure prints one line `error: ...` on stderr and leaves no partial output file.";
+Every failure prints one line `error: ...` on stderr and leaves no partial output file.
+`rrf eval`, `rrf inspect` and `rrf train` take --json: one JSON document on stdout.";
 
 /// Writes what a subcommand printed; a failure is a run-time failure.
 fn print(out: &common::Stdout) -> Result<(), error::CliError> {

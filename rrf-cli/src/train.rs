@@ -6,15 +6,16 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use clap::ValueEnum;
-use rrf::rrf_kdtree::{BuildConfig, BuildError};
+use rrf::rrf_kdtree::{BuildConfig, BuildError, StopReason};
 use rrf::rrf_train::Schedule;
 use rrf::rrf_train::mlp::MlpTrainer;
 use rrf::rrf_train::mlp::TrainWarning;
 use rrf::{Dataset, LeafRow, Mlp, TrainConfig, TrainError, train_scene};
+use serde::Serialize;
 
 use crate::common::{
     Stdout, ThreadArgs, check_distinct, check_output, parse_at_least_one, parse_fraction, parse_hidden,
-    parse_non_negative, parse_seconds, read_samples, spinner,
+    parse_non_negative, parse_seconds, path_string, read_samples, spinner,
 };
 use crate::error::{CliError, CliResult, ResultExt};
 
@@ -111,6 +112,76 @@ pub struct TrainArgs {
     report: Option<PathBuf>,
     #[command(flatten)]
     threads: ThreadArgs,
+    /// Print one JSON document on stdout instead of text, once the model (and --report) are
+    /// written (its fields with --help).
+    ///
+    /// Fields:
+    ///
+    ///   samples            samples in the file (training and validation)
+    ///   leaves             leaves of all objects
+    ///   converged_leaves   leaves whose training and validation errors are both below threshold
+    ///   threshold          --threshold
+    ///   weights            network weights in the model
+    ///   model_bytes        size of the model file
+    ///   nodes_fitted       kd-tree nodes fitted (the leaves, and inner nodes fitted before a split)
+    ///   seconds            wall time of the training
+    ///   relative_l2_error  of the model on all samples of the file
+    ///   objects            [{object: id, samples, leaves, converged_leaves, depth, weights,
+    ///                        relative_l2_error, worst_train_error, worst_validation_error}]
+    ///                      by increasing id (the worst errors are over its leaves)
+    ///   stop_reasons       {reason: leaves}; reasons: Converged, MaxDepth, MinSamples, TimeBudget
+    ///                      (the stop column of --report), only those that occur
+    ///   few_samples_leaves leaves with fewer than 8 samples per weight
+    ///                      (rrf_train::mlp::SAMPLES_PER_WEIGHT: they may over-fit)
+    ///   model              the --out path
+    ///   report             the --report path, or null
+    ///
+    /// A number that is not finite is null.
+    #[arg(long, verbatim_doc_comment)]
+    json: bool,
+}
+
+/// The `--json` document of `rrf train`.
+#[derive(Serialize)]
+struct TrainJson {
+    samples: usize,
+    leaves: usize,
+    converged_leaves: usize,
+    threshold: f64,
+    weights: usize,
+    model_bytes: usize,
+    nodes_fitted: usize,
+    seconds: f64,
+    relative_l2_error: f64,
+    objects: Vec<ObjectJson>,
+    stop_reasons: BTreeMap<&'static str, usize>,
+    few_samples_leaves: usize,
+    model: String,
+    report: Option<String>,
+}
+
+#[derive(Serialize)]
+struct ObjectJson {
+    object: u32,
+    samples: usize,
+    leaves: usize,
+    converged_leaves: usize,
+    depth: usize,
+    weights: usize,
+    relative_l2_error: f64,
+    worst_train_error: f64,
+    worst_validation_error: f64,
+}
+
+/// A stop reason's name, as the `stop` column of the per-leaf report
+/// writes it.
+fn stop_name(stop: StopReason) -> &'static str {
+    match stop {
+        StopReason::Converged => "Converged",
+        StopReason::MaxDepth => "MaxDepth",
+        StopReason::MinSamples => "MinSamples",
+        StopReason::TimeBudget => "TimeBudget",
+    }
 }
 
 /// Whether a training error is the user's to fix (exit status 2): the
@@ -229,41 +300,6 @@ pub fn run(a: &TrainArgs) -> CliResult<Stdout> {
             .write_csv(path)
             .map_err(|e| CliError::run(format!("{e} (the model was saved to {})", a.out.display())))?;
     }
-
-    let mut out = Stdout::default();
-    out.line(report.summary());
-    let mut by_object: BTreeMap<u32, Vec<&LeafRow>> = BTreeMap::new();
-    for leaf in &report.leaves {
-        by_object.entry(leaf.object).or_default().push(leaf);
-    }
-    for (id, rrf) in model.objects() {
-        let leaves = by_object.get(&id).map_or(&[][..], Vec::as_slice);
-        let worst = |f: fn(&LeafRow) -> f64| leaves.iter().map(|l| f(l)).fold(0.0, f64::max);
-        let error = errors.per_object.get(&id).map_or(0.0, |e| e.value());
-        out.line(format_args!(
-            "object {id}: {} leaves ({} below {}), depth {}, {} weights, {} samples; worst leaf: train {:.4}, \
-             validation {:.4}; relative_l2_error: {error:.4}",
-            leaves.len(),
-            leaves.iter().filter(|l| l.stop.converged()).count(),
-            a.threshold,
-            rrf.tree().depth(),
-            rrf.n_params(),
-            leaves.iter().map(|l| l.samples).sum::<usize>(),
-            worst(|l| l.train_error),
-            worst(|l| l.validation_error),
-        ));
-    }
-    let mut stops: BTreeMap<String, usize> = BTreeMap::new();
-    for leaf in &report.leaves {
-        *stops.entry(format!("{:?}", leaf.stop)).or_default() += 1;
-    }
-    let stops: Vec<String> = stops.iter().map(|(k, n)| format!("{k} {n}")).collect();
-    out.line(format_args!("leaves stopped by: {}", stops.join(", ")));
-    out.line(format_args!(
-        "relative_l2_error: {:.6} (all {} training and validation samples)",
-        errors.overall.value(),
-        data.len()
-    ));
     let few = report.leaves.iter().filter(|l| l.warnings.iter().any(|w| matches!(w, TrainWarning::FewSamples { .. })));
     let few = few.count();
     if few > 0 {
@@ -272,6 +308,75 @@ pub fn run(a: &TrainArgs) -> CliResult<Stdout> {
             rrf::rrf_train::mlp::SAMPLES_PER_WEIGHT
         );
     }
+
+    let mut by_object: BTreeMap<u32, Vec<&LeafRow>> = BTreeMap::new();
+    for leaf in &report.leaves {
+        by_object.entry(leaf.object).or_default().push(leaf);
+    }
+    let mut stops: BTreeMap<&'static str, usize> = BTreeMap::new();
+    for leaf in &report.leaves {
+        *stops.entry(stop_name(leaf.stop)).or_default() += 1;
+    }
+    let mut object_rows = Vec::new();
+    for (id, rrf) in model.objects() {
+        let leaves = by_object.get(&id).map_or(&[][..], Vec::as_slice);
+        let worst = |f: fn(&LeafRow) -> f64| leaves.iter().map(|l| f(l)).fold(0.0, f64::max);
+        object_rows.push(ObjectJson {
+            object: id,
+            samples: leaves.iter().map(|l| l.samples).sum(),
+            leaves: leaves.len(),
+            converged_leaves: leaves.iter().filter(|l| l.stop.converged()).count(),
+            depth: rrf.tree().depth(),
+            weights: rrf.n_params(),
+            relative_l2_error: errors.per_object.get(&id).map_or(0.0, |e| e.value()),
+            worst_train_error: worst(|l| l.train_error),
+            worst_validation_error: worst(|l| l.validation_error),
+        });
+    }
+    if a.json {
+        return Stdout::json(&TrainJson {
+            samples: report.samples,
+            leaves: report.leaf_count(),
+            converged_leaves: report.converged_leaves(),
+            threshold: report.error_threshold,
+            weights: report.weights,
+            model_bytes: report.model_bytes,
+            nodes_fitted: report.nodes_fitted,
+            seconds: report.wall_seconds,
+            relative_l2_error: errors.overall.value(),
+            objects: object_rows,
+            stop_reasons: stops,
+            few_samples_leaves: few,
+            model: path_string(&a.out),
+            report: a.report.as_deref().map(path_string),
+        });
+    }
+
+    let mut out = Stdout::default();
+    out.line(report.summary());
+    for o in &object_rows {
+        out.line(format_args!(
+            "object {}: {} leaves ({} below {}), depth {}, {} weights, {} samples; worst leaf: train {:.4}, \
+             validation {:.4}; relative_l2_error: {:.4}",
+            o.object,
+            o.leaves,
+            o.converged_leaves,
+            a.threshold,
+            o.depth,
+            o.weights,
+            o.samples,
+            o.worst_train_error,
+            o.worst_validation_error,
+            o.relative_l2_error
+        ));
+    }
+    let stops: Vec<String> = stops.iter().map(|(k, n)| format!("{k} {n}")).collect();
+    out.line(format_args!("leaves stopped by: {}", stops.join(", ")));
+    out.line(format_args!(
+        "relative_l2_error: {:.6} (all {} training and validation samples)",
+        errors.overall.value(),
+        data.len()
+    ));
     out.line(format_args!("{}: {} bytes", a.out.display(), report.model_bytes));
     if let Some(path) = &a.report {
         out.line(format_args!("{}: {} leaves", path.display(), report.leaf_count()));

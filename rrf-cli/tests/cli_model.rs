@@ -1,5 +1,6 @@
 //! The `rrf` command-line tool on models: `train`, `eval`, `inspect`,
-//! `render --model`, and their error paths (one line on stderr, no output file;
+//! `render --model`, their `--json` documents against what the library
+//! computes, and their error paths (one line on stderr, no output file;
 //! exit status 2 for input errors, 1 for failures while running).
 
 use std::path::{Path, PathBuf};
@@ -418,6 +419,282 @@ fn fails_with(status: i32, cmd: &mut Command, needles: &[&str]) -> String {
     stderr
 }
 
+/// The whole of stdout as one JSON document (it fails on anything else).
+fn json(stdout: &str) -> serde_json::Value {
+    serde_json::from_str(stdout).unwrap_or_else(|e| panic!("stdout is not one JSON document ({e}): {stdout}"))
+}
+
+/// The maps whose keys are data (column names, stop reasons), not fields.
+const DATA_MAPS: [&str; 3] = ["dropped_columns", "box", "stop_reasons"];
+
+/// Every field name of a JSON document, at any depth.
+fn field_names(value: &serde_json::Value, names: &mut Vec<String>) {
+    match value {
+        serde_json::Value::Object(map) => {
+            for (k, v) in map {
+                names.push(k.clone());
+                if !DATA_MAPS.contains(&k.as_str()) {
+                    field_names(v, names);
+                }
+            }
+        }
+        serde_json::Value::Array(items) => items.iter().for_each(|v| field_names(v, names)),
+        _ => {}
+    }
+}
+
+/// Every field of `doc` is documented in `rrf <sub> --help`.
+fn documented(sub: &str, doc: &serde_json::Value) {
+    let (_, help) = run(rrf().args([sub, "--help"]));
+    let mut names = Vec::new();
+    field_names(doc, &mut names);
+    assert!(names.len() > 5, "{names:?}");
+    for name in names {
+        assert!(help.contains(&name), "rrf {sub} --help does not document {name:?}: {help}");
+    }
+}
+
+fn number(v: &serde_json::Value) -> f64 {
+    v.as_f64().unwrap_or_else(|| panic!("{v} is not a number"))
+}
+
+fn count(v: &serde_json::Value) -> usize {
+    v.as_u64().unwrap_or_else(|| panic!("{v} is not a count")) as usize
+}
+
+/// `rrf eval --json`: one document whose errors are those `SceneRrf::evaluate`
+/// computes for the same model and samples, bit for bit.
+#[test]
+fn eval_json_has_the_errors_the_library_computes() {
+    let d = dir("eval-json");
+    let model = train_synthetic(&d);
+    let test = d.join("test.csv");
+    synthetic(&test, 0.25);
+    let predictions = d.join("predictions.csv");
+    let (_, out) = run(rrf()
+        .args(["eval", "--json", "--model"])
+        .arg(&model)
+        .arg("--samples")
+        .arg(&test)
+        .arg("--out")
+        .arg(&predictions));
+    let doc = json(&out);
+    let loaded = SceneRrf::load(&model).unwrap();
+    let data = Dataset::read_csv(&test).unwrap();
+    let expected = loaded.evaluate(&data).unwrap();
+    assert_eq!(count(&doc["samples"]), data.len());
+    assert_eq!(number(&doc["relative_l2_error"]), expected.overall.value());
+    let objects = doc["objects"].as_array().unwrap();
+    assert_eq!(objects.len(), expected.per_object.len());
+    for (o, (&id, e)) in objects.iter().zip(&expected.per_object) {
+        assert_eq!(o["object"], id);
+        assert_eq!(count(&o["samples"]), e.count);
+        assert_eq!(number(&o["relative_l2_error"]), e.value());
+    }
+    assert!(number(&doc["seconds"]) >= 0.0);
+    assert_eq!(doc["predictions"], predictions.display().to_string());
+    assert!(predictions.exists());
+    documented("eval", &doc);
+
+    let (_, out) = run(rrf().args(["eval", "--json", "--model"]).arg(&model).arg("--samples").arg(&test));
+    assert_eq!(json(&out)["predictions"], serde_json::Value::Null);
+
+    // References that are all 0 against predictions that are not: the
+    // relative error is +inf, written as null (the document stays JSON).
+    let dark = d.join("dark.csv");
+    let inputs = data.input_columns().iter().map(|c| c.to_vec()).collect();
+    let targets = [0, 1, 2].map(|_| vec![0.0; data.len()]);
+    Dataset::from_columns(data.layout(), inputs, targets, data.objects().map(<[u32]>::to_vec))
+        .unwrap()
+        .write_csv(&dark)
+        .unwrap();
+    let (_, out) = run(rrf().args(["eval", "--json", "--model"]).arg(&model).arg("--samples").arg(&dark));
+    let doc = json(&out);
+    assert_eq!(doc["relative_l2_error"], serde_json::Value::Null, "{out}");
+    assert_eq!(doc["objects"][0]["relative_l2_error"], serde_json::Value::Null, "{out}");
+    assert_eq!(count(&doc["samples"]), data.len());
+}
+
+/// `rrf inspect --json` describes what `SceneRrf::load` reads from the file.
+#[test]
+fn inspect_json_describes_the_model() {
+    let d = dir("inspect-json");
+    let samples = d.join("train.csv");
+    synthetic(&samples, 0.5);
+    let model = d.join("model.rrf");
+    run(rrf()
+        .args(["train", "--hidden", "4", "--min-samples", "100", "--max-depth", "1", "--threshold", "0", "--samples"])
+        .arg(&samples)
+        .arg("--out")
+        .arg(&model));
+    let loaded = SceneRrf::load(&model).unwrap();
+    let layout = loaded.layout();
+    let (_, out) = run(rrf().arg("inspect").arg(&model).arg("--leaves").arg("--json"));
+    let doc = json(&out);
+    assert_eq!(doc["file"], model.display().to_string());
+    assert_eq!(doc["bytes"], std::fs::metadata(&model).unwrap().len());
+    assert_eq!(doc["layout"]["n_p"], 3);
+    let inputs: Vec<String> = (0..layout.dim()).map(|k| layout.column_name(k).unwrap()).collect();
+    assert_eq!(doc["layout"]["inputs"], serde_json::json!(inputs));
+    assert_eq!(count(&doc["leaves"]), loaded.leaf_count());
+    assert_eq!(count(&doc["weights"]), loaded.n_params());
+    let objects = doc["objects"].as_array().unwrap();
+    assert_eq!(objects.len(), 2);
+    let mut dropped_total = std::collections::BTreeMap::<String, usize>::new();
+    for (o, (id, rrf)) in objects.iter().zip(loaded.objects()) {
+        let tree = rrf.tree();
+        assert_eq!(o["object"], id);
+        assert_eq!(count(&o["leaves"]), tree.leaf_count());
+        assert_eq!(count(&o["depth"]), tree.depth());
+        assert_eq!(count(&o["weights"]), rrf.n_params());
+        assert_eq!(o["hidden"], serde_json::json!([{"widths": [4], "leaves": tree.leaf_count()}]));
+        let leaves = o["leaf_list"].as_array().unwrap();
+        assert_eq!(leaves.len(), tree.leaf_count());
+        let mut dropped_here = std::collections::BTreeMap::<String, usize>::new();
+        for (l, info) in leaves.iter().zip(tree.leaves()) {
+            let leaf = &tree.payloads()[info.payload];
+            assert_eq!(count(&l["payload"]), info.payload);
+            assert_eq!(count(&l["depth"]), info.depth);
+            assert_eq!(count(&l["inputs"]), leaf.mask().len());
+            assert_eq!(count(&l["weights"]), leaf.mlp().n_params());
+            assert_eq!(l["hidden"], serde_json::json!(leaf.mlp().hidden()));
+            let kept: Vec<usize> = leaf.mask().kept().collect();
+            let dropped: Vec<String> =
+                (0..layout.dim()).filter(|k| !kept.contains(k)).map(|k| inputs[k].clone()).collect();
+            assert_eq!(l["dropped_columns"], serde_json::json!(dropped));
+            for name in dropped {
+                *dropped_here.entry(name).or_default() += 1;
+            }
+            // Depth 1: one side bounded by the split, the other by the
+            // object's box, as f32 values read back exactly.
+            let sides = l["box"].as_object().unwrap();
+            assert_eq!(sides.len(), 1, "{l}");
+            let cut = info.cell.clip(tree.bounds()).unwrap();
+            for (name, range) in sides {
+                let k = layout.column_index(name).unwrap();
+                assert!(info.cell.lo[k].is_finite() || info.cell.hi[k].is_finite(), "{name} is not split");
+                let lo_hi = [number(&range[0]) as f32, number(&range[1]) as f32];
+                assert_eq!(lo_hi, [cut.min()[k], cut.max()[k]], "{l}");
+            }
+        }
+        let listed: std::collections::BTreeMap<String, usize> =
+            serde_json::from_value(o["dropped_columns"].clone()).unwrap();
+        assert_eq!(listed, dropped_here);
+        for (k, n) in dropped_here {
+            *dropped_total.entry(k).or_default() += n;
+        }
+    }
+    let listed: std::collections::BTreeMap<String, usize> =
+        serde_json::from_value(doc["dropped_columns"].clone()).unwrap();
+    assert_eq!(listed, dropped_total);
+    assert_eq!(listed["vx"], loaded.leaf_count(), "{doc}");
+    documented("inspect", &doc);
+
+    // Without --leaves there is no per-leaf list.
+    let (_, out) = run(rrf().arg("inspect").arg(&model).arg("--json"));
+    let doc = json(&out);
+    assert!(doc["objects"][0].get("leaf_list").is_none(), "{doc}");
+    assert_eq!(count(&doc["objects"][1]["leaves"]), 2);
+}
+
+/// `rrf train --json`: the summary after training, against the model file,
+/// its evaluation by the library and the per-leaf report.
+#[test]
+fn train_json_summarises_the_model_and_the_report() {
+    let d = dir("train-json");
+    let samples = d.join("train.csv");
+    synthetic(&samples, 0.5);
+    let (model, report) = (d.join("model.rrf"), d.join("leaves.csv"));
+    let o = rrf()
+        .args(["train", "--json", "--hidden", "4", "--min-samples", "100", "--max-depth", "1", "--threshold", "0.001"])
+        .arg("--samples")
+        .arg(&samples)
+        .arg("--out")
+        .arg(&model)
+        .arg("--report")
+        .arg(&report)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let doc = json(&String::from_utf8(o.stdout).unwrap());
+    let loaded = SceneRrf::load(&model).unwrap();
+    let data = Dataset::read_csv(&samples).unwrap();
+    let errors = loaded.evaluate(&data).unwrap();
+    assert_eq!(count(&doc["samples"]), data.len());
+    assert_eq!(count(&doc["leaves"]), loaded.leaf_count());
+    assert_eq!(count(&doc["weights"]), loaded.n_params());
+    assert_eq!(doc["model_bytes"], std::fs::metadata(&model).unwrap().len());
+    assert_eq!(number(&doc["threshold"]), 0.001);
+    assert!(count(&doc["nodes_fitted"]) >= loaded.leaf_count());
+    assert!(number(&doc["seconds"]) > 0.0);
+    assert_eq!(number(&doc["relative_l2_error"]), errors.overall.value());
+    assert_eq!(doc["model"], model.display().to_string());
+    assert_eq!(doc["report"], report.display().to_string());
+
+    // The per-leaf report: object,leaf,depth,samples,train_error,validation_error,lm_iterations,termination,stop,…
+    let text = std::fs::read_to_string(&report).unwrap();
+    let rows: Vec<Vec<&str>> = text.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), loaded.leaf_count());
+    let mut stops = std::collections::BTreeMap::<String, usize>::new();
+    for r in &rows {
+        *stops.entry(r[8].to_owned()).or_default() += 1;
+    }
+    let listed: std::collections::BTreeMap<String, usize> =
+        serde_json::from_value(doc["stop_reasons"].clone()).unwrap();
+    assert_eq!(listed, stops);
+    for reason in listed.keys() {
+        assert!(["Converged", "MaxDepth", "MinSamples", "TimeBudget"].contains(&reason.as_str()), "{reason}");
+    }
+    assert_eq!(count(&doc["converged_leaves"]), stops.get("Converged").copied().unwrap_or(0));
+    let objects = doc["objects"].as_array().unwrap();
+    assert_eq!(objects.len(), 2);
+    for (o, (id, rrf)) in objects.iter().zip(loaded.objects()) {
+        let mine: Vec<&Vec<&str>> = rows.iter().filter(|r| r[0] == id.to_string()).collect();
+        let worst = |c: usize| mine.iter().map(|r| r[c].parse::<f64>().unwrap()).fold(0.0, f64::max);
+        assert_eq!(o["object"], id);
+        assert_eq!(count(&o["samples"]), mine.iter().map(|r| r[3].parse::<usize>().unwrap()).sum::<usize>());
+        assert_eq!(count(&o["samples"]), data.indices_by_object()[&id].len());
+        assert_eq!(count(&o["leaves"]), rrf.tree().leaf_count());
+        assert_eq!(count(&o["converged_leaves"]), mine.iter().filter(|r| r[8] == "Converged").count());
+        assert_eq!(count(&o["depth"]), rrf.tree().depth());
+        assert_eq!(count(&o["weights"]), rrf.n_params());
+        assert_eq!(number(&o["relative_l2_error"]), errors.per_object[&id].value());
+        // The report writes errors with {:e}: the shortest form of the f64.
+        assert_eq!(number(&o["worst_train_error"]), worst(4));
+        assert_eq!(number(&o["worst_validation_error"]), worst(5));
+    }
+    // Leaves with fewer than 8 samples per weight of their network.
+    let few = rows
+        .iter()
+        .filter(|r| {
+            let rrf = loaded.get(r[0].parse().unwrap()).unwrap();
+            let weights = rrf.tree().payloads()[r[1].parse::<usize>().unwrap()].mlp().n_params();
+            r[3].parse::<usize>().unwrap() < rrf::rrf_train::mlp::SAMPLES_PER_WEIGHT * weights
+        })
+        .count();
+    assert_eq!(count(&doc["few_samples_leaves"]), few);
+    documented("train", &doc);
+}
+
+/// Every subcommand that reads a model or samples: input errors (exit 2)
+/// print nothing on stdout with --json either.
+#[test]
+fn json_runs_that_fail_print_nothing_on_stdout() {
+    let d = dir("json-fail");
+    let model = train_synthetic(&d);
+    let absent = d.join("absent.csv");
+    for cmd in [
+        rrf().args(["eval", "--json", "--model"]).arg(&model).arg("--samples").arg(&absent),
+        rrf().args(["inspect", "--json"]).arg(&absent),
+        rrf().args(["train", "--json", "--samples"]).arg(&absent).arg("--out").arg(d.join("m.rrf")),
+    ] {
+        let o = cmd.output().unwrap();
+        assert_eq!(o.status.code(), Some(2), "{cmd:?}");
+        assert!(o.stdout.is_empty(), "{cmd:?}: {}", String::from_utf8_lossy(&o.stdout));
+        assert!(String::from_utf8_lossy(&o.stderr).contains("absent.csv"));
+    }
+}
+
 /// Exit status 1, a failure while training: the samples are valid (finite
 /// f32 radiance, in the sample-file format) and accepted, but the red
 /// targets span [0, 2e37], so the fitted network's de-normalised output
@@ -451,7 +728,7 @@ fn a_training_failure_exits_1_and_leaves_no_model() {
     fails_with(
         1,
         rrf()
-            .args(["train", "--hidden", "4", "--max-depth", "0", "--samples"])
+            .args(["train", "--json", "--hidden", "4", "--max-depth", "0", "--samples"])
             .arg(&samples)
             .arg("--out")
             .arg(&model)
@@ -488,7 +765,9 @@ fn a_full_stdout_exits_1() {
     let trained = d.join("again.rrf");
     for (cmd, needles) in [
         (rrf().args(["eval", "--model"]).arg(&model).arg("--samples").arg(&samples), &["stdout"][..]),
+        (rrf().args(["eval", "--json", "--model"]).arg(&model).arg("--samples").arg(&samples), &["stdout"]),
         (rrf().arg("inspect").arg(&model), &["stdout"]),
+        (rrf().args(["inspect", "--json", "--leaves"]).arg(&model), &["stdout"]),
         (
             rrf()
                 .args(["train", "--hidden", "2", "--max-depth", "0", "--samples"])
