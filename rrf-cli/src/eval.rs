@@ -4,11 +4,38 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use rrf::{CoreError, Dataset, ErrorReport};
+use clap::ValueEnum;
+use rrf::rrf_core::Tanh;
+use rrf::{CoreError, Dataset, ErrorReport, SceneRrf};
 use serde::Serialize;
 
 use crate::common::{Stdout, check_distinct, check_layout, check_output, load_model, path_string, read_samples};
 use crate::error::{CliError, CliResult, ResultExt};
+
+/// The hidden layers' `tanh` at evaluation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum TanhArg {
+    /// The platform's `tanhf`: the reference, what training measures its errors with.
+    Exact,
+    /// rrf-core's rational approximation (within 5.65e-7 of `tanh`): what a renderer uses.
+    Fast,
+}
+
+impl TanhArg {
+    fn tanh(self) -> Tanh {
+        match self {
+            TanhArg::Exact => Tanh::Exact,
+            TanhArg::Fast => Tanh::Fast,
+        }
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            TanhArg::Exact => "exact",
+            TanhArg::Fast => "fast",
+        }
+    }
+}
 
 #[derive(clap::Args)]
 pub struct EvalArgs {
@@ -18,10 +45,14 @@ pub struct EvalArgs {
     /// Sample file with reference rgb (CSV in the sample-file format, or its binary form).
     #[arg(long)]
     samples: PathBuf,
-    /// Write the predictions as a sample file (the same inputs and object ids, the model's rgb),
-    /// atomically.
+    /// Write the predictions as a sample file (the same inputs and object ids, the model's rgb;
+    /// every number in the shortest form that reads back to the same f32), atomically.
     #[arg(long)]
     out: Option<PathBuf>,
+    /// The hidden layers' tanh: `fast` is what a renderer evaluates (the default of a loaded
+    /// model), `exact` the platform's tanhf (what training measures leaf errors with).
+    #[arg(long, value_enum, default_value_t = TanhArg::Fast)]
+    tanh: TanhArg,
     /// Print one JSON document on stdout instead of text (its fields with --help).
     ///
     /// Fields:
@@ -29,6 +60,7 @@ pub struct EvalArgs {
     ///   samples            number of samples evaluated
     ///   relative_l2_error  sqrt(Σ|ŷ−y|²)/sqrt(Σ|y|²) over all of them
     ///   objects            [{object: id, samples: n, relative_l2_error: x}], by increasing id
+    ///   tanh               "fast" or "exact" (--tanh)
     ///   seconds            wall time of the predictions (one thread)
     ///   predictions        the --out path, or null
     ///
@@ -43,6 +75,7 @@ struct EvalJson {
     samples: usize,
     relative_l2_error: f64,
     objects: Vec<ObjectError>,
+    tanh: &'static str,
     seconds: f64,
     predictions: Option<String>,
 }
@@ -62,13 +95,21 @@ fn with_rgb(data: &Dataset, rgb: &[glam::Vec3]) -> CliResult<Dataset> {
         .map_err(|e| CliError::run(format!("predictions: {e}")))
 }
 
+/// The model evaluating with `tanh`.
+fn with_tanh(model: SceneRrf, tanh: Tanh) -> CliResult<SceneRrf> {
+    if model.objects().all(|(_, r)| r.tanh() == tanh) {
+        return Ok(model);
+    }
+    SceneRrf::new(model.layout(), model.objects().map(|(id, r)| (id, r.clone().with_tanh(tanh)))).or_run()
+}
+
 pub fn run(a: &EvalArgs) -> CliResult<Stdout> {
     if let Some(out) = &a.out {
         check_output("--out", out)?;
         check_distinct(("--out", out), ("--samples", &a.samples))?;
         check_distinct(("--out", out), ("--model", &a.model))?;
     }
-    let model = load_model(&a.model)?;
+    let model = with_tanh(load_model(&a.model)?, a.tanh.tanh())?;
     let data = read_samples(&a.samples)?;
     check_layout(&a.samples, data.layout(), &a.model, model.layout())?;
     let start = Instant::now();
@@ -100,6 +141,7 @@ pub fn run(a: &EvalArgs) -> CliResult<Stdout> {
                 .iter()
                 .map(|(&object, e)| ObjectError { object, samples: e.count, relative_l2_error: e.value() })
                 .collect(),
+            tanh: a.tanh.name(),
             seconds,
             predictions: a.out.as_deref().map(path_string),
         });
@@ -110,10 +152,11 @@ pub fn run(a: &EvalArgs) -> CliResult<Stdout> {
         out.line(format_args!("object {id}: relative_l2_error: {:.6} ({} samples)", e.value(), e.count));
     }
     out.line(format_args!(
-        "evaluated {} samples in {:.3} ms ({:.1} ns per sample, one thread)",
+        "evaluated {} samples in {:.3} ms ({:.1} ns per sample, one thread, {} tanh)",
         data.len(),
         1e3 * seconds,
-        1e9 * seconds / data.len() as f64
+        1e9 * seconds / data.len() as f64,
+        a.tanh.name()
     ));
     if let Some(path) = &a.out {
         out.line(format_args!("{}: {} predictions", path.display(), data.len()));

@@ -11,7 +11,7 @@
 //! rrf train --samples train.csv --out M.rrf [--hidden 20,10] [--threshold 0.05] [--max-depth D]
 //!           [--min-samples N] [--schedule marquardt|trainlm|nielsen] [--time-budget SECONDS] [--seed s]
 //!           [--report leaves.csv] [--json]
-//! rrf eval --model M.rrf --samples test.csv [--out predictions.csv] [--json]
+//! rrf eval --model M.rrf --samples test.csv [--out predictions.csv] [--tanh fast|exact] [--json]
 //! rrf inspect M.rrf [--leaves] [--json]
 //! ```
 //!
@@ -48,6 +48,7 @@
 //! - `relative_l2_error`: `sqrt(Σ|ŷ−y|²) / sqrt(Σ|y|²)` over all of them;
 //! - `objects`: `[{"object": id, "samples": n, "relative_l2_error": x}]`,
 //!   by increasing id;
+//! - `tanh`: `"fast"` or `"exact"` (`--tanh`);
 //! - `seconds`: wall time of the predictions (one thread);
 //! - `predictions`: the `--out` path, or `null`.
 //!

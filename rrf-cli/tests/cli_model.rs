@@ -491,6 +491,7 @@ fn eval_json_has_the_errors_the_library_computes() {
         assert_eq!(count(&o["samples"]), e.count);
         assert_eq!(number(&o["relative_l2_error"]), e.value());
     }
+    assert_eq!(doc["tanh"], "fast");
     assert!(number(&doc["seconds"]) >= 0.0);
     assert_eq!(doc["predictions"], predictions.display().to_string());
     assert!(predictions.exists());
@@ -513,6 +514,82 @@ fn eval_json_has_the_errors_the_library_computes() {
     assert_eq!(doc["relative_l2_error"], serde_json::Value::Null, "{out}");
     assert_eq!(doc["objects"][0]["relative_l2_error"], serde_json::Value::Null, "{out}");
     assert_eq!(count(&doc["samples"]), data.len());
+}
+
+/// The r,g,b fields of a predictions file as f32, read from the text
+/// (not through `Dataset`), both directly and through f64 as a reader that
+/// parses doubles (numpy) does.
+fn predicted_rgb(path: &Path) -> Vec<[f32; 3]> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let at = |name: &str| header.iter().position(|&h| h == name).unwrap();
+    let columns = [at("r"), at("g"), at("b")];
+    lines
+        .map(|line| {
+            let fields: Vec<&str> = line.split(',').collect();
+            columns.map(|c| {
+                let x: f32 = fields[c].parse().unwrap();
+                let via_f64 = fields[c].parse::<f64>().unwrap() as f32;
+                assert_eq!(x.to_bits(), via_f64.to_bits(), "{:?} reads differently through f64", fields[c]);
+                x
+            })
+        })
+        .collect()
+}
+
+/// `rrf eval --out` writes f32 values that read back bit for bit to
+/// `SceneRrf::predict`; `--tanh exact` gives `Tanh::Exact`'s predictions bit
+/// for bit, within a tiny distance of the default (fast) ones but not equal
+/// to them.
+#[test]
+fn eval_predictions_round_trip_and_tanh_chooses_the_activation() {
+    let d = dir("eval-tanh");
+    let model = train_synthetic(&d);
+    let test = d.join("test.csv");
+    synthetic(&test, 0.25);
+    let data = Dataset::read_csv(&test).unwrap();
+    let loaded = SceneRrf::load(&model).unwrap();
+    let exact_model = SceneRrf::new(
+        loaded.layout(),
+        loaded.objects().map(|(id, r)| (id, r.clone().with_tanh(rrf::rrf_core::Tanh::Exact))),
+    )
+    .unwrap();
+    let mut written = Vec::new();
+    for (tanh, reference) in [("fast", &loaded), ("exact", &exact_model)] {
+        let path = d.join(format!("{tanh}.csv"));
+        let (_, out) = run(rrf()
+            .args(["eval", "--json", "--tanh", tanh, "--model"])
+            .arg(&model)
+            .arg("--samples")
+            .arg(&test)
+            .arg("--out")
+            .arg(&path));
+        let doc = json(&out);
+        assert_eq!(doc["tanh"], tanh);
+        assert_eq!(number(&doc["relative_l2_error"]), reference.evaluate(&data).unwrap().overall.value());
+        let expected = reference.predict(&data).unwrap();
+        let rgb = predicted_rgb(&path);
+        assert_eq!(rgb.len(), expected.len());
+        for (i, (got, want)) in rgb.iter().zip(&expected).enumerate() {
+            assert_eq!(got.map(f32::to_bits), want.to_array().map(f32::to_bits), "sample {i} ({tanh})");
+        }
+        written.push(rgb);
+    }
+    let (fast, exact) = (&written[0], &written[1]);
+    let differ = fast.iter().zip(exact).filter(|(f, e)| f != e).count();
+    let v = |p: &[f32; 3]| Vec3::from_array(*p);
+    let distance =
+        rrf::relative_l2(&fast.iter().map(v).collect::<Vec<_>>(), &exact.iter().map(v).collect::<Vec<_>>()).unwrap();
+    assert!(differ > 0, "--tanh exact gave the fast predictions");
+    // Each fast tanh is within 5.65e-7 of tanh; through the output weights
+    // and the de-normalisation this model's predictions move by 3.2e-5
+    // (relative L2, measured; every prediction differs): far below the
+    // model's own error.
+    assert!(distance < 2e-4, "{differ} differ, relative L2 distance {distance:e}");
+    let o = rrf().args(["eval", "--tanh", "slow", "--model"]).arg(&model).arg("--samples").arg(&test).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--tanh"));
 }
 
 /// `rrf inspect --json` describes what `SceneRrf::load` reads from the file.
