@@ -7,7 +7,7 @@
 //!            [--mode full|direct|indirect] [--width W --height H] [--seed s] --out IMG.{pfm,exr,png}
 //! rrf render --scene S.json --model M.rrf [--gpu] [--mode full|indirect] … --out IMG
 //! rrf extract --scene S.json --configs C --dirs D --spp K [--seed s] [--sphere marsaglia|cook|muller]
-//!             --out samples.csv
+//!             --out samples.{csv,bin}
 //! rrf train --samples train.csv --out M.rrf [--hidden 20,10] [--threshold 0.05] [--max-depth D]
 //!           [--min-samples N] [--schedule marquardt|trainlm|nielsen] [--time-budget SECONDS] [--seed s]
 //!           [--report leaves.csv] [--json]
@@ -26,7 +26,7 @@
 //! |---|---|
 //! | 0 | success |
 //! | 1 | the run failed after its inputs were accepted: training failed (a fitted network the runtime model cannot hold), a render failed, writing an output file or stdout failed (a full disk), the GPU failed (no adapter, a lost device), threads could not be started |
-//! | 2 | usage or input error, for the user to fix: a clap error (unknown flag, missing or invalid value), an invalid value found later (an unknown image extension, `--split-dims` naming no column, `--mode direct` with `--model`, `--gpu` without `--model` or in a build without the `gpu` feature), an input file that cannot be read or parsed (a malformed CSV, a file that is not a model, a missing scene), a model and samples or a scene that do not fit together (other material parameters, an object without a model), an output path in a missing directory or naming an input, a network with more weights than a leaf has samples |
+//! | 2 | usage or input error, for the user to fix: a clap error (unknown flag, missing or invalid value), an invalid value found later (an unknown image or sample-file extension, `--split-dims` naming no column, `--mode direct` with `--model`, `--gpu` without `--model` or in a build without the `gpu` feature), an input file that cannot be read or parsed (a malformed CSV, a file that is not a model, a missing scene), a model and samples or a scene that do not fit together (other material parameters, an object without a model), an output path in a missing directory or naming an input, a network with more weights than a leaf has samples |
 //!
 //! The kinds are [`error::CliError`]'s `Input` (2) and `Run` (1); every
 //! place that can fail chooses one.
@@ -123,7 +123,7 @@ enum Command {
     /// Render a scene with the path tracer (full, direct-only or indirect-only light), or with
     /// `--model` as a renderer would: direct light plus the RRF's indirect light.
     Render(render::RenderArgs),
-    /// Extract training samples (x_p, v, l, n, a) -> indirect RGB into a sample file (CSV).
+    /// Extract training samples (x_p, v, l, n, a) -> indirect RGB into a sample file (CSV or binary).
     Extract(trace::ExtractArgs),
     /// Train a partitioned RRF (a kd-tree of small networks per object) on a sample file.
     Train(train::TrainArgs),

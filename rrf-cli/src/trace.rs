@@ -1,6 +1,6 @@
 //! `rrf extract` and the path tracer options it shares with `rrf render`.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use clap::ValueEnum;
@@ -72,9 +72,30 @@ pub struct ExtractArgs {
     sphere: SphereArg,
     #[command(flatten)]
     trace: TraceArgs,
-    /// Output sample file (CSV with an object column), written atomically.
+    /// Output sample file, written atomically: `.csv` for the CSV sample-file format (with an
+    /// object column), `.bin` for its binary form (what `Dataset::load_bin` reads; `rrf train` and
+    /// `rrf eval` read either).
     #[arg(long)]
     out: PathBuf,
+}
+
+/// The two forms of a sample file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum SampleFormat {
+    Csv,
+    Binary,
+}
+
+/// The form `--out` asks for by its extension.
+fn sample_format(path: &Path) -> CliResult<SampleFormat> {
+    match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+        Some("csv") => Ok(SampleFormat::Csv),
+        Some("bin") => Ok(SampleFormat::Binary),
+        _ => Err(CliError::input(format!(
+            "--out {}: unknown sample-file extension: use .csv (CSV) or .bin (binary)",
+            path.display()
+        ))),
+    }
 }
 
 /// Whether an extraction error is the request's or the scene file's
@@ -85,6 +106,7 @@ fn is_input_error(e: &SceneError) -> bool {
 
 pub fn run_extract(a: &ExtractArgs) -> CliResult<Stdout> {
     check_output("--out", &a.out)?;
+    let format = sample_format(&a.out)?;
     let file = load_scene(&a.scene)?;
     let tracer = a.trace.tracer(true)?;
     let settings = ExtractSettings { dirs: a.dirs, spp: a.spp, seed: a.seed, tracer, ..Default::default() };
@@ -102,7 +124,11 @@ pub fn run_extract(a: &ExtractArgs) -> CliResult<Stdout> {
         .map_err(|e| if is_input_error(&e) { CliError::input(e.to_string()) } else { CliError::run(e.to_string()) })?;
     let seconds = start.elapsed().as_secs_f64();
     bar.finish_and_clear();
-    data.write_csv(&a.out).or_run()?;
+    match format {
+        SampleFormat::Csv => data.write_csv(&a.out),
+        SampleFormat::Binary => data.save_bin(&a.out),
+    }
+    .or_run()?;
     let mut out = Stdout::default();
     out.line(format_args!(
         "{}: {} samples ({} directions hit nothing), {} camera and {} light positions inside closed geometry replaced, \
@@ -119,4 +145,21 @@ pub fn run_extract(a: &ExtractArgs) -> CliResult<Stdout> {
         seconds
     ));
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_extension_chooses_the_sample_format() {
+        assert_eq!(sample_format(Path::new("a/b.csv")), Ok(SampleFormat::Csv));
+        assert_eq!(sample_format(Path::new("b.CSV")), Ok(SampleFormat::Csv));
+        assert_eq!(sample_format(Path::new("b.bin")), Ok(SampleFormat::Binary));
+        for bad in ["b.rrfs", "b", "b.csv.gz"] {
+            let e = sample_format(Path::new(bad)).unwrap_err();
+            assert_eq!(e.status(), 2);
+            assert!(e.message().starts_with(&format!("--out {bad}: ")), "{e}");
+        }
+    }
 }

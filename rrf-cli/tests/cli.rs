@@ -1,5 +1,5 @@
-//! The `rrf` command-line tool: `render` in its three modes and `extract`,
-//! and their exit statuses.
+//! The `rrf` command-line tool: `render` in its three modes and `extract`
+//! (CSV and binary), and their exit statuses.
 
 use std::path::PathBuf;
 use std::process::Command;
@@ -123,6 +123,32 @@ fn extracted_samples_train() {
     let predicted = model.predict(&data).unwrap();
     assert_eq!(predicted.len(), data.len());
     assert!(predicted.iter().all(|p| p.is_finite()));
+}
+
+/// `rrf extract --out x.bin` writes the binary sample file, the same
+/// samples as the CSV extraction with the same seed; another extension is a
+/// usage error naming the flag.
+#[test]
+fn extract_writes_the_binary_form_for_bin() {
+    let args = ["--configs", "3", "--dirs", "8", "--spp", "2", "--seed", "11"];
+    let (csv, bin) = (out("same-seed.csv"), out("same-seed.bin"));
+    for path in [&csv, &bin] {
+        let o = extract(&args, path);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        assert!(String::from_utf8_lossy(&o.stdout).contains(&path.display().to_string()));
+    }
+    assert_eq!(&std::fs::read(&bin).unwrap()[..8], b"RRFSAMPL");
+    let from_bin = Dataset::load_bin(&bin).unwrap();
+    assert!(from_bin.len() > 12);
+    assert_eq!(from_bin, Dataset::read_csv(&csv).unwrap());
+    for bad in ["samples.txt", "samples"] {
+        let path = out(bad);
+        let o = extract(&args, &path);
+        assert_eq!(o.status.code(), Some(2));
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(stderr.starts_with("error: --out ") && stderr.contains(".bin"), "{stderr}");
+        assert!(!path.exists());
+    }
 }
 
 /// Exit statuses of `render` and `extract`: 2 for what the user must fix
