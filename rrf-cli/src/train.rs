@@ -10,12 +10,12 @@ use rrf::rrf_kdtree::{BuildConfig, BuildError, StopReason};
 use rrf::rrf_train::Schedule;
 use rrf::rrf_train::mlp::MlpTrainer;
 use rrf::rrf_train::mlp::TrainWarning;
-use rrf::{Dataset, LeafRow, Mlp, TrainConfig, TrainError, train_scene};
+use rrf::{Dataset, LeafRow, Mlp, SceneRrf, TrainConfig, TrainError, TrainReport, train_scene};
 use serde::Serialize;
 
 use crate::common::{
     Stdout, ThreadArgs, check_distinct, check_output, parse_at_least_one, parse_fraction, parse_hidden,
-    parse_non_negative, parse_seconds, path_string, read_samples, spinner,
+    parse_non_negative, parse_seconds, path_string, progress_bar, read_samples, spinner,
 };
 use crate::error::{CliError, CliResult, ResultExt};
 
@@ -203,6 +203,24 @@ fn is_input_error(e: &TrainError) -> bool {
     }
 }
 
+/// Trains on `pool` with a progress bar (elapsed time, ETA) of the samples
+/// in finished leaves: `train_scene` reports each leaf's samples as it is
+/// finished, from any thread, and they add up to `data.len()`. Returns the
+/// result and where the bar ended.
+fn train_with_progress(
+    data: &Dataset,
+    config: &TrainConfig,
+    pool: &rayon::ThreadPool,
+    label: &str,
+) -> (Result<(SceneRrf, TrainReport), TrainError>, u64) {
+    let bar = progress_bar(data.len() as u64, label);
+    // Leaves can take long to finish: redraw the elapsed time meanwhile.
+    bar.enable_steady_tick(Duration::from_millis(500));
+    let result = pool.install(|| train_scene(data, config, &|n| bar.inc(n as u64)));
+    bar.finish_and_clear();
+    (result, bar.position())
+}
+
 impl TrainArgs {
     /// The training configuration, with the split columns resolved against
     /// the dataset's layout.
@@ -279,16 +297,12 @@ pub fn run(a: &TrainArgs) -> CliResult<Stdout> {
     let objects = data.indices_by_object().len();
     let pool = a.threads.pool()?;
     let budget = a.time_budget.map_or(String::new(), |b| format!(", time budget {:.0} s", b.as_secs_f64()));
-    // train_scene reports no progress while it runs (that would need a
-    // callback in the library), so the spinner shows the elapsed time.
-    let bar = spinner(format!(
-        "training: {} samples, {objects} objects, hidden {}, {} threads{budget}",
-        data.len(),
+    let label = format!(
+        "training {objects} objects, hidden {}, {} threads{budget} (samples in finished leaves)",
         a.hidden,
         pool.current_num_threads()
-    ));
-    let result = pool.install(|| train_scene(&data, &config, &|_| {}));
-    bar.finish_and_clear();
+    );
+    let (result, _) = train_with_progress(&data, &config, &pool, &label);
     let (model, report) = result.map_err(|e| {
         let message = format!("{}: {e}", a.samples.display());
         if is_input_error(&e) { CliError::input(message) } else { CliError::run(message) }
@@ -382,4 +396,43 @@ pub fn run(a: &TrainArgs) -> CliResult<Stdout> {
         out.line(format_args!("{}: {} leaves", path.display(), report.leaf_count()));
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use rrf::glam::Vec3;
+    use rrf::{Layout, Sample};
+
+    use super::*;
+
+    #[test]
+    fn the_training_bar_ends_at_every_sample() {
+        let mut data = Dataset::new(Layout::new(1).unwrap(), true);
+        for object in 0..2u32 {
+            for i in 0..150 {
+                let x = i as f32 / 75.0 - 1.0;
+                let rgb = Vec3::splat(0.1 + 0.05 * x * x);
+                let s = Sample {
+                    object,
+                    x_p: Vec3::new(x, 0.0, 0.3 * x),
+                    v: Vec3::Y,
+                    l: Vec3::Y,
+                    n: Vec3::Y,
+                    a: vec![0.5],
+                    rgb,
+                };
+                data.push(&s).unwrap();
+            }
+        }
+        let mut config = TrainConfig::default();
+        config.leaf = config.leaf.with_hidden(&[2]);
+        config.build.min_samples = Some(40);
+        config.build.max_depth = 1;
+        config.build.error_threshold = 0.0;
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+        let (result, position) = train_with_progress(&data, &config, &pool, "test");
+        let (_, report) = result.unwrap();
+        assert_eq!(report.leaf_count(), 4, "every object split once");
+        assert_eq!(position, data.len() as u64);
+    }
 }
