@@ -1,6 +1,8 @@
 //! What the subcommands share: value parsers, progress display, the thread
-//! pool, and reading inputs with one-line errors.
+//! pool, reading inputs with one-line errors (all of them input errors,
+//! exit status 2), and what a subcommand prints on stdout.
 
+use std::fmt::Display;
 use std::fs::File;
 use std::io::Read;
 use std::path::Path;
@@ -11,6 +13,9 @@ use indicatif::{ProgressBar, ProgressStyle};
 use rrf::rrf_core::MAX_WIDTH;
 use rrf::rrf_scene::SceneFile;
 use rrf::{Dataset, Layout, SceneRrf};
+use serde::Serialize;
+
+use crate::error::{CliError, CliResult, ResultExt};
 
 /// Worker-thread option shared by every subcommand that computes.
 #[derive(clap::Args)]
@@ -21,13 +26,14 @@ pub struct ThreadArgs {
 }
 
 impl ThreadArgs {
-    /// The rayon pool to run the work on.
-    pub fn pool(&self) -> Result<rayon::ThreadPool, String> {
+    /// The rayon pool to run the work on. Failing to start its threads is a
+    /// run-time failure.
+    pub fn pool(&self) -> CliResult<rayon::ThreadPool> {
         let mut b = rayon::ThreadPoolBuilder::new();
         if let Some(n) = self.threads {
             b = b.num_threads(n);
         }
-        b.build().map_err(|e| format!("thread pool: {e}"))
+        b.build().map_err(|e| CliError::run(format!("thread pool: {e}")))
     }
 }
 
@@ -116,20 +122,24 @@ pub fn spinner(message: String) -> ProgressBar {
 /// Fails early, before any long work, when `path` cannot be an output file:
 /// its directory does not exist or it is a directory. (The write itself is
 /// atomic either way; this only saves the user a wasted run.)
-pub fn check_output(flag: &str, path: &Path) -> Result<(), String> {
+pub fn check_output(flag: &str, path: &Path) -> CliResult<()> {
     if path.is_dir() {
-        return Err(format!("{flag} {}: is a directory", path.display()));
+        return Err(CliError::input(format!("{flag} {}: is a directory", path.display())));
     }
     let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
     if !dir.is_dir() {
-        return Err(format!("{flag} {}: directory {} does not exist", path.display(), dir.display()));
+        return Err(CliError::input(format!("{flag} {}: directory {} does not exist", path.display(), dir.display())));
     }
     Ok(())
 }
 
-/// Fails when two output flags name the same file.
-pub fn check_distinct(a: (&str, &Path), b: (&str, &Path)) -> Result<(), String> {
-    if a.1 == b.1 { Err(format!("{} and {} name the same file {}", a.0, b.0, a.1.display())) } else { Ok(()) }
+/// Fails when two file flags name the same file.
+pub fn check_distinct(a: (&str, &Path), b: (&str, &Path)) -> CliResult<()> {
+    if a.1 == b.1 {
+        Err(CliError::input(format!("{} and {} name the same file {}", a.0, b.0, a.1.display())))
+    } else {
+        Ok(())
+    }
 }
 
 /// Magic bytes of a binary sample file (rrf-core's container layout).
@@ -137,44 +147,88 @@ const SAMPLES_MAGIC: &[u8; 8] = b"RRFSAMPL";
 
 /// Reads a sample file: the CSV sample-file format, or its binary form
 /// (recognised by its magic bytes). An empty file is an error.
-pub fn read_samples(path: &Path) -> Result<Dataset, String> {
+pub fn read_samples(path: &Path) -> CliResult<Dataset> {
     let mut magic = [0u8; 8];
     let binary = File::open(path).and_then(|mut f| f.read_exact(&mut magic)).is_ok() && &magic == SAMPLES_MAGIC;
-    let data = if binary { Dataset::load_bin(path) } else { Dataset::read_csv(path) }.map_err(|e| e.to_string())?;
+    let data = if binary { Dataset::load_bin(path) } else { Dataset::read_csv(path) }.or_input()?;
     if data.is_empty() {
-        return Err(format!("{}: the file has no samples", path.display()));
+        return Err(CliError::input(format!("{}: the file has no samples", path.display())));
     }
     Ok(data)
 }
 
 /// Fails unless a dataset and a model have the same material parameters.
-pub fn check_layout(what: &Path, found: Layout, model: &Path, expected: Layout) -> Result<(), String> {
+pub fn check_layout(what: &Path, found: Layout, model: &Path, expected: Layout) -> CliResult<()> {
     if found == expected {
         Ok(())
     } else {
-        Err(format!(
+        Err(CliError::input(format!(
             "{}: {} material parameters (n_p), but the model {} has {}",
             what.display(),
             found.n_p(),
             model.display(),
             expected.n_p()
-        ))
+        )))
     }
 }
 
 /// Loads a model file.
-pub fn load_model(path: &Path) -> Result<SceneRrf, String> {
-    SceneRrf::load(path).map_err(|e| e.to_string())
+pub fn load_model(path: &Path) -> CliResult<SceneRrf> {
+    SceneRrf::load(path).or_input()
 }
 
 /// Loads a scene file and warns about skipped degenerate triangles.
-pub fn load_scene(path: &Path) -> Result<SceneFile, String> {
-    let file = SceneFile::load(path).map_err(|e| e.to_string())?;
+pub fn load_scene(path: &Path) -> CliResult<SceneFile> {
+    let file = SceneFile::load(path).or_input()?;
     let skipped = file.scene.degenerate_triangles();
     if skipped > 0 {
         eprintln!("warning: {}: {skipped} degenerate triangles skipped", path.display());
     }
     Ok(file)
+}
+
+/// What a subcommand prints on stdout: `main` writes it once the
+/// subcommand has succeeded (a failure to write it is a run-time failure,
+/// exit status 1), so that stdout is either lines of text or, with
+/// `--json`, exactly one JSON document.
+#[derive(Debug, Default)]
+pub struct Stdout(String);
+
+impl Stdout {
+    /// Appends one line.
+    pub fn line(&mut self, line: impl Display) {
+        self.0.push_str(&line.to_string());
+        self.0.push('\n');
+    }
+
+    /// Stdout holding `value` as one pretty-printed JSON document. serde_json
+    /// writes a non-finite number (an error of `inf`) as `null`.
+    pub fn json(value: &impl Serialize) -> CliResult<Self> {
+        let mut text = serde_json::to_string_pretty(value).map_err(|e| CliError::run(format!("JSON output: {e}")))?;
+        text.push('\n');
+        Ok(Stdout(text))
+    }
+
+    /// The text.
+    pub fn as_str(&self) -> &str {
+        &self.0
+    }
+}
+
+/// A JSON object whose keys keep the order given (columns in input order,
+/// not alphabetically as a `BTreeMap` would have them).
+#[derive(Debug, Default)]
+pub struct OrderedMap<V>(pub Vec<(String, V)>);
+
+impl<V: Serialize> Serialize for OrderedMap<V> {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.collect_map(self.0.iter().map(|(k, v)| (k, v)))
+    }
+}
+
+/// A path as JSON shows it (lossy for paths that are not UTF-8).
+pub fn path_string(path: &Path) -> String {
+    path.display().to_string()
 }
 
 #[cfg(test)]
@@ -203,5 +257,24 @@ mod tests {
         assert_eq!(parse_seconds("1.5"), Ok(Duration::from_millis(1500)));
         assert!(parse_seconds("1e300").is_err());
         assert!(parse_at_least_one("0").is_err());
+    }
+
+    #[test]
+    fn stdout_collects_lines_or_one_json_document() {
+        let mut out = Stdout::default();
+        out.line("a");
+        out.line(format_args!("b {}", 1));
+        assert_eq!(out.as_str(), "a\nb 1\n");
+        #[derive(Serialize)]
+        struct T {
+            x: f64,
+            y: f32,
+        }
+        let doc = Stdout::json(&T { x: f64::NAN, y: 0.1 }).unwrap();
+        let v: serde_json::Value = serde_json::from_str(doc.as_str()).unwrap();
+        assert_eq!(v, serde_json::json!({"x": null, "y": 0.1}));
+        assert!(doc.as_str().contains("0.1\n") && !doc.as_str().contains("0.100000"), "f32 as its shortest form");
+        let map = OrderedMap(vec![("py".to_owned(), 1), ("a0".to_owned(), 2)]);
+        assert_eq!(serde_json::to_string(&map).unwrap(), r#"{"py":1,"a0":2}"#);
     }
 }

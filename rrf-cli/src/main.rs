@@ -7,25 +7,99 @@
 //!            [--mode full|direct|indirect] [--width W --height H] [--seed s] --out IMG.{pfm,exr,png}
 //! rrf render --scene S.json --model M.rrf [--gpu] [--mode full|indirect] … --out IMG
 //! rrf extract --scene S.json --configs C --dirs D --spp K [--seed s] [--sphere marsaglia|cook|muller]
-//!             --out samples.csv
+//!             --out samples.{csv,bin}
 //! rrf train --samples train.csv --out M.rrf [--hidden 20,10] [--threshold 0.05] [--max-depth D]
 //!           [--min-samples N] [--schedule marquardt|trainlm|nielsen] [--time-budget SECONDS] [--seed s]
-//!           [--report leaves.csv]
-//! rrf eval --model M.rrf --samples test.csv [--out predictions.csv]
-//! rrf inspect M.rrf [--leaves]
+//!           [--report leaves.csv] [--json]
+//! rrf eval --model M.rrf --samples test.csv [--out predictions.csv] [--tanh fast|exact] [--json]
+//! rrf inspect M.rrf [--leaves] [--json]
 //! ```
 //!
-//! Every failure prints one line, `error: …`, on stderr and exits with
-//! status 2; output files are written atomically and only once the work
-//! has succeeded.
+//! Every failure prints one line, `error: …`, on stderr; output files are
+//! written atomically and only once the work has succeeded, so a failed run
+//! leaves no partial file (and an existing file at the output path as it
+//! was).
+//!
+//! # Exit status
+//!
+//! | status | meaning |
+//! |---|---|
+//! | 0 | success |
+//! | 1 | the run failed after its inputs were accepted: training failed (a fitted network the runtime model cannot hold), a render failed, writing an output file or stdout failed (a full disk), the GPU failed (no adapter, a lost device), threads could not be started |
+//! | 2 | usage or input error, for the user to fix: a clap error (unknown flag, missing or invalid value), an invalid value found later (an unknown image or sample-file extension, `--split-dims` naming no column, `--mode direct` with `--model`, `--gpu` without `--model` or in a build without the `gpu` feature), an input file that cannot be read or parsed (a malformed CSV, a file that is not a model, a missing scene), a model and samples or a scene that do not fit together (other material parameters, an object without a model), an output path in a missing directory or naming an input, a network with more weights than a leaf has samples |
+//!
+//! The kinds are [`error::CliError`]'s `Input` (2) and `Run` (1); every
+//! place that can fail chooses one.
+//!
+//! # JSON output
+//!
+//! `rrf eval`, `rrf inspect` and `rrf train` take `--json`: stdout is then
+//! exactly one JSON document (pretty-printed; progress and warnings go to
+//! stderr, and nothing is printed on stdout when the command fails).
+//! Numbers that are not finite (a relative error of `inf` when every
+//! reference is 0 and a prediction is not) are written as `null`, as
+//! serde_json writes them, so the document is always valid JSON. `f32`
+//! values (box bounds) are written in their shortest form that reads back to
+//! the same `f32`. Paths are as given on the command line. Fields may be
+//! added in later versions; those below keep their names and meanings.
+//!
+//! `rrf eval --json`:
+//! - `samples`: number of samples evaluated;
+//! - `relative_l2_error`: `sqrt(Σ|ŷ−y|²) / sqrt(Σ|y|²)` over all of them;
+//! - `objects`: `[{"object": id, "samples": n, "relative_l2_error": x}]`,
+//!   by increasing id;
+//! - `tanh`: `"fast"` or `"exact"` (`--tanh`);
+//! - `seconds`: wall time of the predictions (one thread);
+//! - `predictions`: the `--out` path, or `null`.
+//!
+//! `rrf inspect --json`:
+//! - `file`: the model path; `bytes`: its size;
+//! - `layout`: `{"n_p": material parameters, "inputs": [column names in
+//!   input order: px, py, pz, vx, …, nz, a0, …]}`;
+//! - `leaves`, `weights`: totals over all objects;
+//! - `dropped_columns`: `{column: number of leaves (of all objects) whose
+//!   network does not read it}` (constant in the leaf's training samples, or
+//!   ignored in training);
+//! - `objects`: by increasing id, `[{"object": id, "leaves": n, "depth":
+//!   deepest leaf, "weights": n, "hidden": [{"widths": [hidden layer widths],
+//!   "leaves": how many leaves have them}], "dropped_columns": {column:
+//!   leaves}}]`, and with `--leaves` also `"leaf_list"`: `[{"payload": leaf
+//!   index, "depth": splits above it, "inputs": columns its network reads,
+//!   "weights": n, "hidden": [widths], "dropped_columns": [column names],
+//!   "box": {column: [lo, hi]}}]` where the box has the sides that splits
+//!   bound, clipped to the object's training box (`{}` for a leaf without
+//!   splits).
+//!
+//! `rrf train --json` (after the model and `--report` are written):
+//! - `samples`: samples in the file (training and validation);
+//! - `leaves`, `converged_leaves`: leaves, and those whose training and
+//!   validation errors are both below the threshold;
+//! - `threshold`: `--threshold`;
+//! - `weights`: network weights in the model; `model_bytes`: the model
+//!   file's size; `nodes_fitted`: kd-tree nodes fitted (the leaves and the
+//!   inner nodes fitted before being split);
+//! - `seconds`: wall time of the training;
+//! - `relative_l2_error`: the model's on all samples of the file;
+//! - `objects`: by increasing id, `[{"object": id, "samples": n, "leaves":
+//!   n, "converged_leaves": n, "depth": n, "weights": n,
+//!   "relative_l2_error": x, "worst_train_error": x,
+//!   "worst_validation_error": x}]` (the worst over its leaves);
+//! - `stop_reasons`: `{reason: leaves}` for the reasons that occur, among
+//!   `Converged`, `MaxDepth`, `MinSamples`, `TimeBudget` (the `stop` column
+//!   of `--report`);
+//! - `few_samples_leaves`: leaves with fewer than
+//!   `rrf_train::mlp::SAMPLES_PER_WEIGHT` (8) samples per weight;
+//! - `model`: the `--out` path; `report`: the `--report` path or `null`.
 #![allow(clippy::print_stdout, clippy::print_stderr)]
 
+use std::io::Write;
 use std::process::ExitCode;
 
 use clap::error::ErrorKind;
 use clap::{Parser, Subcommand};
 
 mod common;
+mod error;
 mod eval;
 mod inspect;
 mod render;
@@ -36,7 +110,8 @@ mod train;
 #[command(
     name = "rrf",
     version,
-    about = "Radiance regression functions: reference renders, training data, training, evaluation and RRF renders"
+    about = "Radiance regression functions: reference renders, training data, training, evaluation and RRF renders",
+    after_help = EXIT_STATUS
 )]
 struct Cli {
     #[command(subcommand)]
@@ -48,7 +123,7 @@ enum Command {
     /// Render a scene with the path tracer (full, direct-only or indirect-only light), or with
     /// `--model` as a renderer would: direct light plus the RRF's indirect light.
     Render(render::RenderArgs),
-    /// Extract training samples (x_p, v, l, n, a) -> indirect RGB into a sample file (CSV).
+    /// Extract training samples (x_p, v, l, n, a) -> indirect RGB into a sample file (CSV or binary).
     Extract(trace::ExtractArgs),
     /// Train a partitioned RRF (a kd-tree of small networks per object) on a sample file.
     Train(train::TrainArgs),
@@ -58,8 +133,26 @@ enum Command {
     Inspect(inspect::InspectArgs),
 }
 
-/// Exit status of every failure, as clap's usage errors.
-const FAILURE: u8 = 2;
+/// The exit statuses, as `rrf --help` ends.
+const EXIT_STATUS: &str = "Exit status:
+  0  success
+  1  the run failed after its inputs were accepted (training or a render failed, writing an
+     output file or stdout failed, the GPU failed)
+  2  usage or input error: a bad flag or value, an input file that cannot be read or parsed,
+     a model and samples or a scene that do not fit together, an output path in a missing
+     directory, a network with more weights than a leaf has samples
+
+Every failure prints one line `error: ...` on stderr and leaves no partial output file.
+`rrf eval`, `rrf inspect` and `rrf train` take --json: one JSON document on stdout.";
+
+/// Writes what a subcommand printed; a failure is a run-time failure.
+fn print(out: &common::Stdout) -> Result<(), error::CliError> {
+    let mut stdout = std::io::stdout().lock();
+    stdout
+        .write_all(out.as_str().as_bytes())
+        .and_then(|()| stdout.flush())
+        .map_err(|e| error::CliError::run(format!("writing to stdout: {e}")))
+}
 
 /// A clap error as one line: its message without the usage and tips.
 fn one_line(rendered: &str) -> String {
@@ -84,7 +177,7 @@ fn main() -> ExitCode {
             | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => e.exit(),
             _ => {
                 eprintln!("{}", one_line(&e.render().to_string()));
-                return ExitCode::from(FAILURE);
+                return ExitCode::from(error::CliError::INPUT_STATUS);
             }
         },
     };
@@ -95,11 +188,11 @@ fn main() -> ExitCode {
         Command::Eval(a) => eval::run(a),
         Command::Inspect(a) => inspect::run(a),
     };
-    match result {
+    match result.and_then(|out| print(&out)) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {}", e.replace('\n', " "));
-            ExitCode::from(FAILURE)
+            eprintln!("error: {}", e.message());
+            ExitCode::from(e.status())
         }
     }
 }

@@ -1,12 +1,13 @@
 //! `rrf extract` and the path tracer options it shares with `rrf render`.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use clap::ValueEnum;
-use rrf::rrf_scene::{ExtractSettings, PathTracer, SphereMethod, extract_scene};
+use rrf::rrf_scene::{ExtractSettings, PathTracer, SceneError, SphereMethod, extract_scene};
 
-use crate::common::{ThreadArgs, check_output, load_scene, progress_bar};
+use crate::common::{Stdout, ThreadArgs, check_output, load_scene, parse_at_least_one, progress_bar};
+use crate::error::{CliError, CliResult, ResultExt};
 
 /// Path tracer and thread options.
 #[derive(clap::Args)]
@@ -35,10 +36,10 @@ pub enum Switch {
 
 impl TraceArgs {
     /// The path tracer; light connections as `--light-connections` says, or
-    /// `connections` when it is not given.
-    pub fn tracer(&self, connections: bool) -> Result<PathTracer, String> {
+    /// `connections` when it is not given. Depths it refuses are input.
+    pub fn tracer(&self, connections: bool) -> CliResult<PathTracer> {
         let on = self.light_connections.map_or(connections, |s| s == Switch::On);
-        Ok(PathTracer::new(self.max_depth, self.rr_depth).map_err(|e| e.to_string())?.with_light_connections(on))
+        Ok(PathTracer::new(self.max_depth, self.rr_depth).or_input()?.with_light_connections(on))
     }
 }
 
@@ -54,14 +55,14 @@ pub struct ExtractArgs {
     /// Scene file (JSON, DESIGN §4); its camera_region and light_region bound the configurations.
     #[arg(long)]
     scene: PathBuf,
-    /// Camera/light configurations, drawn with a Latin hypercube.
-    #[arg(long)]
+    /// Camera/light configurations, drawn with a Latin hypercube (at least 1).
+    #[arg(long, value_parser = parse_at_least_one)]
     configs: usize,
-    /// Directions (samples) per configuration, uniform on the sphere around the camera.
-    #[arg(long)]
+    /// Directions (samples) per configuration, uniform on the sphere around the camera (at least 1).
+    #[arg(long, value_parser = parse_at_least_one)]
     dirs: usize,
-    /// Paths per sample.
-    #[arg(long)]
+    /// Paths per sample (at least 1).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
     spp: u32,
     /// Random seed; the same seed gives the same file on any number of threads.
     #[arg(long, default_value_t = 0)]
@@ -71,13 +72,41 @@ pub struct ExtractArgs {
     sphere: SphereArg,
     #[command(flatten)]
     trace: TraceArgs,
-    /// Output sample file (CSV with an object column), written atomically.
+    /// Output sample file, written atomically: `.csv` for the CSV sample-file format (with an
+    /// object column), `.bin` for its binary form (what `Dataset::load_bin` reads; `rrf train` and
+    /// `rrf eval` read either).
     #[arg(long)]
     out: PathBuf,
 }
 
-pub fn run_extract(a: &ExtractArgs) -> Result<(), String> {
+/// The two forms of a sample file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum SampleFormat {
+    Csv,
+    Binary,
+}
+
+/// The form `--out` asks for by its extension.
+fn sample_format(path: &Path) -> CliResult<SampleFormat> {
+    match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+        Some("csv") => Ok(SampleFormat::Csv),
+        Some("bin") => Ok(SampleFormat::Binary),
+        _ => Err(CliError::input(format!(
+            "--out {}: unknown sample-file extension: use .csv (CSV) or .bin (binary)",
+            path.display()
+        ))),
+    }
+}
+
+/// Whether an extraction error is the request's or the scene file's
+/// (regions that cannot be sampled, no free position in a region): input.
+fn is_input_error(e: &SceneError) -> bool {
+    matches!(e, SceneError::InvalidParameter { .. } | SceneError::Sampling(_))
+}
+
+pub fn run_extract(a: &ExtractArgs) -> CliResult<Stdout> {
     check_output("--out", &a.out)?;
+    let format = sample_format(&a.out)?;
     let file = load_scene(&a.scene)?;
     let tracer = a.trace.tracer(true)?;
     let settings = ExtractSettings { dirs: a.dirs, spp: a.spp, seed: a.seed, tracer, ..Default::default() };
@@ -86,17 +115,22 @@ pub fn run_extract(a: &ExtractArgs) -> Result<(), String> {
         SphereArg::Cook => SphereMethod::Cook,
         SphereArg::Muller => SphereMethod::Muller,
     };
-    let total = a.configs.checked_mul(a.dirs).ok_or("--configs x --dirs overflows")?;
+    let total = a.configs.checked_mul(a.dirs).ok_or_else(|| CliError::input("--configs x --dirs overflows"))?;
     let pool = a.trace.threads.pool()?;
     let bar = progress_bar(total as u64, "extracting");
     let start = Instant::now();
     let (data, report) = pool
         .install(|| extract_scene(&file, a.configs, sphere, &settings, &|n| bar.inc(n as u64)))
-        .map_err(|e| e.to_string())?;
+        .map_err(|e| if is_input_error(&e) { CliError::input(e.to_string()) } else { CliError::run(e.to_string()) })?;
     let seconds = start.elapsed().as_secs_f64();
     bar.finish_and_clear();
-    data.write_csv(&a.out).map_err(|e| e.to_string())?;
-    println!(
+    match format {
+        SampleFormat::Csv => data.write_csv(&a.out),
+        SampleFormat::Binary => data.save_bin(&a.out),
+    }
+    .or_run()?;
+    let mut out = Stdout::default();
+    out.line(format_args!(
         "{}: {} samples ({} directions hit nothing), {} camera and {} light positions inside closed geometry replaced, \
          {} configs x {} dirs x {} spp, {} threads, {:.2} s",
         a.out.display(),
@@ -109,6 +143,23 @@ pub fn run_extract(a: &ExtractArgs) -> Result<(), String> {
         a.spp,
         pool.current_num_threads(),
         seconds
-    );
-    Ok(())
+    ));
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_extension_chooses_the_sample_format() {
+        assert_eq!(sample_format(Path::new("a/b.csv")), Ok(SampleFormat::Csv));
+        assert_eq!(sample_format(Path::new("b.CSV")), Ok(SampleFormat::Csv));
+        assert_eq!(sample_format(Path::new("b.bin")), Ok(SampleFormat::Binary));
+        for bad in ["b.rrfs", "b", "b.csv.gz"] {
+            let e = sample_format(Path::new(bad)).unwrap_err();
+            assert_eq!(e.status(), 2);
+            assert!(e.message().starts_with(&format!("--out {bad}: ")), "{e}");
+        }
+    }
 }

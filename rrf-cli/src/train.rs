@@ -6,16 +6,18 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use clap::ValueEnum;
-use rrf::rrf_kdtree::BuildConfig;
+use rrf::rrf_kdtree::{BuildConfig, BuildError, StopReason};
 use rrf::rrf_train::Schedule;
 use rrf::rrf_train::mlp::MlpTrainer;
 use rrf::rrf_train::mlp::TrainWarning;
-use rrf::{Dataset, LeafRow, Mlp, TrainConfig, train_scene};
+use rrf::{Dataset, LeafRow, Mlp, SceneRrf, TrainConfig, TrainError, TrainReport, train_scene};
+use serde::Serialize;
 
 use crate::common::{
-    ThreadArgs, check_distinct, check_output, parse_at_least_one, parse_fraction, parse_hidden, parse_non_negative,
-    parse_seconds, read_samples, spinner,
+    Stdout, ThreadArgs, check_distinct, check_output, parse_at_least_one, parse_fraction, parse_hidden,
+    parse_non_negative, parse_seconds, path_string, progress_bar, read_samples, spinner,
 };
+use crate::error::{CliError, CliResult, ResultExt};
 
 /// Hidden layer widths, shown as `20,10`.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -110,24 +112,131 @@ pub struct TrainArgs {
     report: Option<PathBuf>,
     #[command(flatten)]
     threads: ThreadArgs,
+    /// Print one JSON document on stdout instead of text, once the model (and --report) are
+    /// written (its fields with --help).
+    ///
+    /// Fields:
+    ///
+    ///   samples            samples in the file (training and validation)
+    ///   leaves             leaves of all objects
+    ///   converged_leaves   leaves whose training and validation errors are both below threshold
+    ///   threshold          --threshold
+    ///   weights            network weights in the model
+    ///   model_bytes        size of the model file
+    ///   nodes_fitted       kd-tree nodes fitted (the leaves, and inner nodes fitted before a split)
+    ///   seconds            wall time of the training
+    ///   relative_l2_error  of the model on all samples of the file
+    ///   objects            [{object: id, samples, leaves, converged_leaves, depth, weights,
+    ///                        relative_l2_error, worst_train_error, worst_validation_error}]
+    ///                      by increasing id (the worst errors are over its leaves)
+    ///   stop_reasons       {reason: leaves}; reasons: Converged, MaxDepth, MinSamples, TimeBudget
+    ///                      (the stop column of --report), only those that occur
+    ///   few_samples_leaves leaves with fewer than 8 samples per weight
+    ///                      (rrf_train::mlp::SAMPLES_PER_WEIGHT: they may over-fit)
+    ///   model              the --out path
+    ///   report             the --report path, or null
+    ///
+    /// A number that is not finite is null.
+    #[arg(long, verbatim_doc_comment)]
+    json: bool,
+}
+
+/// The `--json` document of `rrf train`.
+#[derive(Serialize)]
+struct TrainJson {
+    samples: usize,
+    leaves: usize,
+    converged_leaves: usize,
+    threshold: f64,
+    weights: usize,
+    model_bytes: usize,
+    nodes_fitted: usize,
+    seconds: f64,
+    relative_l2_error: f64,
+    objects: Vec<ObjectJson>,
+    stop_reasons: BTreeMap<&'static str, usize>,
+    few_samples_leaves: usize,
+    model: String,
+    report: Option<String>,
+}
+
+#[derive(Serialize)]
+struct ObjectJson {
+    object: u32,
+    samples: usize,
+    leaves: usize,
+    converged_leaves: usize,
+    depth: usize,
+    weights: usize,
+    relative_l2_error: f64,
+    worst_train_error: f64,
+    worst_validation_error: f64,
+}
+
+/// A stop reason's name, as the `stop` column of the per-leaf report
+/// writes it.
+fn stop_name(stop: StopReason) -> &'static str {
+    match stop {
+        StopReason::Converged => "Converged",
+        StopReason::MaxDepth => "MaxDepth",
+        StopReason::MinSamples => "MinSamples",
+        StopReason::TimeBudget => "TimeBudget",
+    }
+}
+
+/// Whether a training error is the user's to fix (exit status 2): the
+/// settings are invalid, or the data cannot support the network asked for
+/// (fewer samples in a leaf than its network has weights; the message says
+/// how many). Anything else failed while training ran on accepted inputs
+/// (exit status 1): a fitted network that the runtime model cannot hold
+/// (weights beyond f32, outputs beyond rrf-core's bound), numbers that
+/// became non-finite, an inconsistent model.
+fn is_input_error(e: &TrainError) -> bool {
+    match e {
+        TrainError::InvalidParameter { .. } | TrainError::TooFewSamples { .. } => true,
+        TrainError::Build { source, .. } => match source.as_ref() {
+            BuildError::Config { .. } | BuildError::Tree(_) => true,
+            BuildError::Fit { source, .. } => is_input_error(source),
+            _ => false,
+        },
+        _ => false,
+    }
+}
+
+/// Trains on `pool` with a progress bar (elapsed time, ETA) of the samples
+/// in finished leaves: `train_scene` reports each leaf's samples as it is
+/// finished, from any thread, and they add up to `data.len()`. Returns the
+/// result and where the bar ended.
+fn train_with_progress(
+    data: &Dataset,
+    config: &TrainConfig,
+    pool: &rayon::ThreadPool,
+    label: &str,
+) -> (Result<(SceneRrf, TrainReport), TrainError>, u64) {
+    let bar = progress_bar(data.len() as u64, label);
+    // Leaves can take long to finish: redraw the elapsed time meanwhile.
+    bar.enable_steady_tick(Duration::from_millis(500));
+    let result = pool.install(|| train_scene(data, config, &|n| bar.inc(n as u64)));
+    bar.finish_and_clear();
+    (result, bar.position())
 }
 
 impl TrainArgs {
     /// The training configuration, with the split columns resolved against
     /// the dataset's layout.
-    fn config(&self, data: &Dataset) -> Result<TrainConfig, String> {
+    fn config(&self, data: &Dataset) -> CliResult<TrainConfig> {
         let defaults = TrainConfig::default();
         let layout = data.layout();
-        let columns = |flag: &str, names: &[String]| -> Result<Vec<usize>, String> {
+        let columns = |flag: &str, names: &[String]| -> CliResult<Vec<usize>> {
             names
                 .iter()
                 .map(|n| {
                     layout.column_index(n.trim()).ok_or_else(|| {
                         let last = layout.column_name(layout.dim() - 1).unwrap_or_default();
-                        format!(
+                        CliError::input(format!(
                             "{flag}: {n:?} is not an input column of {} (px,py,pz,vx,…,nz,a0..{last})",
                             self.samples.display()
-                        )
+                        ))
                     })
                 })
                 .collect()
@@ -172,7 +281,7 @@ impl TrainArgs {
     }
 }
 
-pub fn run(a: &TrainArgs) -> Result<(), String> {
+pub fn run(a: &TrainArgs) -> CliResult<Stdout> {
     check_output("--out", &a.out)?;
     check_distinct(("--out", &a.out), ("--samples", &a.samples))?;
     if let Some(report) = &a.report {
@@ -188,52 +297,23 @@ pub fn run(a: &TrainArgs) -> Result<(), String> {
     let objects = data.indices_by_object().len();
     let pool = a.threads.pool()?;
     let budget = a.time_budget.map_or(String::new(), |b| format!(", time budget {:.0} s", b.as_secs_f64()));
-    // train_scene reports no progress while it runs (that would need a
-    // callback in the library), so the spinner shows the elapsed time.
-    let bar = spinner(format!(
-        "training: {} samples, {objects} objects, hidden {}, {} threads{budget}",
-        data.len(),
+    let label = format!(
+        "training {objects} objects, hidden {}, {} threads{budget} (samples in finished leaves)",
         a.hidden,
         pool.current_num_threads()
-    ));
-    let result = pool.install(|| train_scene(&data, &config, &|_| {}));
-    bar.finish_and_clear();
-    let (model, report) = result.map_err(|e| format!("{}: {e}", a.samples.display()))?;
-    let errors = model.evaluate(&data).map_err(|e| e.to_string())?;
-    model.save(&a.out).map_err(|e| e.to_string())?;
+    );
+    let (result, _) = train_with_progress(&data, &config, &pool, &label);
+    let (model, report) = result.map_err(|e| {
+        let message = format!("{}: {e}", a.samples.display());
+        if is_input_error(&e) { CliError::input(message) } else { CliError::run(message) }
+    })?;
+    let errors = model.evaluate(&data).or_run()?;
+    model.save(&a.out).or_run()?;
     if let Some(path) = &a.report {
-        report.write_csv(path).map_err(|e| format!("{e} (the model was saved to {})", a.out.display()))?;
+        report
+            .write_csv(path)
+            .map_err(|e| CliError::run(format!("{e} (the model was saved to {})", a.out.display())))?;
     }
-
-    println!("{}", report.summary());
-    let mut by_object: BTreeMap<u32, Vec<&LeafRow>> = BTreeMap::new();
-    for leaf in &report.leaves {
-        by_object.entry(leaf.object).or_default().push(leaf);
-    }
-    for (id, rrf) in model.objects() {
-        let leaves = by_object.get(&id).map_or(&[][..], Vec::as_slice);
-        let worst = |f: fn(&LeafRow) -> f64| leaves.iter().map(|l| f(l)).fold(0.0, f64::max);
-        let error = errors.per_object.get(&id).map_or(0.0, |e| e.value());
-        println!(
-            "object {id}: {} leaves ({} below {}), depth {}, {} weights, {} samples; worst leaf: train {:.4}, \
-             validation {:.4}; relative_l2_error: {error:.4}",
-            leaves.len(),
-            leaves.iter().filter(|l| l.stop.converged()).count(),
-            a.threshold,
-            rrf.tree().depth(),
-            rrf.n_params(),
-            leaves.iter().map(|l| l.samples).sum::<usize>(),
-            worst(|l| l.train_error),
-            worst(|l| l.validation_error),
-        );
-    }
-    let mut stops: BTreeMap<String, usize> = BTreeMap::new();
-    for leaf in &report.leaves {
-        *stops.entry(format!("{:?}", leaf.stop)).or_default() += 1;
-    }
-    let stops: Vec<String> = stops.iter().map(|(k, n)| format!("{k} {n}")).collect();
-    println!("leaves stopped by: {}", stops.join(", "));
-    println!("relative_l2_error: {:.6} (all {} training and validation samples)", errors.overall.value(), data.len());
     let few = report.leaves.iter().filter(|l| l.warnings.iter().any(|w| matches!(w, TrainWarning::FewSamples { .. })));
     let few = few.count();
     if few > 0 {
@@ -242,9 +322,117 @@ pub fn run(a: &TrainArgs) -> Result<(), String> {
             rrf::rrf_train::mlp::SAMPLES_PER_WEIGHT
         );
     }
-    println!("{}: {} bytes", a.out.display(), report.model_bytes);
-    if let Some(path) = &a.report {
-        println!("{}: {} leaves", path.display(), report.leaf_count());
+
+    let mut by_object: BTreeMap<u32, Vec<&LeafRow>> = BTreeMap::new();
+    for leaf in &report.leaves {
+        by_object.entry(leaf.object).or_default().push(leaf);
     }
-    Ok(())
+    let mut stops: BTreeMap<&'static str, usize> = BTreeMap::new();
+    for leaf in &report.leaves {
+        *stops.entry(stop_name(leaf.stop)).or_default() += 1;
+    }
+    let mut object_rows = Vec::new();
+    for (id, rrf) in model.objects() {
+        let leaves = by_object.get(&id).map_or(&[][..], Vec::as_slice);
+        let worst = |f: fn(&LeafRow) -> f64| leaves.iter().map(|l| f(l)).fold(0.0, f64::max);
+        object_rows.push(ObjectJson {
+            object: id,
+            samples: leaves.iter().map(|l| l.samples).sum(),
+            leaves: leaves.len(),
+            converged_leaves: leaves.iter().filter(|l| l.stop.converged()).count(),
+            depth: rrf.tree().depth(),
+            weights: rrf.n_params(),
+            relative_l2_error: errors.per_object.get(&id).map_or(0.0, |e| e.value()),
+            worst_train_error: worst(|l| l.train_error),
+            worst_validation_error: worst(|l| l.validation_error),
+        });
+    }
+    if a.json {
+        return Stdout::json(&TrainJson {
+            samples: report.samples,
+            leaves: report.leaf_count(),
+            converged_leaves: report.converged_leaves(),
+            threshold: report.error_threshold,
+            weights: report.weights,
+            model_bytes: report.model_bytes,
+            nodes_fitted: report.nodes_fitted,
+            seconds: report.wall_seconds,
+            relative_l2_error: errors.overall.value(),
+            objects: object_rows,
+            stop_reasons: stops,
+            few_samples_leaves: few,
+            model: path_string(&a.out),
+            report: a.report.as_deref().map(path_string),
+        });
+    }
+
+    let mut out = Stdout::default();
+    out.line(report.summary());
+    for o in &object_rows {
+        out.line(format_args!(
+            "object {}: {} leaves ({} below {}), depth {}, {} weights, {} samples; worst leaf: train {:.4}, \
+             validation {:.4}; relative_l2_error: {:.4}",
+            o.object,
+            o.leaves,
+            o.converged_leaves,
+            a.threshold,
+            o.depth,
+            o.weights,
+            o.samples,
+            o.worst_train_error,
+            o.worst_validation_error,
+            o.relative_l2_error
+        ));
+    }
+    let stops: Vec<String> = stops.iter().map(|(k, n)| format!("{k} {n}")).collect();
+    out.line(format_args!("leaves stopped by: {}", stops.join(", ")));
+    out.line(format_args!(
+        "relative_l2_error: {:.6} (all {} training and validation samples)",
+        errors.overall.value(),
+        data.len()
+    ));
+    out.line(format_args!("{}: {} bytes", a.out.display(), report.model_bytes));
+    if let Some(path) = &a.report {
+        out.line(format_args!("{}: {} leaves", path.display(), report.leaf_count()));
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use rrf::glam::Vec3;
+    use rrf::{Layout, Sample};
+
+    use super::*;
+
+    #[test]
+    fn the_training_bar_ends_at_every_sample() {
+        let mut data = Dataset::new(Layout::new(1).unwrap(), true);
+        for object in 0..2u32 {
+            for i in 0..150 {
+                let x = i as f32 / 75.0 - 1.0;
+                let rgb = Vec3::splat(0.1 + 0.05 * x * x);
+                let s = Sample {
+                    object,
+                    x_p: Vec3::new(x, 0.0, 0.3 * x),
+                    v: Vec3::Y,
+                    l: Vec3::Y,
+                    n: Vec3::Y,
+                    a: vec![0.5],
+                    rgb,
+                };
+                data.push(&s).unwrap();
+            }
+        }
+        let mut config = TrainConfig::default();
+        config.leaf = config.leaf.with_hidden(&[2]);
+        config.build.min_samples = Some(40);
+        config.build.max_depth = 1;
+        config.build.error_threshold = 0.0;
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+        let (result, position) = train_with_progress(&data, &config, &pool, "test");
+        let (_, report) = result.unwrap();
+        assert_eq!(report.leaf_count(), 4, "every object split once");
+        assert_eq!(position, data.len() as u64);
+    }
 }
