@@ -23,10 +23,12 @@ pub struct InspectArgs {
     ///
     ///   file             the model path as given
     ///   bytes            its size
-    ///   layout           {n_p: material parameters, inputs: [column names, in input order]}
+    ///   layout           {n_p: material parameters, inputs: [column names, in input order],
+    ///                     params: [{name, meaning}] of the material parameters a0.. (meaning "" when
+    ///                     the model does not say)}
     ///   leaves, weights  totals over all objects
     ///   dropped_columns  {column: number of leaves (of all objects) that do not read it}
-    ///   objects          [{object: id, leaves, depth: deepest leaf, weights,
+    ///   objects          [{object: id, name: the object's name or null, leaves, depth: deepest leaf, weights,
     ///                      hidden: [{widths: [hidden layer widths], leaves: how many have them}],
     ///                      dropped_columns: {column: number of its leaves that do not read it},
     ///                      leaf_list: [...] with --leaves, else absent}], by increasing id
@@ -54,11 +56,19 @@ struct InspectJson {
 struct LayoutJson {
     n_p: usize,
     inputs: Vec<String>,
+    params: Vec<ParamJson>,
+}
+
+#[derive(Serialize)]
+struct ParamJson {
+    name: String,
+    meaning: String,
 }
 
 #[derive(Serialize)]
 struct ObjectJson {
     object: u32,
+    name: Option<String>,
     leaves: usize,
     depth: usize,
     weights: usize,
@@ -183,6 +193,15 @@ pub fn run(a: &InspectArgs) -> CliResult<Stdout> {
     let mut out = Stdout::default();
     out.line(format_args!("{}: {bytes} bytes", a.model.display()));
     out.line(format_args!("layout: n_p = {}, {} inputs: {}", layout.n_p(), layout.dim(), columns.join(",")));
+    let params: Vec<String> = model
+        .material_params()
+        .iter()
+        .map(|p| if p.meaning.is_empty() { p.name.clone() } else { format!("{} ({})", p.name, p.meaning) })
+        .collect();
+    out.line(format_args!(
+        "material parameters: {}",
+        if params.is_empty() { "none".into() } else { params.join(", ") }
+    ));
     out.line(format_args!(
         "objects: {}, leaves: {}, weights: {}",
         model.objects().len(),
@@ -194,8 +213,9 @@ pub fn run(a: &InspectArgs) -> CliResult<Stdout> {
     for (id, rrf) in model.objects() {
         let tree = rrf.tree();
         let dropped = dropped(rrf);
+        let named = model.object_name(id).map_or(String::new(), |n| format!(" ({n})"));
         out.line(format_args!(
-            "object {id}: {} leaves, depth {}, {} weights, hidden {}, dropped columns: {}",
+            "object {id}{named}: {} leaves, depth {}, {} weights, hidden {}, dropped columns: {}",
             tree.leaf_count(),
             tree.depth(),
             rrf.n_params(),
@@ -225,6 +245,7 @@ pub fn run(a: &InspectArgs) -> CliResult<Stdout> {
         }
         objects.push(ObjectJson {
             object: id,
+            name: model.object_name(id).map(str::to_owned),
             leaves: tree.leaf_count(),
             depth: tree.depth(),
             weights: rrf.n_params(),
@@ -243,7 +264,15 @@ pub fn run(a: &InspectArgs) -> CliResult<Stdout> {
         return Stdout::json(&InspectJson {
             file: path_string(&a.model),
             bytes,
-            layout: LayoutJson { n_p: layout.n_p(), inputs: columns },
+            layout: LayoutJson {
+                n_p: layout.n_p(),
+                inputs: columns,
+                params: model
+                    .material_params()
+                    .iter()
+                    .map(|p| ParamJson { name: p.name.clone(), meaning: p.meaning.clone() })
+                    .collect(),
+            },
             leaves: model.leaf_count(),
             weights: model.n_params(),
             dropped_columns: named_counts(layout, &all_dropped),

@@ -420,6 +420,7 @@ mod tests {
                     n: Vec3::Y,
                     a: vec![0.5],
                     rgb,
+                    var: None,
                 };
                 data.push(&s).unwrap();
             }

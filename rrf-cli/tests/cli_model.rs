@@ -805,6 +805,7 @@ fn a_training_failure_exits_1_and_leaves_no_model() {
             n: Vec3::Y,
             a: vec![0.7; 3],
             rgb: Vec3::new(red, 0.1 + 0.02 * w, 0.05),
+            var: None,
         };
         huge.push(&s).unwrap();
     }
@@ -888,4 +889,40 @@ fn gpu_without_the_feature_is_a_usage_error() {
         &["--gpu", "features gpu"],
     );
     assert!(!image.exists());
+}
+
+/// A model that names its objects and material parameters (as one trained
+/// on extracted samples does): `inspect` shows both, as text and as JSON;
+/// a model without them says so.
+#[test]
+fn inspect_shows_object_names_and_parameter_meanings() {
+    let d = dir("inspect-names");
+    let samples = d.join("train.csv");
+    synthetic(&samples, 0.5);
+    let unnamed = train_synthetic(&d);
+    let params = ["red", "green", "blue"]
+        .iter()
+        .enumerate()
+        .map(|(k, c)| rrf::rrf_core::MaterialParam::new(format!("a{k}"), format!("albedo {c}")))
+        .collect();
+    let named = SceneRrf::load(&unnamed)
+        .unwrap()
+        .with_object_names([(0, "floor"), (1, "red wall")])
+        .unwrap()
+        .with_material_params(params)
+        .unwrap();
+    let path = d.join("named.rrf");
+    named.save(&path).unwrap();
+    let (_, text) = run(rrf().arg("inspect").arg(&path));
+    assert!(text.contains("material parameters: a0 (albedo red), a1 (albedo green), a2 (albedo blue)"), "{text}");
+    assert!(text.contains("object 1 (red wall): "), "{text}");
+    let (_, out) = run(rrf().arg("inspect").arg(&path).arg("--json"));
+    let doc = json(&out);
+    assert_eq!(doc["objects"][0]["name"], "floor");
+    assert_eq!(doc["objects"][1]["name"], "red wall");
+    assert_eq!(doc["layout"]["params"][2], serde_json::json!({"name": "a2", "meaning": "albedo blue"}));
+    let (_, out) = run(rrf().arg("inspect").arg(&unnamed).arg("--json"));
+    let doc = json(&out);
+    assert!(doc["objects"][0]["name"].is_null());
+    assert_eq!(doc["layout"]["params"][0], serde_json::json!({"name": "a0", "meaning": ""}));
 }
