@@ -15,7 +15,8 @@
 use std::time::Instant;
 
 use rrf::glam::Vec3;
-use rrf::rrf_core::{Arithmetic, Isa, Tanh, fast_tanh};
+use rrf::rrf_core::model::fast_tanh;
+use rrf::rrf_core::{Arithmetic, EvalOptions, Isa, Tanh};
 use rrf::{Aabb, InputMask, KdTree, Layout, Leaf, MinMax, Mlp, Partition, PointLight, Rrf};
 
 const HIDDEN: [usize; 2] = [20, 10];
@@ -232,7 +233,7 @@ impl GemmEval {
                     for (v, &bias) in row.iter_mut().zip(b) {
                         *v += bias;
                         if li < last {
-                            *v = fast_tanh(*v);
+                            *v = fast_tanh(*v, Arithmetic::native());
                         }
                     }
                 }
@@ -317,7 +318,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let o = &mut out[..len];
             let tag = format!("{leaves} leaf{}, {input_name}", if *leaves == 1 { "" } else { "s" });
             for tanh in [Tanh::Fast, Tanh::Exact] {
-                let m = rrf.clone().with_tanh(tanh);
+                let m = rrf.clone().with_options(EvalOptions { tanh, ..rrf.options() });
                 let t = time(quick, || scalar_pass(&m, &r, o));
                 row(&format!("(a) eval, {tanh:?} tanh, {tag}"), len as f64 / t);
                 if *leaves == 1 && tanh == Tanh::Fast && input_name == "random" {
@@ -325,13 +326,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 }
             }
             for isa in Isa::available() {
-                let t = time(quick, || rrf.eval_batch_on(isa, &r, o).unwrap());
+                let on_isa = rrf.clone().with_options(EvalOptions { isa, ..rrf.options() });
+                let t = time(quick, || on_isa.eval_batch(&r, o).unwrap());
                 row(&format!("(b) eval_batch {isa:?}, {tag}"), len as f64 / t);
                 if *leaves == 1 && isa == Isa::best() && input_name == "random" {
                     batch_1leaf = len as f64 / t;
                 }
             }
-            let exact = rrf.clone().with_tanh(Tanh::Exact);
+            let exact = rrf.clone().with_options(EvalOptions { tanh: Tanh::Exact, ..rrf.options() });
             let t = time(quick, || exact.eval_batch(&r, o).unwrap());
             row(&format!("(b) eval_batch, Exact tanh, {tag}"), len as f64 / t);
             for threads in [1, 2] {
@@ -427,10 +429,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // shared machine contention comes in bursts that a 0.2 s average absorbs
     // unevenly, while the fastest call of each is what the code can do.
     let rrf1 = &models[0].1;
-    let other = rrf1.clone().with_arithmetic(match Arithmetic::native() {
+    let arithmetic = match Arithmetic::native() {
         Arithmetic::Fused => Arithmetic::Separate,
         Arithmetic::Separate => Arithmetic::Fused,
-    });
+    };
+    let other = rrf1.clone().with_options(EvalOptions { arithmetic, ..rrf1.options() });
     let r = refs(&random);
     let tile: Vec<&[f32]> = r.iter().map(|c| &c[..4096]).collect();
     let (mut t_gemm, mut t_batch, mut t_tile, mut t_other) =
@@ -459,7 +462,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
     println!(
         "  {:?} multiply-adds: {:.1} % of sgemm ({:.2}x the {:?} native ones' time)",
-        other.arithmetic(),
+        other.options().arithmetic,
         pct(n as f64, t_other),
         t_other / t_batch,
         Arithmetic::native()

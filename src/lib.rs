@@ -90,8 +90,12 @@ pub use rrf_scene;
 pub use rrf_train;
 
 pub use rrf_core::{
-    Aabb, CoreError, CsvProblem, Dataset, ErrorReport, FormatProblem, InputMask, KdTree, Layout, Leaf, MinMax, Mlp,
-    Partition, PointLight, RelativeL2, Rrf, Sample, SceneRrf, glam, relative_l2, relative_l2_by_object,
+    CoreError, Layout, PointLight, Rrf, SceneRrf,
+    data::{CsvProblem, Dataset, ErrorReport, RelativeL2, Sample, relative_l2, relative_l2_by_object},
+    format::FormatProblem,
+    glam,
+    model::{InputMask, Leaf, MinMax, Mlp},
+    rrf_kdtree::{Aabb, KdTree, Partition},
 };
 pub use rrf_scene::GBuffer;
 pub use rrf_train::{LeafRow, TrainConfig, TrainError, TrainReport, train_scene};

@@ -14,7 +14,8 @@ Run (from the repository root)::
 
     /some/venv/bin/python tools/read_model.py inspect MODEL.rrf
     /some/venv/bin/python tools/read_model.py eval --model MODEL.rrf \\
-        --samples SAMPLES.csv [--out PREDICTIONS.csv] [--arith f32|f32-fma|f64]
+        --samples SAMPLES.csv [--out PREDICTIONS.csv] [--arith f32|f32-fma|f64] \\
+        [--tanh exact|libm]
     /some/venv/bin/python tools/read_model.py --check --model MODEL.rrf \\
         --samples SAMPLES.csv --rrf target/release/rrf --tolerance 1e-6
 
@@ -33,8 +34,14 @@ The evaluation follows Part 3, by default in f32 rounding after every
 operation with separate multiply-adds (``--arith f32``), as the document
 describes the Rust evaluation; ``--arith f32-fma`` uses fused multiply-adds
 (emulated exactly), ``--arith f64`` evaluates in float64 (the numpy snippet
-of Part 3). ``tanh`` is always the exact one (``numpy.tanh`` in float64,
-rounded to f32 in the f32 modes).
+of Part 3). ``tanh`` is the exact one: ``numpy.tanh`` in float64, rounded
+to f32 in the f32 modes (``--tanh exact``, the default), or the C library's
+``tanhf`` through ctypes (``--tanh libm``, f32 modes only): with glibc this
+reproduces ``rrf-core/tests/data/golden/expected-eval.csv`` bit for bit;
+with ``--tanh exact`` it agrees to about 1e-7.
+
+Samples may also be given as a binary sample file (Part 5, ``RRFSAMPL``,
+formats 1 and 2); the model may be a format-1 file (Part 6).
 
 Any malformed file is reported as ``error: FILE: SECTION, FIELD, file
 offset N: problem`` with exit code 2, never with a Python traceback.
@@ -60,8 +67,7 @@ try:
     import numpy as np
 except ImportError:  # pragma: no cover - reported cleanly
     sys.stderr.write(
-        "error: numpy is required: python3 -m venv /some/venv && "
-        "/some/venv/bin/pip install numpy\n"
+        "error: numpy is required: python3 -m venv /some/venv && " "/some/venv/bin/pip install numpy\n"
     )
     sys.exit(2)
 
@@ -336,7 +342,11 @@ def _check_layers(cur: Cursor, where: str, layers: list, m: int, out_gain, out_x
                 off,
             )
     if layers[-1].n_out != 3:
-        raise cur.fail(f"{where}, layer {len(layers) - 1} n_out", f"last layer has n_out = {layers[-1].n_out}, must be 3 (r, g, b)", off)
+        raise cur.fail(
+            f"{where}, layer {len(layers) - 1} n_out",
+            f"last layer has n_out = {layers[-1].n_out}, must be 3 (r, g, b)",
+            off,
+        )
     for li, layer in enumerate(layers):
         want = ACT_IDENTITY if li == len(layers) - 1 else ACT_TANH
         if layer.act != want:
@@ -447,7 +457,9 @@ def _read_onam(data: bytes, start: int, blen: int, path: str) -> dict:
         ioff = cur.pos
         oid = cur.u32(f"entry {e} object id")
         if oid <= prev:
-            raise cur.fail(f"entry {e} object id", f"id {oid} is not greater than the previous one ({prev})", ioff)
+            raise cur.fail(
+                f"entry {e} object id", f"id {oid} is not greater than the previous one ({prev})", ioff
+            )
         prev = oid
         names[oid] = cur.text(f"entry {e} (object {oid}) name", 1, MAX_NAME)
     cur.done()
@@ -488,7 +500,9 @@ def _read_objt(data: bytes, start: int, blen: int, path: str, idx: int, D_expect
                 raise cur.fail(f"node {i}", "leaf node with non-zero words 2..4", off_nodes + 20 * i)
             nodes.append(Node(0, int(w[1])))
         else:
-            raise cur.fail(f"node {i} kind", f"kind {kind} is neither 0 (leaf) nor 1 (split)", off_nodes + 20 * i)
+            raise cur.fail(
+                f"node {i} kind", f"kind {kind} is neither 0 (leaf) nor 1 (split)", off_nodes + 20 * i
+            )
     off = cur.pos
     K = cur.u32("leaf count K")
     n_leaf_nodes = sum(1 for nd in nodes if nd.kind == 0)
@@ -535,7 +549,9 @@ def _read_objt(data: bytes, start: int, blen: int, path: str, idx: int, D_expect
             off = cur.pos
             act = cur.u32(f"{lyw} activation")
             if act not in ACT_NAMES:
-                raise cur.fail(f"{lyw} activation", f"activation code {act} is not one this build can evaluate", off)
+                raise cur.fail(
+                    f"{lyw} activation", f"activation code {act} is not one this build can evaluate", off
+                )
             off = cur.pos
             n_in = cur.u32(f"{lyw} n_in")
             if n_in > MAX_WIDTH:
@@ -566,9 +582,13 @@ def parse_model(data: bytes, path: str = "model") -> Model:
     if len(layt) != 1:
         if not layt:
             raise FormatError(f"{path}: LAYT: the required section LAYT is missing")
-        raise FormatError(f"{path}: LAYT #1, file offset {layt[1][1] - 12}: a second LAYT section (exactly one allowed)")
+        raise FormatError(
+            f"{path}: LAYT #1, file offset {layt[1][1] - 12}: a second LAYT section (exactly one allowed)"
+        )
     if len(onam) > 1:
-        raise FormatError(f"{path}: onam #1, file offset {onam[1][1] - 12}: a second onam section (at most one allowed)")
+        raise FormatError(
+            f"{path}: onam #1, file offset {onam[1][1] - 12}: a second onam section (at most one allowed)"
+        )
     n_p, pnames, pmeans = _read_layt(data, layt[0][1], layt[0][2], path)
     names = _read_onam(data, onam[0][1], onam[0][2], path) if onam else {}
     objects = {}
@@ -583,8 +603,7 @@ def parse_model(data: bytes, path: str = "model") -> Model:
         prev = obj.id
         obj.name = names.get(obj.id)
         objects[obj.id] = obj
-    return Model(2, n_p, pnames, pmeans, names, objects, skipped,
-                 [(t, s - 12, n) for t, s, n in sections])
+    return Model(2, n_p, pnames, pmeans, names, objects, skipped, [(t, s - 12, n) for t, s, n in sections])
 
 
 # ---------------------------------------------------------------------------
@@ -595,7 +614,9 @@ def parse_model(data: bytes, path: str = "model") -> Model:
 def _v1_header(data: bytes, path: str):
     n = len(data)
     if n < 32:
-        raise FormatError(f"{path}: format-1 header, file offset 0: file too short ({n} bytes; at least 32 needed)")
+        raise FormatError(
+            f"{path}: format-1 header, file offset 0: file too short ({n} bytes; at least 32 needed)"
+        )
     n_p, P, crc, reserved = struct.unpack_from("<IQII", data, 12)
     if 32 + P != n:
         raise FormatError(
@@ -699,16 +720,22 @@ def parse_model_v1(data: bytes, path: str) -> Model:
             kept = cur.u16s(m, f"{lw} mask kept")
             for i in range(m):
                 if kept[i] >= D or (i and kept[i] <= kept[i - 1]):
-                    raise cur.fail(f"{lw} mask kept[{i}]", f"index {kept[i]} must be < D and increasing", off + 2 * i)
+                    raise cur.fail(
+                        f"{lw} mask kept[{i}]", f"index {kept[i]} must be < D and increasing", off + 2 * i
+                    )
             ix, off_x = _v1_f32_seq(cur, f"{lw} input xoffset")
             ig, off_g = _v1_f32_seq(cur, f"{lw} input gain")
             if len(ix) != m or len(ig) != m:
-                raise cur.fail(f"{lw} input normalisation", f"{len(ix)} offsets / {len(ig)} gains, m = {m} needed", off_x)
+                raise cur.fail(
+                    f"{lw} input normalisation", f"{len(ix)} offsets / {len(ig)} gains, m = {m} needed", off_x
+                )
             _check_norm(cur, f"{lw} input", ix, ig, off_x, off_g)
             ox, off_x = _v1_f32_seq(cur, f"{lw} output xoffset")
             og, off_g = _v1_f32_seq(cur, f"{lw} output gain")
             if len(ox) != 3 or len(og) != 3:
-                raise cur.fail(f"{lw} output normalisation", f"{len(ox)} offsets / {len(og)} gains, 3 needed", off_x)
+                raise cur.fail(
+                    f"{lw} output normalisation", f"{len(ox)} offsets / {len(og)} gains, 3 needed", off_x
+                )
             _check_norm(cur, f"{lw} output", ox, og, off_x, off_g)
             nl = _v1_seq_len(cur, f"{lw} layers", 20)
             if nl < 1:
@@ -723,7 +750,9 @@ def parse_model_v1(data: bytes, path: str) -> Model:
                     raise cur.fail(f"{lyw} widths", f"n_in = {n_in}, n_out = {n_out} outside the limits", off)
                 w, off_w = _v1_f32_seq(cur, f"{lyw} weights")
                 if len(w) != n_in * n_out:
-                    raise cur.fail(f"{lyw} weights", f"{len(w)} weights, n_in * n_out = {n_in * n_out} needed", off_w)
+                    raise cur.fail(
+                        f"{lyw} weights", f"{len(w)} weights, n_in * n_out = {n_in * n_out} needed", off_w
+                    )
                 b, off_b = _v1_f32_seq(cur, f"{lyw} biases")
                 if len(b) != n_out:
                     raise cur.fail(f"{lyw} biases", f"{len(b)} biases, n_out = {n_out} needed", off_b)
@@ -799,7 +828,10 @@ def eval_leaf(leaf: Leaf, X: np.ndarray, arith: str, tanh: str = "exact") -> np.
     u = X[:, leaf.kept]
     nl = len(leaf.layers)
     if arith == "f64":
-        y = leaf.in_gain.astype(np.float64) * (u.astype(np.float64) - leaf.in_xoffset.astype(np.float64)) - 1.0
+        y = (
+            leaf.in_gain.astype(np.float64) * (u.astype(np.float64) - leaf.in_xoffset.astype(np.float64))
+            - 1.0
+        )
         y = np.where(np.isnan(y), -1.0, np.clip(y, -1.0, 1.0))
         h = y
         for i, L in enumerate(leaf.layers):
@@ -850,8 +882,9 @@ def lookup(obj: Obj, X: np.ndarray) -> np.ndarray:
     return out
 
 
-def evaluate(model: Model, X: np.ndarray, objs: np.ndarray, arith: str = "f32",
-             tanh: str = "exact") -> np.ndarray:
+def evaluate(
+    model: Model, X: np.ndarray, objs: np.ndarray, arith: str = "f32", tanh: str = "exact"
+) -> np.ndarray:
     """X: float32 (N, >= 12) raw inputs; objs: (N,) object ids. Returns (N, 3)."""
     D = model.D
     N = X.shape[0]
@@ -867,8 +900,8 @@ def evaluate(model: Model, X: np.ndarray, objs: np.ndarray, arith: str = "f32",
         obj = model.objects.get(int(oid))
         if obj is None:
             raise UsageError(
-                f"object {int(oid)} (first at sample {int(sel[0])}) has no model in the file "
-                f"(objects with a model: {sorted(model.objects) or 'none'})"
+                f"object {int(oid)} has no model (first at sample #{int(sel[0])}, 0-based; "
+                f"objects with a model: {', '.join(map(str, model.objects)) or 'none'})"
             )
         Xo = X[sel]
         leaf_of = lookup(obj, Xo)
@@ -908,14 +941,15 @@ _INTEGER = re.compile(r"^\+?\d+$")
 def parse_f32(texts: list) -> np.ndarray:
     """Nearest f32 of each decimal text (round half to even), without double rounding."""
     v64 = np.array([float(t) for t in texts], dtype=np.float64)
-    with np.errstate(over="ignore"):
+    with np.errstate(over="ignore", invalid="ignore"):
         r = v64.astype(F32)
-    diff = v64 - r.astype(np.float64)
-    cand = np.nonzero(diff != 0)[0]
+        diff = v64 - r.astype(np.float64)
+    cand = np.nonzero(np.isfinite(r) & (diff != 0))[0]
     if cand.size:
         rr = r[cand]
-        other = np.nextafter(rr, np.where(diff[cand] > 0, F32(np.inf), F32(-np.inf)).astype(F32))
-        mid = (rr.astype(np.float64) + other.astype(np.float64)) / 2
+        with np.errstate(over="ignore", invalid="ignore"):
+            other = np.nextafter(rr, np.where(diff[cand] > 0, F32(np.inf), F32(-np.inf)).astype(F32))
+            mid = (rr.astype(np.float64) + other.astype(np.float64)) / 2
         for j in np.nonzero(v64[cand] == mid)[0]:
             i = cand[j]
             exact = Fraction(texts[i])
@@ -936,6 +970,8 @@ def read_csv_samples(path: str) -> Samples:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as e:
         raise FormatError(f"{path}: byte {e.start}: not valid UTF-8")
+    if text.startswith("\ufeff"):  # a UTF-8 byte-order mark (spreadsheets write one)
+        text = text[1:]
     lines = []
     for ln, line in enumerate(text.split("\n"), start=1):
         line = line.rstrip("\r")
@@ -965,7 +1001,9 @@ def read_csv_samples(path: str) -> Samples:
             raise FormatError(f"{path}: line {hln} (header), column {i + 1}: unknown column {h!r}{gap}")
     nvar = sum(v in col for v in ("var_r", "var_g", "var_b"))
     if nvar not in (0, 3):
-        raise FormatError(f"{path}: line {hln} (header): var_r, var_g, var_b must be all present or all absent")
+        raise FormatError(
+            f"{path}: line {hln} (header): var_r, var_g, var_b must be all present or all absent"
+        )
     rows = []
     rlines = []
     for ln, line in lines[1:]:
@@ -986,7 +1024,9 @@ def read_csv_samples(path: str) -> Samples:
         bad = ~np.isfinite(vals)
         if bad.any():
             i = int(np.argmax(bad))
-            raise FormatError(f"{path}: line {rlines[i]}, column {name!r}: {texts[i]!r} is not finite as an f32")
+            raise FormatError(
+                f"{path}: line {rlines[i]}, column {name!r}: {texts[i]!r} is not finite as an f32"
+            )
         return vals
 
     names = FIXED_NAMES + [f"a{k}" for k in range(n_p)]
@@ -994,11 +1034,17 @@ def read_csv_samples(path: str) -> Samples:
     rgb = np.stack([numeric(n) for n in ("r", "g", "b")], axis=1) if N else np.zeros((0, 3), dtype=F32)
     var = None
     if nvar == 3:
-        var = np.stack([numeric(n) for n in ("var_r", "var_g", "var_b")], axis=1) if N else np.zeros((0, 3), dtype=F32)
+        var = (
+            np.stack([numeric(n) for n in ("var_r", "var_g", "var_b")], axis=1)
+            if N
+            else np.zeros((0, 3), dtype=F32)
+        )
         neg = var < 0
         if neg.any():
             i, c = np.argwhere(neg)[0]
-            raise FormatError(f"{path}: line {rlines[i]}, column {('var_r', 'var_g', 'var_b')[c]!r}: variance {var[i, c]} is negative")
+            raise FormatError(
+                f"{path}: line {rlines[i]}, column {('var_r', 'var_g', 'var_b')[c]!r}: variance {var[i, c]} is negative"
+            )
     objects = None
     if "object" in col:
         c = col["object"]
@@ -1006,7 +1052,9 @@ def read_csv_samples(path: str) -> Samples:
         for r, ln in zip(rows, rlines):
             t = r[c]
             if not _INTEGER.match(t) or int(t) > 0xFFFFFFFF:
-                raise FormatError(f"{path}: line {ln}, column 'object': {t!r} is not an integer in 0 ..= 4294967295")
+                raise FormatError(
+                    f"{path}: line {ln}, column 'object': {t!r} is not an integer in 0 ..= 4294967295"
+                )
             ids.append(int(t))
         objects = np.array(ids, dtype=np.int64)
     return Samples(n_p, X.astype(F32), rgb.astype(F32), objects, var, header, rows, rlines, col)
@@ -1015,14 +1063,18 @@ def read_csv_samples(path: str) -> Samples:
 def read_bin_samples(data: bytes, path: str) -> Samples:
     if len(data) > SAMPLE_LIMIT:
         raise FormatError(f"{path}: file larger than the 16 GiB a sample file may have")
-    version, rest = read_container(data, SAMPLE_MAGIC, "sample", {"LAYT", "onam", "DATA", "OBJS", "vari"}, path)
+    version, rest = read_container(
+        data, SAMPLE_MAGIC, "sample", {"LAYT", "onam", "DATA", "OBJS", "vari"}, path
+    )
     if version == 1:
         return read_bin_samples_v1(data, path)
     sections, _ = rest
     by = {}
     for tag, start, blen in sections:
         if tag in by:
-            raise FormatError(f"{path}: {tag} #1, file offset {start - 12}: a second {tag} section (at most one allowed)")
+            raise FormatError(
+                f"{path}: {tag} #1, file offset {start - 12}: a second {tag} section (at most one allowed)"
+            )
         by[tag] = (start, blen)
     for tag in ("LAYT", "DATA"):
         if tag not in by:
@@ -1196,9 +1248,14 @@ def cmd_inspect(args) -> int:
     for oid, obj in m.objects.items():
         nm = f" {obj.name!r}" if obj.name else ""
         print(f"object {oid}{nm}: {len(obj.nodes)} nodes, {len(obj.leaves)} leaves")
-        lo = " ".join(f"{cols[i]}={fmt(obj.box_min[i])}..{fmt(obj.box_max[i])}"
-                      for i in range(obj.D) if obj.box_min[i] != obj.box_max[i])
-        fixed = [cols[i] + "=" + fmt(obj.box_min[i]) for i in range(obj.D) if obj.box_min[i] == obj.box_max[i]]
+        lo = " ".join(
+            f"{cols[i]}={fmt(obj.box_min[i])}..{fmt(obj.box_max[i])}"
+            for i in range(obj.D)
+            if obj.box_min[i] != obj.box_max[i]
+        )
+        fixed = [
+            cols[i] + "=" + fmt(obj.box_min[i]) for i in range(obj.D) if obj.box_min[i] == obj.box_max[i]
+        ]
         print(f"  root box: {lo}" + (f"; constant {' '.join(fixed)}" if fixed else ""))
 
         def walk(ni: int, depth: int) -> None:
@@ -1222,10 +1279,14 @@ def cmd_inspect(args) -> int:
             dropped = [cols[i] for i in range(obj.D) if i not in set(int(j) for j in lf.kept)]
             net = " -> ".join([str(len(lf.kept))] + [f"{L.n_out} {ACT_NAMES[L.act]}" for L in lf.layers])
             nw = sum(L.W.size + L.b.size for L in lf.layers)
-            print(f"  leaf {k}: m = {len(lf.kept)} kept: {' '.join(kept) or '(none)'}"
-                  + (f"; dropped: {' '.join(dropped)}" if dropped else ""))
-            print(f"    network {net} ({nw} weights and biases); "
-                  f"output xoffset {_short(lf.out_xoffset)}, gain {_short(lf.out_gain)}")
+            print(
+                f"  leaf {k}: m = {len(lf.kept)} kept: {' '.join(kept) or '(none)'}"
+                + (f"; dropped: {' '.join(dropped)}" if dropped else "")
+            )
+            print(
+                f"    network {net} ({nw} weights and biases); "
+                f"output xoffset {_short(lf.out_xoffset)}, gain {_short(lf.out_gain)}"
+            )
     return 0
 
 
@@ -1235,16 +1296,32 @@ def _report_eval(pred: np.ndarray, s: Samples) -> None:
     if s.objects is not None:
         for oid in np.unique(s.objects):
             sel = s.objects == oid
-            print(f"object {int(oid)}: relative_l2_error: {rel_l2(pred[sel], s.rgb[sel]):.6f} ({int(sel.sum())} samples)")
+            print(
+                f"object {int(oid)}: relative_l2_error: {rel_l2(pred[sel], s.rgb[sel]):.6f} ({int(sel.sum())} samples)"
+            )
 
 
-def cmd_eval(args) -> int:
+def load_inputs(args):
+    """The model and the samples, checked against each other as `rrf eval` does."""
     model = load_model(args.model)
     s = read_samples(args.samples)
     if s.n_p != model.n_p:
-        print(f"note: the samples have {s.n_p} material parameters, the model {model.n_p}: "
-              "extra ones are ignored, missing ones are zero (Part 3, step 1)", file=sys.stderr)
-    pred = evaluate(model, s.X, s.object_ids(), args.arith, args.tanh)
+        # Part 3 step 1 says Rust's API pads or ignores; `rrf eval` refuses, and so do we.
+        raise UsageError(
+            f"{args.samples}: {s.n_p} material parameters (n_p), but the model "
+            f"{args.model} has {model.n_p}"
+        )
+    if s.X.shape[0] == 0:
+        raise UsageError(f"{args.samples}: the file has no samples")
+    try:
+        pred = evaluate(model, s.X, s.object_ids(), args.arith, args.tanh)
+    except UsageError as e:
+        raise UsageError(f"{args.samples}: {e}")
+    return model, s, pred
+
+
+def cmd_eval(args) -> int:
+    model, s, pred = load_inputs(args)
     _report_eval(pred, s)
     if args.out:
         write_predictions(args.out, s, pred)
@@ -1253,9 +1330,7 @@ def cmd_eval(args) -> int:
 
 
 def cmd_check(args) -> int:
-    model = load_model(args.model)
-    s = read_samples(args.samples)
-    pred = evaluate(model, s.X, s.object_ids(), args.arith, args.tanh)
+    model, s, pred = load_inputs(args)
     rrf = args.rrf
     if not (os.path.isfile(rrf) and os.access(rrf, os.X_OK)):
         raise UsageError(f"{rrf}: no such executable (the rrf binary: cargo build --release -p rrf-cli)")
@@ -1264,9 +1339,19 @@ def cmd_check(args) -> int:
         base = [rrf, "eval", "--model", args.model, "--samples", args.samples, "--out", out]
         tanh = "exact"
         try:
-            p = subprocess.run(base + ["--tanh", "exact"], capture_output=True, text=True, timeout=args.timeout)
-            if p.returncode != 0 and "--tanh" in p.stderr:
-                print("note: rrf rejects --tanh; compared with its default tanh (fast, within ~1e-6 of exact)")
+            p = subprocess.run(
+                base + ["--tanh", "exact"], capture_output=True, text=True, timeout=args.timeout
+            )
+            if (
+                p.returncode != 0
+                and "--tanh" in p.stderr
+                and re.search(
+                    r"unexpected argument|unrecognized|unknown (argument|option)|wasn't expected", p.stderr
+                )
+            ):
+                print(
+                    "note: rrf rejects --tanh; compared with its default tanh (fast, within ~1e-6 of exact)"
+                )
                 tanh = "default (fast)"
                 p = subprocess.run(base, capture_output=True, text=True, timeout=args.timeout)
         except OSError as e:
@@ -1275,7 +1360,10 @@ def cmd_check(args) -> int:
             raise UsageError(f"{rrf}: did not finish within {args.timeout} s")
         if p.returncode != 0:
             tail = (p.stderr.strip() or p.stdout.strip()).splitlines()[-3:]
-            print(f"FAIL: this reader accepts the input but rrf eval exited with {p.returncode}: " + " | ".join(tail))
+            print(
+                f"FAIL: this reader accepts the input but rrf eval exited with {p.returncode}: "
+                + " | ".join(tail)
+            )
             return 1
         try:
             r = read_csv_samples(out)
@@ -1303,26 +1391,35 @@ def cmd_check(args) -> int:
     line = f", line {s.lines[i]}" if s.lines else ""
     ok = bool((rel <= args.tolerance).all())
     n_bad = int((rel > args.tolerance).sum())
-    print(f"{args.model} on {args.samples}: {N} samples, format {model.version}, "
-          f"arith {args.arith}, rrf tanh {tanh}")
-    print(f"largest |py - rust| = {float(d.max()) if N else 0.0:.3e}; "
-          f"largest |py - rust| / max(1, |rust|) = {float(rel.max()) if N else 0.0:.3e} "
-          f"(tolerance {args.tolerance:g})")
+    print(
+        f"{args.model} on {args.samples}: {N} samples, format {model.version}, "
+        f"arith {args.arith}, rrf tanh {tanh}"
+    )
+    print(
+        f"largest |py - rust| = {float(d.max()) if N else 0.0:.3e}; "
+        f"largest |py - rust| / max(1, |rust|) = {float(rel.max()) if N else 0.0:.3e} "
+        f"(tolerance {args.tolerance:g})"
+    )
     if N:
-        print(f"worst: sample #{i} (0-based){line}, object {int(s.object_ids()[i])}, {'rgb'[c]}: "
-              f"py {float(py[i, c])!r} rust {float(rust[i, c])!r}")
+        print(
+            f"worst: sample #{i} (0-based){line}, object {int(s.object_ids()[i])}, {'rgb'[c]}: "
+            f"py {float(py[i, c])!r} rust {float(rust[i, c])!r}"
+        )
     print("OK" if ok else f"FAIL: {n_bad} components outside the tolerance")
     return 0 if ok else 1
 
 
-TANH_HELP = ("exact: numpy.tanh in float64 (rounded to f32 in the f32 modes); libm: the C "
-             "library's tanhf through ctypes, f32 modes only (reproduces Rust bit for bit "
-             "where Rust's f32::tanh is the same tanhf)")
+TANH_HELP = (
+    "exact: numpy.tanh in float64 (rounded to f32 in the f32 modes); libm: the C "
+    "library's tanhf through ctypes, f32 modes only (reproduces Rust bit for bit "
+    "where Rust's f32::tanh is the same tanhf)"
+)
 
 
 def _check_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="read_model.py --check",
-                                description="compare this reader's evaluation with `rrf eval`")
+    p = argparse.ArgumentParser(
+        prog="read_model.py --check", description="compare this reader's evaluation with `rrf eval`"
+    )
     p.add_argument("--check", action="store_true", required=True)
     p.add_argument("--model", required=True)
     p.add_argument("--samples", required=True)
@@ -1347,9 +1444,13 @@ def _main_parser() -> argparse.ArgumentParser:
     pe.add_argument("--model", required=True)
     pe.add_argument("--samples", required=True)
     pe.add_argument("--out")
-    pe.add_argument("--arith", choices=["f32", "f32-fma", "f64"], default="f32",
-                    help="f32 rounding after every operation with separate (default) or fused "
-                    "multiply-adds, or float64")
+    pe.add_argument(
+        "--arith",
+        choices=["f32", "f32-fma", "f64"],
+        default="f32",
+        help="f32 rounding after every operation with separate (default) or fused "
+        "multiply-adds, or float64",
+    )
     pe.add_argument("--tanh", choices=["exact", "libm"], default="exact", help=TANH_HELP)
     return p
 
@@ -1374,6 +1475,12 @@ def main(argv: list | None = None) -> int:
         return 2
     except KeyboardInterrupt:
         return 130
+    except BrokenPipeError:  # e.g. `inspect ... | head`
+        try:
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        except OSError:
+            pass
+        return 1
     except Exception as e:  # never a traceback for a bad file
         print(f"error: internal error of the reader ({type(e).__name__}: {e})", file=sys.stderr)
         return 2

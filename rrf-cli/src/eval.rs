@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use clap::ValueEnum;
-use rrf::rrf_core::Tanh;
+use rrf::rrf_core::{EvalOptions, Tanh};
 use rrf::{CoreError, Dataset, ErrorReport, SceneRrf};
 use serde::Serialize;
 
@@ -95,12 +95,10 @@ fn with_rgb(data: &Dataset, rgb: &[glam::Vec3]) -> CliResult<Dataset> {
         .map_err(|e| CliError::run(format!("predictions: {e}")))
 }
 
-/// The model evaluating with `tanh`.
-fn with_tanh(model: SceneRrf, tanh: Tanh) -> CliResult<SceneRrf> {
-    if model.objects().all(|(_, r)| r.tanh() == tanh) {
-        return Ok(model);
-    }
-    SceneRrf::new(model.layout(), model.objects().map(|(id, r)| (id, r.clone().with_tanh(tanh)))).or_run()
+/// The model evaluating with `tanh` (the other options as loaded).
+fn with_tanh(model: SceneRrf, tanh: Tanh) -> SceneRrf {
+    let options = model.objects().next().map_or_else(EvalOptions::default, |(_, r)| r.options());
+    model.with_options(EvalOptions { tanh, ..options })
 }
 
 pub fn run(a: &EvalArgs) -> CliResult<Stdout> {
@@ -109,7 +107,7 @@ pub fn run(a: &EvalArgs) -> CliResult<Stdout> {
         check_distinct(("--out", out), ("--samples", &a.samples))?;
         check_distinct(("--out", out), ("--model", &a.model))?;
     }
-    let model = with_tanh(load_model(&a.model)?, a.tanh.tanh())?;
+    let model = with_tanh(load_model(&a.model)?, a.tanh.tanh());
     let data = read_samples(&a.samples)?;
     check_layout(&a.samples, data.layout(), &a.model, model.layout())?;
     let start = Instant::now();

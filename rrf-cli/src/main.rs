@@ -91,6 +91,8 @@
 //!   `rrf_train::mlp::SAMPLES_PER_WEIGHT` (8) samples per weight;
 //! - `model`: the `--out` path; `report`: the `--report` path or `null`.
 #![allow(clippy::print_stdout, clippy::print_stderr)]
+// The arguments' doc comments are clap's help text, whose JSON schemas use brackets.
+#![allow(rustdoc::broken_intra_doc_links)]
 
 use std::io::Write;
 use std::process::ExitCode;

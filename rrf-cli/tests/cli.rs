@@ -140,7 +140,14 @@ fn extract_writes_the_binary_form_for_bin() {
     assert_eq!(&std::fs::read(&bin).unwrap()[..8], b"RRFSAMPL");
     let from_bin = Dataset::load_bin(&bin).unwrap();
     assert!(from_bin.len() > 12);
-    assert_eq!(from_bin, Dataset::read_csv(&csv).unwrap());
+    // The same samples; the binary file also keeps the scene's object names
+    // and what the material parameters mean, which the CSV cannot carry.
+    let from_csv = Dataset::read_csv(&csv).unwrap();
+    assert_eq!(from_bin.input_columns(), from_csv.input_columns());
+    assert_eq!((from_bin.target(0), from_bin.objects()), (from_csv.target(0), from_csv.objects()));
+    assert_eq!(from_bin.object_name(0), Some("floor"));
+    assert_eq!(from_bin.material_params()[2].meaning, "diffuse albedo, blue");
+    assert_eq!(from_csv.object_names().count(), 0);
     for bad in ["samples.txt", "samples"] {
         let path = out(bad);
         let o = extract(&args, &path);

@@ -559,11 +559,8 @@ fn eval_predictions_round_trip_and_tanh_chooses_the_activation() {
     synthetic(&test, 0.25);
     let data = Dataset::read_csv(&test).unwrap();
     let loaded = SceneRrf::load(&model).unwrap();
-    let exact_model = SceneRrf::new(
-        loaded.layout(),
-        loaded.objects().map(|(id, r)| (id, r.clone().with_tanh(rrf::rrf_core::Tanh::Exact))),
-    )
-    .unwrap();
+    let exact = rrf::rrf_core::EvalOptions { tanh: rrf::rrf_core::Tanh::Exact, ..Default::default() };
+    let exact_model = loaded.clone().with_options(exact);
     let mut written = Vec::new();
     for (tanh, reference) in [("fast", &loaded), ("exact", &exact_model)] {
         let path = d.join(format!("{tanh}.csv"));
@@ -903,7 +900,7 @@ fn inspect_shows_object_names_and_parameter_meanings() {
     let params = ["red", "green", "blue"]
         .iter()
         .enumerate()
-        .map(|(k, c)| rrf::rrf_core::MaterialParam::new(format!("a{k}"), format!("albedo {c}")))
+        .map(|(k, c)| rrf::rrf_core::model::MaterialParam::new(format!("a{k}"), format!("albedo {c}")))
         .collect();
     let named = SceneRrf::load(&unnamed)
         .unwrap()

@@ -11,7 +11,11 @@ use std::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use rrf_core::glam::Vec3;
-use rrf_core::{Aabb, InputMask, Isa, Layout, Leaf, MinMax, Mlp, Rrf, Tanh};
+use rrf_core::{
+    EvalOptions, Isa, Layout, Rrf, Tanh,
+    model::{InputMask, Leaf, MinMax, Mlp},
+    rrf_kdtree::Aabb,
+};
 
 const SAMPLES: usize = 4096;
 
@@ -42,7 +46,7 @@ fn bench(c: &mut Criterion) {
     let mut group = c.benchmark_group("eval_15_20_10_3");
     group.throughput(Throughput::Elements(SAMPLES as u64));
     for tanh in [Tanh::Fast, Tanh::Exact] {
-        let rrf = model().with_tanh(tanh);
+        let rrf = model().with_options(EvalOptions { tanh, ..EvalOptions::default() });
         group.bench_function(format!("scalar_{tanh:?}"), |b| {
             b.iter(|| {
                 for (i, o) in out.iter_mut().enumerate() {
@@ -54,9 +58,10 @@ fn bench(c: &mut Criterion) {
             });
         });
         for isa in Isa::available() {
+            let on_isa = rrf.clone().with_options(EvalOptions { isa, ..rrf.options() });
             group.bench_function(format!("batch_{tanh:?}_{isa:?}"), |b| {
                 b.iter(|| {
-                    rrf.eval_batch_on(isa, black_box(&refs), &mut out).unwrap();
+                    on_isa.eval_batch(black_box(&refs), &mut out).unwrap();
                     black_box(&out);
                 });
             });

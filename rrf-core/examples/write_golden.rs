@@ -38,7 +38,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     wrote("samples-v2.bin");
     golden::samples().write_csv(dir.join("samples.csv"))?;
     wrote("samples.csv");
-    rrf_core::write_atomically(&dir.join("expected-eval.csv"), |f| {
+    rrf_core::format::write_atomically(&dir.join("expected-eval.csv"), |f| {
         std::io::Write::write_all(f, golden::expected_eval_csv(&golden::expected_eval()).as_bytes())
     })?;
     wrote("expected-eval.csv");

@@ -2,8 +2,10 @@
 
 use glam::Vec3;
 
-use crate::kernel::{Isa, LeafRun, Rows, Scratch, dispatch};
-use crate::mlp::check_len;
+use crate::error::check_len;
+use crate::isa::Isa;
+use crate::kernel::{LeafRun, Rows, Scratch, dispatch};
+use crate::options::EvalOptions;
 use crate::rrf::{PointLight, accumulate, saturate};
 use crate::{CoreError, Layout, MAX_WIDTH, Result, Rrf};
 
@@ -27,26 +29,19 @@ impl Rrf {
     /// Evaluates many samples given as structure of arrays: `columns[k][i]` is
     /// raw attribute `k` (layout order) of sample `i`; `out[i]` receives its
     /// radiance. Bit-identical to [`Rrf::eval`] per sample, with the same
-    /// [`Rrf::tanh`] and [`Rrf::arithmetic`].
+    /// [`Rrf::options`].
     ///
     /// Samples are grouped by leaf (per chunk of 1024 consecutive samples) so
-    /// that the kernel runs on full blocks of 16; it runs on the fastest
-    /// instruction set of the CPU ([`Isa::best`]). No heap allocation.
+    /// that the kernel runs on full blocks of 16, on the instruction set of
+    /// the options (by default the fastest of the CPU, [`Isa::best`]). No
+    /// heap allocation.
     ///
     /// # Errors
     /// [`CoreError::DimensionMismatch`] when there are not `layout().dim()`
-    /// columns or a column's length differs from `out.len()`.
+    /// columns or a column's length differs from `out.len()`;
+    /// [`CoreError::InvalidParameter`] when the CPU lacks the options' `isa`.
     pub fn eval_batch(&self, columns: &[&[f32]], out: &mut [Vec3]) -> Result<()> {
-        self.eval_batch_on(Isa::best(), columns, out)
-    }
-
-    /// [`Rrf::eval_batch`] on a chosen instruction set (every one gives the
-    /// same bits; this exists for measurement and testing).
-    ///
-    /// # Errors
-    /// As [`Rrf::eval_batch`], and [`CoreError::InvalidParameter`] when the
-    /// CPU lacks `isa`.
-    pub fn eval_batch_on(&self, isa: Isa, columns: &[&[f32]], out: &mut [Vec3]) -> Result<()> {
+        let isa = self.options().isa;
         self.check_batch(isa, columns, out.len(), &[])?;
         let mut scratch = Scratch::new();
         self.eval_rows(isa, columns, out, &mut scratch);
@@ -61,7 +56,7 @@ impl Rrf {
     /// # Errors
     /// As [`Rrf::eval_batch`], for the columns other than the light's.
     pub fn eval_lights_batch(&self, columns: &[&[f32]], lights: &[PointLight], out: &mut [Vec3]) -> Result<()> {
-        let isa = Isa::best();
+        let isa = self.options().isa;
         let light_cols = [Layout::LIGHT, Layout::LIGHT + 1, Layout::LIGHT + 2];
         self.check_batch(isa, columns, out.len(), &light_cols)?;
         let mut scratch = Scratch::new();
@@ -104,7 +99,7 @@ impl Rrf {
     pub fn eval_batch_par(&self, columns: &[&[f32]], out: &mut [Vec3]) -> Result<()> {
         use rayon::prelude::*;
         const PAR: usize = 16 * CHUNK;
-        let isa = Isa::best();
+        let isa = self.options().isa;
         self.check_batch(isa, columns, out.len(), &[])?;
         out.par_chunks_mut(PAR).enumerate().for_each(|(c, out_chunk)| {
             let start = c * PAR;
@@ -128,7 +123,7 @@ impl Rrf {
         }
         check_len("input columns", self.layout().dim(), columns.len())?;
         for (k, c) in columns.iter().enumerate().filter(|(k, _)| !skip.contains(k)) {
-            check_len(&format!("length of input column {k}"), n, c.len())?;
+            check_len(|| format!("length of input column {k}"), n, c.len())?;
         }
         Ok(())
     }
@@ -137,8 +132,7 @@ impl Rrf {
     fn eval_rows(&self, isa: Isa, columns: &[&[f32]], out: &mut [Vec3], scratch: &mut Scratch) {
         let tree = self.tree();
         let leaves = tree.payloads();
-        let tanh = self.tanh();
-        let arithmetic = self.arithmetic();
+        let EvalOptions { tanh, arithmetic, .. } = self.options();
         if leaves.len() == 1 {
             let rows = Rows::Range { start: 0, len: out.len() };
             dispatch(isa, arithmetic, LeafRun { leaf: &leaves[0], tanh, columns, rows, out, scratch });

@@ -16,8 +16,10 @@ use std::fs::File;
 use std::io::{self, BufRead, BufReader, BufWriter, Read, Write};
 use std::path::Path;
 
+use crate::dataset::Dataset;
 use crate::dataset::{TARGET_NAMES, VARIANCE_NAMES};
-use crate::{CoreError, CsvProblem, Dataset, Layout, Result, atomic};
+use crate::error::CsvProblem;
+use crate::{CoreError, Layout, Result, atomic};
 
 /// The longest line the reader accepts, in bytes.
 pub const MAX_LINE_BYTES: usize = 1 << 20;

@@ -4,8 +4,8 @@ use std::collections::BTreeMap;
 
 use glam::Vec3;
 
+use crate::error::check_len;
 use crate::meta::{self, MaterialParam};
-use crate::mlp::check_len;
 use crate::{CoreError, Layout, Result};
 
 /// One shading sample: the RRF inputs at a visible point and its indirect
@@ -120,11 +120,11 @@ impl Dataset {
         let n = targets[0].len();
         for (k, c) in inputs.iter().enumerate() {
             let name = layout.column_name(k).unwrap_or_default();
-            check_len(&format!("length of column {name}"), n, c.len())?;
+            check_len(|| format!("length of column {name}"), n, c.len())?;
             check_column(c, &name)?;
         }
         for (c, name) in targets.iter().zip(TARGET_NAMES) {
-            check_len(&format!("length of column {name}"), n, c.len())?;
+            check_len(|| format!("length of column {name}"), n, c.len())?;
             check_column(c, name)?;
         }
         if let Some(o) = &objects {
@@ -152,7 +152,7 @@ impl Dataset {
     /// first value that is not finite or is negative.
     pub fn with_variance(mut self, variance: [Vec<f32>; 3]) -> Result<Self> {
         for (c, name) in variance.iter().zip(VARIANCE_NAMES) {
-            check_len(&format!("length of column {name}"), self.len(), c.len())?;
+            check_len(|| format!("length of column {name}"), self.len(), c.len())?;
             check_variance(c, name, 0)?;
         }
         self.variance = Some(variance);

@@ -381,3 +381,38 @@ pub enum FormatProblem {
 
 /// Shorthand for results in this crate.
 pub type Result<T, E = CoreError> = std::result::Result<T, E>;
+
+/// What a check names in its error: a fixed text, or a closure that builds
+/// the text, called only when the check fails (so that the hot paths that
+/// check their inputs, such as `Rrf::eval_batch`, allocate nothing).
+pub(crate) trait Label {
+    fn text(self) -> String;
+}
+
+impl Label for &str {
+    fn text(self) -> String {
+        self.to_owned()
+    }
+}
+
+impl<F: FnOnce() -> String> Label for F {
+    fn text(self) -> String {
+        self()
+    }
+}
+
+/// Checks a length: [`CoreError::DimensionMismatch`] naming `what` unless
+/// `found == expected`.
+#[inline]
+pub(crate) fn check_len(what: impl Label, expected: usize, found: usize) -> Result<()> {
+    if expected == found { Ok(()) } else { Err(CoreError::DimensionMismatch { what: what.text(), expected, found }) }
+}
+
+/// Checks that every value is finite: [`CoreError::NonFinite`] naming `what`
+/// and the first bad index otherwise.
+pub(crate) fn check_finite(values: &[f32], what: impl Label) -> Result<()> {
+    match values.iter().position(|x| !x.is_finite()) {
+        None => Ok(()),
+        Some(index) => Err(CoreError::NonFinite { what: what.text(), index, value: f64::from(values[index]) }),
+    }
+}

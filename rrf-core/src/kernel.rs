@@ -2,7 +2,7 @@
 //! pushed through every layer and de-normalised without leaving the block,
 //! in SIMD registers of the best instruction set the CPU has.
 //!
-//! The arithmetic is exactly that of the scalar path ([`crate::Leaf`]), in
+//! The arithmetic is exactly that of the scalar path ([`crate::model::Leaf`]), in
 //! the model's [`Arithmetic`]: each pre-activation starts at the bias and
 //! adds `w·x` products in input order, fused or as separate multiplies and
 //! adds, and the fast `tanh` is the same Horner scheme, so every instruction
@@ -18,6 +18,7 @@ use glam::Vec3;
 
 use crate::MAX_WIDTH;
 use crate::arith::{Arithmetic, Fused, Madd, Separate, hardware_fma};
+use crate::isa::Isa;
 use crate::leaf::Leaf;
 use crate::minmax::{YMAX, YMIN};
 use crate::mlp::{Dense, Mlp};
@@ -37,52 +38,6 @@ pub(crate) struct Scratch {
 impl Scratch {
     pub(crate) fn new() -> Self {
         Self { a: [[0.0; W]; MAX_WIDTH], b: [[0.0; W]; MAX_WIDTH] }
-    }
-}
-
-/// The instruction sets the batch kernel can run on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-#[non_exhaustive]
-pub enum Isa {
-    /// x86-64 AVX-512F: one 512-bit register per 16 lanes.
-    Avx512,
-    /// x86-64 AVX2 with FMA3: two 256-bit registers per 16 lanes.
-    Avx2,
-    /// x86-64 SSE2 (every x86-64 CPU): four 128-bit registers.
-    Sse2,
-    /// Plain arrays, whatever the compiler makes of them (every target).
-    Portable,
-}
-
-impl Isa {
-    /// The fastest instruction set available on this CPU: AVX-512, then
-    /// AVX2, then SSE2 (`cargo run --release --example eval_speed` measures
-    /// each).
-    #[must_use]
-    pub fn best() -> Isa {
-        [Isa::Avx512, Isa::Avx2, Isa::Sse2].into_iter().find(|i| i.is_available()).unwrap_or(Isa::Portable)
-    }
-
-    /// Whether this CPU can run the instruction set.
-    #[must_use]
-    pub fn is_available(self) -> bool {
-        match self {
-            Isa::Portable => true,
-            #[cfg(target_arch = "x86_64")]
-            Isa::Sse2 => true,
-            #[cfg(target_arch = "x86_64")]
-            Isa::Avx2 => std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma"),
-            #[cfg(target_arch = "x86_64")]
-            Isa::Avx512 => std::arch::is_x86_feature_detected!("avx512f"),
-            #[cfg(not(target_arch = "x86_64"))]
-            _ => false,
-        }
-    }
-
-    /// All instruction sets this CPU can run, fastest first.
-    #[must_use]
-    pub fn available() -> Vec<Isa> {
-        [Isa::Avx512, Isa::Avx2, Isa::Sse2, Isa::Portable].into_iter().filter(|i| i.is_available()).collect()
     }
 }
 
@@ -368,46 +323,4 @@ impl Job for LeafRun<'_, '_> {
     fn call<V: F32x16, M: Madd>(self) {
         run::<V, M>(self.leaf, self.tanh, self.columns, self.rows, self.out, self.scratch);
     }
-}
-
-/// A bare network over structure-of-arrays columns, for [`Mlp::forward_batch`].
-struct MlpBatch<'a, 'b, 'c> {
-    mlp: &'a Mlp,
-    tanh: Tanh,
-    inputs: &'a [&'a [f32]],
-    outputs: &'b mut [&'c mut [f32]],
-    n: usize,
-}
-
-impl Job for MlpBatch<'_, '_, '_> {
-    #[inline(always)]
-    fn call<V: F32x16, M: Madd>(self) {
-        let mut s = Scratch::new();
-        let mut y = [[0.0f32; W]; MAX_WIDTH];
-        let n_out = self.mlp.n_out();
-        for start in (0..self.n).step_by(W) {
-            let m = W.min(self.n - start);
-            for (slot, col) in s.a.iter_mut().zip(self.inputs) {
-                *slot = std::array::from_fn(|l| col[start + if l < m { l } else { 0 }]);
-            }
-            forward::<V, M>(self.mlp, self.tanh, &mut s, &mut y[..n_out]);
-            for (col, lanes) in self.outputs.iter_mut().zip(&y) {
-                col[start..start + m].copy_from_slice(&lanes[..m]);
-            }
-        }
-    }
-}
-
-/// Evaluates `mlp` on `n` samples of structure-of-arrays columns whose
-/// shapes the caller has checked.
-pub(crate) fn mlp_batch(
-    isa: Isa,
-    arithmetic: Arithmetic,
-    mlp: &Mlp,
-    tanh: Tanh,
-    inputs: &[&[f32]],
-    outputs: &mut [&mut [f32]],
-    n: usize,
-) {
-    dispatch(isa, arithmetic, MlpBatch { mlp, tanh, inputs, outputs, n });
 }

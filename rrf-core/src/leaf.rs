@@ -2,11 +2,16 @@
 
 use glam::Vec3;
 
-use crate::arith::{self, Arithmetic, Madd, MaddFn};
+use crate::arith::{self, Madd, MaddFn};
+use crate::error::check_len;
+use crate::layout::InputMask;
+use crate::minmax::MinMax;
 use crate::minmax::{self, YMAX, YMIN};
-use crate::mlp::{Activations, check_len};
+use crate::mlp::Activations;
+use crate::mlp::Mlp;
+use crate::options::EvalOptions;
 use crate::tanh::Tanh;
-use crate::{CoreError, InputMask, MAX_WIDTH, MinMax, Mlp, Result};
+use crate::{CoreError, MAX_WIDTH, Result};
 
 /// Bound on any output a valid leaf can produce, after de-normalisation.
 pub const OUTPUT_LIMIT: f64 = 1e37;
@@ -91,38 +96,20 @@ impl Leaf {
         &self.mlp
     }
 
-    /// Evaluates the leaf on a raw input vector of length `mask().dim()`,
-    /// with the exact `tanh`, in the native [`Arithmetic`] (training's leaf
-    /// errors use [`Leaf::eval_raw_in`] with [`Arithmetic::Separate`], the
-    /// same on every CPU).
+    /// Evaluates the leaf on a raw input vector of length `mask().dim()`
+    /// (training measures its leaves with [`EvalOptions::reference`], the
+    /// same bits on every CPU; `options.isa` is not used).
     ///
     /// # Errors
     /// [`CoreError::DimensionMismatch`] for a vector of the wrong length.
-    pub fn eval_raw(&self, raw: &[f32]) -> Result<Vec3> {
-        self.eval_raw_with(Tanh::Exact, raw)
-    }
-
-    /// [`Leaf::eval_raw`] with the given `tanh`, in the native
-    /// [`Arithmetic`] (as [`crate::Rrf::eval`] by default).
-    ///
-    /// # Errors
-    /// As [`Leaf::eval_raw`].
-    pub fn eval_raw_with(&self, tanh: Tanh, raw: &[f32]) -> Result<Vec3> {
-        self.eval_raw_in(tanh, Arithmetic::native(), raw)
-    }
-
-    /// [`Leaf::eval_raw`] with the given `tanh` and arithmetic.
-    ///
-    /// # Errors
-    /// As [`Leaf::eval_raw`].
-    pub fn eval_raw_in(&self, tanh: Tanh, arithmetic: Arithmetic, raw: &[f32]) -> Result<Vec3> {
+    pub fn eval_raw(&self, options: EvalOptions, raw: &[f32]) -> Result<Vec3> {
         check_len("raw input vector", self.mask.dim(), raw.len())?;
-        Ok(self.eval_raw_unchecked(tanh, arithmetic, raw))
+        Ok(self.eval_raw_unchecked(options, raw))
     }
 
-    /// As [`Leaf::eval_raw_in`]; `raw` must be at least `mask().dim()` long.
+    /// As [`Leaf::eval_raw`]; `raw` must be at least `mask().dim()` long.
     #[inline]
-    pub(crate) fn eval_raw_unchecked(&self, tanh: Tanh, arithmetic: Arithmetic, raw: &[f32]) -> Vec3 {
+    pub(crate) fn eval_raw_unchecked(&self, options: EvalOptions, raw: &[f32]) -> Vec3 {
         struct Eval<'a> {
             leaf: &'a Leaf,
             tanh: Tanh,
@@ -134,7 +121,7 @@ impl Leaf {
                 self.leaf.eval_raw_generic::<M>(self.tanh, self.raw)
             }
         }
-        arith::with(arithmetic, Eval { leaf: self, tanh, raw })
+        arith::with(options.arithmetic, Eval { leaf: self, tanh: options.tanh, raw })
     }
 
     #[inline(always)]

@@ -7,25 +7,28 @@
 //! `Φ(x_p, v, l, n, a) → RGB`. A renderer computes direct light itself and
 //! adds [`Rrf::eval`] for the indirect part.
 //!
-//! This crate holds the runtime model and the project's shared vocabulary:
-//! - [`Layout`]: the raw input vector `[x_p, v, l, n, a(n_p)]`, and
-//!   [`InputMask`], the columns a leaf network reads;
-//! - [`MinMax`]: MATLAB `mapminmax` normalisation;
-//! - [`Mlp`]: the f32 network (tanh hidden layers, linear output);
-//! - [`Leaf`], [`Rrf`] (a kd-tree of leaves for one object) and [`SceneRrf`]
-//!   (one RRF per object id), with the model file ([`SceneRrf::save`],
-//!   [`SceneRrf::load`]);
-//! - [`Sample`] and [`Dataset`] with the CSV sample file
-//!   ([`Dataset::read_csv`]) and its binary form;
-//! - the relative L2 error metric ([`relative_l2`], [`ErrorReport`]);
-//! - the evaluation settings of a model: [`Tanh`] (the fast rational
-//!   [`fast_tanh`] or the exact one) and [`Arithmetic`] (fused or separate
-//!   multiply-adds), with which [`Rrf::eval`] and [`Rrf::eval_batch`] agree
-//!   bit for bit on every instruction set.
+//! What a renderer uses is at the root: [`SceneRrf`] (the model file:
+//! [`SceneRrf::load`]), [`Rrf`] (one object's kd-tree of leaf networks:
+//! [`Rrf::eval`], [`Rrf::eval_lights`], [`Rrf::eval_batch`],
+//! [`Rrf::eval_lights_batch`]), [`PointLight`], the raw input
+//! [`Layout`] (`[x_p, v, l, n, a(n_p)]`, [`Layout::assemble`]), how a model
+//! evaluates ([`EvalOptions`]: [`Tanh`], [`Arithmetic`], [`Isa`]; with every
+//! option [`Rrf::eval`] and [`Rrf::eval_batch`] agree bit for bit) and
+//! [`CoreError`]. The rest is in a few modules:
+//! - [`model`]: the parts a model is built from (leaf, network,
+//!   normalisation, input mask, material parameter descriptions), for
+//!   training and inspection;
+//! - [`data`]: training samples ([`data::Dataset`], with the CSV sample
+//!   file and its binary form) and the relative L2 error metric;
+//! - [`mod@format`]: the model and sample files' byte layout and atomic
+//!   writes;
+//! - `wgsl` (feature `wgsl`): the model as WGSL source and a storage buffer.
 //!
 //! ```
-//! use rrf_core::{Aabb, InputMask, Layout, Leaf, MinMax, Mlp, Rrf, SceneRrf};
 //! use rrf_core::glam::Vec3;
+//! use rrf_core::model::{InputMask, Leaf, MinMax, Mlp};
+//! use rrf_core::rrf_kdtree::Aabb;
+//! use rrf_core::{Layout, Rrf, SceneRrf};
 //!
 //! // A Lambertian scene: the material parameters are the albedo, n_p = 3.
 //! let layout = Layout::new(3)?;
@@ -72,8 +75,9 @@
 //!
 //! # Cargo features
 //! - `rayon`: `Rrf::eval_batch_par`, batch evaluation on a rayon pool.
-//! - `wgsl`: `WgslModel`, the model as a WGSL function and a storage-buffer
-//!   byte array for GPU evaluation (text and bytes only, no dependency).
+//! - `wgsl`: the `wgsl` module (`wgsl::WgslModel`), the model as a WGSL
+//!   function and a storage-buffer byte array for GPU evaluation (text and
+//!   bytes only, no dependency).
 //!
 //! Dependencies are `glam`, `serde` and `bincode` (only to read format-1
 //! files), `thiserror` and `rrf-kdtree`, nothing else: no RNG, linear
@@ -87,40 +91,59 @@ mod csv;
 mod dataset;
 mod error;
 pub mod format;
+mod isa;
 mod kernel;
 mod layout;
 mod leaf;
 mod meta;
 mod metric;
-pub mod minmax;
-pub mod mlp;
+mod minmax;
+mod mlp;
 mod model_file;
+mod options;
 mod rrf;
 mod scene;
 mod simd;
 mod tanh;
 #[cfg(feature = "wgsl")]
-mod wgsl;
+pub mod wgsl;
 
 pub use glam;
 pub use rrf_kdtree;
-pub use rrf_kdtree::{Aabb, KdTree, Partition};
 
 pub use arith::Arithmetic;
-pub use atomic::{write_atomically, write_atomically_via};
-pub use csv::MAX_LINE_BYTES;
-pub use dataset::{Dataset, Sample, TARGET_NAMES, VARIANCE_NAMES};
-pub use error::{CoreError, CsvProblem, FormatProblem, Result};
-pub use kernel::Isa;
-pub use layout::{Attribute, GEOMETRY_ATTRIBUTES, InputMask, Layout, MAX_PARAMS, MAX_WIDTH};
-pub use leaf::{Leaf, OUTPUT_LIMIT};
-pub use meta::{MAX_MEANING_BYTES, MAX_NAME_BYTES, MaterialParam};
-pub use metric::{ErrorReport, RelativeL2, relative_l2, relative_l2_by_object};
-pub use minmax::MinMax;
-pub use mlp::{Dense, Mlp};
-pub use model_file::{MAX_MODEL_BYTES, MAX_SAMPLE_BYTES};
+pub use error::{CoreError, Result};
+pub use isa::Isa;
+pub use layout::{Attribute, GEOMETRY_ATTRIBUTES, Layout, MAX_PARAMS, MAX_WIDTH};
+pub use options::EvalOptions;
 pub use rrf::{PointLight, Rrf};
 pub use scene::SceneRrf;
-pub use tanh::{FAST_TANH_MAX_ABS_ERROR, FAST_TANH_MAX_ULPS, Tanh, fast_tanh, fast_tanh_with};
-#[cfg(feature = "wgsl")]
-pub use wgsl::{BUFFER_MAGIC, BUFFER_VERSION, LIGHT_BYTES, WgslModel, WgslOptions, lights_to_bytes};
+pub use tanh::Tanh;
+
+/// The parts a model is made of, for code that builds, trains or inspects
+/// models (a renderer only loads them): the leaf ([`model::Leaf`]: input
+/// mask, normalisations, network), the network ([`model::Mlp`] of
+/// [`model::Dense`] layers) and its activation ([`model::fast_tanh`]), the
+/// normalisation ([`model::MinMax`], MATLAB `mapminmax`), the input mask
+/// ([`model::InputMask`]), the material parameters' descriptions
+/// ([`model::MaterialParam`]), and the bounds that make every evaluation
+/// finite. The kd-tree they sit in is [`rrf_kdtree::KdTree`].
+pub mod model {
+    pub use crate::layout::InputMask;
+    pub use crate::leaf::{Leaf, OUTPUT_LIMIT};
+    pub use crate::meta::{MAX_MEANING_BYTES, MAX_NAME_BYTES, MaterialParam};
+    pub use crate::minmax::{MAX_GAIN, MIN_RELATIVE_RANGE, MinMax, YMAX, YMIN, column_range};
+    pub use crate::mlp::{ACTIVATION_LIMIT, Dense, Mlp};
+    pub use crate::tanh::{FAST_TANH_MAX_ABS_ERROR, FAST_TANH_MAX_ULPS, fast_tanh};
+}
+
+/// Training samples and how well a model fits them: [`data::Sample`],
+/// [`data::Dataset`] (structure of arrays, with the CSV sample file of
+/// DESIGN §4 and its binary form), and the relative L2 error metric
+/// ([`data::relative_l2`], [`data::ErrorReport`]).
+pub mod data {
+    pub use crate::csv::MAX_LINE_BYTES;
+    pub use crate::dataset::{Dataset, Sample, TARGET_NAMES, VARIANCE_NAMES};
+    pub use crate::error::CsvProblem;
+    pub use crate::metric::{ErrorReport, RelativeL2, relative_l2, relative_l2_by_object};
+}

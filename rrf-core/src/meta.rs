@@ -19,7 +19,7 @@ pub const MAX_MEANING_BYTES: usize = 1023;
 /// at most [`MAX_NAME_BYTES`] and [`MAX_MEANING_BYTES`] long. The names of a
 /// model's parameters are distinct. These rules are checked where the
 /// descriptions are attached ([`crate::SceneRrf::with_material_params`],
-/// [`crate::Dataset::with_material_params`]) and when a file is read.
+/// [`crate::data::Dataset::with_material_params`]) and when a file is read.
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
 pub struct MaterialParam {
     /// Short name, e.g. `a0` or `albedo_r`.

@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 use glam::Vec3;
 
 use crate::Result;
-use crate::mlp::check_len;
+use crate::error::check_len;
 
 /// Running sums for the relative L2 error
 /// `sqrt(Σ_i ||ŷ_i − y_i||²) / sqrt(Σ_i ||y_i||²)`, accumulated in f64.

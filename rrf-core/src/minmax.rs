@@ -1,6 +1,8 @@
 //! Per-column min–max normalisation with MATLAB `mapminmax` semantics.
 
-use crate::{CoreError, InputMask, Result};
+use crate::error::check_finite;
+use crate::layout::InputMask;
+use crate::{CoreError, Result};
 
 /// Lower end of the normalised range.
 pub const YMIN: f32 = -1.0;
@@ -226,13 +228,6 @@ pub(crate) fn apply(gain: f32, xoffset: f32, x: f32) -> f32 {
 #[inline(always)]
 pub(crate) fn reverse(gain: f32, xoffset: f32, y: f32) -> f32 {
     (y - YMIN) / gain + xoffset
-}
-
-pub(crate) fn check_finite(values: &[f32], what: &str) -> Result<()> {
-    match values.iter().position(|x| !x.is_finite()) {
-        None => Ok(()),
-        Some(index) => Err(CoreError::NonFinite { what: what.to_owned(), index, value: f64::from(values[index]) }),
-    }
 }
 
 #[cfg(test)]

@@ -1,8 +1,8 @@
 //! The multilayer perceptron of an RRF leaf, in f32.
 
-use crate::arith::{self, Arithmetic, Madd, MaddFn};
-use crate::kernel::Isa;
-use crate::minmax::check_finite;
+use crate::arith::{self, Madd, MaddFn};
+use crate::error::{check_finite, check_len};
+use crate::options::EvalOptions;
 use crate::tanh::Tanh;
 use crate::{CoreError, MAX_WIDTH, Result};
 
@@ -58,8 +58,8 @@ impl Dense {
                 reason: format!("layer of {n_in} → {n_out}: widths must be in 1..={MAX_WIDTH} (inputs may be 0)"),
             });
         }
-        check_len(&format!("weights of a {n_in} → {n_out} layer"), n_in * n_out, weights_by_input.len())?;
-        check_len(&format!("biases of a {n_in} → {n_out} layer"), n_out, bias.len())?;
+        check_len(|| format!("weights of a {n_in} → {n_out} layer"), n_in * n_out, weights_by_input.len())?;
+        check_len(|| format!("biases of a {n_in} → {n_out} layer"), n_out, bias.len())?;
         check_finite(&weights_by_input, "layer weights")?;
         check_finite(&bias, "layer biases")?;
         Ok(Self { n_in: n_in as u16, n_out: n_out as u16, weights_by_input, bias })
@@ -333,8 +333,8 @@ impl Mlp {
         self.layers[self.layers.len() - 1].row_bounds().get(j).copied().unwrap_or(0.0)
     }
 
-    /// Evaluates one sample without allocating, with the exact `tanh`
-    /// ([`Mlp::forward_with`] chooses).
+    /// Evaluates one sample without allocating, with `options.tanh` in
+    /// `options.arithmetic` (`options.isa` is not used).
     ///
     /// The result is finite for inputs in `[−1, 1]` (the normalised range);
     /// see [`ACTIVATION_LIMIT`].
@@ -342,16 +342,7 @@ impl Mlp {
     /// # Errors
     /// [`CoreError::DimensionMismatch`] when `input.len() != n_in()` or
     /// `output.len() != n_out()`.
-    pub fn forward(&self, input: &[f32], output: &mut [f32]) -> Result<()> {
-        self.forward_with(Tanh::Exact, input, output)
-    }
-
-    /// [`Mlp::forward`] with the given `tanh`, in the native
-    /// [`Arithmetic`].
-    ///
-    /// # Errors
-    /// As [`Mlp::forward`].
-    pub fn forward_with(&self, tanh: Tanh, input: &[f32], output: &mut [f32]) -> Result<()> {
+    pub fn forward(&self, options: EvalOptions, input: &[f32], output: &mut [f32]) -> Result<()> {
         check_len("network input", self.n_in(), input.len())?;
         check_len("network output", self.n_out(), output.len())?;
         struct Forward<'a, 'b> {
@@ -369,7 +360,7 @@ impl Mlp {
                 self.mlp.forward_in_place::<M>(self.tanh, &mut a, &mut b, self.output);
             }
         }
-        arith::with(Arithmetic::native(), Forward { mlp: self, tanh, input, output });
+        arith::with(options.arithmetic, Forward { mlp: self, tanh: options.tanh, input, output });
         Ok(())
     }
 
@@ -392,41 +383,12 @@ impl Mlp {
         let out = &self.layers[last];
         out.forward_one::<M>(&cur[..out.n_in()], y, None);
     }
-
-    /// Evaluates many samples with the exact `tanh`, structure of arrays:
-    /// `inputs[k][i]` is input `k` of sample `i`, `outputs[j][i]` receives
-    /// output `j`. The results are bit-identical to [`Mlp::forward`] on each
-    /// sample; the batch kernel of [`crate::Rrf::eval_batch`] does the work.
-    ///
-    /// # Errors
-    /// [`CoreError::DimensionMismatch`] when the numbers of columns differ
-    /// from the network's widths or the columns differ in length.
-    pub fn forward_batch(&self, inputs: &[&[f32]], outputs: &mut [&mut [f32]]) -> Result<()> {
-        check_len("input columns", self.n_in(), inputs.len())?;
-        check_len("output columns", self.n_out(), outputs.len())?;
-        let n = outputs.first().map_or(0, |c| c.len());
-        for c in inputs {
-            check_len("input column length", n, c.len())?;
-        }
-        for c in outputs.iter() {
-            check_len("output column length", n, c.len())?;
-        }
-        crate::kernel::mlp_batch(Isa::best(), Arithmetic::native(), self, Tanh::Exact, inputs, outputs, n);
-        Ok(())
-    }
-}
-
-pub(crate) fn check_len(what: &str, expected: usize, found: usize) -> Result<()> {
-    if expected == found {
-        Ok(())
-    } else {
-        Err(CoreError::DimensionMismatch { what: what.to_owned(), expected, found })
-    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::Arithmetic;
     use approx::assert_relative_eq;
 
     /// Deterministic parameters in [-1, 1] without an RNG.
@@ -457,7 +419,7 @@ mod tests {
         let m = Mlp::from_parameters(15, &[20, 10], 3, &params(n)).unwrap();
         let x: Vec<f32> = (0..15).map(|i| (i as f32 / 7.0) - 1.0).collect();
         let mut y = [0.0; 3];
-        m.forward(&x, &mut y).unwrap();
+        m.forward(EvalOptions::reference(), &x, &mut y).unwrap();
         let r = reference_forward(&m, &x);
         for j in 0..3 {
             assert_relative_eq!(f64::from(y[j]), r[j], epsilon = 1e-5, max_relative = 1e-5);
@@ -499,37 +461,18 @@ mod tests {
         assert!(Dense::new(MAX_WIDTH + 1, 1, vec![0.0; MAX_WIDTH + 1], vec![0.0]).is_err());
         let huge = Dense::new(2, 1, vec![3e38, 3e38], vec![0.0]).unwrap();
         assert!(Mlp::new(vec![huge]).is_err());
-        assert!(Mlp::zeros(3, &[4], 3).unwrap().forward(&[0.0; 2], &mut [0.0; 3]).is_err());
+        assert!(Mlp::zeros(3, &[4], 3).unwrap().forward(EvalOptions::default(), &[0.0; 2], &mut [0.0; 3]).is_err());
     }
 
     #[test]
     fn a_network_without_inputs_is_a_constant() {
         let m = Mlp::from_parameters(0, &[2], 1, &[0.5, -0.5, 2.0, 3.0, 1.0]).unwrap();
         let mut y = [0.0];
-        m.forward(&[], &mut y).unwrap();
-        let a = Arithmetic::native();
-        let expected = a.mul_add(3.0, (-0.5f32).tanh(), a.mul_add(2.0, 0.5f32.tanh(), 1.0));
-        assert_eq!(y[0], expected);
-    }
-
-    #[test]
-    fn batch_is_bit_identical_to_single() {
-        let n = Mlp::parameter_count(5, &[7, 4], 3);
-        let m = Mlp::from_parameters(5, &[7, 4], 3, &params(n)).unwrap();
-        let count = 21; // two full chunks and a partial one
-        let cols: Vec<Vec<f32>> =
-            (0..5).map(|k| (0..count).map(|i| ((i * 5 + k) as f32 * 0.37).sin()).collect()).collect();
-        let inputs: Vec<&[f32]> = cols.iter().map(Vec::as_slice).collect();
-        let mut out = vec![vec![0.0; count]; 3];
-        let mut out_refs: Vec<&mut [f32]> = out.iter_mut().map(Vec::as_mut_slice).collect();
-        m.forward_batch(&inputs, &mut out_refs).unwrap();
-        for i in 0..count {
-            let x: Vec<f32> = (0..5).map(|k| cols[k][i]).collect();
-            let mut y = [0.0; 3];
-            m.forward(&x, &mut y).unwrap();
-            for j in 0..3 {
-                assert_eq!(y[j].to_bits(), out[j][i].to_bits());
-            }
+        for a in [Arithmetic::Fused, Arithmetic::Separate] {
+            let options = EvalOptions { arithmetic: a, ..EvalOptions::reference() };
+            m.forward(options, &[], &mut y).unwrap();
+            let expected = a.mul_add(3.0, (-0.5f32).tanh(), a.mul_add(2.0, 0.5f32.tanh(), 1.0));
+            assert_eq!(y[0], expected);
         }
     }
 }

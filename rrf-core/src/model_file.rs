@@ -3,13 +3,10 @@
 
 use std::path::Path;
 
-use crate::format::{self, MODEL, SAMPLES};
-use crate::{CoreError, Dataset, FormatProblem, Result, SceneRrf, atomic};
-
-/// The largest model file [`SceneRrf::load`] reads (1 GiB).
-pub const MAX_MODEL_BYTES: u64 = 1 << 30;
-/// The largest binary sample file [`Dataset::load_bin`] reads (16 GiB).
-pub const MAX_SAMPLE_BYTES: u64 = 16 << 30;
+use crate::dataset::Dataset;
+use crate::error::FormatProblem;
+use crate::format::{self, MAX_MODEL_BYTES, MAX_SAMPLE_BYTES, MODEL, SAMPLES};
+use crate::{CoreError, Result, SceneRrf, atomic};
 
 fn unsupported(found: u32, origin: &str) -> CoreError {
     CoreError::Format {

@@ -3,9 +3,10 @@
 use glam::Vec3;
 use rrf_kdtree::{Aabb, KdTree};
 
-use crate::mlp::check_len;
-use crate::tanh::Tanh;
-use crate::{Arithmetic, Layout, Leaf, MAX_WIDTH, Result};
+use crate::error::check_len;
+use crate::leaf::Leaf;
+use crate::options::EvalOptions;
+use crate::{Layout, MAX_WIDTH, Result};
 
 /// The f64 light sum as f32, saturating at `±f32::MAX` (NaN, impossible for
 /// finite intensities, reads as 0).
@@ -51,10 +52,8 @@ pub struct PointLight {
 pub struct Rrf {
     layout: Layout,
     tree: KdTree<Leaf>,
-    /// An evaluation setting, not part of the model file.
-    tanh: Tanh,
-    /// An evaluation setting, not part of the model file.
-    arithmetic: Arithmetic,
+    /// How it evaluates; not part of the model file.
+    options: EvalOptions,
 }
 
 impl Rrf {
@@ -66,9 +65,9 @@ impl Rrf {
     pub fn new(layout: Layout, tree: KdTree<Leaf>) -> Result<Self> {
         check_len("kd-tree dimension", layout.dim(), tree.dim())?;
         for (i, leaf) in tree.payloads().iter().enumerate() {
-            check_len(&format!("input mask dimension of leaf {i}"), layout.dim(), leaf.mask().dim())?;
+            check_len(|| format!("input mask dimension of leaf {i}"), layout.dim(), leaf.mask().dim())?;
         }
-        Ok(Self { layout, tree, tanh: Tanh::default(), arithmetic: Arithmetic::native() })
+        Ok(Self { layout, tree, options: EvalOptions::default() })
     }
 
     /// An RRF with a single leaf; `bounds` is the box of raw inputs it was
@@ -80,47 +79,22 @@ impl Rrf {
         Self::new(layout, KdTree::single(bounds, leaf))
     }
 
-    /// The `tanh` evaluation uses (default [`Tanh::Fast`]; it is a setting
-    /// of this value, not stored in the model file).
+    /// How the model evaluates ([`EvalOptions::default`] unless chosen with
+    /// [`Rrf::with_options`]).
     #[must_use]
-    pub fn tanh(&self) -> Tanh {
-        self.tanh
+    pub fn options(&self) -> EvalOptions {
+        self.options
     }
 
-    /// Chooses the `tanh` evaluation uses.
-    pub fn set_tanh(&mut self, tanh: Tanh) {
-        self.tanh = tanh;
-    }
-
-    /// The same model evaluating with `tanh`.
+    /// The same model evaluating with `options`.
     #[must_use]
-    pub fn with_tanh(mut self, tanh: Tanh) -> Self {
-        self.tanh = tanh;
+    pub fn with_options(mut self, options: EvalOptions) -> Self {
+        self.set_options(options);
         self
     }
 
-    /// How evaluation rounds multiply-adds (default [`Arithmetic::native`]:
-    /// fused where the CPU has FMA; a setting of this value, not stored in
-    /// the model file). [`Rrf::eval`] and [`Rrf::eval_batch`] agree bit for
-    /// bit in either, and either gives the same bits on every CPU; the
-    /// default differs between CPUs with and without FMA, so set one
-    /// explicitly for results that must not depend on the machine
-    /// ([`Arithmetic::Separate`] is fast everywhere).
-    #[must_use]
-    pub fn arithmetic(&self) -> Arithmetic {
-        self.arithmetic
-    }
-
-    /// Chooses how evaluation rounds multiply-adds.
-    pub fn set_arithmetic(&mut self, arithmetic: Arithmetic) {
-        self.arithmetic = arithmetic;
-    }
-
-    /// The same model evaluating in `arithmetic`.
-    #[must_use]
-    pub fn with_arithmetic(mut self, arithmetic: Arithmetic) -> Self {
-        self.arithmetic = arithmetic;
-        self
+    pub(crate) fn set_options(&mut self, options: EvalOptions) {
+        self.options = options;
     }
 
     /// The attribute layout.
@@ -159,7 +133,7 @@ impl Rrf {
     #[inline]
     fn eval_assembled(&self, raw: &[f32; MAX_WIDTH]) -> Vec3 {
         let leaf = self.tree.find_index_by(|d| raw[d]);
-        self.tree.payloads()[leaf].eval_raw_unchecked(self.tanh, self.arithmetic, raw)
+        self.tree.payloads()[leaf].eval_raw_unchecked(self.options, raw)
     }
 
     /// Indirect radiance for several point lights, `Σ_k I_k ⊙ Φ(x_p, v, l_k, n, a)`

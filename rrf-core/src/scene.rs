@@ -2,11 +2,13 @@
 
 use glam::Vec3;
 
+use crate::dataset::Dataset;
+use crate::error::check_len;
 use crate::meta::{self, MaterialParam};
 use crate::metric::ErrorReport;
-use crate::mlp::check_len;
+use crate::options::EvalOptions;
 use crate::rrf::PointLight;
-use crate::{CoreError, Dataset, Layout, Result, Rrf};
+use crate::{CoreError, Layout, Result, Rrf};
 
 /// The trained model of a scene: one [`Rrf`] per object id (objects are
 /// topologically disconnected, so each gets its own partition; Ren et al.
@@ -37,7 +39,7 @@ impl SceneRrf {
             return Err(CoreError::InvalidModel { reason: format!("object id {} appears twice", w[0].0) });
         }
         for (id, rrf) in &objects {
-            check_len(&format!("n_p of object {id}"), layout.n_p(), rrf.layout().n_p())?;
+            check_len(|| format!("n_p of object {id}"), layout.n_p(), rrf.layout().n_p())?;
         }
         Ok(Self { layout, objects, object_names: Vec::new(), material_params: meta::default_params(layout) })
     }
@@ -61,7 +63,7 @@ impl SceneRrf {
     ///
     /// # Errors
     /// [`CoreError::InvalidParameter`] for an id named twice, or a name that
-    /// is longer than [`crate::MAX_NAME_BYTES`] or has control characters.
+    /// is longer than [`crate::model::MAX_NAME_BYTES`] or has control characters.
     pub fn with_object_names<S: Into<String>>(mut self, names: impl IntoIterator<Item = (u32, S)>) -> Result<Self> {
         self.object_names = meta::object_names(names)?;
         Ok(self)
@@ -97,6 +99,16 @@ impl SceneRrf {
     #[must_use]
     pub fn material_params(&self) -> &[MaterialParam] {
         &self.material_params
+    }
+
+    /// The same model with every object evaluating with `options`
+    /// ([`Rrf::with_options`]).
+    #[must_use]
+    pub fn with_options(mut self, options: EvalOptions) -> Self {
+        for (_, rrf) in &mut self.objects {
+            rrf.set_options(options);
+        }
+        self
     }
 
     /// The attribute layout shared by all objects.

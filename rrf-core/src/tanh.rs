@@ -50,8 +50,7 @@ pub(crate) const BETA: [f32; 4] = [1.9565332841668787e-04, 2.281405335494627e-02
 /// in absolute error with `P(0) = Q(0) = 1` and the value at ±8 held
 /// within the bound of ±1, fitted by differential-correction linear
 /// programming (Cheney and Loeb, 1961; `tools/tanh/fit.py`), evaluated by
-/// Horner's rule in the model's [`Arithmetic`] (native here; see
-/// [`fast_tanh_with`]).
+/// Horner's rule in `arithmetic` (the model's: [`crate::EvalOptions`]).
 ///
 /// Errors over all f32 inputs: see [`FAST_TANH_MAX_ABS_ERROR`] and
 /// [`FAST_TANH_MAX_ULPS`]. It is odd (`fast_tanh(−x) == −fast_tanh(x)`
@@ -64,13 +63,7 @@ pub(crate) const BETA: [f32; 4] = [1.9565332841668787e-04, 2.281405335494627e-02
 /// the batch kernel is bound by its multiply-add pipes, of which the
 /// activation takes a third (`docs/experiments.md`).
 #[must_use]
-pub fn fast_tanh(x: f32) -> f32 {
-    fast_tanh_with(x, Arithmetic::native())
-}
-
-/// [`fast_tanh`] in the given arithmetic.
-#[must_use]
-pub fn fast_tanh_with(x: f32, arithmetic: Arithmetic) -> f32 {
+pub fn fast_tanh(x: f32, arithmetic: Arithmetic) -> f32 {
     struct F(f32);
     impl MaddFn<f32> for F {
         #[inline(always)]
@@ -99,13 +92,13 @@ pub(crate) fn fast_tanh_in<M: Madd>(x: f32) -> f32 {
 }
 
 impl Tanh {
-    /// The activation of one value, in the native [`Arithmetic`].
+    /// The activation of one value, in `arithmetic`.
     #[inline]
     #[must_use]
-    pub fn apply(self, x: f32) -> f32 {
+    pub fn apply(self, x: f32, arithmetic: Arithmetic) -> f32 {
         match self {
             Tanh::Exact => x.tanh(),
-            Tanh::Fast => fast_tanh(x),
+            Tanh::Fast => fast_tanh(x, arithmetic),
         }
     }
 
@@ -125,26 +118,26 @@ mod tests {
 
     #[test]
     fn close_to_tanh_and_odd() {
-        for i in -2000..=2000 {
-            let x = i as f32 * 0.005;
-            let err = (f64::from(fast_tanh(x)) - f64::from(x).tanh()).abs();
-            assert!(err <= FAST_TANH_MAX_ABS_ERROR, "x = {x}: error {err:e}");
-            assert_eq!(fast_tanh(-x), -fast_tanh(x));
-        }
         for a in [Arithmetic::Fused, Arithmetic::Separate] {
-            let top = fast_tanh_with(f32::INFINITY, a);
-            assert!((1.0 - f64::from(top)) <= FAST_TANH_MAX_ABS_ERROR, "{a:?}: {top}");
-            assert_eq!(top, fast_tanh_with(CLAMP, a));
-            assert_eq!(fast_tanh_with(f32::NEG_INFINITY, a), -top);
-            assert_eq!(fast_tanh_with(f32::NAN, a), -top);
-            for x in [1e-30f32, 1e-40, 3e-4, -2e-38] {
-                assert_eq!(fast_tanh_with(x, a), x, "{a:?}");
+            for i in -2000..=2000 {
+                let x = i as f32 * 0.005;
+                let err = (f64::from(fast_tanh(x, a)) - f64::from(x).tanh()).abs();
+                assert!(err <= FAST_TANH_MAX_ABS_ERROR, "x = {x}: error {err:e}");
+                assert_eq!(fast_tanh(-x, a), -fast_tanh(x, a));
             }
+            let top = fast_tanh(f32::INFINITY, a);
+            assert!((1.0 - f64::from(top)) <= FAST_TANH_MAX_ABS_ERROR, "{a:?}: {top}");
+            assert_eq!(top, fast_tanh(CLAMP, a));
+            assert_eq!(fast_tanh(f32::NEG_INFINITY, a), -top);
+            assert_eq!(fast_tanh(f32::NAN, a), -top);
+            for x in [1e-30f32, 1e-40, 3e-4, -2e-38] {
+                assert_eq!(fast_tanh(x, a), x, "{a:?}");
+            }
+            assert_eq!(fast_tanh(0.0, a).to_bits(), 0);
+            assert_eq!(fast_tanh(-0.0, a).to_bits(), (-0.0f32).to_bits());
+            assert_eq!(Tanh::Exact.apply(0.5, a), 0.5f32.tanh());
+            assert_eq!(Tanh::Fast.apply(0.5, a), fast_tanh(0.5, a));
         }
-        assert_eq!(fast_tanh(1e-30), 1e-30);
-        assert_eq!(fast_tanh(0.0).to_bits(), 0);
-        assert_eq!(fast_tanh(-0.0).to_bits(), (-0.0f32).to_bits());
         assert_eq!(Tanh::default(), Tanh::Fast);
-        assert_eq!(Tanh::Exact.apply(0.5), 0.5f32.tanh());
     }
 }

@@ -46,15 +46,18 @@
 //! `rrf_eval_lights` sums the lights in f32 where the CPU sums in f64.
 //!
 //! `tanh` follows [`WgslOptions::tanh`]: [`Tanh::Fast`] (the default, as for
-//! [`Rrf`](crate::Rrf)) emits rrf-core's rational [`crate::fast_tanh`] with
+//! [`Rrf`](crate::Rrf)) emits rrf-core's rational [`crate::model::fast_tanh`] with
 //! its coefficients, whose error is known over all f32
-//! ([`crate::FAST_TANH_MAX_ABS_ERROR`]); [`Tanh::Exact`] emits WGSL's
+//! ([`crate::model::FAST_TANH_MAX_ABS_ERROR`]); [`Tanh::Exact`] emits WGSL's
 //! builtin `tanh`, whose accuracy WGSL leaves to the implementation (it
 //! inherits it from `sinh`/`cosh`, i.e. from `exp`, and some GPUs use a
 //! hardware approximation). Use `Fast` when GPU and CPU must agree closely.
 //!
 //! ```
-//! use rrf_core::{Aabb, InputMask, Layout, Leaf, MinMax, Mlp, Rrf, SceneRrf, WgslModel, WgslOptions};
+//! use rrf_core::model::{InputMask, Leaf, MinMax, Mlp};
+//! use rrf_core::rrf_kdtree::Aabb;
+//! use rrf_core::wgsl::{WgslModel, WgslOptions};
+//! use rrf_core::{Layout, Rrf, SceneRrf};
 //!
 //! let layout = Layout::new(3)?;
 //! let mask = InputMask::new(layout.dim(), vec![0, 1, 2, 6, 7, 8])?;
@@ -96,7 +99,7 @@ pub struct WgslOptions {
     /// buffer and `rrf_eval_lights`.
     pub lights_binding: Option<u32>,
     /// The hidden layers' `tanh` (see the module documentation); every
-    /// object uses it, whatever its [`crate::Rrf::tanh`].
+    /// object uses it, whatever its [`crate::Rrf::options`].
     pub tanh: Tanh,
 }
 

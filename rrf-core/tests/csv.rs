@@ -3,7 +3,10 @@
 mod common;
 
 use proptest::prelude::*;
-use rrf_core::{CoreError, CsvProblem, Dataset, Layout};
+use rrf_core::{
+    CoreError, Layout,
+    data::{CsvProblem, Dataset},
+};
 
 fn read(text: &str) -> Result<Dataset, CoreError> {
     Dataset::from_csv_reader(text.as_bytes(), "test.csv", None)
@@ -150,7 +153,7 @@ fn variance_columns_are_optional_all_three_and_checked() {
 
 #[test]
 fn overlong_lines_are_refused() {
-    let long = "1".repeat(rrf_core::MAX_LINE_BYTES + 10);
+    let long = "1".repeat(rrf_core::data::MAX_LINE_BYTES + 10);
     let (line, _, p) = where_(&with_rows(&[&long]));
     assert_eq!(line, 2);
     assert!(matches!(p, CsvProblem::LineTooLong { .. }));

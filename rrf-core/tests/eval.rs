@@ -6,7 +6,7 @@ mod common;
 use common::{Gen, random_rrf};
 use proptest::prelude::*;
 use rrf_core::glam::Vec3;
-use rrf_core::{Arithmetic, Isa, Layout, PointLight, Rrf, Tanh};
+use rrf_core::{Arithmetic, EvalOptions, Isa, Layout, PointLight, Rrf, Tanh};
 
 fn raw_vec(g: &mut Gen, dim: usize) -> Vec<f32> {
     (0..dim).map(|_| g.range(-2.0, 2.0)).collect()
@@ -88,7 +88,8 @@ proptest! {
     ) {
         let tanh = if exact { Tanh::Exact } else { Tanh::Fast };
         let arithmetic = if fused { Arithmetic::Fused } else { Arithmetic::Separate };
-        let rrf = random_rrf(seed, n_p, depth).with_tanh(tanh).with_arithmetic(arithmetic);
+        let options = EvalOptions { tanh, arithmetic, ..EvalOptions::default() };
+        let rrf = random_rrf(seed, n_p, depth).with_options(options);
         let (rows, columns) = samples(&rrf, seed, len, spread);
         let refs: Vec<&[f32]> = columns.iter().map(Vec::as_slice).collect();
         let want: Vec<[u32; 3]> = rows
@@ -100,7 +101,7 @@ proptest! {
             .collect();
         for isa in Isa::available() {
             let mut out = vec![Vec3::NAN; len];
-            rrf.eval_batch_on(isa, &refs, &mut out).unwrap();
+            rrf.clone().with_options(EvalOptions { isa, ..options }).eval_batch(&refs, &mut out).unwrap();
             for (i, (w, got)) in want.iter().zip(&out).enumerate() {
                 prop_assert_eq!(*w, bits(*got), "{:?}, {:?}, sample {}", isa, arithmetic, i);
             }
@@ -211,8 +212,8 @@ fn inputs_outside_the_training_range_are_clamped_to_it() {
     let at_edge = rrf.eval(x, v, l, n, a);
     let (x, v, l, n, a) = split(&beyond);
     assert_eq!(rrf.eval(x, v, l, n, a), at_edge);
-    assert_eq!(leaf.eval_raw_with(rrf.tanh(), &beyond).unwrap(), at_edge);
-    assert!(leaf.eval_raw(&beyond[1..]).is_err());
+    assert_eq!(leaf.eval_raw(rrf.options(), &beyond).unwrap(), at_edge);
+    assert!(leaf.eval_raw(rrf.options(), &beyond[1..]).is_err());
 }
 
 #[test]
@@ -244,12 +245,18 @@ fn fast_tanh_changes_outputs_by_less_than_1e_5() {
         let mut out = [vec![Vec3::ZERO; 512], vec![Vec3::ZERO; 512]];
         for (a, arithmetic) in [Arithmetic::Fused, Arithmetic::Separate].into_iter().enumerate() {
             let mut exact = vec![Vec3::ZERO; 512];
-            let rrf = rrf.clone().with_arithmetic(arithmetic);
-            rrf.clone().with_tanh(Tanh::Fast).eval_batch(&refs, &mut out[a]).unwrap();
-            rrf.with_tanh(Tanh::Exact).eval_batch(&refs, &mut exact).unwrap();
-            worst = worst.max(rrf_core::relative_l2(&out[a], &exact).unwrap());
+            let options = EvalOptions { arithmetic, ..EvalOptions::default() };
+            rrf.clone()
+                .with_options(EvalOptions { tanh: Tanh::Fast, ..options })
+                .eval_batch(&refs, &mut out[a])
+                .unwrap();
+            rrf.clone()
+                .with_options(EvalOptions { tanh: Tanh::Exact, ..options })
+                .eval_batch(&refs, &mut exact)
+                .unwrap();
+            worst = worst.max(rrf_core::data::relative_l2(&out[a], &exact).unwrap());
         }
-        arithmetic_change = arithmetic_change.max(rrf_core::relative_l2(&out[0], &out[1]).unwrap());
+        arithmetic_change = arithmetic_change.max(rrf_core::data::relative_l2(&out[0], &out[1]).unwrap());
     }
     eprintln!("fast tanh: worst relative change {worst:e}; fused vs separate: {arithmetic_change:e}");
     assert!(worst < 1e-5, "worst relative change {worst:e}");
@@ -261,15 +268,16 @@ fn fast_tanh_changes_outputs_by_less_than_1e_5() {
 #[test]
 fn arithmetic_defaults_to_native_and_is_not_saved() {
     let rrf = random_rrf(7, 3, 2);
-    assert_eq!(rrf.arithmetic(), Arithmetic::native());
+    assert_eq!(rrf.options(), EvalOptions::default());
     let other = match Arithmetic::native() {
         Arithmetic::Fused => Arithmetic::Separate,
         Arithmetic::Separate => Arithmetic::Fused,
     };
-    let saved = rrf_core::SceneRrf::single(rrf.clone().with_arithmetic(other));
+    let saved =
+        rrf_core::SceneRrf::single(rrf.clone().with_options(EvalOptions { arithmetic: other, ..rrf.options() }));
     let loaded = rrf_core::SceneRrf::from_bytes(&saved.to_bytes().unwrap(), "test").unwrap();
     let (_, loaded) = loaded.objects().next().unwrap();
-    assert_eq!(loaded.arithmetic(), Arithmetic::native());
+    assert_eq!(loaded.options(), EvalOptions::default());
     assert_eq!(*loaded, rrf);
 }
 

@@ -18,7 +18,9 @@ use std::path::PathBuf;
 use common::golden;
 use proptest::prelude::*;
 use rrf_core::glam::Vec3;
-use rrf_core::{Arithmetic, CoreError, Dataset, FormatProblem, MaterialParam, SceneRrf, Tanh};
+use rrf_core::{
+    Arithmetic, CoreError, EvalOptions, SceneRrf, Tanh, data::Dataset, format::FormatProblem, model::MaterialParam,
+};
 
 fn path(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/golden").join(name)
@@ -103,7 +105,11 @@ fn eval_bits(scene: &SceneRrf) -> Vec<u32> {
         for arithmetic in [Arithmetic::Separate, Arithmetic::Fused] {
             for i in 0..data.len() {
                 let s = data.sample(i).unwrap();
-                let rrf = scene.get(s.object).unwrap().clone().with_tanh(tanh).with_arithmetic(arithmetic);
+                let rrf = scene.get(s.object).unwrap().clone().with_options(EvalOptions {
+                    tanh,
+                    arithmetic,
+                    ..EvalOptions::default()
+                });
                 out.extend(rrf.eval(s.x_p, s.v, s.l, s.n, &s.a).to_array().map(f32::to_bits));
             }
         }
@@ -137,7 +143,7 @@ fn model_v2_reads_back_to_the_same_values() {
 fn the_worked_example_evaluates_as_documented() {
     let tiny = SceneRrf::load(path("tiny-v2.rrf")).unwrap();
     assert_eq!(tiny, golden::tiny_scene());
-    let rrf = tiny.get(7).unwrap().clone().with_tanh(Tanh::Exact);
+    let rrf = tiny.get(7).unwrap().clone().with_options(EvalOptions { tanh: Tanh::Exact, ..EvalOptions::default() });
     let rgb = rrf.eval(Vec3::new(0.5, 0.0, 0.0), Vec3::Z, Vec3::Y, Vec3::Y, &[0.3]);
     // docs/model-format.md, "Worked example": h = tanh(2·0.5 + 0.5).
     let h = 1.5f64.tanh();

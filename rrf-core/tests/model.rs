@@ -5,8 +5,10 @@ mod common;
 
 use rrf_core::glam::Vec3;
 use rrf_core::{
-    Aabb, Arithmetic, CoreError, Dataset, InputMask, KdTree, Layout, Leaf, MaterialParam, MinMax, Mlp, Partition, Rrf,
-    Sample, SceneRrf, Tanh, relative_l2,
+    Arithmetic, CoreError, EvalOptions, Layout, Rrf, SceneRrf, Tanh,
+    data::{Dataset, Sample, relative_l2},
+    model::{InputMask, Leaf, MaterialParam, MinMax, Mlp},
+    rrf_kdtree::{Aabb, KdTree, Partition},
 };
 
 /// The fixed model of the value-stability test: 15 → 20 → 10 → 3 over the
@@ -40,7 +42,7 @@ fn ulps(a: f32, b: f32) -> u32 {
 /// against an f64 evaluation (below).
 #[test]
 fn value_stability() {
-    let rrf = fixed_rrf().with_tanh(Tanh::Exact);
+    let rrf = fixed_rrf().with_options(EvalOptions { tanh: Tanh::Exact, ..EvalOptions::default() });
     let inputs = [
         (Vec3::new(0.1, -0.2, 0.3), Vec3::new(0.0, 0.6, 0.8), Vec3::new(0.2, 0.55, 0.1), Vec3::Y, [0.7, 0.6, 0.5]),
         (Vec3::new(-0.9, 0.9, 0.0), Vec3::Z, Vec3::new(-0.5, 0.0, 0.4), Vec3::X, [0.1, 0.9, 0.2]),
@@ -52,7 +54,7 @@ fn value_stability() {
         (Arithmetic::Fused, Tanh::Exact, PINNED_FUSED),
         (Arithmetic::Fused, Tanh::Fast, PINNED_FAST_FUSED),
     ] {
-        let rrf = rrf.clone().with_tanh(tanh).with_arithmetic(arithmetic);
+        let rrf = rrf.clone().with_options(EvalOptions { tanh, arithmetic, ..EvalOptions::default() });
         for ((x, v, l, n, a), want) in inputs.iter().zip(pinned) {
             let got = rrf.eval(*x, *v, *l, *n, a);
             for c in 0..3 {
@@ -235,7 +237,7 @@ fn a_partitioned_rrf_routes_to_the_right_leaf() {
     };
     for lx in [-0.5f32, 0.0, 0.5] {
         let r = raw(lx);
-        let want = if lx < 0.0 { &left } else { &right }.eval_raw_with(rrf.tanh(), &r).unwrap();
+        let want = if lx < 0.0 { &left } else { &right }.eval_raw(rrf.options(), &r).unwrap();
         let v = |k: usize| Vec3::from_slice(&r[k..k + 3]);
         assert_eq!(rrf.eval(v(0), v(3), v(6), v(9), &[]), want);
     }

@@ -5,7 +5,7 @@ mod common;
 
 use common::random_scene;
 use proptest::prelude::*;
-use rrf_core::{CoreError, Dataset, FormatProblem, MaterialParam, SceneRrf};
+use rrf_core::{CoreError, SceneRrf, data::Dataset, format::FormatProblem, model::MaterialParam};
 
 fn tmp_dir(name: &str) -> std::path::PathBuf {
     let d = std::env::temp_dir().join(format!("rrf-core-test-{}-{name}", std::process::id()));

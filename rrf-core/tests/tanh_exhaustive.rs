@@ -5,7 +5,10 @@
 
 #![allow(clippy::print_stderr)] // the test reports the error it measured
 
-use rrf_core::{Arithmetic, FAST_TANH_MAX_ABS_ERROR, FAST_TANH_MAX_ULPS, fast_tanh_with};
+use rrf_core::{
+    Arithmetic,
+    model::{FAST_TANH_MAX_ABS_ERROR, FAST_TANH_MAX_ULPS, fast_tanh},
+};
 
 #[derive(Default)]
 struct Worst {
@@ -23,8 +26,8 @@ fn check(lo: u32, hi: u32, arithmetic: Arithmetic) -> Worst {
     let mut w = Worst::default();
     for bits in lo..hi {
         let x = f32::from_bits(bits);
-        let y = fast_tanh_with(x, arithmetic);
-        let neg = fast_tanh_with(-x, arithmetic);
+        let y = fast_tanh(x, arithmetic);
+        let neg = fast_tanh(-x, arithmetic);
         if y.is_nan() || neg.is_nan() {
             w.nan += 1;
             continue;

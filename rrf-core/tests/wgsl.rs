@@ -9,7 +9,11 @@ mod common;
 use common::{Gen, random_scene};
 use proptest::prelude::*;
 use rrf_core::glam::Vec3;
-use rrf_core::{Arithmetic, BUFFER_MAGIC, Layout, SceneRrf, Tanh, WgslModel, WgslOptions, fast_tanh};
+use rrf_core::{
+    Arithmetic, Layout, SceneRrf, Tanh,
+    model::fast_tanh,
+    wgsl::{BUFFER_MAGIC, WgslModel, WgslOptions},
+};
 
 /// The module with a compute and a fragment entry point calling the
 /// library's functions, as a renderer's shader would.
@@ -163,7 +167,7 @@ fn buffer_eval(w: &[u32], object: u32, raw: &[f32]) -> Vec3 {
                 for (k, &x) in act.iter().enumerate().take(width_in) {
                     acc = Arithmetic::native().mul_add(f(weights + j * width_in + k), x, acc);
                 }
-                if l + 1 < n_layers { fast_tanh(acc) } else { acc }
+                if l + 1 < n_layers { fast_tanh(acc, Arithmetic::native()) } else { acc }
             })
             .collect();
         act = next;

@@ -5,7 +5,11 @@ use std::sync::mpsc;
 use std::time::Instant;
 
 use glam::Vec3;
-use rrf_core::{Dataset, PointLight, SceneRrf, Tanh, WgslModel, WgslOptions, lights_to_bytes};
+use rrf_core::{
+    PointLight, SceneRrf, Tanh,
+    data::Dataset,
+    wgsl::{WgslModel, WgslOptions, lights_to_bytes},
+};
 use wgpu::util::DeviceExt;
 
 use super::GpuError;
@@ -130,7 +134,7 @@ fn open_device_with_limits(
 impl GpuRrf {
     /// The model on an application's device: builds the model buffer and
     /// the pipelines there, evaluating with the given `tanh` (see
-    /// [`rrf_core::WgslOptions::tanh`]). The device's limits bound the
+    /// [`rrf_core::wgsl::WgslOptions::tanh`]). The device's limits bound the
     /// buffers; dispatches are timed on the GPU when the device was opened
     /// with [`wgpu::Features::TIMESTAMP_QUERY`] ([`open_device`] asks for
     /// it where the adapter has it). `device` and `queue` are shared
@@ -455,7 +459,11 @@ fn buffer(device: &wgpu::Device, label: &str, size: u64, usage: wgpu::BufferUsag
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rrf_core::{Aabb, InputMask, Layout, Leaf, MinMax, Mlp, Rrf};
+    use rrf_core::{
+        Layout, Rrf,
+        model::{InputMask, Leaf, MinMax, Mlp},
+        rrf_kdtree::Aabb,
+    };
 
     fn model() -> SceneRrf {
         let layout = Layout::new(1).unwrap();

@@ -2,7 +2,7 @@
 //! points.
 
 use glam::Vec3;
-use rrf_core::{Dataset, Layout};
+use rrf_core::{Layout, data::Dataset};
 
 /// Words before the material parameters in a pixel record:
 /// `x_p.xyz, object, v.xyz, n.xyz`.
@@ -16,7 +16,7 @@ pub const NO_GEOMETRY: u32 = u32::MAX;
 pub(crate) const WORKGROUP: u32 = 64;
 
 /// The entry points, appended to the model's generated library
-/// (`rrf_core::WgslModel::source`). One invocation per record; the number
+/// (`rrf_core::wgsl::WgslModel::source`). One invocation per record; the number
 /// of records is the length of the bound output range, so a frame can be
 /// dispatched in chunks that each bind a range of the buffers.
 pub(crate) const ENTRY_POINTS: &str = r"
@@ -211,7 +211,7 @@ impl GpuInput {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rrf_core::Sample;
+    use rrf_core::data::Sample;
 
     #[test]
     fn records_are_laid_out_as_the_shader_reads_them() {

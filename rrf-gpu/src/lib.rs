@@ -1,5 +1,5 @@
 //! Radiance regression functions on the GPU through wgpu: the model's
-//! generated WGSL ([`rrf_core::WgslModel`]) in a compute shader with one
+//! generated WGSL ([`rrf_core::wgsl::WgslModel`]) in a compute shader with one
 //! invocation per pixel, on the application's own `wgpu::Device` or on one
 //! this crate opens.
 //!

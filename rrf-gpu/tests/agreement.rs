@@ -15,7 +15,7 @@ mod support;
 use common::{Gen, random_dataset, random_scene};
 use proptest::prelude::*;
 use rrf_core::glam::Vec3;
-use rrf_core::{Arithmetic, PointLight, Rrf, SceneRrf, Tanh};
+use rrf_core::{Arithmetic, EvalOptions, PointLight, Tanh};
 use rrf_gpu::{GpuError, GpuInput, RELATIVE_TOLERANCE, compare};
 use support::{gpu, in_arithmetic};
 
@@ -133,10 +133,7 @@ fn special_inputs_and_empty_frames() {
 #[test]
 fn builtin_tanh_is_close_on_this_adapter() {
     let scene = random_scene(91, 3, 3);
-    let exact = {
-        let objects: Vec<(u32, Rrf)> = scene.objects().map(|(id, r)| (id, r.clone().with_tanh(Tanh::Exact))).collect();
-        SceneRrf::new(scene.layout(), objects).unwrap()
-    };
+    let exact = scene.with_options(EvalOptions { tanh: Tanh::Exact, ..EvalOptions::default() });
     let Some(gpu) = gpu(&exact, Tanh::Exact) else { return };
     let data = random_dataset(92, 3, 3000, Some(3));
     let agreement = compare(&gpu.eval_dataset(&data).unwrap(), &exact.predict(&data).unwrap());

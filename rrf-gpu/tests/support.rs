@@ -5,13 +5,12 @@
 
 use std::sync::OnceLock;
 
-use rrf_core::{Arithmetic, Rrf, SceneRrf, Tanh};
+use rrf_core::{Arithmetic, EvalOptions, SceneRrf, Tanh};
 use rrf_gpu::{GpuError, GpuRrf, open_default_device};
 
 /// `scene` with every object evaluating on the CPU in `arithmetic`.
 pub fn in_arithmetic(scene: &SceneRrf, arithmetic: Arithmetic) -> SceneRrf {
-    let objects: Vec<(u32, Rrf)> = scene.objects().map(|(id, r)| (id, r.clone().with_arithmetic(arithmetic))).collect();
-    SceneRrf::new(scene.layout(), objects).unwrap()
+    scene.clone().with_options(EvalOptions { arithmetic, ..EvalOptions::default() })
 }
 
 /// The model on the GPU; `None` (after saying why) when no adapter exists.

@@ -64,7 +64,7 @@ fn plot_error(e: impl std::fmt::Display) -> String {
 fn write_svg(path: &Path, draw: impl FnOnce(&mut String) -> Result<(), String>) -> Result<(), LabError> {
     let mut svg = String::new();
     draw(&mut svg).map_err(|reason| LabError::Plot { file: path.display().to_string(), reason })?;
-    rrf::rrf_core::write_atomically(path, |f| std::io::Write::write_all(f, svg.as_bytes()))?;
+    rrf::rrf_core::format::write_atomically(path, |f| std::io::Write::write_all(f, svg.as_bytes()))?;
     Ok(())
 }
 

@@ -332,7 +332,7 @@ impl DemoReport {
     /// [`LabError::Core`] naming the path.
     pub fn write_markdown(&self, path: &Path) -> Result<(), LabError> {
         let text = self.markdown();
-        rrf::rrf_core::write_atomically(path, |f| -> io::Result<()> { f.write_all(text.as_bytes()) })?;
+        rrf::rrf_core::format::write_atomically(path, |f| -> io::Result<()> { f.write_all(text.as_bytes()) })?;
         Ok(())
     }
 }

@@ -6,7 +6,10 @@ use glam::Vec3;
 use rand::distr::Distribution;
 use rand::{Rng, RngExt};
 use rayon::prelude::*;
-use rrf_core::{Dataset, PointLight, Sample};
+use rrf_core::{
+    PointLight,
+    data::{Dataset, Sample},
+};
 use rrf_sampling::LatinHypercube;
 use rrf_sampling::sphere::{Cook, Marsaglia, Muller};
 

@@ -6,7 +6,7 @@ use std::io::{self, BufRead, BufReader, BufWriter, Read, Write};
 use std::path::Path;
 
 use glam::Vec3;
-use rrf_core::RelativeL2;
+use rrf_core::data::RelativeL2;
 
 use crate::error::{Result, SceneError, invalid};
 
@@ -236,7 +236,7 @@ pub fn relative_l2(image: &Image, reference: &Image, mask: Option<&[bool]>) -> R
 /// Writes `path` atomically through rrf-core's temporary-file-and-rename
 /// helper, with this crate's error type.
 fn write_atomic(path: &Path, write: impl FnOnce(&Path) -> io::Result<()>) -> Result<()> {
-    rrf_core::write_atomically_via(path, write).map_err(|e| match e {
+    rrf_core::format::write_atomically_via(path, write).map_err(|e| match e {
         rrf_core::CoreError::Io { path, source } => SceneError::Io { path, source },
         other => SceneError::Core(other),
     })

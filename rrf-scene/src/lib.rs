@@ -26,7 +26,7 @@
 //!   around each camera from a selectable uniform sphere sampler
 //!   ([`SphereMethod`]: Marsaglia, Cook, Muller), and the indirect radiance
 //!   of a unit-intensity light at each visible point ([`extract`]) into an
-//!   [`rrf_core::Dataset`] with object ids.
+//!   [`rrf_core::data::Dataset`] with object ids.
 //!
 //! ```
 //! use rrf_scene::{Mode, RenderSettings, SceneFile, render};

@@ -1,7 +1,7 @@
 //! Scenes: triangles, materials, point lights and ray queries.
 
 use glam::Vec3;
-use rrf_core::{Layout, MaterialParam, PointLight};
+use rrf_core::{Layout, PointLight, model::MaterialParam};
 
 use crate::bsdf::Bsdf;
 use crate::bvh::{Bounds, Bvh};

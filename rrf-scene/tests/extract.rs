@@ -10,7 +10,7 @@ use std::f64::consts::PI;
 
 use common::{Uniform, closed_sphere, cornell_path, mean_and_error};
 use glam::Vec3;
-use rrf_core::{Dataset, PointLight};
+use rrf_core::{PointLight, data::Dataset};
 use rrf_scene::rng::stream;
 use rrf_scene::{
     Configuration, ExtractSettings, InsideTest, PathTracer, SceneFile, SphereMethod, extract, extract_scene, is_inside,

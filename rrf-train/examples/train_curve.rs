@@ -30,7 +30,11 @@ use plotters::prelude::*;
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use rrf_core::glam::Vec3;
-use rrf_core::{Dataset, Layout, Mlp, Sample};
+use rrf_core::{
+    Layout,
+    data::{Dataset, Sample},
+    model::Mlp,
+};
 use rrf_train::mlp::{MlpProblem, MlpTrainer, Samples, TrainedLeaf};
 use rrf_train::nalgebra::{Cholesky, DMatrix};
 use rrf_train::{LevenbergMarquardt, NormalEquations, NormalEquationsProblem, Schedule};

@@ -10,7 +10,7 @@
 //! - [`mlp`]: the RRF network in f64 with back-propagated Jacobians
 //!   ([`mlp::Network`]), its streaming least-squares problem
 //!   ([`mlp::MlpProblem`]) and the leaf trainer ([`mlp::MlpTrainer`]) that
-//!   turns an [`rrf_core::Dataset`] into an [`rrf_core::Leaf`].
+//!   turns an [`rrf_core::data::Dataset`] into an [`rrf_core::model::Leaf`].
 //! - [`train_scene`]: partitioned training of a whole scene, one kd-tree of
 //!   leaf networks per object ([`rrf_kdtree::build`] with the leaf trainer
 //!   as its fitter), configured by a [`TrainConfig`] that composes the
@@ -22,7 +22,7 @@
 //!
 //! ```
 //! use rand::SeedableRng;
-//! use rrf_core::{Dataset, Layout, Sample, glam::Vec3};
+//! use rrf_core::{Layout, glam::Vec3, data::{Dataset, Sample}};
 //! use rrf_train::{LevenbergMarquardt, mlp::MlpTrainer, nist::NistProblem};
 //!
 //! // A NIST problem that plain LM fails from its first start.
@@ -43,7 +43,7 @@
 //! let trainer = MlpTrainer::new().with_hidden(&[5]).with_solver(LevenbergMarquardt::new().with_max_iterations(50));
 //! let fit = trainer.train(&data, &mut rand::rngs::StdRng::seed_from_u64(7))?;
 //! assert!(fit.validation_error.unwrap() < 0.02);
-//! let rgb = fit.leaf.eval_raw(&[0.5, 0.125, 0.0, 0.0, 0.0, 1.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0])?;
+//! let rgb = fit.leaf.eval_raw(rrf_core::EvalOptions::reference(), &[0.5, 0.125, 0.0, 0.0, 0.0, 1.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0])?;
 //! assert!((rgb.x - (0.3 + 0.2 * 1f32.sin())).abs() < 0.02);
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```

@@ -5,7 +5,10 @@ use proptest::prelude::*;
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use rrf_core::glam::Vec3;
-use rrf_core::{Dataset, Layout, Sample};
+use rrf_core::{
+    Layout,
+    data::{Dataset, Sample},
+};
 use rrf_train::mlp::{Initialisation, MlpProblem, MlpTrainer, Network, Samples, TrainWarning};
 use rrf_train::{LevenbergMarquardt, NormalEquationsProblem, Schedule, Termination, TrainError};
 
@@ -119,7 +122,7 @@ fn trained_leaf_matches_the_f64_network_and_drops_constant_columns() {
     let mut worst = 0.0f64;
     for i in 0..data.len() {
         let raw: Vec<f32> = cols.iter().map(|c| c[i]).collect();
-        let y32 = fit.leaf.eval_raw(&raw).unwrap().to_array();
+        let y32 = fit.leaf.eval_raw(rrf_core::EvalOptions::reference(), &raw).unwrap().to_array();
         let x: Vec<f64> = kept.iter().enumerate().map(|(c, &k)| f64::from(input.apply(c, raw[k]).unwrap())).collect();
         let y64 = fit.network.eval(&fit.parameters, &x).unwrap();
         for c in 0..3 {
@@ -314,7 +317,7 @@ fn an_ensemble_leaf_is_the_mean_of_its_members_and_no_worse_than_them_on_average
     let (mut ens_se, mut member_se, mut norm, mut worst) = (0.0, [0.0f64; 3], 0.0, 0.0f64);
     for i in 0..data.len() {
         let raw: Vec<f32> = cols.iter().map(|c| c[i]).collect();
-        let y = ens.leaf.eval_raw(&raw).unwrap().to_array();
+        let y = ens.leaf.eval_raw(rrf_core::EvalOptions::reference(), &raw).unwrap().to_array();
         let truth = clean.target_rgb(i).unwrap().to_array();
         let x: Vec<f64> = kept.iter().enumerate().map(|(c, &k)| f64::from(input.apply(c, raw[k]).unwrap())).collect();
         let outs: Vec<Vec<f64>> = ens.member_parameters.iter().map(|p| member_net.eval(p, &x).unwrap()).collect();

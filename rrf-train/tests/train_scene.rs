@@ -1,7 +1,11 @@
 //! Partitioned training end to end with the Levenberg-Marquardt leaf fitter.
 
 use rrf_core::glam::Vec3;
-use rrf_core::{Dataset, Layout, MaterialParam, Sample, SceneRrf, relative_l2};
+use rrf_core::{
+    Layout, SceneRrf,
+    data::{Dataset, Sample, relative_l2},
+    model::MaterialParam,
+};
 use rrf_kdtree::{BuildConfig, StopReason};
 use rrf_train::mlp::MlpTrainer;
 use rrf_train::{LevenbergMarquardt, TrainConfig, TrainError, TrainReport, train_scene};

@@ -5,7 +5,8 @@
 
 use std::fmt::Display;
 
-use crate::{CoreError, FormatProblem, Result};
+use crate::error::FormatProblem;
+use crate::{CoreError, Result};
 
 /// A count or length as the `u32` the format stores. Every count written
 /// comes from a validated model or dataset whose sizes fit (widths are at

@@ -21,14 +21,18 @@
 //!
 //! Reading never panics and never allocates from a length it has not
 //! checked against the bytes that are there; every problem is a
-//! [`crate::CoreError::Format`] whose [`crate::FormatProblem`] names the
-//! section, the field and its byte offset in the file.
+//! [`crate::CoreError::Format`] whose [`FormatProblem`] names the section,
+//! the field and its byte offset in the file. Files are written atomically
+//! ([`write_atomically`]: a failed write leaves the old file in place).
 
 mod bytes;
 mod model;
 mod samples;
 mod shared;
 mod v1;
+
+pub use crate::atomic::{write_atomically, write_atomically_via};
+pub use crate::error::FormatProblem;
 
 pub(crate) use model::{decode_scene, encode_scene};
 pub(crate) use samples::{decode_dataset, encode_dataset};
@@ -37,7 +41,12 @@ pub(crate) use v1::{decode_dataset_v1, decode_scene_v1};
 use bytes::{Reader, Writer};
 
 use crate::crc32::crc32;
-use crate::{CoreError, FormatProblem, Result};
+use crate::{CoreError, Result};
+
+/// The largest model file [`crate::SceneRrf::load`] reads (1 GiB).
+pub const MAX_MODEL_BYTES: u64 = 1 << 30;
+/// The largest binary sample file [`crate::data::Dataset::load_bin`] reads (16 GiB).
+pub const MAX_SAMPLE_BYTES: u64 = 16 << 30;
 
 /// The first 8 bytes of a model file.
 pub const MODEL_MAGIC: [u8; 8] = *b"RRFMODEL";

@@ -7,7 +7,13 @@ use super::{
     Activation, MODEL, TAG_LAYOUT, TAG_OBJECT, TAG_OBJECT_NAMES, at_most_one, begin, exactly_one, finish, payload,
     sections, shared,
 };
-use crate::{Dense, FormatProblem, InputMask, Layout, Leaf, MAX_WIDTH, MinMax, Mlp, Result, Rrf, SceneRrf};
+use crate::error::FormatProblem;
+use crate::layout::InputMask;
+use crate::leaf::Leaf;
+use crate::minmax::MinMax;
+use crate::mlp::Dense;
+use crate::mlp::Mlp;
+use crate::{Layout, MAX_WIDTH, Result, Rrf, SceneRrf};
 
 /// Node kinds in `OBJT`.
 const NODE_LEAF: u32 = 0;

@@ -6,7 +6,10 @@ use super::{
     SAMPLES, TAG_LAYOUT, TAG_OBJECT_NAMES, TAG_SAMPLE_OBJECTS, TAG_SAMPLES, TAG_VARIANCE, at_most_one, begin,
     exactly_one, finish, payload, sections, shared,
 };
-use crate::{Dataset, Result, TARGET_NAMES, VARIANCE_NAMES};
+use crate::Result;
+use crate::dataset::Dataset;
+use crate::dataset::TARGET_NAMES;
+use crate::dataset::VARIANCE_NAMES;
 
 /// The samples as a format-2 file.
 pub(crate) fn encode_dataset(data: &Dataset) -> Vec<u8> {

@@ -28,7 +28,8 @@ use serde::de::DeserializeOwned;
 
 use super::payload;
 use crate::crc32::crc32;
-use crate::{CoreError, FormatProblem, Result};
+use crate::error::FormatProblem;
+use crate::{CoreError, Result};
 
 const HEADER_BYTES: usize = 32;
 
@@ -172,7 +173,7 @@ fn layout(n_p: u32) -> Result<crate::Layout> {
 }
 
 impl Dense {
-    fn convert(self) -> Result<crate::Dense> {
+    fn convert(self) -> Result<crate::model::Dense> {
         let (n_in, n_out) = (usize::from(self.n_in), usize::from(self.n_out));
         // Transposed to the row-major order `Dense::new` takes; a wrong
         // length is passed through for `Dense::new` to report.
@@ -185,18 +186,20 @@ impl Dense {
         } else {
             self.weights_by_input
         };
-        crate::Dense::new(n_in, n_out, weights, self.bias)
+        crate::model::Dense::new(n_in, n_out, weights, self.bias)
     }
 }
 
 impl Leaf {
-    fn convert(self) -> Result<crate::Leaf> {
-        let mask =
-            crate::InputMask::new(usize::from(self.mask.dim), self.mask.kept.into_iter().map(usize::from).collect())?;
-        let input = crate::MinMax::new(self.input.xoffset, self.input.gain)?;
-        let output = crate::MinMax::new(self.output.xoffset, self.output.gain)?;
+    fn convert(self) -> Result<crate::model::Leaf> {
+        let mask = crate::model::InputMask::new(
+            usize::from(self.mask.dim),
+            self.mask.kept.into_iter().map(usize::from).collect(),
+        )?;
+        let input = crate::model::MinMax::new(self.input.xoffset, self.input.gain)?;
+        let output = crate::model::MinMax::new(self.output.xoffset, self.output.gain)?;
         let layers = self.mlp.layers.into_iter().map(Dense::convert).collect::<Result<_>>()?;
-        crate::Leaf::new(mask, input, output, crate::Mlp::new(layers)?)
+        crate::model::Leaf::new(mask, input, output, crate::model::Mlp::new(layers)?)
     }
 }
 
@@ -238,10 +241,10 @@ pub(crate) fn decode_scene_v1(bytes: &[u8], origin: &str) -> Result<crate::Scene
 }
 
 /// Samples from format-1 bytes (magic and version already checked).
-pub(crate) fn decode_dataset_v1(bytes: &[u8], origin: &str) -> Result<crate::Dataset> {
+pub(crate) fn decode_dataset_v1(bytes: &[u8], origin: &str) -> Result<crate::data::Dataset> {
     let (n_p, d): (u32, Dataset) = decode(bytes, origin)?;
     let data = layout(d.layout)
-        .and_then(|l| crate::Dataset::from_columns(l, d.inputs, d.targets, d.objects))
+        .and_then(|l| crate::data::Dataset::from_columns(l, d.inputs, d.targets, d.objects))
         .map_err(|e| payload(origin, e))?;
     check_layout(n_p, data.layout().n_p() as u32, origin)?;
     Ok(data)

@@ -3,7 +3,8 @@
 
 use rrf_kdtree::Node;
 
-use crate::{CoreError, Leaf, Result, SceneRrf};
+use crate::leaf::Leaf;
+use crate::{CoreError, Result, SceneRrf};
 
 /// `"RRFG"` read as a little-endian `u32`: the first word of every buffer.
 pub const BUFFER_MAGIC: u32 = u32::from_le_bytes(*b"RRFG");
@@ -136,7 +137,11 @@ pub(crate) fn pack(model: &SceneRrf) -> Result<Packed> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{Aabb, InputMask, Layout, MinMax, Mlp, Rrf};
+    use crate::layout::InputMask;
+    use crate::minmax::MinMax;
+    use crate::mlp::Mlp;
+    use crate::{Layout, Rrf};
+    use rrf_kdtree::Aabb;
 
     fn leaf(layout: Layout, kept: Vec<usize>, hidden: &[usize], seed: f32) -> Leaf {
         let n_in = kept.len();

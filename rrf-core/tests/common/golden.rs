@@ -11,8 +11,10 @@
 
 use rrf_core::glam::Vec3;
 use rrf_core::{
-    Aabb, Arithmetic, Dataset, InputMask, KdTree, Layout, Leaf, MaterialParam, MinMax, Mlp, Partition, Rrf, Sample,
-    SceneRrf, Tanh,
+    Arithmetic, EvalOptions, Layout, Rrf, SceneRrf, Tanh,
+    data::{Dataset, Sample},
+    model::{InputMask, Leaf, MaterialParam, MinMax, Mlp},
+    rrf_kdtree::{Aabb, KdTree, Partition},
 };
 
 /// Material parameters of the golden model: an RGB albedo.
@@ -197,7 +199,11 @@ pub fn expected_eval() -> Vec<(u32, Vec3)> {
     (0..data.len())
         .map(|i| {
             let s = data.sample(i).unwrap();
-            let rrf = model.get(s.object).unwrap().clone().with_tanh(Tanh::Exact).with_arithmetic(Arithmetic::Separate);
+            let rrf = model.get(s.object).unwrap().clone().with_options(EvalOptions {
+                tanh: Tanh::Exact,
+                arithmetic: Arithmetic::Separate,
+                ..EvalOptions::default()
+            });
             (s.object, rrf.eval(s.x_p, s.v, s.l, s.n, &s.a))
         })
         .collect()

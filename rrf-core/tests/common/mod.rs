@@ -8,7 +8,10 @@ pub mod golden;
 
 use rrf_core::glam::Vec3;
 use rrf_core::{
-    Aabb, Dataset, InputMask, KdTree, Layout, Leaf, MaterialParam, MinMax, Mlp, Partition, Rrf, Sample, SceneRrf,
+    Layout, Rrf, SceneRrf,
+    data::{Dataset, Sample},
+    model::{InputMask, Leaf, MaterialParam, MinMax, Mlp},
+    rrf_kdtree::{Aabb, KdTree, Partition},
 };
 
 /// SplitMix64 (Steele, Lea, Flood 2014).

@@ -1,6 +1,6 @@
 //! Training the RRF's networks: f64 back-propagation, the streaming
 //! least-squares problem, and the leaf trainer that produces an
-//! [`rrf_core::Leaf`].
+//! [`rrf_core::model::Leaf`].
 
 mod init;
 mod network;

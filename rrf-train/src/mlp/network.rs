@@ -1,6 +1,6 @@
 //! The f64 training network: forward pass and back-propagated Jacobian.
 //!
-//! Same function and parameter order as [`rrf_core::Mlp`] (tanh hidden
+//! Same function and parameter order as [`rrf_core::model::Mlp`] (tanh hidden
 //! layers, linear output; layer by layer, each layer's weights row-major
 //! `n_out × n_in`, then its biases), in f64.
 
@@ -99,7 +99,7 @@ impl Network {
         (self.widths[l], self.widths[l + 1], self.offsets[l])
     }
 
-    /// Number of parameters (equals [`rrf_core::Mlp::parameter_count`]).
+    /// Number of parameters (equals [`rrf_core::model::Mlp::parameter_count`]).
     #[must_use]
     pub fn parameter_count(&self) -> usize {
         self.count
@@ -279,7 +279,7 @@ mod tests {
     fn parameter_count_matches_rrf_core() {
         for (n_in, hidden, n_out) in [(15, vec![20, 10], 3), (0, vec![2], 1), (4, vec![], 3), (3, vec![5, 4, 2], 2)] {
             let net = Network::new(n_in, &hidden, n_out).unwrap();
-            assert_eq!(net.parameter_count(), rrf_core::Mlp::parameter_count(n_in, &hidden, n_out));
+            assert_eq!(net.parameter_count(), rrf_core::model::Mlp::parameter_count(n_in, &hidden, n_out));
         }
         assert_eq!(Network::new(15, &[20, 10], 3).unwrap().parameter_count(), 563);
         assert!(Network::new(3, &[0], 3).is_err());
@@ -360,9 +360,9 @@ mod tests {
         let p: Vec<f64> = (0..net.parameter_count()).map(|i| ((i as f64) * 0.731).sin()).collect();
         let x = [0.3, -0.7, 0.1, 0.9];
         let y = net.eval(&p, &x).unwrap();
-        let mlp = rrf_core::Mlp::from_f64_parameters(4, &[5, 3], 3, &p).unwrap();
+        let mlp = rrf_core::model::Mlp::from_f64_parameters(4, &[5, 3], 3, &p).unwrap();
         let mut y32 = [0.0f32; 3];
-        mlp.forward(&x.map(|v| v as f32), &mut y32).unwrap();
+        mlp.forward(rrf_core::EvalOptions::reference(), &x.map(|v| v as f32), &mut y32).unwrap();
         for (a, b) in y.iter().zip(y32) {
             assert!((a - f64::from(b)).abs() < 1e-5, "{a} {b}");
         }

@@ -1,9 +1,13 @@
 //! The leaf trainer: dataset → normalisation, split, Levenberg-Marquardt
-//! fit → [`rrf_core::Leaf`].
+//! fit → [`rrf_core::model::Leaf`].
 
 use rand::Rng;
 use rand::seq::SliceRandom;
-use rrf_core::{Arithmetic, Dataset, InputMask, Leaf, MinMax, Mlp, RelativeL2, Tanh};
+use rrf_core::{
+    EvalOptions,
+    data::{Dataset, RelativeL2},
+    model::{InputMask, Leaf, MinMax, Mlp},
+};
 
 use super::{Initialisation, MlpProblem, Network, Samples};
 use crate::error::{Result, TrainError};
@@ -40,7 +44,7 @@ pub enum TrainWarning {
 ///
 /// ```
 /// use rand::SeedableRng;
-/// use rrf_core::{Dataset, Layout, Sample, glam::Vec3};
+/// use rrf_core::{Layout, glam::Vec3, data::{Dataset, Sample}};
 /// use rrf_train::{LevenbergMarquardt, mlp::MlpTrainer};
 ///
 /// let mut data = Dataset::new(Layout::new(1)?, false);
@@ -401,10 +405,9 @@ fn normalised(dataset: &Dataset, mask: &InputMask, input: &MinMax, output: &MinM
     Samples::new(x, y, kept.len(), 3)
 }
 
-/// Relative L2 error of the runtime leaf on the samples at `idx`, with the
-/// exact `tanh` and separate multiply-adds: the same bits on every CPU, so
-/// that the stop rules (and so the tree) do not depend on whether the
-/// training machine has FMA.
+/// Relative L2 error of the runtime leaf on the samples at `idx`, evaluated
+/// with [`EvalOptions::reference`] (the same bits on every CPU), so that the
+/// stop rules, and so the tree, do not depend on the training machine.
 fn leaf_error(leaf: &Leaf, dataset: &Dataset, idx: &[usize]) -> Result<f64> {
     let cols = dataset.input_columns();
     let mut raw = vec![0.0f32; cols.len()];
@@ -413,7 +416,7 @@ fn leaf_error(leaf: &Leaf, dataset: &Dataset, idx: &[usize]) -> Result<f64> {
         for (r, c) in raw.iter_mut().zip(&cols) {
             *r = c[i];
         }
-        let predicted = leaf.eval_raw_in(Tanh::Exact, Arithmetic::Separate, &raw)?;
+        let predicted = leaf.eval_raw(EvalOptions::reference(), &raw)?;
         let reference = dataset.target_rgb(i).unwrap_or_default();
         acc.add(predicted, reference);
     }

@@ -1,7 +1,7 @@
 //! What a partitioned training run can be told: the kd-tree build and the
 //! leaf trainer, composed.
 
-use rrf_core::Mlp;
+use rrf_core::model::Mlp;
 use rrf_kdtree::BuildConfig;
 
 use crate::mlp::MlpTrainer;

@@ -3,7 +3,7 @@
 
 use rand::SeedableRng;
 use rand::rngs::StdRng;
-use rrf_core::{Dataset, Leaf};
+use rrf_core::{data::Dataset, model::Leaf};
 use rrf_kdtree::{FitOutcome, Fitter, LeafReport};
 
 use crate::mlp::{MlpTrainer, TrainWarning};

@@ -9,7 +9,7 @@ mod report;
 use std::borrow::Cow;
 use std::time::Instant;
 
-use rrf_core::{Dataset, Rrf, SceneRrf};
+use rrf_core::{Rrf, SceneRrf, data::Dataset};
 use rrf_kdtree::BuildConfig;
 
 pub use config::TrainConfig;
@@ -43,7 +43,7 @@ fn object_seed(seed: u64, object: u32) -> u64 {
 ///
 /// ```
 /// use rrf_core::glam::Vec3;
-/// use rrf_core::{Dataset, Layout, Sample};
+/// use rrf_core::{Layout, data::{Dataset, Sample}};
 /// use rrf_train::{TrainConfig, train_scene};
 ///
 /// let mut samples = Dataset::new(Layout::new(3)?, false);

@@ -3,7 +3,7 @@
 use std::io::{self, Write};
 use std::path::Path;
 
-use rrf_core::{Aabb, CoreError, Layout};
+use rrf_core::{CoreError, Layout, rrf_kdtree::Aabb};
 use rrf_kdtree::StopReason;
 
 use crate::mlp::TrainWarning;
@@ -143,7 +143,7 @@ impl TrainReport {
     /// # Errors
     /// [`CoreError::Io`] naming the path.
     pub fn write_csv(&self, path: impl AsRef<Path>) -> Result<(), CoreError> {
-        rrf_core::write_atomically(path.as_ref(), |f| {
+        rrf_core::format::write_atomically(path.as_ref(), |f| {
             let mut w = io::BufWriter::new(f);
             self.write_csv_to(&mut w)?;
             w.flush()
