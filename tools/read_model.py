@@ -24,8 +24,7 @@ against the samples' r,g,b (overall and per object) and, with ``--out``,
 writes the samples with r,g,b replaced by the predictions.
 
 ``--check`` runs ``RRF eval --model MODEL --samples SAMPLES --out TMP.csv
---tanh exact`` (without ``--tanh`` if the binary rejects it, saying so),
-and compares each predicted component: ``|py - rust| <= tolerance *
+--tanh exact --arithmetic separate`` (the reference evaluation) and compares each predicted component: ``|py - rust| <= tolerance *
 max(1, |rust|)``. Exit code 0: within tolerance; 1: not (or the two readers
 disagree on the input); 2: bad input (a malformed model or sample file, a
 bad command line, an rrf binary that cannot be run).
@@ -1337,23 +1336,16 @@ def cmd_check(args) -> int:
     with tempfile.TemporaryDirectory(prefix="read_model-") as tmp:
         out = os.path.join(tmp, "rust.csv")
         base = [rrf, "eval", "--model", args.model, "--samples", args.samples, "--out", out]
+        # The reference evaluation (exact tanh, separate multiply-adds): what
+        # the default --arith f32 computes.
         tanh = "exact"
         try:
             p = subprocess.run(
-                base + ["--tanh", "exact"], capture_output=True, text=True, timeout=args.timeout
+                base + ["--tanh", "exact", "--arithmetic", "separate"],
+                capture_output=True,
+                text=True,
+                timeout=args.timeout,
             )
-            if (
-                p.returncode != 0
-                and "--tanh" in p.stderr
-                and re.search(
-                    r"unexpected argument|unrecognized|unknown (argument|option)|wasn't expected", p.stderr
-                )
-            ):
-                print(
-                    "note: rrf rejects --tanh; compared with its default tanh (fast, within ~1e-6 of exact)"
-                )
-                tanh = "default (fast)"
-                p = subprocess.run(base, capture_output=True, text=True, timeout=args.timeout)
         except OSError as e:
             raise UsageError(f"{rrf}: cannot run: {e.strerror}")
         except subprocess.TimeoutExpired:

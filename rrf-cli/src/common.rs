@@ -10,7 +10,7 @@ use std::time::Duration;
 
 use glam::Vec3;
 use indicatif::{ProgressBar, ProgressStyle};
-use rrf::rrf_core::MAX_WIDTH;
+use rrf::rrf_core::{MAX_WIDTH, format};
 use rrf::rrf_scene::SceneFile;
 use rrf::{Dataset, Layout, SceneRrf};
 use serde::Serialize;
@@ -143,13 +143,16 @@ pub fn check_distinct(a: (&str, &Path), b: (&str, &Path)) -> CliResult<()> {
 }
 
 /// Magic bytes of a binary sample file (rrf-core's container layout).
-const SAMPLES_MAGIC: &[u8; 8] = b"RRFSAMPL";
-
 /// Reads a sample file: the CSV sample-file format, or its binary form
-/// (recognised by its magic bytes). An empty file is an error.
+/// (recognised by its magic bytes). An empty file is an error, and so is a
+/// model file given as samples.
 pub fn read_samples(path: &Path) -> CliResult<Dataset> {
-    let mut magic = [0u8; 8];
-    let binary = File::open(path).and_then(|mut f| f.read_exact(&mut magic)).is_ok() && &magic == SAMPLES_MAGIC;
+    let mut head = Vec::with_capacity(8);
+    let _ = File::open(path).and_then(|f| f.take(8).read_to_end(&mut head));
+    if !head.is_empty() && format::MODEL_MAGIC.starts_with(&head) {
+        return Err(CliError::input(format!("{}: this is a model file, not a sample file", path.display())));
+    }
+    let binary = !head.is_empty() && format::SAMPLES_MAGIC.starts_with(&head);
     let data = if binary { Dataset::load_bin(path) } else { Dataset::read_csv(path) }.or_input()?;
     if data.is_empty() {
         return Err(CliError::input(format!("{}: the file has no samples", path.display())));

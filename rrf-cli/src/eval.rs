@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use clap::ValueEnum;
-use rrf::rrf_core::{EvalOptions, Tanh};
+use rrf::rrf_core::{Arithmetic, EvalOptions, Tanh};
 use rrf::{CoreError, Dataset, ErrorReport, SceneRrf};
 use serde::Serialize;
 
@@ -19,6 +19,34 @@ pub enum TanhArg {
     Exact,
     /// rrf-core's rational approximation (within 5.65e-7 of `tanh`): what a renderer uses.
     Fast,
+}
+
+/// How multiply-adds round at evaluation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ArithmeticArg {
+    /// Fused where the CPU has FMA, separate elsewhere: what a loaded model does.
+    Native,
+    /// One rounding per multiply-add (IEEE fusedMultiplyAdd), the same bits on every CPU.
+    Fused,
+    /// A rounded multiply, then a rounded add: the same bits on every CPU.
+    Separate,
+}
+
+impl ArithmeticArg {
+    fn arithmetic(self) -> Arithmetic {
+        match self {
+            ArithmeticArg::Native => Arithmetic::native(),
+            ArithmeticArg::Fused => Arithmetic::Fused,
+            ArithmeticArg::Separate => Arithmetic::Separate,
+        }
+    }
+}
+
+fn arithmetic_name(a: Arithmetic) -> &'static str {
+    match a {
+        Arithmetic::Fused => "fused",
+        Arithmetic::Separate => "separate",
+    }
 }
 
 impl TanhArg {
@@ -53,6 +81,11 @@ pub struct EvalArgs {
     /// model), `exact` the platform's tanhf (what training measures leaf errors with).
     #[arg(long, value_enum, default_value_t = TanhArg::Fast)]
     tanh: TanhArg,
+    /// How multiply-adds round: `native` (fused where the CPU has FMA, the default of a loaded
+    /// model), `fused` or `separate`; `--tanh exact --arithmetic separate` is the reference
+    /// evaluation, the same bits on every machine with the same C library.
+    #[arg(long, value_enum, default_value_t = ArithmeticArg::Native)]
+    arithmetic: ArithmeticArg,
     /// Print one JSON document on stdout instead of text (its fields with --help).
     ///
     /// Fields:
@@ -61,6 +94,7 @@ pub struct EvalArgs {
     ///   relative_l2_error  sqrt(Σ|ŷ−y|²)/sqrt(Σ|y|²) over all of them
     ///   objects            [{object: id, samples: n, relative_l2_error: x}], by increasing id
     ///   tanh               "fast" or "exact" (--tanh)
+    ///   arithmetic         "fused" or "separate" (--arithmetic, native resolved)
     ///   seconds            wall time of the predictions (one thread)
     ///   predictions        the --out path, or null
     ///
@@ -76,6 +110,7 @@ struct EvalJson {
     relative_l2_error: f64,
     objects: Vec<ObjectError>,
     tanh: &'static str,
+    arithmetic: &'static str,
     seconds: f64,
     predictions: Option<String>,
 }
@@ -95,10 +130,9 @@ fn with_rgb(data: &Dataset, rgb: &[glam::Vec3]) -> CliResult<Dataset> {
         .map_err(|e| CliError::run(format!("predictions: {e}")))
 }
 
-/// The model evaluating with `tanh` (the other options as loaded).
-fn with_tanh(model: SceneRrf, tanh: Tanh) -> SceneRrf {
-    let options = model.objects().next().map_or_else(EvalOptions::default, |(_, r)| r.options());
-    model.with_options(EvalOptions { tanh, ..options })
+/// The model evaluating with `tanh` in `arithmetic`.
+fn with_options(model: SceneRrf, tanh: Tanh, arithmetic: Arithmetic) -> SceneRrf {
+    model.with_options(EvalOptions { tanh, arithmetic, ..EvalOptions::default() })
 }
 
 pub fn run(a: &EvalArgs) -> CliResult<Stdout> {
@@ -107,7 +141,8 @@ pub fn run(a: &EvalArgs) -> CliResult<Stdout> {
         check_distinct(("--out", out), ("--samples", &a.samples))?;
         check_distinct(("--out", out), ("--model", &a.model))?;
     }
-    let model = with_tanh(load_model(&a.model)?, a.tanh.tanh());
+    let arithmetic = a.arithmetic.arithmetic();
+    let model = with_options(load_model(&a.model)?, a.tanh.tanh(), arithmetic);
     let data = read_samples(&a.samples)?;
     check_layout(&a.samples, data.layout(), &a.model, model.layout())?;
     let start = Instant::now();
@@ -140,6 +175,7 @@ pub fn run(a: &EvalArgs) -> CliResult<Stdout> {
                 .map(|(&object, e)| ObjectError { object, samples: e.count, relative_l2_error: e.value() })
                 .collect(),
             tanh: a.tanh.name(),
+            arithmetic: arithmetic_name(arithmetic),
             seconds,
             predictions: a.out.as_deref().map(path_string),
         });
@@ -150,11 +186,12 @@ pub fn run(a: &EvalArgs) -> CliResult<Stdout> {
         out.line(format_args!("object {id}: relative_l2_error: {:.6} ({} samples)", e.value(), e.count));
     }
     out.line(format_args!(
-        "evaluated {} samples in {:.3} ms ({:.1} ns per sample, one thread, {} tanh)",
+        "evaluated {} samples in {:.3} ms ({:.1} ns per sample, one thread, {} tanh, {} multiply-adds)",
         data.len(),
         1e3 * seconds,
         1e9 * seconds / data.len() as f64,
-        a.tanh.name()
+        a.tanh.name(),
+        arithmetic_name(arithmetic)
     ));
     if let Some(path) = &a.out {
         out.line(format_args!("{}: {} predictions", path.display(), data.len()));

@@ -923,3 +923,49 @@ fn inspect_shows_object_names_and_parameter_meanings() {
     assert!(doc["objects"][0]["name"].is_null());
     assert_eq!(doc["layout"]["params"][0], serde_json::json!({"name": "a0", "meaning": ""}));
 }
+
+/// `--arithmetic` chooses how multiply-adds round: `--tanh exact
+/// --arithmetic separate` is `EvalOptions::reference()` bit for bit, and
+/// `fused` is `Arithmetic::Fused` bit for bit; the JSON says which ran.
+#[test]
+fn eval_arithmetic_chooses_the_rounding() {
+    use rrf::rrf_core::{Arithmetic, EvalOptions, Tanh};
+    let d = dir("eval-arithmetic");
+    let model = train_synthetic(&d);
+    let test = d.join("test.csv");
+    synthetic(&test, 0.25);
+    let data = Dataset::read_csv(&test).unwrap();
+    let loaded = SceneRrf::load(&model).unwrap();
+    for (name, options) in [
+        ("separate", EvalOptions::reference()),
+        ("fused", EvalOptions { tanh: Tanh::Exact, arithmetic: Arithmetic::Fused, ..EvalOptions::default() }),
+    ] {
+        let path = d.join(format!("{name}.csv"));
+        let (_, out) = run(rrf()
+            .args(["eval", "--json", "--tanh", "exact", "--arithmetic", name, "--model"])
+            .arg(&model)
+            .arg("--samples")
+            .arg(&test)
+            .arg("--out")
+            .arg(&path));
+        assert_eq!(json(&out)["arithmetic"], name);
+        let expected = loaded.clone().with_options(options).predict(&data).unwrap();
+        for (i, (got, want)) in predicted_rgb(&path).iter().zip(&expected).enumerate() {
+            assert_eq!(got.map(f32::to_bits), want.to_array().map(f32::to_bits), "sample {i} ({name})");
+        }
+    }
+    let (_, out) = run(rrf().args(["eval", "--json", "--model"]).arg(&model).arg("--samples").arg(&test));
+    let native = if Arithmetic::native() == Arithmetic::Fused { "fused" } else { "separate" };
+    assert_eq!(json(&out)["arithmetic"], native);
+}
+
+/// A model file given where samples are expected is named as such (exit 2).
+#[test]
+fn a_model_file_is_not_a_sample_file() {
+    let d = dir("model-as-samples");
+    let model = train_synthetic(&d);
+    let o = rrf().args(["eval", "--model"]).arg(&model).arg("--samples").arg(&model).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(stderr.contains("this is a model file, not a sample file"), "{stderr}");
+}

@@ -219,3 +219,54 @@ fn group(g: &mut Groups, start: usize, m: usize, mut f: impl FnMut(u32, &[u32]))
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::arith::Arithmetic;
+    use crate::layout::InputMask;
+    use crate::leaf::Leaf;
+    use crate::minmax::MinMax;
+    use crate::mlp::Mlp;
+    use crate::tanh::Tanh;
+    use rrf_kdtree::Aabb;
+
+    /// One leaf reading 5 of the raw inputs through a 7-4 network: the batch
+    /// of 21 samples (a full block of 16 and a partial one) gives `eval`'s
+    /// bits sample by sample, for every instruction set, `tanh` and
+    /// arithmetic. (Was the test of `Mlp::forward_batch`, which the batch
+    /// kernel served and nothing else called.)
+    #[test]
+    fn batch_is_bit_identical_to_single() {
+        let layout = Layout::new(0).unwrap();
+        let kept = vec![0, 2, 4, 7, 11];
+        let n = Mlp::parameter_count(5, &[7, 4], 3);
+        let params: Vec<f32> = (0..n).map(|i| (i as f32 * 0.618_034).fract() * 2.0 - 1.0).collect();
+        let leaf = Leaf::new(
+            InputMask::new(layout.dim(), kept).unwrap(),
+            MinMax::from_ranges(&[-1.0; 5], &[1.0; 5]).unwrap(),
+            MinMax::from_ranges(&[0.0; 3], &[1.0, 2.0, 3.0]).unwrap(),
+            Mlp::from_parameters(5, &[7, 4], 3, &params).unwrap(),
+        )
+        .unwrap();
+        let rrf = Rrf::single(layout, Aabb::new(vec![-1.0; 12], vec![1.0; 12]).unwrap(), leaf).unwrap();
+        let count = 21;
+        let cols: Vec<Vec<f32>> =
+            (0..layout.dim()).map(|k| (0..count).map(|i| ((i * 5 + k) as f32 * 0.37).sin()).collect()).collect();
+        let refs: Vec<&[f32]> = cols.iter().map(Vec::as_slice).collect();
+        for isa in Isa::available() {
+            for tanh in [Tanh::Fast, Tanh::Exact] {
+                for arithmetic in [Arithmetic::Fused, Arithmetic::Separate] {
+                    let rrf = rrf.clone().with_options(EvalOptions { tanh, arithmetic, isa });
+                    let mut out = vec![Vec3::ZERO; count];
+                    rrf.eval_batch(&refs, &mut out).unwrap();
+                    for (i, o) in out.iter().enumerate() {
+                        let v = |k: usize| Vec3::new(cols[k][i], cols[k + 1][i], cols[k + 2][i]);
+                        let single = rrf.eval(v(0), v(3), v(6), v(9), &[]);
+                        assert_eq!(o.to_array().map(f32::to_bits), single.to_array().map(f32::to_bits), "{isa:?} {i}");
+                    }
+                }
+            }
+        }
+    }
+}

@@ -9,7 +9,7 @@ use crate::arith::{self, Arithmetic, Madd, MaddFn};
 /// [`crate::Rrf::eval_batch`] (bit for bit); only the function differs.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash)]
 pub enum Tanh {
-    /// The platform's `tanhf` (correctly rounded or within 1 ulp on glibc):
+    /// The platform's `tanhf` (`f32::tanh`; glibc's is within 2 ulp, so its bits depend on the C library):
     /// the reference, and what training uses. Scalar even in the batch
     /// kernel, so several times slower.
     Exact,

@@ -191,7 +191,7 @@ pub fn samples() -> Dataset {
 
 /// The golden model's evaluation of every golden sample, with the exact
 /// `tanh` and separate multiply-adds: `expected-eval.csv`. It depends on the
-/// platform's `tanhf` (correctly rounded or within an ulp), so it is
+/// platform's `tanhf` (glibc's is within 2 ulp, not correctly rounded), so it is
 /// compared within a tolerance, never byte for byte.
 pub fn expected_eval() -> Vec<(u32, Vec3)> {
     let model = scene();
