@@ -2,7 +2,7 @@
 //! with 1 and 4 point lights: time per frame, against the CPU evaluation of
 //! the same G-buffer in the same run, and the largest GPU–CPU difference.
 //!
-//! Run: `cargo run --release --example gpu_eval` after
+//! Run: `cargo run --release --example gpu_eval --features gpu` after
 //! `cargo run --release --example cornell_box` (which writes
 //! `out/cornell_box/model.rrf`; `-- --preset tiny` makes a small model in
 //! seconds). Options: `--model M.rrf`, `--scene S.json`, `--width W
@@ -100,7 +100,7 @@ fn run(args: &Args) -> Result<(), String> {
     );
     let t = Instant::now();
     let gbuffer = GBuffer::trace(&file.scene, &camera);
-    let covered = gbuffer.points.iter().flatten().count();
+    let covered = gbuffer.points().iter().flatten().count();
     println!(
         "G-buffer: {}×{} through {}'s camera, {covered} pixels see geometry (traced on the CPU in {:.2} s)",
         args.width,

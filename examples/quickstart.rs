@@ -1,4 +1,4 @@
-//! What runs today, before the trainer and the path tracer exist: build a
+//! A renderer's view of the runtime model alone, without training: build a
 //! partitioned RRF (hand-set weights, the paper's 15 → 20 → 10 → 3 network
 //! per leaf), save it as a model file, load it back as a renderer would, and
 //! evaluate a 1920×1080 G-buffer with `eval` and `eval_batch`, printing the

@@ -105,27 +105,26 @@ impl IndirectTerm for SceneRrf {
     /// pool.
     fn indirect(&self, scene: &Scene, gbuffer: &GBuffer, lights: &[PointLight]) -> Result<Vec<Vec3>, RenderError> {
         let layout = self.layout();
-        let mut pixels = vec![Vec3::ZERO; gbuffer.len()];
-        let mut by_object: BTreeMap<u32, Vec<usize>> = BTreeMap::new();
+        let light = Layout::LIGHT..Layout::LIGHT + 3;
+        // Per object with a model: its pixels, and their inputs by column.
+        type Group = (Vec<usize>, Vec<Vec<f32>>);
+        let mut groups: BTreeMap<u32, Group> = BTreeMap::new();
+        let mut raw = [0.0; MAX_WIDTH];
         for p in 0..gbuffer.len() {
-            if let Some(inputs) = gbuffer.inputs(scene, p) {
-                by_object.entry(inputs.object).or_default().push(p);
+            let Some(x) = gbuffer.inputs(scene, p) else { continue };
+            if self.get(x.object).is_none() {
+                continue;
+            }
+            let (idx, columns) = groups.entry(x.object).or_insert_with(|| (Vec::new(), vec![Vec::new(); layout.dim()]));
+            idx.push(p);
+            layout.assemble(x.x_p, x.v, Vec3::ZERO, x.n, x.a, &mut raw);
+            for (k, col) in columns.iter_mut().enumerate().filter(|(k, _)| !light.contains(k)) {
+                col.push(raw[k]);
             }
         }
-        let light = Layout::LIGHT..Layout::LIGHT + 3;
-        for (object, idx) in by_object {
+        let mut pixels = vec![Vec3::ZERO; gbuffer.len()];
+        for (object, (idx, columns)) in groups {
             let Some(rrf) = self.get(object) else { continue };
-            let mut columns: Vec<Vec<f32>> = (0..layout.dim())
-                .map(|k| if light.contains(&k) { Vec::new() } else { Vec::with_capacity(idx.len()) })
-                .collect();
-            let mut raw = [0.0; MAX_WIDTH];
-            for &p in &idx {
-                let Some(x) = gbuffer.inputs(scene, p) else { continue };
-                layout.assemble(x.x_p, x.v, Vec3::ZERO, x.n, x.a, &mut raw);
-                for (k, col) in columns.iter_mut().enumerate().filter(|(k, _)| !light.contains(k)) {
-                    col.push(raw[k]);
-                }
-            }
             let mut indirect = vec![Vec3::ZERO; idx.len()];
             indirect.par_chunks_mut(CHUNK).enumerate().try_for_each(|(c, out)| {
                 let range = c * CHUNK..c * CHUNK + out.len();
@@ -212,8 +211,8 @@ pub fn shade(
             *px += d;
         }
     }
-    let missing = gbuffer.points.iter().flatten().filter(|sp| !model.has_object(sp.object)).count();
-    let image = Image::from_pixels(gbuffer.width, gbuffer.height, pixels)?;
+    let missing = gbuffer.points().iter().flatten().filter(|sp| !model.has_object(sp.object)).count();
+    let image = Image::from_pixels(gbuffer.width(), gbuffer.height(), pixels)?;
     Ok(RrfFrame { image, timing, missing })
 }
 

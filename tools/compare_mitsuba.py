@@ -13,12 +13,12 @@ indirect` with the same max_depth), each with two independent seeds, and reports
 Not needed by `cargo test`.
 
 Setup (once, outside the repository):
-    python3 -m venv /work/venv-scene && /work/venv-scene/bin/pip install mitsuba numpy
+    python3 -m venv ../venv-scene && ../venv-scene/bin/pip install mitsuba numpy
     apt-get install -y libllvm19      # for llvm_ad_rgb
 Run from the repository root:
     cargo build --release --bin rrf
     DRJIT_LIBLLVM_PATH=/usr/lib/x86_64-linux-gnu/libLLVM.so.19.1 \\
-        /work/venv-scene/bin/python tools/compare_mitsuba.py --out out/mitsuba
+        ../venv-scene/bin/python tools/compare_mitsuba.py --out out/mitsuba
 Options: --rrf-spp and --mitsuba-spp set the spp of each of the two seeds (defaults reach
 <1 % noise per final reference), --speed-spp the spp of the timing runs, --threads the thread
 count of both renderers. Writes report.md and the images (.npy) under --out.

@@ -24,6 +24,16 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import read_model as rm  # noqa: E402
 
 
+def same_bits(x, y):
+    """Equal shapes and bit patterns (so -0.0 differs from 0.0, and NaN equals itself)."""
+    x, y = np.asarray(x), np.asarray(y)
+    if x.shape != y.shape or x.dtype != y.dtype:
+        return False
+    if x.dtype.kind == "f":
+        return np.array_equal(x.view(np.uint8), y.view(np.uint8))
+    return np.array_equal(x, y)
+
+
 def main(argv):
     if len(argv) != 2:
         print(__doc__.strip().splitlines()[0], file=sys.stderr)
@@ -41,26 +51,28 @@ def main(argv):
     box_dims = set()
     for key in sorted(set(a.objects) & set(b.objects)):
         x, y = a.objects[key], b.objects[key]
-        tree = lambda o: [(n.kind, n.a, float(n.value), n.below, n.above) for n in o.nodes]  # noqa: E731
-        if tree(x) != tree(y):
+        tree = lambda o: [(n.kind, n.a, np.float32(n.value).tobytes(), n.below, n.above) for n in o.nodes]  # noqa: E731
+        if tree(x) != tree(y) or len(x.leaves) != len(y.leaves):
             print(f"object {key}: the trees differ")
             same = False
             continue
         nodes += len(x.nodes)
         for k, (lx, ly) in enumerate(zip(x.leaves, y.leaves)):
             leaves += 1
-            parts = [np.array_equal(lx.kept, ly.kept)]
-            parts += [np.array_equal(getattr(lx, f), getattr(ly, f)) for f in ("in_xoffset", "in_gain", "out_xoffset", "out_gain")]
+            parts = [same_bits(lx.kept, ly.kept)]
+            parts += [same_bits(getattr(lx, f), getattr(ly, f)) for f in ("in_xoffset", "in_gain", "out_xoffset", "out_gain")]
             parts.append(len(lx.layers) == len(ly.layers))
             parts += [
-                la.act == lb.act and np.array_equal(la.W, lb.W) and np.array_equal(la.b, lb.b)
+                la.act == lb.act and same_bits(la.W, lb.W) and same_bits(la.b, lb.b)
                 for la, lb in zip(lx.layers, ly.layers)
             ]
             if not all(parts):
                 print(f"object {key}, leaf {k}: differs")
                 same = False
-        box_dims.update(np.nonzero(x.box_min != y.box_min)[0].tolist())
-        box_dims.update(np.nonzero(x.box_max != y.box_max)[0].tolist())
+        for lo_hi in ("box_min", "box_max"):
+            a_bits = np.asarray(getattr(x, lo_hi), dtype=np.float32).view(np.uint32)
+            b_bits = np.asarray(getattr(y, lo_hi), dtype=np.float32).view(np.uint32)
+            box_dims.update(np.nonzero(a_bits != b_bits)[0].tolist())
     verdict = "identical" if same else "NOT identical"
     print(
         f"{len(a.objects)} objects, {nodes} nodes, {leaves} leaves: trees, masks, normalisations and weights {verdict}; "

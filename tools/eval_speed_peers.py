@@ -5,10 +5,10 @@ with the numbers the Rust example measured in the same session.
 
 How to run (from the repository root):
 
-    python3 -m venv /work/venv-eval
-    /work/venv-eval/bin/pip install numpy onnx onnxruntime
+    python3 -m venv ../venv-eval
+    ../venv-eval/bin/pip install numpy onnx onnxruntime
     cargo run --release --example eval_speed            # writes out/eval_speed/leaf.json
-    OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 /work/venv-eval/bin/python tools/eval_speed_peers.py
+    OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 ../venv-eval/bin/python tools/eval_speed_peers.py
 
 The network is the same: per-column min-max normalisation clamped to [-1, 1],
 15 -> 20 -> 10 -> 3 with tanh hidden layers, linear output, de-normalisation.

@@ -1,19 +1,30 @@
 #!/usr/bin/env python3
-"""Module dependency loops inside a Rust library crate.
+"""Module dependency loops inside a Rust crate.
 
-Reads `SRC/lib.rs` and every module file under SRC, resolves each `crate::…`
-path (in `use` declarations and in code, outside `#[cfg(test)]` blocks) to
-the top-level module that defines the item — directly (`crate::kernel::Isa`)
-or through a re-export in lib.rs (`crate::Leaf`, `crate::model::Leaf`) — and
-prints the strongly connected components of more than one module of that
-graph: the module loops. Exit status 0 when there is none, 1 when there is,
-2 on bad input.
+Two levels are checked:
+
+- the crate's top-level modules: every `crate::…` path (in `use`
+  declarations and in code, outside `#[cfg(test)]` blocks; `super::` in a
+  top-level module means the same) is resolved to the top-level module that
+  defines the item, directly (`crate::kernel::Isa`) or through a re-export
+  in the crate root (`crate::Leaf`, `crate::model::Leaf`);
+- inside every directory module (`src/a/mod.rs` or `src/a.rs` with `src/a/`):
+  its children and the parent file itself. A child depends on a sibling it
+  names (`super::sibling::…`, or an item the parent re-exports from it) and
+  on the parent for items the parent defines; the parent depends on a child
+  its own code uses (re-exporting a child's items, as a crate root does, is
+  not a dependency).
+
+It prints the strongly connected components of more than one module at
+either level: the module loops. Exit status 0 when there is none, 1 when
+there is, 2 on bad input. The crate root (`lib.rs` or `main.rs`) is not a
+node: it only declares and re-exports.
 
     python3 tools/module_graph.py rrf-core/src [--print]
 
 `--print` also prints every edge. Standard library only; `.ci/run` runs it
-for the library crates. It is a text scan, not a Rust parser: macros that
-build paths, or `crate::` in strings, are not seen.
+for every crate. It is a text scan, not a Rust parser: macros that build
+paths, or `crate::` in strings, are not seen.
 """
 
 import argparse
@@ -99,9 +110,9 @@ def main():
     ap.add_argument("--print", action="store_true", help="print every edge")
     args = ap.parse_args()
     src = args.src
-    lib = src / "lib.rs"
-    if not lib.is_file():
-        print(f"{lib}: not found", file=sys.stderr)
+    lib = next((src / n for n in ("lib.rs", "main.rs") if (src / n).is_file()), None)
+    if lib is None:
+        print(f"{src}: no lib.rs or main.rs", file=sys.stderr)
         return 2
     files = [p for p in src.rglob("*.rs") if p != lib]
     modules = {top_module(src, p) for p in files}
@@ -138,7 +149,27 @@ def main():
     if args.print:
         for a in sorted(edges):
             print(f"{a} -> {', '.join(sorted(edges[a]))}")
-    # Tarjan's strongly connected components.
+    loops = [f"{src}: module loop: {' <-> '.join(c)}" for c in cycles(sorted(modules), edges)]
+    inner_modules = inner_edges = 0
+    for parent, children, inner in nested(src, lib):
+        inner_modules += len(children)
+        inner_edges += sum(len(e) for e in inner.values())
+        if args.print:
+            for a in sorted(inner):
+                print(f"{parent}::{a} -> {', '.join(sorted(inner[a]))}")
+        loops += [f"{src}: module loop in {parent}: {' <-> '.join(c)}" for c in cycles(children, inner)]
+    for line in loops:
+        print(line)
+    if not loops:
+        print(
+            f"{src}: {len(modules)} modules, {sum(len(e) for e in edges.values())} dependencies, "
+            f"{inner_modules} submodules, {inner_edges} dependencies among them, no loop"
+        )
+    return 1 if loops else 0
+
+
+def cycles(nodes, edges):
+    """The strongly connected components of more than one node (Tarjan)."""
     index, low, stack, on, comps = {}, {}, [], set(), []
 
     def visit(v):
@@ -162,15 +193,55 @@ def main():
             comps.append(comp)
 
     sys.setrecursionlimit(10000)
-    for v in sorted(modules):
+    for v in nodes:
         if v not in index:
             visit(v)
-    loops = [sorted(c) for c in comps if len(c) > 1]
-    for c in loops:
-        print(f"{src}: module loop: {' <-> '.join(c)}")
-    if not loops:
-        print(f"{src}: {len(modules)} modules, {sum(len(e) for e in edges.values())} dependencies, no loop")
-    return 1 if loops else 0
+    return [sorted(c) for c in comps if len(c) > 1]
+
+
+def nested(src, root):
+    """(parent path, nodes, edges) for every directory module under src."""
+    for d in sorted(p for p in src.rglob("*") if p.is_dir()):
+        parent = d / "mod.rs" if (d / "mod.rs").is_file() else d.with_suffix(".rs")
+        if not parent.is_file():
+            continue
+        kids = {}
+        for p in d.iterdir():
+            if p.suffix == ".rs" and p.name != "mod.rs":
+                kids[p.stem] = p
+            elif p.is_dir() and ((p / "mod.rs").is_file() or p.with_suffix(".rs").is_file()):
+                kids.setdefault(p.name, p / "mod.rs" if (p / "mod.rs").is_file() else p.with_suffix(".rs"))
+        if not kids:
+            continue
+        ptext = without_tests(strip_comments(parent.read_text()))
+        # Items the parent re-exports from a child: name -> child.
+        reexported = {}
+        for m in re.finditer(r"\buse\s+(?:self::)?([a-z_][a-z0-9_]*)::([^;]+);", ptext):
+            if m.group(1) in kids:
+                for path in expand("", m.group(2).replace("\n", " ")):
+                    reexported[path.split("::")[-1]] = m.group(1)
+        defined = set(re.findall(r"\b(?:fn|struct|enum|const|static|type|trait)\s+([A-Za-z_][A-Za-z0-9_]*)", ptext))
+        edges = {}
+        code = re.sub(r"(?m)^\s*(?:pub(?:\([a-z]+\))?\s+)?(?:use|mod)\b[^;]*;", "", ptext)
+        for kid in kids:
+            if re.search(r"(?<![A-Za-z0-9_:])" + kid + r"::", code):
+                edges.setdefault("mod", set()).add(kid)
+        for kid, path in kids.items():
+            text = without_tests(strip_comments(path.read_text()))
+            names = set()
+            for m in re.finditer(r"\bsuper::((?:[A-Za-z_][A-Za-z0-9_]*::)*[A-Za-z_][A-Za-z0-9_]*)", text):
+                names.add(m.group(1))
+            for m in re.finditer(r"\buse\s+super::\{([^;]*)\};", text):
+                names.update(p for p in expand("", m.group(1).replace("\n", " ")))
+            for n in names:
+                first, last = n.split("::")[0], n.split("::")[-1]
+                if first in kids and first != kid:
+                    edges.setdefault(kid, set()).add(first)
+                elif last in reexported and reexported[last] != kid:
+                    edges.setdefault(kid, set()).add(reexported[last])
+                elif last in defined or first in defined:
+                    edges.setdefault(kid, set()).add("mod")
+        yield parent.relative_to(src), ["mod"] + sorted(kids), edges
 
 
 if __name__ == "__main__":

@@ -1336,12 +1336,12 @@ def cmd_check(args) -> int:
     with tempfile.TemporaryDirectory(prefix="read_model-") as tmp:
         out = os.path.join(tmp, "rust.csv")
         base = [rrf, "eval", "--model", args.model, "--samples", args.samples, "--out", out]
-        # The reference evaluation (exact tanh, separate multiply-adds): what
-        # the default --arith f32 computes.
+        # The exact tanh in the arithmetic --arith emulates (separate for
+        # f32 and f64: the reference evaluation).
         tanh = "exact"
         try:
             p = subprocess.run(
-                base + ["--tanh", "exact", "--arithmetic", "separate"],
+                base + ["--tanh", "exact", "--arithmetic", "fused" if args.arith == "f32-fma" else "separate"],
                 capture_output=True,
                 text=True,
                 timeout=args.timeout,

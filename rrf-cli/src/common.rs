@@ -142,17 +142,37 @@ pub fn check_distinct(a: (&str, &Path), b: (&str, &Path)) -> CliResult<()> {
     }
 }
 
-/// Magic bytes of a binary sample file (rrf-core's container layout).
+/// The two forms of a sample file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SampleFormat {
+    /// The CSV sample-file format.
+    Csv,
+    /// Its binary form.
+    Binary,
+}
+
+/// The form `--out` asks for by its extension.
+pub fn sample_format(path: &Path) -> CliResult<SampleFormat> {
+    match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+        Some("csv") => Ok(SampleFormat::Csv),
+        Some("bin") => Ok(SampleFormat::Binary),
+        _ => Err(CliError::input(format!(
+            "--out {}: unknown sample-file extension: use .csv (CSV) or .bin (binary)",
+            path.display()
+        ))),
+    }
+}
+
 /// Reads a sample file: the CSV sample-file format, or its binary form
 /// (recognised by its magic bytes). An empty file is an error, and so is a
 /// model file given as samples.
 pub fn read_samples(path: &Path) -> CliResult<Dataset> {
     let mut head = Vec::with_capacity(8);
     let _ = File::open(path).and_then(|f| f.take(8).read_to_end(&mut head));
-    if !head.is_empty() && format::MODEL_MAGIC.starts_with(&head) {
+    if head == format::MODEL_MAGIC {
         return Err(CliError::input(format!("{}: this is a model file, not a sample file", path.display())));
     }
-    let binary = !head.is_empty() && format::SAMPLES_MAGIC.starts_with(&head);
+    let binary = head == format::SAMPLES_MAGIC;
     let data = if binary { Dataset::load_bin(path) } else { Dataset::read_csv(path) }.or_input()?;
     if data.is_empty() {
         return Err(CliError::input(format!("{}: the file has no samples", path.display())));

@@ -9,7 +9,10 @@ use rrf::rrf_core::{Arithmetic, EvalOptions, Tanh};
 use rrf::{CoreError, Dataset, ErrorReport, SceneRrf};
 use serde::Serialize;
 
-use crate::common::{Stdout, check_distinct, check_layout, check_output, load_model, path_string, read_samples};
+use crate::common::{
+    SampleFormat, Stdout, check_distinct, check_layout, check_output, load_model, path_string, read_samples,
+    sample_format,
+};
 use crate::error::{CliError, CliResult, ResultExt};
 
 /// The hidden layers' `tanh` at evaluation.
@@ -73,8 +76,9 @@ pub struct EvalArgs {
     /// Sample file with reference rgb (CSV in the sample-file format, or its binary form).
     #[arg(long)]
     samples: PathBuf,
-    /// Write the predictions as a sample file (the same inputs and object ids, the model's rgb;
-    /// every number in the shortest form that reads back to the same f32), atomically.
+    /// Write the predictions as a sample file (the same inputs and object ids, the model's rgb),
+    /// atomically: `.csv` (every number in the shortest form that reads back to the same f32) or
+    /// `.bin` (the binary form).
     #[arg(long)]
     out: Option<PathBuf>,
     /// The hidden layers' tanh: `fast` is what a renderer evaluates (the default of a loaded
@@ -138,6 +142,7 @@ fn with_options(model: SceneRrf, tanh: Tanh, arithmetic: Arithmetic) -> SceneRrf
 pub fn run(a: &EvalArgs) -> CliResult<Stdout> {
     if let Some(out) = &a.out {
         check_output("--out", out)?;
+        sample_format(out)?;
         check_distinct(("--out", out), ("--samples", &a.samples))?;
         check_distinct(("--out", out), ("--model", &a.model))?;
     }
@@ -163,7 +168,12 @@ pub fn run(a: &EvalArgs) -> CliResult<Stdout> {
         }
     }
     if let Some(out) = &a.out {
-        with_rgb(&data, &predicted)?.write_csv(out).or_run()?;
+        let predictions = with_rgb(&data, &predicted)?;
+        match sample_format(out)? {
+            SampleFormat::Csv => predictions.write_csv(out),
+            SampleFormat::Binary => predictions.save_bin(out),
+        }
+        .or_run()?;
     }
     if a.json {
         return Stdout::json(&EvalJson {

@@ -7,11 +7,13 @@
 //!            [--mode full|direct|indirect] [--width W --height H] [--seed s] --out IMG.{pfm,exr,png}
 //! rrf render --scene S.json --model M.rrf [--gpu] [--mode full|indirect] … --out IMG
 //! rrf extract --scene S.json --configs C --dirs D --spp K [--seed s] [--sphere marsaglia|cook|muller]
-//!             --out samples.{csv,bin}
-//! rrf train --samples train.csv --out M.rrf [--hidden 20,10] [--threshold 0.05] [--max-depth D]
-//!           [--min-samples N] [--schedule marquardt|trainlm|nielsen] [--time-budget SECONDS] [--seed s]
-//!           [--report leaves.csv] [--json]
-//! rrf eval --model M.rrf --samples test.csv [--out predictions.csv] [--tanh fast|exact] [--json]
+//!             [--light-connections on|off] --out samples.{csv,bin}
+//! rrf train --samples train.{csv,bin} --out M.rrf [--hidden 20,10] [--threshold 0.05] [--max-depth D]
+//!           [--min-samples N] [--max-leaf-samples N] [--samples-per-weight N] [--split-dims px,py,…]
+//!           [--ignore-columns vx,vy,vz] [--ensemble N] [--restarts N] [--schedule marquardt|trainlm|nielsen]
+//!           [--time-budget SECONDS] [--seed s] [--report leaves.csv] [--json]
+//! rrf eval --model M.rrf --samples test.{csv,bin} [--out predictions.{csv,bin}] [--tanh fast|exact]
+//!          [--arithmetic native|fused|separate] [--json]
 //! rrf inspect M.rrf [--leaves] [--json]
 //! ```
 //!
@@ -43,53 +45,9 @@
 //! the same `f32`. Paths are as given on the command line. Fields may be
 //! added in later versions; those below keep their names and meanings.
 //!
-//! `rrf eval --json`:
-//! - `samples`: number of samples evaluated;
-//! - `relative_l2_error`: `sqrt(Σ|ŷ−y|²) / sqrt(Σ|y|²)` over all of them;
-//! - `objects`: `[{"object": id, "samples": n, "relative_l2_error": x}]`,
-//!   by increasing id;
-//! - `tanh`: `"fast"` or `"exact"` (`--tanh`);
-//! - `seconds`: wall time of the predictions (one thread);
-//! - `predictions`: the `--out` path, or `null`.
-//!
-//! `rrf inspect --json`:
-//! - `file`: the model path; `bytes`: its size;
-//! - `layout`: `{"n_p": material parameters, "inputs": [column names in
-//!   input order: px, py, pz, vx, …, nz, a0, …]}`;
-//! - `leaves`, `weights`: totals over all objects;
-//! - `dropped_columns`: `{column: number of leaves (of all objects) whose
-//!   network does not read it}` (constant in the leaf's training samples, or
-//!   ignored in training);
-//! - `objects`: by increasing id, `[{"object": id, "leaves": n, "depth":
-//!   deepest leaf, "weights": n, "hidden": [{"widths": [hidden layer widths],
-//!   "leaves": how many leaves have them}], "dropped_columns": {column:
-//!   leaves}}]`, and with `--leaves` also `"leaf_list"`: `[{"payload": leaf
-//!   index, "depth": splits above it, "inputs": columns its network reads,
-//!   "weights": n, "hidden": [widths], "dropped_columns": [column names],
-//!   "box": {column: [lo, hi]}}]` where the box has the sides that splits
-//!   bound, clipped to the object's training box (`{}` for a leaf without
-//!   splits).
-//!
-//! `rrf train --json` (after the model and `--report` are written):
-//! - `samples`: samples in the file (training and validation);
-//! - `leaves`, `converged_leaves`: leaves, and those whose training and
-//!   validation errors are both below the threshold;
-//! - `threshold`: `--threshold`;
-//! - `weights`: network weights in the model; `model_bytes`: the model
-//!   file's size; `nodes_fitted`: kd-tree nodes fitted (the leaves and the
-//!   inner nodes fitted before being split);
-//! - `seconds`: wall time of the training;
-//! - `relative_l2_error`: the model's on all samples of the file;
-//! - `objects`: by increasing id, `[{"object": id, "samples": n, "leaves":
-//!   n, "converged_leaves": n, "depth": n, "weights": n,
-//!   "relative_l2_error": x, "worst_train_error": x,
-//!   "worst_validation_error": x}]` (the worst over its leaves);
-//! - `stop_reasons`: `{reason: leaves}` for the reasons that occur, among
-//!   `Converged`, `MaxDepth`, `MinSamples`, `TimeBudget` (the `stop` column
-//!   of `--report`);
-//! - `few_samples_leaves`: leaves with fewer than
-//!   `rrf_train::mlp::SAMPLES_PER_WEIGHT` (8) samples per weight;
-//! - `model`: the `--out` path; `report`: the `--report` path or `null`.
+//! Each command's `--help` lists its document's fields (a test checks that
+//! every field a document has is listed there): `rrf eval --help`,
+//! `rrf inspect --help`, `rrf train --help`.
 #![allow(clippy::print_stdout, clippy::print_stderr)]
 // The arguments' doc comments are clap's help text, whose JSON schemas use brackets.
 #![allow(rustdoc::broken_intra_doc_links)]

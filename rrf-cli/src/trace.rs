@@ -1,12 +1,14 @@
 //! `rrf extract` and the path tracer options it shares with `rrf render`.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 use clap::ValueEnum;
 use rrf::rrf_scene::{ExtractSettings, PathTracer, SceneError, SphereMethod, extract_scene};
 
-use crate::common::{Stdout, ThreadArgs, check_output, load_scene, parse_at_least_one, progress_bar};
+use crate::common::{
+    SampleFormat, Stdout, ThreadArgs, check_output, load_scene, parse_at_least_one, progress_bar, sample_format,
+};
 use crate::error::{CliError, CliResult, ResultExt};
 
 /// Path tracer and thread options.
@@ -79,25 +81,6 @@ pub struct ExtractArgs {
     out: PathBuf,
 }
 
-/// The two forms of a sample file.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum SampleFormat {
-    Csv,
-    Binary,
-}
-
-/// The form `--out` asks for by its extension.
-fn sample_format(path: &Path) -> CliResult<SampleFormat> {
-    match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
-        Some("csv") => Ok(SampleFormat::Csv),
-        Some("bin") => Ok(SampleFormat::Binary),
-        _ => Err(CliError::input(format!(
-            "--out {}: unknown sample-file extension: use .csv (CSV) or .bin (binary)",
-            path.display()
-        ))),
-    }
-}
-
 /// Whether an extraction error is the request's or the scene file's
 /// (regions that cannot be sampled, no free position in a region): input.
 fn is_input_error(e: &SceneError) -> bool {
@@ -150,6 +133,7 @@ pub fn run_extract(a: &ExtractArgs) -> CliResult<Stdout> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::path::Path;
 
     #[test]
     fn the_extension_chooses_the_sample_format() {

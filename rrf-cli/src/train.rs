@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use clap::ValueEnum;
-use rrf::rrf_kdtree::{BuildConfig, BuildError, StopReason};
+use rrf::rrf_kdtree::{BuildConfig, BuildError};
 use rrf::rrf_train::Schedule;
 use rrf::rrf_train::mlp::MlpTrainer;
 use rrf::rrf_train::mlp::TrainWarning;
@@ -173,17 +173,6 @@ struct ObjectJson {
     worst_validation_error: f64,
 }
 
-/// A stop reason's name, as the `stop` column of the per-leaf report
-/// writes it.
-fn stop_name(stop: StopReason) -> &'static str {
-    match stop {
-        StopReason::Converged => "Converged",
-        StopReason::MaxDepth => "MaxDepth",
-        StopReason::MinSamples => "MinSamples",
-        StopReason::TimeBudget => "TimeBudget",
-    }
-}
-
 /// Whether a training error is the user's to fix (exit status 2): the
 /// settings are invalid, or the data cannot support the network asked for
 /// (fewer samples in a leaf than its network has weights; the message says
@@ -329,7 +318,7 @@ pub fn run(a: &TrainArgs) -> CliResult<Stdout> {
     }
     let mut stops: BTreeMap<&'static str, usize> = BTreeMap::new();
     for leaf in &report.leaves {
-        *stops.entry(stop_name(leaf.stop)).or_default() += 1;
+        *stops.entry(leaf.stop.name()).or_default() += 1;
     }
     let mut object_rows = Vec::new();
     for (id, rrf) in model.objects() {

@@ -46,6 +46,7 @@ fn gpu_render_matches_the_cpu_render() {
         let o = render(&model, &gpu, &["--mode", mode, "--gpu"]);
         let stderr = String::from_utf8_lossy(&o.stderr);
         if !o.status.success() && stderr.contains("no GPU adapter") {
+            assert!(std::env::var_os("RRF_REQUIRE_GPU").is_none(), "RRF_REQUIRE_GPU is set, but {stderr}");
             eprintln!("SKIPPED: {stderr}");
             return;
         }

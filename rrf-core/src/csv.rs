@@ -19,6 +19,7 @@ use std::path::Path;
 use crate::dataset::Dataset;
 use crate::dataset::{TARGET_NAMES, VARIANCE_NAMES};
 use crate::error::CsvProblem;
+use crate::layout::GEOMETRY_NAMES;
 use crate::{CoreError, Layout, Result, atomic};
 
 /// The longest line the reader accepts, in bytes.
@@ -34,13 +35,11 @@ enum Role {
     Variance(usize),
 }
 
-const GEOMETRY: [&str; 12] = ["px", "py", "pz", "vx", "vy", "vz", "lx", "ly", "lz", "nx", "ny", "nz"];
-
 fn role_of(name: &str) -> Option<Role> {
     if name == "object" {
         return Some(Role::Object);
     }
-    if let Some(i) = GEOMETRY.iter().position(|&g| g == name) {
+    if let Some(i) = GEOMETRY_NAMES.iter().position(|&g| g == name) {
         return Some(Role::Geometry(i));
     }
     if let Some(c) = TARGET_NAMES.iter().position(|&t| t == name) {
@@ -98,7 +97,7 @@ fn parse_header(r: &Reader<'_>, text: &str, expected: Option<Layout>) -> Result<
         }
         roles.push(role);
     }
-    for (name, role) in GEOMETRY
+    for (name, role) in GEOMETRY_NAMES
         .iter()
         .enumerate()
         .map(|(i, &g)| (g, Role::Geometry(i)))
@@ -147,7 +146,7 @@ fn parse_header(r: &Reader<'_>, text: &str, expected: Option<Layout>) -> Result<
 fn role_name(role: Role) -> String {
     match role {
         Role::Object => "object".into(),
-        Role::Geometry(i) => GEOMETRY[i].into(),
+        Role::Geometry(i) => GEOMETRY_NAMES[i].into(),
         Role::Param(k) => format!("a{k}"),
         Role::Target(c) => TARGET_NAMES[c].into(),
         Role::Variance(c) => VARIANCE_NAMES[c].into(),

@@ -98,9 +98,8 @@ fn tile<V: F32x16, M: Madd, const T: usize, const A: u8>(d: &Dense, j0: usize, x
 
 /// One layer in tiles of 10, 4, 3, 2 and 1 outputs. Tiles of 10 cover the
 /// default 20-10 hidden layers with one load of each input per 10
-/// multiply-adds; they measured 20 % faster on AVX-512 and 35 % on AVX2
-/// than tiles of 4 (`cargo run --release --example eval_speed`, 1 leaf), and
-/// the output layer's tile of 3 keeps its three sums in flight together.
+/// multiply-adds (faster than tiles of 4: `docs/experiments.md`), and the
+/// output layer's tile of 3 keeps its three sums in flight together.
 #[inline(always)]
 fn layer<V: F32x16, M: Madd, const A: u8>(d: &Dense, x: &[[f32; W]], y: &mut [[f32; W]]) {
     let n_out = d.n_out();

@@ -16,7 +16,7 @@ pub const GEOMETRY_ATTRIBUTES: usize = 12;
 pub const MAX_PARAMS: usize = MAX_WIDTH - GEOMETRY_ATTRIBUTES;
 
 /// Column names of the geometric attributes, in layout order.
-const GEOMETRY_NAMES: [&str; GEOMETRY_ATTRIBUTES] =
+pub(crate) const GEOMETRY_NAMES: [&str; GEOMETRY_ATTRIBUTES] =
     ["px", "py", "pz", "vx", "vy", "vz", "lx", "ly", "lz", "nx", "ny", "nz"];
 
 /// One attribute of the raw input vector.

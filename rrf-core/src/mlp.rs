@@ -38,6 +38,9 @@ impl Dense {
     /// [`MAX_WIDTH`], [`CoreError::DimensionMismatch`] for slices of the
     /// wrong length, [`CoreError::NonFinite`] for a NaN or infinite value.
     pub fn new(n_in: usize, n_out: usize, weights: Vec<f32>, bias: Vec<f32>) -> Result<Self> {
+        if n_out == 0 || n_in > MAX_WIDTH || n_out > MAX_WIDTH {
+            return Self::validated(n_in, n_out, weights, bias);
+        }
         if weights.len() != n_in * n_out {
             return Err(CoreError::DimensionMismatch {
                 what: format!("weights of a {n_in} → {n_out} layer"),
@@ -219,17 +222,23 @@ impl Mlp {
     /// # Errors
     /// As [`Dense::new`].
     pub fn zeros(n_in: usize, hidden: &[usize], n_out: usize) -> Result<Self> {
+        if n_in > MAX_WIDTH || hidden.iter().chain([&n_out]).any(|&w| w == 0 || w > MAX_WIDTH) {
+            return Err(CoreError::InvalidModel {
+                reason: format!("a {n_in} → {hidden:?} → {n_out} network: widths must be in 1..={MAX_WIDTH}"),
+            });
+        }
         let n = Self::parameter_count(n_in, hidden, n_out);
         Self::from_parameters(n_in, hidden, n_out, &vec![0.0; n])
     }
 
-    /// Number of parameters of a network of this shape.
+    /// Number of parameters of a network of this shape (saturating at
+    /// `usize::MAX` for shapes far beyond [`MAX_WIDTH`]).
     #[must_use]
     pub fn parameter_count(n_in: usize, hidden: &[usize], n_out: usize) -> usize {
         let mut prev = n_in;
-        let mut count = 0;
+        let mut count: usize = 0;
         for &h in hidden.iter().chain(std::iter::once(&n_out)) {
-            count += (prev + 1) * h;
+            count = count.saturating_add(prev.saturating_add(1).saturating_mul(h));
             prev = h;
         }
         count
@@ -459,6 +468,10 @@ mod tests {
         assert!(Dense::new(2, 0, vec![], vec![]).is_err());
         assert!(Dense::new(2, 2, vec![0.0; 3], vec![0.0; 2]).is_err());
         assert!(Dense::new(MAX_WIDTH + 1, 1, vec![0.0; MAX_WIDTH + 1], vec![0.0]).is_err());
+        // Shapes whose weight counts overflow are errors, not panics.
+        assert!(Dense::new(usize::MAX, usize::MAX, vec![], vec![]).is_err());
+        assert!(Mlp::zeros(usize::MAX, &[usize::MAX], 3).is_err());
+        assert_eq!(Mlp::parameter_count(usize::MAX, &[usize::MAX], 3), usize::MAX);
         let huge = Dense::new(2, 1, vec![3e38, 3e38], vec![0.0]).unwrap();
         assert!(Mlp::new(vec![huge]).is_err());
         assert!(Mlp::zeros(3, &[4], 3).unwrap().forward(EvalOptions::default(), &[0.0; 2], &mut [0.0; 3]).is_err());

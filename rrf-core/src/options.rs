@@ -37,10 +37,12 @@ pub struct EvalOptions {
 
 impl EvalOptions {
     /// The reference evaluation: the exact `tanh` and separate multiply-adds,
-    /// the same bits on every CPU (what training measures its leaves with).
+    /// the same bits on every CPU with the same C library (what training
+    /// measures its leaves with), on the best instruction set (which does
+    /// not change the bits).
     #[must_use]
     pub fn reference() -> Self {
-        Self { tanh: Tanh::Exact, arithmetic: Arithmetic::Separate, isa: Isa::Portable }
+        Self { tanh: Tanh::Exact, arithmetic: Arithmetic::Separate, isa: Isa::best() }
     }
 }
 

@@ -45,10 +45,10 @@
 //! [`Arithmetic`](crate::Arithmetic) says), WGSL division is accurate to 2.5 ulp, and
 //! `rrf_eval_lights` sums the lights in f32 where the CPU sums in f64.
 //!
-//! `tanh` follows [`WgslOptions::tanh`]: [`Tanh::Fast`] (the default, as for
+//! `tanh` follows [`WgslOptions::tanh`]: [`crate::Tanh::Fast`] (the default, as for
 //! [`Rrf`](crate::Rrf)) emits rrf-core's rational [`crate::model::fast_tanh`] with
 //! its coefficients, whose error is known over all f32
-//! ([`crate::model::FAST_TANH_MAX_ABS_ERROR`]); [`Tanh::Exact`] emits WGSL's
+//! ([`crate::model::FAST_TANH_MAX_ABS_ERROR`]); [`crate::Tanh::Exact`] emits WGSL's
 //! builtin `tanh`, whose accuracy WGSL leaves to the implementation (it
 //! inherits it from `sinh`/`cosh`, i.e. from `exp`, and some GPUs use a
 //! hardware approximation). Use `Fast` when GPU and CPU must agree closely.
@@ -77,39 +77,17 @@
 //! ```
 
 mod buffer;
+mod options;
 mod source;
 
-use crate::{CoreError, PointLight, Result, SceneRrf, Tanh};
+use crate::{CoreError, PointLight, Result, SceneRrf};
 
 pub use buffer::{BUFFER_MAGIC, BUFFER_VERSION};
+pub use options::WgslOptions;
 
 /// Bytes per light in the `rrf_lights` buffer: `position: vec4<f32>`,
 /// `intensity: vec4<f32>` (the `w` components are padding).
 pub const LIGHT_BYTES: usize = 32;
-
-/// Where the generated module binds its buffers, and which `tanh` it uses.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub struct WgslOptions {
-    /// Bind group of the buffers.
-    pub group: u32,
-    /// Binding of the model buffer (`var<storage, read> rrf_model: array<u32>`).
-    pub model_binding: u32,
-    /// Binding of the light buffer (`var<storage, read> rrf_lights:
-    /// array<RrfLight>`, see [`lights_to_bytes`]); `None` leaves out the
-    /// buffer and `rrf_eval_lights`.
-    pub lights_binding: Option<u32>,
-    /// The hidden layers' `tanh` (see the module documentation); every
-    /// object uses it, whatever its [`crate::Rrf::options`].
-    pub tanh: Tanh,
-}
-
-impl Default for WgslOptions {
-    /// Group 0, the model at binding 0, the lights at binding 1,
-    /// [`Tanh::Fast`].
-    fn default() -> Self {
-        Self { group: 0, model_binding: 0, lights_binding: Some(1), tanh: Tanh::Fast }
-    }
-}
 
 /// A scene model ready for a GPU: the WGSL source that evaluates it and the
 /// storage buffer that source reads (see the module documentation).

@@ -68,6 +68,11 @@ impl GpuFrame {
 }
 
 /// A model on a GPU: device, model buffer and compute pipelines.
+///
+/// Dispatch from one thread at a time: the buffers that read the GPU's
+/// timestamps back are the model's, so concurrent [`GpuRrf::dispatch`] calls
+/// on one `GpuRrf` would map them twice (wgpu then reports an error; make
+/// one `GpuRrf` per thread instead).
 #[derive(Debug)]
 pub struct GpuRrf {
     device: wgpu::Device,
@@ -233,10 +238,18 @@ impl GpuRrf {
     /// Uploads inputs and allocates their results.
     ///
     /// # Errors
-    /// [`GpuError::Mismatch`] for an input with another `n_p` than the
-    /// model's, [`GpuError::TooLarge`] past the adapter's buffer size,
+    /// [`GpuError::WrongRecord`] for an input that was given records of the
+    /// other kind, [`GpuError::Mismatch`] for an input with another `n_p`
+    /// than the model's, [`GpuError::TooLarge`] past the adapter's buffer size,
     /// [`GpuError::Gpu`] when allocation fails.
     pub fn upload(&self, input: &GpuInput) -> Result<GpuFrame, GpuError> {
+        if input.wrong > 0 {
+            let (pushed, held) = match input.kind {
+                Kind::Pixels => ("sample", "pixels"),
+                Kind::Samples => ("pixel", "samples"),
+            };
+            return Err(GpuError::WrongRecord { count: input.wrong, pushed, input: held });
+        }
         if input.n_p() != self.model.n_p() {
             return Err(GpuError::Mismatch {
                 what: "material parameters per point (n_p)",
@@ -489,6 +502,11 @@ mod tests {
         let model = model();
         let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
         let Ok(adapter) = block_on(instance.request_adapter(&wgpu::RequestAdapterOptions::default())) else {
+            // As the integration tests' `support::skip`.
+            assert!(
+                std::env::var_os("RRF_REQUIRE_GPU").is_none(),
+                "RRF_REQUIRE_GPU is set, but there is no GPU adapter"
+            );
             #[allow(clippy::print_stderr)]
             {
                 eprintln!("SKIPPED: no GPU adapter");

@@ -105,19 +105,24 @@ impl Kind {
 /// Either G-buffer pixels ([`GpuInput::pixels`], [`GpuInput::push_pixel`]:
 /// `x_p`, `v`, `n`, `a` and the object id, evaluated under the lights of
 /// [`crate::GpuRrf::dispatch`]) or samples with their own light
-/// position ([`GpuInput::from_dataset`], one unit-intensity light each).
+/// position ([`GpuInput::samples`], [`GpuInput::push_sample`],
+/// [`GpuInput::from_dataset`]: one unit-intensity light each). A record of
+/// the other kind is not appended, and the input is then refused by
+/// [`crate::GpuRrf::upload`] ([`crate::GpuError::WrongRecord`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct GpuInput {
     pub(crate) words: Vec<u32>,
     pub(crate) n_p: usize,
     pub(crate) kind: Kind,
+    /// Records of the other kind pushed (and dropped).
+    pub(crate) wrong: usize,
 }
 
 impl GpuInput {
     /// No pixels yet, for a model with `n_p` material parameters.
     #[must_use]
     pub fn pixels(n_p: usize) -> Self {
-        Self { words: Vec::new(), n_p, kind: Kind::Pixels }
+        Self { words: Vec::new(), n_p, kind: Kind::Pixels, wrong: 0 }
     }
 
     /// Appends a pixel: its object id (`None` where it sees no geometry),
@@ -125,6 +130,10 @@ impl GpuInput {
     /// material parameters (missing ones read as 0, extra ones are ignored,
     /// as in `Rrf::eval`).
     pub fn push_pixel(&mut self, object: Option<u32>, x_p: Vec3, v: Vec3, n: Vec3, a: &[f32]) {
+        if self.kind != Kind::Pixels {
+            self.wrong += 1;
+            return;
+        }
         let object = object.unwrap_or(NO_GEOMETRY);
         self.words.extend(x_p.to_array().map(f32::to_bits));
         self.words.push(object);
@@ -144,12 +153,16 @@ impl GpuInput {
     /// No samples yet, for a model with `n_p` material parameters.
     #[must_use]
     pub fn samples(n_p: usize) -> Self {
-        Self { words: Vec::new(), n_p, kind: Kind::Samples }
+        Self { words: Vec::new(), n_p, kind: Kind::Samples, wrong: 0 }
     }
 
     /// Appends a sample: `SceneRrf::eval(object, x_p, v, l, n, a)` for one
     /// unit-intensity light at `l` (missing parameters read as 0).
     pub fn push_sample(&mut self, object: u32, x_p: Vec3, v: Vec3, l: Vec3, n: Vec3, a: &[f32]) {
+        if self.kind != Kind::Samples {
+            self.wrong += 1;
+            return;
+        }
         self.words.extend(x_p.to_array().map(f32::to_bits));
         self.words.push(object);
         self.words.extend([v, l, n].iter().flat_map(|u| u.to_array()).map(f32::to_bits));
@@ -241,5 +254,16 @@ mod tests {
         let expected: Vec<u32> = [1.0, 2.0, 3.0].map(f).into_iter().chain([4]).chain([4.0f32; 3].map(f)).collect();
         assert_eq!(q.words[..7], expected[..]);
         assert_eq!(q.words[7..], [5.0, 5.0, 5.0, 6.0, 6.0, 6.0, 7.0].map(f));
+    }
+
+    #[test]
+    fn records_of_the_other_kind_are_not_appended_but_counted() {
+        let mut p = GpuInput::pixels(1);
+        p.push_pixel(Some(1), Vec3::X, Vec3::Y, Vec3::Z, &[0.5]);
+        p.push_sample(1, Vec3::X, Vec3::Y, Vec3::Y, Vec3::Z, &[0.5]);
+        assert_eq!((p.len(), p.wrong), (1, 1));
+        let mut q = GpuInput::samples(1);
+        q.push_pixel(None, Vec3::X, Vec3::Y, Vec3::Z, &[]);
+        assert_eq!((q.len(), q.wrong, q.is_empty()), (0, 1, true));
     }
 }

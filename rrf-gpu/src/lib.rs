@@ -97,6 +97,17 @@ pub enum GpuError {
         /// The input's value.
         found: usize,
     },
+    /// Records of the wrong kind were pushed into a [`GpuInput`] (a sample
+    /// into G-buffer pixels, or a pixel into samples).
+    #[error("{count} {pushed} record(s) pushed into an input of {input}")]
+    WrongRecord {
+        /// How many.
+        count: usize,
+        /// What was pushed: "pixel" or "sample".
+        pushed: &'static str,
+        /// What the input holds: "pixels" or "samples".
+        input: &'static str,
+    },
     /// The model could not be turned into WGSL.
     #[error(transparent)]
     Core(#[from] CoreError),

@@ -13,20 +13,15 @@ use glam::Vec3;
 /// the magnitudes involved; through a leaf network (sums of up to 24
 /// products whose magnitudes add up to a few tens, tanh, the next layer,
 /// then de-normalisation) they grow to about 1e-6 of the output for
-/// weights of order 1. Measured on llvmpipe (Mesa 22.3.6), which does not
-/// fuse multiply-adds and divides correctly rounded, against the CPU with
-/// [`Arithmetic::Separate`](rrf_core::Arithmetic): 0 with one light
-/// (bit-identical) and at most 2.3e-7 with four lights (the f32 sum), on
-/// random models and on the Cornell box. Against the CPU with fused
-/// multiply-adds (its default where it has FMA), i.e. the difference that
-/// fusing or not makes: at most 1.2e-5 on random models and 6.6e-5 on the
-/// Cornell model (a dim pixel of a trained network). 1e-4 covers that, and
-/// still catches every real error: a wrong weight, input, leaf or tanh
-/// branch changes results by percents.
+/// weights of order 1, and fusing or not (the CPU fuses where it has FMA)
+/// moves a trained network's output by up to several 1e-5 relative on dim
+/// pixels (`docs/experiments.md`, "GPU against CPU", has the measurements).
+/// 1e-4 covers that, and still catches every real error: a wrong weight,
+/// input, leaf or tanh branch changes results by percents.
 ///
 /// With [`rrf_core::Tanh::Exact`] the builtin `tanh` has the
-/// implementation's accuracy (2.6e-6 relative on llvmpipe), and no
-/// tolerance can be promised for every GPU.
+/// implementation's accuracy, and no tolerance can be promised for every
+/// GPU.
 pub const RELATIVE_TOLERANCE: f64 = 1e-4;
 
 /// A reference value counts as tiny below this fraction of the largest

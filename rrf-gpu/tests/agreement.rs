@@ -125,6 +125,12 @@ fn special_inputs_and_empty_frames() {
     let (dark, _) = gpu.eval(&pixels, &[]).unwrap();
     assert_eq!(dark, vec![Vec3::ZERO; 100]);
     assert!(matches!(gpu.eval(&GpuInput::pixels(3), &[]), Err(GpuError::Mismatch { expected: 2, found: 3, .. })));
+    // A sample pushed into pixels is not appended, and the input is refused.
+    let (mut mixed, _) = random_pixels(80, n_p, 3, 10);
+    mixed.push_sample(0, Vec3::ZERO, Vec3::Y, Vec3::Y, Vec3::Y, &[0.5; 2]);
+    assert_eq!(mixed.len(), 10);
+    let e = gpu.eval(&mixed, &[]).unwrap_err();
+    assert!(matches!(e, GpuError::WrongRecord { count: 1, pushed: "sample", input: "pixels" }), "{e}");
 }
 
 /// With the builtin `tanh` the agreement depends on the implementation's

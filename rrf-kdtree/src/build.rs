@@ -112,6 +112,18 @@ impl StopReason {
     pub fn converged(self) -> bool {
         self == StopReason::Converged
     }
+
+    /// The reason's name, as reports and CSV files print it
+    /// (`"Converged"`, `"MaxDepth"`, `"MinSamples"`, `"TimeBudget"`).
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            StopReason::Converged => "Converged",
+            StopReason::MaxDepth => "MaxDepth",
+            StopReason::MinSamples => "MinSamples",
+            StopReason::TimeBudget => "TimeBudget",
+        }
+    }
 }
 
 /// What the build did at one leaf.

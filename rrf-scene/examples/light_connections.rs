@@ -15,12 +15,7 @@
 //! two overall means in standard errors (both are unbiased: it should be
 //! small).
 //!
-//! Measured on the 2-core development machine: 1000 configurations × 128
-//! paths, variance ratio 4.3 for a time ratio of 1.75; 2000 × 256 (the
-//! default), 5.2 and 1.48; 6000 × 256, 20.5 and 1.48. The plain tracer's
-//! variance is dominated by rare configurations with the light next to a
-//! surface (its noisiest 1 % of points carry 46–89 % of it, 27–35 % with
-//! connections), so the ratio grows with the number of points measured.
+//! `docs/experiments.md`, "Light connections", has the measurements.
 
 // An example prints its table.
 #![allow(clippy::print_stdout)]

@@ -151,11 +151,8 @@ pub struct ExtractSettings {
     pub seed: u64,
     /// The path tracer (its indirect mode gives the targets); by default
     /// with light connections ([`PathTracer::with_light_connections`]),
-    /// whose targets carry 4–20× less variance for 1.5–1.75× the time per
-    /// path on the Cornell box's training design (`cargo run --release -p
-    /// rrf-scene --example light_connections`; the plain tracer's variance
-    /// is dominated by rare configurations with a light next to a surface,
-    /// so the ratio grows with the number of samples measured).
+    /// whose targets are more efficient where lights are close to surfaces
+    /// (`docs/experiments.md`, "Light connections").
     pub tracer: PathTracer,
     /// The test for positions inside closed geometry.
     pub inside: InsideTest,

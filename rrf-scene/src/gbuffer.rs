@@ -12,17 +12,14 @@ use crate::mesh::SurfacePoint;
 use crate::scene::Scene;
 
 /// The visible point of every pixel through its centre, `None` where the
-/// ray leaves the scene, and the direction from each toward the camera.
+/// ray leaves the scene, and the direction from each toward the camera
+/// (made by [`GBuffer::trace`], so its parts always agree).
 #[derive(Debug, Clone)]
 pub struct GBuffer {
-    /// Width in pixels.
-    pub width: u32,
-    /// Height in pixels.
-    pub height: u32,
-    /// Row-major visible points.
-    pub points: Vec<Option<SurfacePoint>>,
-    /// Row-major unit directions from the points toward the camera.
-    pub view: Vec<Vec3>,
+    width: u32,
+    height: u32,
+    points: Vec<Option<SurfacePoint>>,
+    view: Vec<Vec3>,
 }
 
 /// What the RRF reads at a pixel that sees geometry (DESIGN §1:
@@ -57,6 +54,31 @@ impl GBuffer {
         Self { width: w, height: h, points, view }
     }
 
+    /// Width in pixels.
+    #[must_use]
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    /// Height in pixels.
+    #[must_use]
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// The visible point of every pixel, row-major.
+    #[must_use]
+    pub fn points(&self) -> &[Option<SurfacePoint>] {
+        &self.points
+    }
+
+    /// The unit direction from every pixel's point toward the camera,
+    /// row-major.
+    #[must_use]
+    pub fn view(&self) -> &[Vec3] {
+        &self.view
+    }
+
     /// Number of pixels.
     #[must_use]
     pub fn len(&self) -> usize {
@@ -79,12 +101,15 @@ impl GBuffer {
     /// The RRF's inputs at pixel `p` of the scene this buffer was traced
     /// in: `x_p` the visible point, `v` the view direction, `n` the shading
     /// normal, `a` the material's parameters; `None` where the pixel sees
-    /// no geometry (or `p` is out of range). The one place where a G-buffer
-    /// becomes RRF inputs, for the CPU and the GPU renders alike.
+    /// no geometry, `p` is out of range, or the point's material is not
+    /// one of `scene`'s (a G-buffer traced in another scene). The one place
+    /// where a G-buffer becomes RRF inputs, for the CPU and the GPU renders
+    /// alike.
     #[must_use]
     pub fn inputs<'a>(&self, scene: &'a Scene, p: usize) -> Option<PixelInputs<'a>> {
         let sp = self.points.get(p)?.as_ref()?;
-        Some(PixelInputs { object: sp.object, x_p: sp.p, v: self.view[p], n: sp.ns, a: scene.params(sp.material) })
+        let a = scene.try_params(sp.material)?;
+        Some(PixelInputs { object: sp.object, x_p: sp.p, v: *self.view.get(p)?, n: sp.ns, a })
     }
 
     /// The direct term of every pixel under `lights`: the scene's BRDFs and

@@ -147,6 +147,12 @@ impl Scene {
             .collect()
     }
 
+    /// [`Scene::params`], `None` for a material id this scene does not have.
+    #[must_use]
+    pub fn try_params(&self, id: u32) -> Option<&[f32]> {
+        self.params.get(id as usize).map(Vec::as_slice)
+    }
+
     /// Object names; object id `k` is `objects()[k]`.
     #[must_use]
     pub fn objects(&self) -> &[String] {

@@ -2,23 +2,23 @@
 
 Not needed by `cargo test`. Set up once, outside the repository:
 
-    python3 -m venv /work/venv-sampling
-    /work/venv-sampling/bin/pip install scipy smt
+    python3 -m venv ../venv-sampling
+    ../venv-sampling/bin/pip install scipy smt
 
 Then, from the repository root:
 
     # scipy LHS / random-cd and SMT ESE over 20 seeds on this machine: the
     # baseline columns of the targets table in issue 3, with median times.
-    /work/venv-sampling/bin/python tools/sampling/check.py baselines
+    ../venv-sampling/bin/python tools/sampling/check.py baselines
 
     # Run our `lhs` example, recompute its metrics with scipy/numpy from the
     # CSV it wrote, and compare with what the example printed.
-    /work/venv-sampling/bin/python tools/sampling/check.py lhs --n 64 --dims 6 --optimize cd --seed 3
+    ../venv-sampling/bin/python tools/sampling/check.py lhs --n 64 --dims 6 --optimize cd --seed 3
 
     # Run our `sphere` example and test the directions with scipy
     # (KS on z and azimuth, Rayleigh, chi-square on equal-area cells, each
     # at 1e-3/4; unit norm within 4 ulp).
-    /work/venv-sampling/bin/python tools/sampling/check.py sphere --method muller --n 100000 --seed 1 [--f32]
+    ../venv-sampling/bin/python tools/sampling/check.py sphere --method muller --n 100000 --seed 1 [--f32]
 
 Exit status 1 when a comparison fails.
 """

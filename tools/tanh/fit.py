@@ -14,10 +14,10 @@ with scipy's HiGHS, which converges to the minimax rational.
 
 How to run (never needed by `cargo test`):
 
-    python3 -m venv /work/venv-train
-    /work/venv-train/bin/pip install numpy scipy
-    /work/venv-train/bin/python tools/tanh/fit.py            # rrf-core's fit: m=5, n=4, X=8
-    /work/venv-train/bin/python tools/tanh/fit.py 7 4 8 9    # other degrees / clamp points
+    python3 -m venv ../venv-train
+    ../venv-train/bin/pip install numpy scipy
+    ../venv-train/bin/python tools/tanh/fit.py            # rrf-core's fit: m=5, n=4, X=8
+    ../venv-train/bin/python tools/tanh/fit.py 7 4 8 9    # other degrees / clamp points
 
 It prints the f64 minimax error (before rounding to f32) and the
 coefficients, lowest degree first; `rrf-core/src/tanh.rs` holds them

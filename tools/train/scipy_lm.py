@@ -9,10 +9,10 @@ rrf-train's from the same folder's speed.csv.
 
 How to run (never needed by `cargo test`):
 
-    python3 -m venv /work/venv-train
-    /work/venv-train/bin/pip install numpy scipy
+    python3 -m venv ../venv-train
+    ../venv-train/bin/pip install numpy scipy
     cargo run --release -p rrf-train --example train_curve      # writes out/train_curve/
-    /work/venv-train/bin/python tools/train/scipy_lm.py out/train_curve
+    ../venv-train/bin/python tools/train/scipy_lm.py out/train_curve
 
 Run both on the same machine, one after the other (the Rust numbers in
 speed.csv come from the train_curve run).

@@ -4,8 +4,8 @@
 
 use std::fmt::Write;
 
-use super::WgslOptions;
 use super::buffer::{BUFFER_MAGIC, BUFFER_VERSION, LEAF_TAG, Packed};
+use super::options::WgslOptions;
 use crate::minmax::{YMAX, YMIN};
 use crate::tanh::{ALPHA, BETA, CLAMP};
 use crate::{GEOMETRY_ATTRIBUTES, Tanh};

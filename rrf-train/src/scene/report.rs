@@ -118,7 +118,7 @@ impl TrainReport {
         for l in &self.leaves {
             write!(
                 w,
-                "{},{},{},{},{:e},{:e},{},{},{:?},{:.3}",
+                "{},{},{},{},{:e},{:e},{},{},{},{:.3}",
                 l.object,
                 l.leaf,
                 l.depth,
@@ -127,7 +127,7 @@ impl TrainReport {
                 l.validation_error,
                 l.iterations,
                 l.termination.name(),
-                l.stop,
+                l.stop.name(),
                 l.seconds
             )?;
             for (lo, hi) in l.bounds.min().iter().zip(l.bounds.max()) {
