@@ -98,4 +98,4 @@ pub use rrf_core::{
     rrf_kdtree::{Aabb, KdTree, Partition},
 };
 pub use rrf_scene::GBuffer;
-pub use rrf_train::{LeafRow, TrainConfig, TrainError, TrainReport, train_scene};
+pub use rrf_train::{LeafRow, TrainConfig, TrainError, TrainReport, ViewInput, train_scene};

@@ -8,8 +8,8 @@ use std::time::Duration;
 use clap::ValueEnum;
 use rrf::rrf_kdtree::{BuildConfig, BuildError};
 use rrf::rrf_train::Schedule;
-use rrf::rrf_train::mlp::MlpTrainer;
-use rrf::rrf_train::mlp::TrainWarning;
+use rrf::rrf_train::ViewInput;
+use rrf::rrf_train::mlp::{Holdout, MlpTrainer, TrainWarning};
 use rrf::{Dataset, LeafRow, Mlp, SceneRrf, TrainConfig, TrainError, TrainReport, train_scene};
 use serde::Serialize;
 
@@ -40,6 +40,26 @@ pub enum ScheduleArg {
     Nielsen,
 }
 
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum HoldoutArg {
+    /// Whole light positions: the validation error measures lights the fit has not seen.
+    Lights,
+    /// Samples drawn at random.
+    Samples,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum ViewArg {
+    /// Left out when every material parameter is a diffuse albedo (a Lambertian scene).
+    Auto,
+    /// Always read.
+    Keep,
+    /// Always left out.
+    Ignore,
+}
+
+/// Every default below is `rrf_train::TrainConfig::default()`, the main job's tuned settings
+/// (docs/experiments.md), so that training a user's samples gets the main job's quality.
 #[derive(clap::Args)]
 pub struct TrainArgs {
     /// Sample file: CSV in the sample-file format (`object?,px,…,nz,a0,…,r,g,b`) from `rrf extract` or any
@@ -64,20 +84,37 @@ pub struct TrainArgs {
     #[arg(long, value_parser = parse_at_least_one)]
     min_samples: Option<usize>,
     /// Nodes with more samples than this are split without being fitted (their fits are wasted
-    /// when targets are too noisy for nodes that large to reach --threshold) [default: every node is
-    /// fitted].
+    /// when targets are too noisy for nodes that large to reach --threshold) [default:
+    /// --split-unfitted-above × the minimum leaf size].
     #[arg(long, value_parser = parse_at_least_one)]
     max_leaf_samples: Option<usize>,
+    /// Without --max-leaf-samples, nodes above this many times the minimum leaf size are split
+    /// unfitted (nodes that large never reached the threshold in the main job); 0 fits every node.
+    #[arg(long, default_value_t = TrainConfig::default().split_unfitted_above.unwrap_or(0))]
+    split_unfitted_above: usize,
     /// Samples per network weight for the default --min-samples.
     #[arg(long, value_parser = parse_at_least_one, default_value_t = TrainConfig::default().samples_per_weight)]
     samples_per_weight: usize,
-    /// Input columns the kd-tree may split, by sample-file name [default: px,py,pz].
+    /// Input columns the kd-tree may split, by sample-file name (surface position, light position and
+    /// normal: a block's faces get leaves of their own) [default: px,py,pz,lx,ly,lz,nx,ny,nz].
     #[arg(long, value_name = "COLUMNS", value_delimiter = ',')]
     split_dims: Option<Vec<String>>,
-    /// Input columns the model must not depend on, by sample-file name (e.g. `vx,vy,vz` for a scene of
-    /// Lambertian materials, whose radiance does not depend on the view direction) [default: none]
+    /// Input columns the model must not depend on, by sample-file name (overrides --view)
+    /// [default: none]
     #[arg(long, value_name = "COLUMNS", value_delimiter = ',')]
     ignore_columns: Option<Vec<String>>,
+    /// Whether the networks read the view direction vx,vy,vz: `auto` leaves it out when every
+    /// material parameter is a diffuse albedo (the radiance of a Lambertian surface does not depend
+    /// on it), as the sample file's parameter meanings say.
+    #[arg(long, value_enum, default_value_t = ViewArg::Auto)]
+    view: ViewArg,
+    /// How validation samples are held out: whole light positions, so that early stopping and the
+    /// stop rule measure lights a fit has not seen (samples at random over-fit a few lights).
+    #[arg(long, value_enum, default_value_t = HoldoutArg::Lights)]
+    holdout: HoldoutArg,
+    /// A split on a light coordinate must leave each child at least this many distinct lights.
+    #[arg(long, default_value_t = TrainConfig::default().min_split_lights)]
+    min_split_lights: usize,
     /// Damping schedule of each leaf's Levenberg-Marquardt solver (the damping matrix stays the
     /// default, Marquardt's scaling).
     #[arg(long, value_enum, default_value_t = ScheduleArg::Marquardt)]
@@ -97,10 +134,12 @@ pub struct TrainArgs {
     /// Networks fitted per leaf (each the best of --restarts) and averaged
     /// into one network this many times as wide: less variance against
     /// noisy targets, for this many times the training.
-    #[arg(long, value_parser = parse_at_least_one, default_value_t = 1)]
+    #[arg(long, value_parser = parse_at_least_one, default_value_t = TrainConfig::default().leaf.ensemble())]
     ensemble: usize,
-    /// Wall-clock budget of the whole run in seconds; once spent, nodes stop splitting and keep their
-    /// fits (a run that hits it is not reproducible).
+    /// Wall-clock budget of the training in seconds: once spent, nodes stop splitting and running
+    /// fits stop with their best weights so far (each network of a fit still due gets 3
+    /// iterations); the report says which leaves it cut short (a run that hits it is not
+    /// reproducible).
     #[arg(long, value_name = "SECONDS", allow_negative_numbers = true, value_parser = parse_seconds)]
     time_budget: Option<Duration>,
     /// Seed of every random choice; the same seed gives the same model on any number of threads.
@@ -119,7 +158,12 @@ pub struct TrainArgs {
     ///
     ///   samples            samples in the file (training and validation)
     ///   leaves             leaves of all objects
-    ///   converged_leaves   leaves whose training and validation errors are both below threshold
+    ///   converged_leaves   leaves whose training and validation errors, less their targets' noise
+    ///                      floor in quadrature, are both below threshold
+    ///   noise_floor_leaves leaves whose validation error is within 1.25x its noise floor (limited by
+    ///                      the data, not the model); 0 without variance columns
+    ///   budget_cut_leaves  leaves whose fit the time budget cut short
+    ///   ignored_view       whether the networks left the view direction out
     ///   threshold          --threshold
     ///   weights            network weights in the model
     ///   model_bytes        size of the model file
@@ -147,6 +191,9 @@ struct TrainJson {
     samples: usize,
     leaves: usize,
     converged_leaves: usize,
+    noise_floor_leaves: usize,
+    budget_cut_leaves: usize,
+    ignored_view: bool,
     threshold: f64,
     weights: usize,
     model_bytes: usize,
@@ -248,6 +295,13 @@ impl TrainArgs {
             solver = solver.with_max_iterations(n);
         }
         Ok(TrainConfig {
+            split_unfitted_above: (self.split_unfitted_above > 0).then_some(self.split_unfitted_above),
+            min_split_lights: self.min_split_lights,
+            view: match self.view {
+                ViewArg::Auto => ViewInput::Auto,
+                ViewArg::Keep => ViewInput::Keep,
+                ViewArg::Ignore => ViewInput::Ignore,
+            },
             build: BuildConfig {
                 error_threshold: self.threshold,
                 max_depth: self.max_depth,
@@ -264,6 +318,10 @@ impl TrainArgs {
                 .with_weight_decay(self.weight_decay)
                 .with_restarts(self.restarts)
                 .with_ensemble(self.ensemble)
+                .with_holdout(match self.holdout {
+                    HoldoutArg::Lights => Holdout::Lights,
+                    HoldoutArg::Samples => Holdout::Samples,
+                })
                 .with_ignored_inputs(ignored),
             samples_per_weight: self.samples_per_weight,
         })
@@ -341,6 +399,9 @@ pub fn run(a: &TrainArgs) -> CliResult<Stdout> {
             samples: report.samples,
             leaves: report.leaf_count(),
             converged_leaves: report.converged_leaves(),
+            noise_floor_leaves: report.leaves.iter().filter(|l| l.at_noise_floor()).count(),
+            budget_cut_leaves: report.budget_cut_leaves(),
+            ignored_view: report.ignored_view,
             threshold: report.error_threshold,
             weights: report.weights,
             model_bytes: report.model_bytes,

@@ -280,7 +280,7 @@ fn bad_input_gives_one_line_exit_code_2_and_no_output() {
     let model_bytes = std::fs::read(&model).unwrap();
     fails(
         rrf()
-            .args(["train", "--hidden", "100", "--min-samples", "10", "--samples"])
+            .args(["train", "--hidden", "100", "--ensemble", "1", "--min-samples", "10", "--samples"])
             .arg(&good)
             .arg("--out")
             .arg(&model),
@@ -630,7 +630,8 @@ fn inspect_json_describes_the_model() {
         assert_eq!(count(&o["leaves"]), tree.leaf_count());
         assert_eq!(count(&o["depth"]), tree.depth());
         assert_eq!(count(&o["weights"]), rrf.n_params());
-        assert_eq!(o["hidden"], serde_json::json!([{"widths": [4], "leaves": tree.leaf_count()}]));
+        // Two averaged networks of 4 units (the default ensemble) are stored as one of 8.
+        assert_eq!(o["hidden"], serde_json::json!([{"widths": [8], "leaves": tree.leaf_count()}]));
         let leaves = o["leaf_list"].as_array().unwrap();
         assert_eq!(leaves.len(), tree.leaf_count());
         let mut dropped_here = std::collections::BTreeMap::<String, usize>::new();
@@ -826,7 +827,7 @@ fn a_training_failure_exits_1_and_leaves_no_model() {
     fails_with(
         2,
         rrf()
-            .args(["train", "--hidden", "100", "--max-depth", "0", "--samples"])
+            .args(["train", "--hidden", "100", "--ensemble", "1", "--max-depth", "0", "--samples"])
             .arg(&samples)
             .arg("--out")
             .arg(&model),

@@ -35,6 +35,15 @@ pub trait Fitter: Sync {
     /// it), so that a caller can show progress: the leaves' samples add up
     /// to all the samples when the build ends. Does nothing by default.
     fn leaf_done(&self, _report: &LeafReport) {}
+
+    /// Whether the node may be split on `dim` into the samples `below` and
+    /// `above` (both at least the minimum size already); a refused split
+    /// makes the build try the next side. Accepts every split by default;
+    /// an RRF fitter refuses splits on the light position that would leave
+    /// a child too few distinct lights to validate on unseen ones.
+    fn accepts_split(&self, _dim: usize, _below: &[usize], _above: &[usize]) -> bool {
+        true
+    }
 }
 
 /// A node's fit and its errors (relative L2, DESIGN §3).
@@ -46,13 +55,44 @@ pub struct FitOutcome<F> {
     pub train_error: f64,
     /// Relative error on the held-out samples of the node.
     pub validation_error: f64,
+    /// The relative error that a perfect model would show on the training
+    /// samples because of their targets' own estimator noise (0 when the
+    /// samples carry no variance).
+    pub train_noise: f64,
+    /// The same on the validation samples.
+    pub validation_noise: f64,
+}
+
+impl<F> FitOutcome<F> {
+    /// The training error with the targets' noise taken out in quadrature,
+    /// `√max(0, e² − noise²)`: the part of the error that is the model's.
+    #[must_use]
+    pub fn train_signal_error(&self) -> f64 {
+        signal_error(self.train_error, self.train_noise)
+    }
+
+    /// The validation error with the targets' noise taken out in quadrature.
+    #[must_use]
+    pub fn validation_signal_error(&self) -> f64 {
+        signal_error(self.validation_error, self.validation_noise)
+    }
+}
+
+/// `√max(0, error² − noise²)`: an error against noisy targets with the
+/// targets' own noise (independent of the model's error) subtracted.
+#[must_use]
+pub fn signal_error(error: f64, noise: f64) -> f64 {
+    (error * error - noise * noise).max(0.0).sqrt()
 }
 
 /// Parameters of [`build`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct BuildConfig {
     /// A node whose training **and** validation errors are both below this
-    /// becomes a leaf (default 0.05, the method's 5 %).
+    /// becomes a leaf (default 0.05, the method's 5 %). The errors compared
+    /// are those of the model, with the targets' noise taken out in
+    /// quadrature ([`FitOutcome::train_signal_error`]): a leaf at the noise
+    /// floor of its data cannot do better by being split.
     pub error_threshold: f64,
     /// Nodes at this depth become leaves (default 12).
     pub max_depth: usize,
@@ -94,7 +134,8 @@ impl Default for BuildConfig {
 /// Why a node became a leaf.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum StopReason {
-    /// Training and validation errors are below the threshold.
+    /// Training and validation errors (less the targets' noise) are below
+    /// the threshold.
     Converged,
     /// The node is at the maximum depth.
     MaxDepth,
@@ -141,6 +182,10 @@ pub struct LeafReport {
     pub train_error: f64,
     /// Relative validation error of its fit.
     pub validation_error: f64,
+    /// The training samples' noise floor ([`FitOutcome::train_noise`]).
+    pub train_noise: f64,
+    /// The validation samples' noise floor ([`FitOutcome::validation_noise`]).
+    pub validation_noise: f64,
     /// Why it was not split further.
     pub stop: StopReason,
     /// Seconds spent fitting it.
@@ -308,7 +353,7 @@ fn node<F: Fitter>(
         ctx.fitter.fit(&indices, seed).map_err(|source| BuildError::Fit { depth, samples: indices.len(), source })?;
     let seconds = t.elapsed().as_secs_f64();
     let thr = ctx.config.error_threshold;
-    let stop = if outcome.train_error < thr && outcome.validation_error < thr {
+    let stop = if outcome.train_signal_error() < thr && outcome.validation_signal_error() < thr {
         Some(StopReason::Converged)
     } else if at_max_depth {
         Some(StopReason::MaxDepth)
@@ -326,6 +371,8 @@ fn node<F: Fitter>(
             samples: indices.len(),
             train_error: outcome.train_error,
             validation_error: outcome.validation_error,
+            train_noise: outcome.train_noise,
+            validation_noise: outcome.validation_noise,
             stop: stop.unwrap_or(StopReason::MinSamples),
             seconds,
         };
@@ -362,7 +409,11 @@ fn children<F: Fitter>(
 }
 
 /// The split of `bounds` to use, with the samples below and above it.
-fn choose_split<F>(ctx: &Ctx<'_, F>, indices: &[usize], bounds: &Aabb) -> Option<(usize, f32, Vec<usize>, Vec<usize>)> {
+fn choose_split<F: Fitter>(
+    ctx: &Ctx<'_, F>,
+    indices: &[usize],
+    bounds: &Aabb,
+) -> Option<(usize, f32, Vec<usize>, Vec<usize>)> {
     let mut dims: Vec<usize> = ctx.config.split_dims.clone();
     dims.sort_by(|&a, &b| {
         let ea = f64::from(bounds.max()[a]) - f64::from(bounds.min()[a]);
@@ -380,7 +431,10 @@ fn choose_split<F>(ctx: &Ctx<'_, F>, indices: &[usize], bounds: &Aabb) -> Option
         }
         let col = ctx.columns[d];
         let (below, above): (Vec<usize>, Vec<usize>) = indices.iter().partition(|&&i| col[i] < value);
-        if below.len() >= ctx.min_samples && above.len() >= ctx.min_samples {
+        if below.len() >= ctx.min_samples
+            && above.len() >= ctx.min_samples
+            && ctx.fitter.accepts_split(d, &below, &above)
+        {
             return Some((d, value, below, above));
         }
     }

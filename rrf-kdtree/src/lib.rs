@@ -51,7 +51,9 @@ mod partition;
 mod tree;
 
 pub use bounds::{Aabb, Cell};
-pub use build::{BuildConfig, BuildError, BuildReport, BuildResult, FitOutcome, Fitter, LeafReport, StopReason, build};
+pub use build::{
+    BuildConfig, BuildError, BuildReport, BuildResult, FitOutcome, Fitter, LeafReport, StopReason, build, signal_error,
+};
 pub use error::KdTreeError;
 pub use partition::Partition;
 pub use tree::{KdTree, LeafInfo, Node};

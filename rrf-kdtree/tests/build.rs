@@ -10,6 +10,16 @@ use rrf_kdtree::{BuildConfig, BuildError, FitOutcome, Fitter, KdTree, LeafReport
 struct MeanFitter<'a> {
     targets: &'a [f64],
     min: usize,
+    /// The noise floor the fits report on both sets.
+    noise: f64,
+    /// A dimension whose splits the fitter refuses.
+    refuse: Option<usize>,
+}
+
+impl<'a> MeanFitter<'a> {
+    fn new(targets: &'a [f64], min: usize) -> Self {
+        Self { targets, min, noise: 0.0, refuse: None }
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -46,7 +56,12 @@ impl Fitter for MeanFitter<'_> {
             fit: Constant { value, seed },
             train_error: rel_err(train, value),
             validation_error: rel_err(valid, value),
+            train_noise: self.noise,
+            validation_noise: self.noise,
         })
+    }
+    fn accepts_split(&self, dim: usize, _below: &[usize], _above: &[usize]) -> bool {
+        self.refuse != Some(dim)
     }
 }
 
@@ -78,7 +93,7 @@ fn splits_exactly_where_the_data_need_it() {
     let cols = grid(16);
     // A step in x0 at the root box's midpoint.
     let targets: Vec<f64> = cols[0].iter().map(|&x| if x < 0.5 { 1.0 } else { 3.0 }).collect();
-    let fitter = MeanFitter { targets: &targets, min: 4 };
+    let fitter = MeanFitter::new(&targets, 4);
     let (tree, report) = build(&refs(&cols), &fitter, &two_d_config()).unwrap();
     assert_eq!(tree.leaf_count(), 2);
     assert_eq!(split_of(&tree, 0), Some((0, 0.5)));
@@ -100,7 +115,7 @@ fn splits_exactly_where_the_data_need_it() {
             }
         })
         .collect();
-    let fitter = MeanFitter { targets: &targets, min: 4 };
+    let fitter = MeanFitter::new(&targets, 4);
     let (tree, report) = build(&refs(&cols), &fitter, &two_d_config()).unwrap();
     assert_eq!(tree.leaf_count(), 3);
     assert_eq!(split_of(&tree, 0), Some((0, 0.5)));
@@ -128,7 +143,7 @@ fn each_stop_rule_stops_where_it_should() {
             }
         })
         .collect();
-    let fitter = MeanFitter { targets: &targets, min: 4 };
+    let fitter = MeanFitter::new(&targets, 4);
     let r = refs(&cols);
 
     // Threshold: a loose one accepts the root.
@@ -149,7 +164,7 @@ fn each_stop_rule_stops_where_it_should() {
     assert_eq!(tree.leaf_count(), 2);
     assert_eq!(report.leaves[1].stop, StopReason::MinSamples);
     // ... and the fitter's own minimum is the default.
-    let strict = MeanFitter { targets: &targets, min: 129 };
+    let strict = MeanFitter::new(&targets, 129);
     let (tree, report) = build(&r, &strict, &two_d_config()).unwrap();
     assert_eq!(tree.leaf_count(), 1);
     assert_eq!(report.leaves[0].stop, StopReason::MinSamples);
@@ -167,6 +182,44 @@ fn each_stop_rule_stops_where_it_should() {
     assert_eq!(report.leaves[0].stop, StopReason::TimeBudget);
 }
 
+/// The stop rule compares the errors less the targets' noise: a node whose
+/// error is all noise is a leaf, one whose error exceeds its noise by more
+/// than the threshold (in quadrature) is split.
+#[test]
+fn the_stop_rule_takes_the_targets_noise_out() {
+    let cols = grid(16);
+    let targets: Vec<f64> = cols[0].iter().map(|&x| if x < 0.5 { 1.0 } else { 3.0 }).collect();
+    let r = refs(&cols);
+    let plain = MeanFitter::new(&targets, 4);
+    let (_, report) = build(&r, &plain, &two_d_config()).unwrap();
+    assert_eq!(report.leaves.len(), 2);
+    // Noise of the size of the root's whole error (|y − 2| = 1 against a
+    // mean square of 5, as the mean of the even samples is 2): a leaf.
+    let e = 0.2_f64.sqrt();
+    assert!((rel_err(targets.iter().copied(), 2.0) - e).abs() < 1e-12);
+    let noisy = MeanFitter { noise: e, ..MeanFitter::new(&targets, 4) };
+    let (tree, report) = build(&r, &noisy, &two_d_config()).unwrap();
+    assert_eq!(tree.leaf_count(), 1);
+    assert_eq!(report.leaves[0].stop, StopReason::Converged);
+    assert_eq!((report.leaves[0].train_noise, report.leaves[0].validation_noise), (e, e));
+    // Noise a little below it leaves more than the threshold: split.
+    let less = MeanFitter { noise: (e * e - 0.06 * 0.06).sqrt(), ..MeanFitter::new(&targets, 4) };
+    assert_eq!(build(&r, &less, &two_d_config()).unwrap().0.leaf_count(), 2);
+    assert!((rrf_kdtree::signal_error(0.5, 0.3) - 0.4).abs() < 1e-12);
+    assert_eq!(rrf_kdtree::signal_error(0.3, 0.5), 0.0);
+}
+
+/// A split the fitter refuses is not made: the next side is tried.
+#[test]
+fn a_refused_split_tries_the_next_side() {
+    let cols = grid(16);
+    let targets: Vec<f64> = cols[0].iter().map(|&x| if x < 0.5 { 1.0 } else { 3.0 }).collect();
+    let fitter = MeanFitter { refuse: Some(0), ..MeanFitter::new(&targets, 4) };
+    let (tree, _) = build(&refs(&cols), &fitter, &BuildConfig { max_depth: 3, ..two_d_config() }).unwrap();
+    assert!(tree.nodes().iter().all(|n| !matches!(n, Node::Split { dim: 0, .. })));
+    assert!(tree.nodes().iter().any(|n| matches!(n, Node::Split { dim: 1, .. })));
+}
+
 /// Nodes above `max_leaf_samples` are split unfitted. Where no node of that
 /// size would have converged, the tree is the same, with fewer fits; where
 /// one would have, it is split anyway; a node that cannot be split is
@@ -177,7 +230,7 @@ fn max_leaf_samples_skips_the_fits_of_large_nodes() {
     let r = refs(&cols);
     // Noisy targets: nothing converges, leaves stop at the minimum size.
     let noisy: Vec<f64> = (0..256u64).map(|i| 1.0 + ((i.wrapping_mul(0x9E37_79B9) >> 7) % 100) as f64 / 50.0).collect();
-    let fitter = MeanFitter { targets: &noisy, min: 16 };
+    let fitter = MeanFitter::new(&noisy, 16);
     let (all, all_report) = build(&r, &fitter, &two_d_config()).unwrap();
     let config = BuildConfig { max_leaf_samples: Some(31), ..two_d_config() };
     let (skipped, report) = build(&r, &fitter, &config).unwrap();
@@ -189,7 +242,7 @@ fn max_leaf_samples_skips_the_fits_of_large_nodes() {
 
     // A constant converges at the root, yet a root above the bound is split.
     let flat = vec![2.0; 256];
-    let fitter = MeanFitter { targets: &flat, min: 16 };
+    let fitter = MeanFitter::new(&flat, 16);
     let (tree, report) = build(&r, &fitter, &BuildConfig { max_leaf_samples: Some(100), ..two_d_config() }).unwrap();
     assert_eq!(tree.leaf_count(), 4);
     assert!(report.leaves.iter().all(|l| l.samples <= 100 && l.stop == StopReason::Converged));
@@ -218,7 +271,7 @@ fn empty_halves_and_duplicate_points_do_not_panic() {
     x1.push(1.0);
     let targets: Vec<f64> = (0..51).map(|i| 1.0 + i as f64).collect();
     let cols = vec![x0, x1];
-    let fitter = MeanFitter { targets: &targets, min: 3 };
+    let fitter = MeanFitter::new(&targets, 3);
     let (tree, report) = build(&refs(&cols), &fitter, &two_d_config()).unwrap();
     assert!(report.leaves.iter().all(|l| l.samples >= 3));
     assert_eq!(report.leaves.iter().map(|l| l.samples).sum::<usize>(), 51);
@@ -227,7 +280,7 @@ fn empty_halves_and_duplicate_points_do_not_panic() {
     // Identical points cannot be split at all.
     let same = vec![vec![0.25f32; 40], vec![0.75f32; 40]];
     let t: Vec<f64> = (0..40).map(|i| i as f64).collect();
-    let fitter = MeanFitter { targets: &t, min: 2 };
+    let fitter = MeanFitter::new(&t, 2);
     let (tree, report) = build(&refs(&same), &fitter, &two_d_config()).unwrap();
     assert_eq!(tree.leaf_count(), 1);
     assert_eq!(report.leaves[0].stop, StopReason::MinSamples);
@@ -235,7 +288,7 @@ fn empty_halves_and_duplicate_points_do_not_panic() {
     // Two clusters of duplicates with different targets are separated.
     let pts = vec![(0..40).map(|i| if i < 20 { 0.0 } else { 1.0 }).collect::<Vec<f32>>(), vec![0.0; 40]];
     let t: Vec<f64> = (0..40).map(|i| if i < 20 { 2.0 } else { 7.0 }).collect();
-    let fitter = MeanFitter { targets: &t, min: 2 };
+    let fitter = MeanFitter::new(&t, 2);
     let (tree, report) = build(&refs(&pts), &fitter, &two_d_config()).unwrap();
     assert_eq!(tree.leaf_count(), 2);
     assert!(report.leaves.iter().all(|l| l.stop == StopReason::Converged));
@@ -244,7 +297,7 @@ fn empty_halves_and_duplicate_points_do_not_panic() {
 #[test]
 fn bad_input_is_an_error() {
     let t = [1.0f64; 4];
-    let fitter = MeanFitter { targets: &t, min: 1 };
+    let fitter = MeanFitter::new(&t, 1);
     let ok = vec![vec![0.0f32, 1.0, 2.0, 3.0]];
     assert!(build(&refs(&[]), &fitter, &BuildConfig::default()).is_err());
     assert!(matches!(
@@ -262,7 +315,7 @@ fn bad_input_is_an_error() {
     assert!(build(&refs(&ok), &fitter, &BuildConfig { error_threshold: f64::NAN, ..one_d.clone() }).is_err());
     // A fitter error names the node.
     let t1 = [1.0f64; 1];
-    let fitter = MeanFitter { targets: &t1, min: 1 };
+    let fitter = MeanFitter::new(&t1, 1);
     let e = build(&refs(&[vec![0.5f32]]), &fitter, &one_d);
     assert!(e.is_ok(), "one sample is enough for the mean fitter");
     let e = build(&refs(&[vec![]; 1]), &fitter, &one_d).unwrap_err();
@@ -293,7 +346,7 @@ proptest! {
     /// lookup sends to it.
     #[test]
     fn built_trees_route_like_a_brute_force_scan((cols, targets) in random_problem(), min in 1usize..6, queries in prop::collection::vec(prop::collection::vec(-0.5f32..1.5, 3), 20)) {
-        let fitter = MeanFitter { targets: &targets, min };
+        let fitter = MeanFitter::new(&targets, min);
         let config = BuildConfig { split_dims: vec![0, 1, 2], max_depth: 8, ..BuildConfig::default() };
         let (tree, report) = build(&refs(&cols), &fitter, &config).unwrap();
         let leaves = tree.leaves();
@@ -327,7 +380,7 @@ fn the_tree_does_not_depend_on_the_thread_count() {
         .zip(&cols[1])
         .map(|(&x, &y)| 1.0 + (7.0 * x).floor() as f64 + (5.0 * y * y).floor() as f64)
         .collect();
-    let fitter = MeanFitter { targets: &targets, min: 4 };
+    let fitter = MeanFitter::new(&targets, 4);
     let config = BuildConfig { seed: 99, ..two_d_config() };
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
@@ -373,7 +426,7 @@ impl Fitter for Recording<'_> {
 fn every_leaf_is_reported_done_once() {
     let cols = grid(16);
     let targets: Vec<f64> = cols[0].iter().zip(&cols[1]).map(|(&x, &y)| 1.0 + f64::from(x * 3.0 + y * y)).collect();
-    let fitter = Recording { inner: MeanFitter { targets: &targets, min: 8 }, done: Default::default() };
+    let fitter = Recording { inner: MeanFitter::new(&targets, 8), done: Default::default() };
     let config = BuildConfig { max_depth: 4, ..two_d_config() };
     let (tree, report) = build(&refs(&cols), &fitter, &config).unwrap();
     let mut done = fitter.done.into_inner().unwrap();

@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use glam::Vec3;
-use rrf::{Layout, TrainConfig};
+use rrf::TrainConfig;
 
 /// Sizes of a run.
 #[derive(Debug, Clone, PartialEq)]
@@ -22,16 +22,9 @@ pub struct DemoConfig {
     /// ([`rrf::rrf_scene::PathTracer::with_light_connections`]); the
     /// references and the error-against-time curve's first tracer never do.
     pub light_connections: bool,
-    /// Partitioned training. Its `build.seed` is replaced by [`Self::seed`];
-    /// in a scene of Lambertian materials the view direction is added to
-    /// the leaves' ignored inputs unless they already name some.
+    /// Partitioned training ([`TrainConfig::default`] is the default
+    /// preset's). Its `build.seed` is replaced by [`Self::seed`].
     pub train: TrainConfig,
-    /// Nodes with more than this many times the minimum leaf size are split
-    /// without being fitted (`train.build.max_leaf_samples`, unless that is
-    /// set); `None` fits every node. The model is the same as long as no
-    /// node that large would reach the error threshold, which `report.md`
-    /// checks against the leaves.
-    pub split_unfitted_above: Option<usize>,
     /// Image width and height of the held-out renders.
     pub size: (u32, u32),
     /// Paths per pixel of each reference (two independent halves, whose
@@ -55,22 +48,6 @@ fn held_out_lights() -> Vec<Vec3> {
     vec![Vec3::new(0.3, 0.6, -0.2), Vec3::new(-0.5, 0.0, 0.4), Vec3::new(0.5, -0.55, -0.45)]
 }
 
-/// The default preset's training: every choice below was measured against
-/// its alternatives (`docs/experiments.md`, "The default preset").
-fn default_training() -> TrainConfig {
-    let mut train = TrainConfig::default();
-    // Leaves never reach 5 % against noisy targets, so they split down to
-    // this minimum; two averaged networks allow smaller leaves.
-    train.samples_per_weight = 6;
-    train.leaf = train.leaf.with_ensemble(2);
-    train.build.max_depth = 6;
-    // Surface position, light position and normal: a block's faces get
-    // leaves of their own, where the indirect light is smooth.
-    train.build.split_dims =
-        [Layout::POSITION, Layout::LIGHT, Layout::NORMAL].into_iter().flat_map(|first| first..first + 3).collect();
-    train
-}
-
 impl DemoConfig {
     /// The default preset: about 4 minutes on two cores.
     #[must_use]
@@ -83,8 +60,9 @@ impl DemoConfig {
             // 768 paths per sample was no robust gain for 70 s more.
             extract_spp: 384,
             light_connections: true,
-            train: default_training(),
-            split_unfitted_above: Some(2),
+            // Every choice of rrf-train's defaults was measured against its
+            // alternatives here (`docs/experiments.md`, "The default preset").
+            train: TrainConfig::default(),
             size: (64, 64),
             reference_spp: 4096,
             curve_max_spp: 1024,

@@ -91,8 +91,10 @@ pub struct DemoReport {
     pub edge_pixels: usize,
     /// Seconds of the whole run.
     pub wall_seconds: f64,
-    /// Whether the view direction was left out of the model (Lambertian scene).
-    pub ignored_view: bool,
+    /// Seconds of all references (indirect, direct and box-filtered).
+    pub references_seconds: f64,
+    /// Seconds of the two error-against-time curves.
+    pub curve_seconds: f64,
 }
 
 /// The smaller of two equal-error speed-ups `a` and `b`; one that is
@@ -108,7 +110,29 @@ fn faster(a: Option<f64>, a_bound: f64, b: Option<f64>, b_bound: f64) -> Option<
     }
 }
 
+impl HeldOut {
+    /// The indirect error with the reference's own noise taken out in
+    /// quadrature (`√max(0, e² − noise²)`): the model's error apart from the
+    /// reference's.
+    #[must_use]
+    pub fn indirect_signal_error(&self) -> f64 {
+        rrf::rrf_kdtree::signal_error(self.indirect_error, self.reference_noise)
+    }
+}
+
 impl DemoReport {
+    /// The mean of the held-out indirect errors.
+    #[must_use]
+    pub fn mean_indirect_error(&self) -> f64 {
+        self.held_out.iter().map(|h| h.indirect_error).sum::<f64>() / self.held_out.len().max(1) as f64
+    }
+
+    /// The largest held-out indirect error.
+    #[must_use]
+    pub fn max_indirect_error(&self) -> f64 {
+        self.held_out.iter().map(|h| h.indirect_error).fold(0.0, f64::max)
+    }
+
     /// The path tracer's time to reach the RRF's indirect error on the first
     /// held-out light, divided by the RRF's time, against the faster of the
     /// two tracers (plain and with light connections) at that error: `None`
@@ -171,19 +195,25 @@ impl DemoReport {
             ),
             ("extraction time", format!("{:.1} s", self.extract_seconds)),
             ("training time", format!("{:.1} s ({} nodes fitted)", t.wall_seconds, t.nodes_fitted)),
+            (
+                "held-out references, error curves",
+                format!("{:.1} s, {:.1} s", self.references_seconds, self.curve_seconds),
+            ),
             ("objects / leaves", format!("{} / {}", t.objects, t.leaf_count())),
             (
                 "leaves below the error threshold",
                 format!(
-                    "{} of {} (threshold {:.0} %, on noisy targets: see below)",
+                    "{} of {} (threshold {:.0} % on the errors less their targets' noise floor; {} leaves at the \
+                     noise floor: validation error within 1.25× of it)",
                     t.converged_leaves(),
                     t.leaf_count(),
-                    100.0 * t.error_threshold
+                    100.0 * t.error_threshold,
+                    t.leaves.iter().filter(|l| l.at_noise_floor()).count()
                 ),
             ),
             (
                 "nodes split without a fit",
-                match (c.split_unfitted_above, t.converged_leaves()) {
+                match (c.train.split_unfitted_above, t.converged_leaves()) {
                     (None, _) => "none (every node fitted)".to_owned(),
                     (Some(f), 0) => format!(
                         "those above {f}× the minimum leaf size; no leaf reached the threshold, and nodes that large \
@@ -213,7 +243,7 @@ impl DemoReport {
                     } else {
                         format!("{:?}", c.train.leaf.hidden())
                     },
-                    if self.ignored_view { " and the view direction (Lambertian scene)" } else { "" }
+                    if t.ignored_view { " and the view direction (Lambertian scene)" } else { "" }
                 ),
             ),
         ];
@@ -225,34 +255,63 @@ impl DemoReport {
             v.sort_by(f64::total_cmp);
             v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
         };
+        let floors: Vec<f64> = t.leaves.iter().filter_map(|l| l.validation_noise).collect();
         let _ = writeln!(
             s,
-            "\nPer leaf (`leaves.csv`): median training error {:.1} %, median validation error {:.1} % against the \
-             extracted targets. Those targets are {}-path estimates and carry their own noise, so these errors are \
-             an upper bound on the model's error; the held-out renders below compare with converged references.\n",
+            "\nPer leaf (`leaves.csv`, and the table below): median training error {:.1} %, median validation error \
+             {:.1} % against the extracted targets, whose validation lights none of the leaf's training samples \
+             saw. Those targets are {}-path estimates and carry their own noise: the median noise floor (the error \
+             a perfect model would show against them) is {:.1} %. The held-out renders below compare with converged \
+             references.\n",
             100.0 * median(tr),
             100.0 * median(va),
-            c.extract_spp
+            c.extract_spp,
+            100.0 * median(floors)
         );
+        let _ = writeln!(
+            s,
+            "| object | leaf | depth | samples | validation lights | train error | validation error | noise floor | \
+             model's part | limited by | stop |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
+        );
+        for l in &t.leaves {
+            let floor = l.validation_noise.map_or("–".to_owned(), |f| format!("{:.1} %", 100.0 * f));
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} | {} | {:.1} % | {:.1} % | {floor} | {:.1} % | {} | {}{} |",
+                l.object,
+                l.leaf,
+                l.depth,
+                l.samples,
+                l.validation_lights,
+                100.0 * l.train_error,
+                100.0 * l.validation_error,
+                100.0 * l.validation_signal_error(),
+                if l.at_noise_floor() { "data" } else { "model" },
+                l.stop.name(),
+                if l.budget_cut { ", cut by the time budget" } else { "" }
+            );
+        }
+        let _ = writeln!(s);
         let _ = writeln!(s, "## Held-out configurations\n");
         let _ = writeln!(
             s,
-            "| configuration | lights | RRF render (s) | RRF indirect only (s) | reference render (s) | indirect error | full-image error | reference noise | indirect error, box-filtered reference (noise) |"
+            "| configuration | lights | RRF render (s) | RRF indirect only (s) | reference render (s) | indirect error | reference noise | indirect error, reference noise removed | full-image error | indirect error, box-filtered reference (noise) |"
         );
-        let _ = writeln!(s, "| --- | --- | --- | --- | --- | --- | --- | --- | --- |");
+        let _ = writeln!(s, "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |");
         for h in &self.held_out {
             let lights: Vec<String> = h.lights.iter().map(|l| format!("{:?}", l.position.to_array())).collect();
             let _ = writeln!(
                 s,
-                "| {} | {} | {:.4} | {:.4} | {:.1} | {:.1} % | {:.1} % | {:.1} % | {:.1} % ({:.1} %) |",
+                "| {} | {} | {:.4} | {:.4} | {:.1} | {:.1} % | {:.1} % | {:.1} % | {:.1} % | {:.1} % ({:.1} %) |",
                 h.name,
                 lights.join(" + "),
                 h.rrf_seconds,
                 h.rrf_indirect_seconds,
                 h.reference_seconds,
                 100.0 * h.indirect_error,
-                100.0 * h.full_error,
                 100.0 * h.reference_noise,
+                100.0 * h.indirect_signal_error(),
+                100.0 * h.full_error,
                 100.0 * h.box_indirect_error,
                 100.0 * h.box_reference_noise
             );
@@ -263,7 +322,8 @@ impl DemoReport {
              between two objects left out: a path started exactly there loses the directions that leave through \
              the other surface, so a pixel-centre reference is wrong there), against references of {} paths per pixel \
              (mean of two independent halves; \"reference noise\" is that mean's own relative noise, which the \
-             measured errors include). The references' paths start at the pixel centres, where the RRF render \
+             measured errors include; the column after it takes it out in quadrature, √(e² − noise²), since the \
+             reference's noise is independent of the model's error). Mean indirect error {:.1} %, largest {:.1} %. The references' paths start at the pixel centres, where the RRF render \
              evaluates direct light and the model, so they converge to what the RRF render approximates. The last \
              column compares the RRF's indirect term with a box-filtered reference of half as many paths instead \
              (paths start anywhere in their pixel: the anti-aliased image), which adds the edge aliasing of an image of one sample per \
@@ -272,7 +332,10 @@ impl DemoReport {
              path-traced reference with both lights. Images: `*_rrf_full.png`, `*_reference_full.png`, \
              `*_rrf_indirect.png`, `*_reference_indirect.png` (each pair shown with one exposure), `*_indirect_error.png` \
              (per-pixel relative error, blue 0 → red ≥ 50 %); EXR files hold the linear values.\n",
-            self.edge_pixels, c.reference_spp
+            self.edge_pixels,
+            c.reference_spp,
+            100.0 * self.mean_indirect_error(),
+            100.0 * self.max_indirect_error()
         );
         let _ = writeln!(s, "## Error against run time\n");
         let _ = writeln!(s, "![error against time](error_vs_time.svg)\n");

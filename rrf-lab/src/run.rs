@@ -7,10 +7,10 @@ use std::time::Instant;
 use rand::SeedableRng;
 use rrf::rrf_sampling::sphere::Marsaglia;
 use rrf::rrf_scene::{
-    Bsdf, ExtractReport, ExtractSettings, GBuffer, Image, InsideTest, Mode, PathTracer, PinholeCamera, PixelFilter,
+    ExtractReport, ExtractSettings, GBuffer, Image, InsideTest, Mode, PathTracer, PinholeCamera, PixelFilter,
     RenderSettings, Scene, SceneFile, SphereMethod, edge_pixels, extract_scene, is_inside, relative_l2, render,
 };
-use rrf::{Layout, PointLight, RrfMode, SceneRrf, TrainReport, render_rrf, train_scene};
+use rrf::{PointLight, RrfMode, SceneRrf, TrainReport, render_rrf, train_scene};
 
 use crate::plot;
 use crate::{CurvePoint, DemoConfig, DemoReport, HeldOut, LabError, Progress};
@@ -80,7 +80,6 @@ pub fn run(config: &DemoConfig, out: &Path, progress: &dyn Progress) -> Result<D
             });
         }
     }
-    let lambertian = file.scene.materials().iter().all(|m| matches!(m.bsdf, Bsdf::Lambert(_)));
 
     // 1. Extraction.
     let total = (config.configs * config.dirs) as u64;
@@ -99,23 +98,10 @@ pub fn run(config: &DemoConfig, out: &Path, progress: &dyn Progress) -> Result<D
     progress.finish();
     samples.write_csv(out.join("samples.csv"))?;
 
-    // 2. Training. A Lambertian scene's outgoing radiance does not depend on
-    // the view direction: leave `v` out rather than let the networks over-fit it.
+    // 2. Training (a Lambertian scene's samples say so, and the view
+    // direction is left out: `rrf::ViewInput::Auto`).
     let mut train_config = config.train.clone();
     train_config.build.seed = config.seed;
-    let view = Layout::VIEW..Layout::VIEW + 3;
-    if lambertian && train_config.leaf.ignored_inputs().is_empty() {
-        train_config.leaf = train_config.leaf.with_ignored_inputs(view.clone());
-    }
-    // Against noisy targets no node reaches the 5 % threshold (the smallest
-    // leaves do not), so large nodes are split without being fitted: the
-    // same tree, without fits that took about three quarters of the
-    // training time of the default preset.
-    if let Some(factor) = config.split_unfitted_above
-        && train_config.build.max_leaf_samples.is_none()
-    {
-        train_config.build.max_leaf_samples = Some(factor * train_config.leaf_min_samples(samples.layout().dim()));
-    }
     progress.start("training the partitioned RRF (samples in finished leaves)", samples.len() as u64);
     let (model, train_report): (SceneRrf, TrainReport) =
         train_scene(&samples, &train_config, &|n| progress.advance(n as u64))?;
@@ -146,6 +132,7 @@ pub fn run(config: &DemoConfig, out: &Path, progress: &dyn Progress) -> Result<D
     progress.start("rendering held-out configurations", configurations.len() as u64);
     let mut held_out = Vec::new();
     let (mut curve, mut curve_connected) = (Vec::new(), Vec::new());
+    let (mut references_seconds, mut curve_seconds) = (0.0, 0.0);
     for (index, (name, lights)) in configurations.iter().enumerate() {
         let mut scene = file.scene.clone();
         scene.set_lights(lights.clone())?;
@@ -165,7 +152,7 @@ pub fn run(config: &DemoConfig, out: &Path, progress: &dyn Progress) -> Result<D
         // Half the samples: this column is for comparison, and its own
         // noise is reported beside it.
         let box_spp = config.reference_spp / 2;
-        let (box_indirect, _, box_noise) =
+        let (box_indirect, t_box, box_noise) =
             reference(&scene, &camera, (Mode::Indirect, PixelFilter::Box), box_spp, seed ^ 0xB0C5, &mask)?;
         let ref_full = Image::from_pixels(
             ref_direct.width(),
@@ -189,11 +176,14 @@ pub fn run(config: &DemoConfig, out: &Path, progress: &dyn Progress) -> Result<D
         write_image(out, &format!("{name}_reference_indirect"), &ref_indirect, ind_exposure)?;
         plot::false_colour(&frame_ind.image, &ref_indirect, &mask, 0.5)?
             .write_png(out.join(format!("{name}_indirect_error.png")), 1.0)?;
+        references_seconds += t_ind + t_dir + t_box;
         if index == 0 {
+            let t = Instant::now();
             let plain = PathTracer::default();
             curve = error_curve(&scene, &camera, config, plain, &ref_indirect, &mask)?;
             curve_connected =
                 error_curve(&scene, &camera, config, plain.with_light_connections(true), &ref_indirect, &mask)?;
+            curve_seconds = t.elapsed().as_secs_f64();
         }
         held_out.push(HeldOut {
             name: name.clone(),
@@ -223,7 +213,8 @@ pub fn run(config: &DemoConfig, out: &Path, progress: &dyn Progress) -> Result<D
         curve_connected,
         edge_pixels: edge_count,
         wall_seconds: started.elapsed().as_secs_f64(),
-        ignored_view: train_config.leaf.ignored_inputs() == view.collect::<Vec<_>>(),
+        references_seconds,
+        curve_seconds,
     };
     plot::error_against_time(&report, &out.join("error_vs_time.svg"))?;
     plot::training_trace(&report.train, &out.join("training_trace.svg"))?;

@@ -15,6 +15,7 @@ use rrf_sampling::sphere::{Cook, Marsaglia, Muller};
 
 use crate::camera::SphericalCamera;
 use crate::error::{Result, invalid};
+use crate::estimate::MeanVar;
 use crate::integrator::{Mode, PathTracer};
 use crate::rng::stream;
 use crate::scene::Scene;
@@ -253,7 +254,9 @@ pub fn replace_inside<D: Distribution<Vec3> + Sync + ?Sized>(
 /// `x_p` (shading normal `n`, material parameters `a`, object id), and the
 /// sample's target is the mean of `spp` estimates of the indirect radiance
 /// leaving `x_p` toward the camera (`v`) under a unit-intensity point light at
-/// `c.light` (`l`). Directions that hit nothing give no sample.
+/// `c.light` (`l`), with the variance of that mean (`var`, from the
+/// estimates' spread; none for `spp == 1`). Directions that hit nothing give
+/// no sample.
 ///
 /// Sample `c · dirs + m` draws from the random stream `(seed, c · dirs + m)`,
 /// so the result does not depend on the number of threads; samples are in
@@ -286,9 +289,10 @@ pub fn extract<D: Distribution<Vec3> + Sync + ?Sized>(
             let sample = scene.intersect(&ray).map(|sp| {
                 let v = -ray.dir.normalize();
                 let light = [PointLight { position: c.light, intensity: Vec3::ONE }];
-                let mut sum = glam::DVec3::ZERO;
+                let mut estimate = MeanVar::default();
                 for _ in 0..settings.spp {
-                    sum += settings.tracer.radiance_at(scene, &sp, v, &light, Mode::Indirect, &mut rng).as_dvec3();
+                    estimate
+                        .add(settings.tracer.radiance_at(scene, &sp, v, &light, Mode::Indirect, &mut rng).as_dvec3());
                 }
                 Sample {
                     object: sp.object,
@@ -297,8 +301,8 @@ pub fn extract<D: Distribution<Vec3> + Sync + ?Sized>(
                     l: c.light,
                     n: sp.ns,
                     a: scene.params(sp.material).to_vec(),
-                    rgb: (sum / f64::from(settings.spp)).as_vec3(),
-                    var: None,
+                    rgb: estimate.mean().as_vec3(),
+                    var: estimate.variance_of_mean().map(|v| v.as_vec3()),
                 }
             });
             progress(1);
@@ -308,6 +312,9 @@ pub fn extract<D: Distribution<Vec3> + Sync + ?Sized>(
     let names = scene.objects().iter().enumerate().map(|(id, name)| (id as u32, name.as_str()));
     let mut data =
         Dataset::new(scene.layout(), true).with_object_names(names)?.with_material_params(scene.material_params())?;
+    if settings.spp >= 2 {
+        data = data.with_variance([Vec::new(), Vec::new(), Vec::new()])?;
+    }
     let mut report = ExtractReport::default();
     for s in samples {
         match s {

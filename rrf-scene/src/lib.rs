@@ -75,6 +75,7 @@ mod bvh;
 mod camera;
 mod direct;
 mod error;
+mod estimate;
 mod extract;
 mod frame;
 mod gbuffer;

@@ -67,7 +67,15 @@ fn dataset(n: usize, seed: u64) -> Dataset {
 /// `iterations`.
 fn small(hidden: &[usize], min_samples: usize, max_depth: usize, iterations: usize, seed: u64) -> TrainConfig {
     TrainConfig {
-        build: BuildConfig { min_samples: Some(min_samples), max_depth, seed, ..TrainConfig::default().build },
+        // The surface position only, every node fitted: the settings these tests were written for.
+        build: BuildConfig {
+            min_samples: Some(min_samples),
+            max_depth,
+            seed,
+            split_dims: vec![0, 1, 2],
+            ..BuildConfig::default()
+        },
+        split_unfitted_above: None,
         leaf: MlpTrainer::new()
             .with_hidden(hidden)
             .with_solver(LevenbergMarquardt::new().with_fallback(None).with_max_iterations(iterations)),
@@ -130,7 +138,8 @@ fn a_partition_fits_what_one_network_cannot() {
     report.write_csv_to(&mut csv).unwrap();
     let text = String::from_utf8(csv).unwrap();
     assert!(text.starts_with(
-        "object,leaf,depth,samples,train_error,validation_error,lm_iterations,termination,stop,seconds,px_lo,px_hi"
+        "object,leaf,depth,samples,train_error,validation_error,lm_iterations,termination,stop,seconds,\
+         validation_samples,validation_lights,train_noise,validation_noise,budget_cut,px_lo,px_hi"
     ));
     assert_eq!(text.lines().count(), report.leaf_count() + 1);
 }
@@ -242,4 +251,65 @@ fn ignored_columns_are_not_inputs() {
     config.leaf = config.leaf.with_ignored_inputs([15]);
     let e = train(&data, &config).unwrap_err();
     assert!(matches!(e, TrainError::InvalidParameter { parameter: "ignored_inputs", .. }), "{e}");
+}
+
+/// `lights` light positions along x, `per_light` samples each, radiance
+/// changing sharply with the light's x: a tree free to split on the light
+/// does.
+fn few_lights(lights: usize, per_light: usize) -> Dataset {
+    let mut g = Gen::new(7);
+    let mut d = Dataset::new(Layout::new(3).unwrap(), false);
+    for k in 0..lights {
+        let l = Vec3::new(k as f32 / (lights - 1) as f32 * 4.0 - 2.0, 0.9, 0.1);
+        for _ in 0..per_light {
+            let x_p = Vec3::new(g.sym(), -1.0, g.sym());
+            let level = if l.x < 0.0 { 0.3 } else { 1.2 };
+            let rgb = Vec3::splat(level + 0.2 * (x_p.x * 2.0).sin());
+            d.push(&Sample { object: 0, x_p, v: Vec3::Y, l, n: Vec3::Y, a: vec![0.5; 3], rgb, var: None }).unwrap();
+        }
+    }
+    d
+}
+
+/// A split on a light coordinate must leave each child enough distinct
+/// lights to hold some out; with fewer, the tree splits elsewhere.
+#[test]
+fn light_splits_keep_enough_lights_on_each_side() {
+    let data = few_lights(8, 300);
+    let mut config = small(&[4], 300, 2, 20, 1);
+    config.build.split_dims = vec![0, 2, Layout::LIGHT];
+    let light_splits = |config: &TrainConfig| {
+        let (model, _) = train(&data, config).unwrap();
+        let (_, rrf) = model.objects().next().unwrap();
+        rrf.tree()
+            .nodes()
+            .iter()
+            .filter(|n| matches!(n, rrf_kdtree::Node::Split { dim, .. } if *dim as usize == Layout::LIGHT))
+            .count()
+    };
+    config.min_split_lights = 4;
+    assert!(light_splits(&config) > 0, "the light's x is the longest side and the data need the split");
+    config.min_split_lights = 5;
+    assert_eq!(light_splits(&config), 0);
+}
+
+/// The time budget bounds the wall time: fits in progress stop by it, and
+/// the report names the leaves it cut short.
+#[test]
+fn the_time_budget_bounds_the_wall_time() {
+    let data = dataset(6000, 5);
+    let mut config = small(&[4], 600, 3, 100_000, 3);
+    config.leaf = config.leaf.clone().with_solver(
+        LevenbergMarquardt::new().with_fallback(None).with_max_iterations(100_000).with_gradient_tolerance(0.0),
+    );
+    config.leaf = config.leaf.clone().with_validation_fraction(0.0);
+    config.build.time_budget = Some(std::time::Duration::from_millis(500));
+    let start = std::time::Instant::now();
+    let (_, report) = train(&data, &config).unwrap();
+    let wall = start.elapsed().as_secs_f64();
+    // Unbounded, each fit would run 100 000 iterations (minutes); the few
+    // fits still due past the deadline get 3 iterations each.
+    assert!(wall < 10.0, "{wall} s");
+    assert!(report.budget_cut_leaves() >= 1, "{:?}", report.leaves);
+    assert!(report.leaves.iter().any(|l| l.stop == StopReason::TimeBudget));
 }

@@ -272,6 +272,12 @@ impl LevenbergMarquardt {
         self
     }
 
+    /// The time budget of one minimisation, if any.
+    #[must_use]
+    pub fn time_budget(&self) -> Option<Duration> {
+        self.time_budget
+    }
+
     /// The iteration limit.
     #[must_use]
     pub fn max_iterations(&self) -> usize {

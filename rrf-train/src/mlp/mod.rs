@@ -10,4 +10,7 @@ mod trainer;
 pub use init::Initialisation;
 pub use network::{Activations, Network};
 pub use problem::{DEFAULT_BLOCK_SAMPLES, MlpProblem, Samples};
-pub use trainer::{MlpTrainer, SAMPLES_PER_WEIGHT, TrainWarning, TrainedLeaf};
+pub use trainer::{
+    Holdout, ITERATIONS_PAST_DEADLINE, MIN_HOLDOUT_LIGHTS, MlpTrainer, SAMPLES_PER_WEIGHT, TrainWarning, TrainedLeaf,
+    distinct_lights, light_ids, noise_floor,
+};

@@ -1,10 +1,13 @@
 //! The leaf trainer: dataset → normalisation, split, Levenberg-Marquardt
 //! fit → [`rrf_core::model::Leaf`].
 
+use std::collections::HashMap;
+use std::time::Instant;
+
 use rand::Rng;
 use rand::seq::SliceRandom;
 use rrf_core::{
-    EvalOptions,
+    EvalOptions, Layout,
     data::{Dataset, RelativeL2},
     model::{InputMask, Leaf, MinMax, Mlp},
 };
@@ -17,9 +20,49 @@ use crate::{LevenbergMarquardt, Report};
 /// (DESIGN §1: 8–10× as many samples as weights).
 pub const SAMPLES_PER_WEIGHT: usize = 8;
 
+/// Distinct lights below which [`Holdout::Lights`] falls back to random
+/// samples ([`TrainWarning::FewLights`]): with fewer, a held-out light
+/// leaves too few to train on, or the validation measures one light only.
+pub const MIN_HOLDOUT_LIGHTS: usize = 4;
+
+/// Iterations each network of a fit still gets once the deadline
+/// ([`MlpTrainer::with_deadline`]) has passed: a leaf must have weights
+/// better than their random start, and the build fits a few pending nodes
+/// after the deadline.
+pub const ITERATIONS_PAST_DEADLINE: usize = 3;
+
+/// How the validation samples of a fit are chosen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Holdout {
+    /// Samples drawn at random.
+    Samples,
+    /// Whole light positions (the configurations of extraction, or the
+    /// light positions of a foreign sample file, grouped by their exact
+    /// coordinates): every sample of a light falls on the same side, so
+    /// early stopping, and the stop rule of the partition, measure the error
+    /// on lights the fit has not seen (the first problem of issue 20: with
+    /// random samples, a model of 18 lights looked 5 % good and was 43 %
+    /// wrong on new lights). Falls back to [`Holdout::Samples`] with fewer
+    /// than [`MIN_HOLDOUT_LIGHTS`] lights.
+    #[default]
+    Lights,
+}
+
 /// Something a user should know about a fit that is not an error.
 #[derive(Debug, Clone, PartialEq)]
 pub enum TrainWarning {
+    /// [`Holdout::Lights`] was asked for but the samples have fewer than
+    /// [`MIN_HOLDOUT_LIGHTS`] distinct light positions (and more than one,
+    /// whose light columns would be constant and dropped): validation samples
+    /// were drawn at random, so the validation error does not measure new
+    /// lights.
+    FewLights {
+        /// Distinct light positions in the dataset.
+        lights: usize,
+    },
+    /// The deadline passed during the fit: the weights are the best found
+    /// before it (or after [`ITERATIONS_PAST_DEADLINE`] iterations).
+    DeadlineReached,
     /// Fewer than [`SAMPLES_PER_WEIGHT`] samples per weight: the network
     /// may over-fit.
     FewSamples {
@@ -73,6 +116,8 @@ pub struct MlpTrainer {
     init: Initialisation,
     block_samples: usize,
     ignored_inputs: Vec<usize>,
+    holdout: Holdout,
+    deadline: Option<Instant>,
 }
 
 impl Default for MlpTrainer {
@@ -110,6 +155,15 @@ pub struct TrainedLeaf {
     pub train_error: f64,
     /// Relative L2 error on the validation samples, if any.
     pub validation_error: Option<f64>,
+    /// The relative L2 error a perfect model would show on the training
+    /// samples because of the targets' own noise, `√(Σ var / Σ ‖y‖²)`, when
+    /// the samples carry variances ([`noise_floor`]).
+    pub train_noise: Option<f64>,
+    /// The same on the validation samples.
+    pub validation_noise: Option<f64>,
+    /// Distinct light positions among the validation samples (with
+    /// [`Holdout::Lights`], none of them is among the training samples').
+    pub validation_lights: usize,
     /// Dataset indices of the training samples.
     pub train_indices: Vec<usize>,
     /// Dataset indices of the validation samples.
@@ -139,7 +193,38 @@ impl MlpTrainer {
             init: Initialisation::Uniform,
             block_samples: super::DEFAULT_BLOCK_SAMPLES,
             ignored_inputs: Vec::new(),
+            holdout: Holdout::default(),
+            deadline: None,
         }
+    }
+
+    /// How validation samples are chosen (default [`Holdout::Lights`]).
+    #[must_use]
+    pub fn holdout(&self) -> Holdout {
+        self.holdout
+    }
+
+    /// Chooses how validation samples are held out.
+    #[must_use]
+    pub fn with_holdout(mut self, holdout: Holdout) -> Self {
+        self.holdout = holdout;
+        self
+    }
+
+    /// A wall-clock deadline for the fit (default none): every network's
+    /// solver stops by it, keeping its best weights so far; once it has
+    /// passed, each network still gets [`ITERATIONS_PAST_DEADLINE`]
+    /// iterations. The fit then warns [`TrainWarning::DeadlineReached`].
+    #[must_use]
+    pub fn with_deadline(mut self, deadline: Option<Instant>) -> Self {
+        self.deadline = deadline;
+        self
+    }
+
+    /// The deadline, if any.
+    #[must_use]
+    pub fn deadline(&self) -> Option<Instant> {
+        self.deadline
     }
 
     /// The hidden layer widths of one network.
@@ -246,7 +331,7 @@ impl MlpTrainer {
         self
     }
 
-    fn validate(&self) -> Result<()> {
+    pub(crate) fn validate(&self) -> Result<()> {
         let bad = |parameter, value: String, reason| Err(TrainError::InvalidParameter { parameter, value, reason });
         if !(0.0..1.0).contains(&self.validation_fraction) {
             return bad("validation_fraction", self.validation_fraction.to_string(), "must be in [0, 1)");
@@ -309,13 +394,24 @@ impl MlpTrainer {
             warnings.push(TrainWarning::FewSamples { samples: n, weights });
         }
 
-        let mut order: Vec<usize> = (0..n).collect();
-        order.shuffle(rng);
         let n_val = ((self.validation_fraction * n as f64).round() as usize).min(n - 1);
-        let (val_idx, train_idx) = order.split_at(n_val);
-        let (mut train_indices, mut validation_indices) = (train_idx.to_vec(), val_idx.to_vec());
+        let lights = light_groups(dataset);
+        let by_light = self.holdout == Holdout::Lights && n_val > 0;
+        // One light: the light columns are constant and dropped, so there is nothing to generalise over.
+        if by_light && (2..MIN_HOLDOUT_LIGHTS).contains(&lights.count) {
+            warnings.push(TrainWarning::FewLights { lights: lights.count });
+        }
+        let (mut train_indices, mut validation_indices) = if by_light && lights.count >= MIN_HOLDOUT_LIGHTS {
+            split_by_group(&lights.group, lights.count, n_val, rng)
+        } else {
+            let mut order: Vec<usize> = (0..n).collect();
+            order.shuffle(rng);
+            let (val_idx, train_idx) = order.split_at(n_val);
+            (train_idx.to_vec(), val_idx.to_vec())
+        };
         train_indices.sort_unstable();
         validation_indices.sort_unstable();
+        let validation_lights = distinct(&lights.group, &validation_indices);
 
         let samples = |idx: &[usize]| normalised(dataset, &mask, &input_norm, &output_norm, idx);
         let validation = (!validation_indices.is_empty()).then(|| samples(&validation_indices)).transpose()?;
@@ -329,7 +425,8 @@ impl MlpTrainer {
             let mut best: Option<(Vec<f64>, Report, Vec<f64>)> = None;
             for _ in 0..self.restarts {
                 let initial = self.init.draw(&net, rng);
-                let (params, report) = self.solver.minimize_streaming(&mut problem, &initial)?;
+                let solver = self.solver_now();
+                let (params, report) = solver.minimize_streaming(&mut problem, &initial)?;
                 restart_costs.push(report.cost);
                 let score = |r: &Report| r.validation_cost.unwrap_or(r.cost);
                 if best.as_ref().is_none_or(|(_, b, _)| score(&report) < score(b)) {
@@ -351,6 +448,9 @@ impl MlpTrainer {
         let train_error = leaf_error(&leaf, dataset, &train_indices)?;
         let validation_error =
             (!validation_indices.is_empty()).then(|| leaf_error(&leaf, dataset, &validation_indices)).transpose()?;
+        if self.deadline.is_some_and(|d| Instant::now() >= d) {
+            warnings.push(TrainWarning::DeadlineReached);
+        }
         Ok(TrainedLeaf {
             leaf,
             parameters,
@@ -361,12 +461,117 @@ impl MlpTrainer {
             member_parameters,
             train_error,
             validation_error,
+            train_noise: noise_floor(dataset, &train_indices),
+            validation_noise: (!validation_indices.is_empty())
+                .then(|| noise_floor(dataset, &validation_indices))
+                .flatten(),
+            validation_lights,
             train_indices,
             validation_indices,
             restart_costs,
             warnings,
         })
     }
+}
+
+impl MlpTrainer {
+    /// The solver for a fit starting now: limited to the time left before
+    /// the deadline, or to [`ITERATIONS_PAST_DEADLINE`] iterations past it.
+    fn solver_now(&self) -> LevenbergMarquardt {
+        let Some(deadline) = self.deadline else { return self.solver.clone() };
+        let left = deadline.saturating_duration_since(Instant::now());
+        if left.is_zero() {
+            let iterations = self.solver.max_iterations().min(ITERATIONS_PAST_DEADLINE);
+            self.solver.clone().with_max_iterations(iterations)
+        } else {
+            let budget = self.solver.time_budget().map_or(left, |b| b.min(left));
+            self.solver.clone().with_time_budget(budget)
+        }
+    }
+}
+
+/// Each sample's light position as a group id (in order of first
+/// appearance), and the number of groups.
+struct LightGroups {
+    group: Vec<u32>,
+    count: usize,
+}
+
+/// Each sample's light position as a group id, in order of first
+/// appearance (samples of one light share an id), and the number of lights.
+#[must_use]
+pub fn light_ids(dataset: &Dataset) -> (Vec<u32>, usize) {
+    let g = light_groups(dataset);
+    (g.group, g.count)
+}
+
+/// Distinct light ids among the samples `idx`.
+#[must_use]
+pub fn distinct_lights(ids: &[u32], idx: &[usize]) -> usize {
+    distinct(ids, idx)
+}
+
+fn light_groups(dataset: &Dataset) -> LightGroups {
+    let cols: Vec<&[f32]> = (Layout::LIGHT..Layout::LIGHT + 3).filter_map(|k| dataset.input(k)).collect();
+    let mut ids: HashMap<[u32; 3], u32> = HashMap::new();
+    let group = (0..dataset.len())
+        .map(|i| {
+            let key = [0, 1, 2].map(|c| cols.get(c).map_or(0, |col| col[i].to_bits()));
+            let next = ids.len() as u32;
+            *ids.entry(key).or_insert(next)
+        })
+        .collect();
+    LightGroups { group, count: ids.len() }
+}
+
+/// Distinct groups among the samples `idx`.
+fn distinct(group: &[u32], idx: &[usize]) -> usize {
+    let mut g: Vec<u32> = idx.iter().map(|&i| group[i]).collect();
+    g.sort_unstable();
+    g.dedup();
+    g.len()
+}
+
+/// Training and validation indices with whole groups held out: groups in a
+/// random order join the validation set until it has at least `n_val`
+/// samples, leaving at least one group to train on.
+fn split_by_group<R: Rng + ?Sized>(group: &[u32], count: usize, n_val: usize, rng: &mut R) -> (Vec<usize>, Vec<usize>) {
+    let mut sizes = vec![0usize; count];
+    for &g in group {
+        sizes[g as usize] += 1;
+    }
+    let mut order: Vec<usize> = (0..count).collect();
+    order.shuffle(rng);
+    let mut held = vec![false; count];
+    let mut taken = 0;
+    for &g in &order[..count - 1] {
+        if taken >= n_val {
+            break;
+        }
+        held[g] = true;
+        taken += sizes[g];
+    }
+    (0..group.len()).partition(|&i| !held[group[i] as usize])
+}
+
+/// The relative L2 error that a perfect model would show against the
+/// targets at `idx` because of their estimator noise: `√(Σᵢ (var_r + var_g +
+/// var_b) / Σᵢ ‖yᵢ‖²)`, the expected ‖noise‖ over ‖y‖ (the variances are
+/// those of each target's mean, as extraction records them). `None` when the
+/// dataset carries no variances or the targets are all zero.
+#[must_use]
+pub fn noise_floor(dataset: &Dataset, idx: &[usize]) -> Option<f64> {
+    if !dataset.has_variance() {
+        return None;
+    }
+    let (mut var, mut sq) = (0.0f64, 0.0f64);
+    for &i in idx {
+        let v = dataset.variance_rgb(i)?.as_dvec3();
+        let y = dataset.target_rgb(i)?.as_dvec3();
+        var += v.x + v.y + v.z;
+        sq += y.length_squared();
+    }
+    (sq > 0.0).then(|| (var / sq).sqrt())
 }
 
 /// `fitted` (the mask of non-constant columns and their normalisation)

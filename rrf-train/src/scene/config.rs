@@ -1,50 +1,98 @@
 //! What a partitioned training run can be told: the kd-tree build and the
 //! leaf trainer, composed.
 
+use rrf_core::Layout;
+use rrf_core::data::Dataset;
 use rrf_core::model::Mlp;
 use rrf_kdtree::BuildConfig;
 
-use crate::mlp::MlpTrainer;
+use crate::mlp::{MIN_HOLDOUT_LIGHTS, MlpTrainer};
+
+/// Whether the leaves' networks read the view direction `v`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ViewInput {
+    /// Left out when every material parameter of the samples is a diffuse
+    /// albedo (the meaning rrf-scene records for Lambertian scenes, whose
+    /// outgoing radiance does not depend on `v`), read otherwise. An
+    /// explicit [`MlpTrainer::with_ignored_inputs`] list wins.
+    #[default]
+    Auto,
+    /// Always read (unless ignored explicitly).
+    Keep,
+    /// Always left out.
+    Ignore,
+}
 
 /// Everything a partitioned training run ([`super::train_scene`]) can be
 /// told: the kd-tree build of each object and the trainer of each leaf.
 ///
+/// The defaults are the main job's (`docs/experiments.md`, "The default
+/// preset"), so that `rrf train` on a user's samples gets its quality.
+///
 /// ```
 /// use rrf_core::Layout;
-/// use rrf_train::TrainConfig;
+/// use rrf_train::{TrainConfig, ViewInput};
 ///
 /// let mut config = TrainConfig::default();
-/// config.build.max_depth = 6;
+/// assert_eq!(config.leaf.ensemble(), 2);
+/// config.build.max_depth = 8;
 /// config.build.split_dims = vec![0, 1, 2, Layout::LIGHT, Layout::LIGHT + 1, Layout::LIGHT + 2];
-/// config.leaf = config.leaf.with_ensemble(2).with_ignored_inputs(Layout::VIEW..Layout::VIEW + 3);
-/// config.samples_per_weight = 6;
-/// assert_eq!(config.leaf_min_samples(15), 6 * (16 * 20 + 21 * 10 + 11 * 3));
+/// config.view = ViewInput::Ignore;
+/// config.samples_per_weight = 10;
+/// assert_eq!(config.leaf_min_samples(15), 10 * (16 * 20 + 21 * 10 + 11 * 3));
 /// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrainConfig {
-    /// The build of every object's kd-tree: the error threshold (5 %), the
-    /// depth limit (default 8 here), the leaf sizes, the dimensions it may
-    /// split (default the surface position; add [`rrf_core::Layout::LIGHT`]
-    /// and [`rrf_core::Layout::NORMAL`] and the columns after them to split
-    /// on the light position and the normal), the time budget of the whole
-    /// run and the run's seed. Each object gets its own seed derived from
-    /// `build.seed` and the part of the budget still left.
-    /// `build.min_samples: None` means [`TrainConfig::leaf_min_samples`].
+    /// The build of every object's kd-tree: the error threshold (5 %, on
+    /// errors less the targets' noise), the depth limit, the leaf sizes, the
+    /// dimensions it may split, the time budget of the whole run (a bound
+    /// on its wall time: fits stop by it too) and the run's seed. Each
+    /// object gets its own seed derived from `build.seed` and the part of
+    /// the budget still left. `build.min_samples: None` means
+    /// [`TrainConfig::leaf_min_samples`]; `build.max_leaf_samples: None`
+    /// means [`TrainConfig::split_unfitted_above`].
     pub build: BuildConfig,
     /// The trainer of every node's network: shape, solver, validation
-    /// fraction, weight decay, restarts, ensemble, ignored inputs.
+    /// fraction and how it is held out, weight decay, restarts, ensemble,
+    /// ignored inputs.
     pub leaf: MlpTrainer,
-    /// Samples per network weight for the default minimum leaf size
-    /// (default 10, the seed report's 8–10× rule).
+    /// Samples per network weight for the default minimum leaf size.
     pub samples_per_weight: usize,
+    /// Nodes with more than this many times the minimum leaf size are split
+    /// without being fitted, unless `build.max_leaf_samples` is set; `None`
+    /// fits every node.
+    pub split_unfitted_above: Option<usize>,
+    /// A split on a light coordinate must leave each child at least this
+    /// many distinct light positions, so that each can hold whole lights out
+    /// for validation.
+    pub min_split_lights: usize,
+    /// Whether the networks read the view direction.
+    pub view: ViewInput,
 }
 
 impl Default for TrainConfig {
     fn default() -> Self {
         Self {
-            build: BuildConfig { max_depth: 8, ..BuildConfig::default() },
-            leaf: MlpTrainer::new(),
-            samples_per_weight: 10,
+            build: BuildConfig {
+                // The main job's measured choice at its 196 608 samples (docs/experiments.md).
+                max_depth: 6,
+                // Surface position, light position and normal: a block's faces get
+                // leaves of their own, where the indirect light is smooth.
+                split_dims: [Layout::POSITION, Layout::LIGHT, Layout::NORMAL]
+                    .into_iter()
+                    .flat_map(|first| first..first + 3)
+                    .collect(),
+                ..BuildConfig::default()
+            },
+            // Two averaged networks vary less against noisy targets than one.
+            leaf: MlpTrainer::new().with_ensemble(2),
+            // Below the seed's 8–10: two averaged networks over-fit less, so leaves may be smaller.
+            samples_per_weight: 6,
+            // Nodes that large never reached the threshold: their fits only cost time.
+            split_unfitted_above: Some(2),
+            // Each child keeps twice the lights one fit needs to hold some out.
+            min_split_lights: 2 * MIN_HOLDOUT_LIGHTS,
+            view: ViewInput::Auto,
         }
     }
 }
@@ -59,5 +107,43 @@ impl TrainConfig {
         self.build
             .min_samples
             .unwrap_or_else(|| self.samples_per_weight * Mlp::parameter_count(dim, self.leaf.hidden(), 3))
+    }
+
+    /// The nodes above this size are split unfitted: `build.max_leaf_samples`,
+    /// or [`TrainConfig::split_unfitted_above`] × the minimum leaf size.
+    #[must_use]
+    pub fn max_leaf_samples(&self, dim: usize) -> Option<usize> {
+        self.build
+            .max_leaf_samples
+            .or_else(|| self.split_unfitted_above.map(|f| f.saturating_mul(self.leaf_min_samples(dim))))
+    }
+
+    /// Whether the networks leave the view direction out for `dataset`
+    /// ([`ViewInput`]); an explicit list of ignored inputs wins.
+    #[must_use]
+    pub fn ignores_view(&self, dataset: &Dataset) -> bool {
+        let view = Layout::VIEW..Layout::VIEW + 3;
+        if !self.leaf.ignored_inputs().is_empty() {
+            return view.clone().all(|k| self.leaf.ignored_inputs().contains(&k));
+        }
+        match self.view {
+            ViewInput::Keep => false,
+            ViewInput::Ignore => true,
+            ViewInput::Auto => {
+                let params = dataset.material_params();
+                !params.is_empty() && params.iter().all(|p| p.meaning.starts_with("diffuse albedo"))
+            }
+        }
+    }
+
+    /// The leaf trainer for `dataset`: [`TrainConfig::leaf`] with the view
+    /// direction left out where [`TrainConfig::ignores_view`] says so.
+    #[must_use]
+    pub fn leaf_for(&self, dataset: &Dataset) -> MlpTrainer {
+        if self.leaf.ignored_inputs().is_empty() && self.ignores_view(dataset) {
+            self.leaf.clone().with_ignored_inputs(Layout::VIEW..Layout::VIEW + 3)
+        } else {
+            self.leaf.clone()
+        }
     }
 }

@@ -12,10 +12,11 @@ use std::time::Instant;
 use rrf_core::{Rrf, SceneRrf, data::Dataset};
 use rrf_kdtree::BuildConfig;
 
-pub use config::TrainConfig;
+pub use config::{TrainConfig, ViewInput};
 pub use report::{LeafRow, TrainReport};
 
 use crate::TrainError;
+use crate::mlp::{TrainWarning, light_ids};
 use fitter::LeafFitter;
 
 /// Seed of an object's tree, so that objects do not share random streams.
@@ -27,9 +28,18 @@ fn object_seed(seed: u64, object: u32) -> u64 {
 /// an object column form object 0): per object a kd-tree over its samples'
 /// bounding box, each node fitted by [`crate::mlp::MlpTrainer`] and split at
 /// the midpoint of its longest side (among `config.build.split_dims`) until
-/// its training and validation errors are both below
-/// `config.build.error_threshold`, it reaches `config.build.max_depth`, or a
-/// split would leave fewer than [`TrainConfig::leaf_min_samples`].
+/// its training and validation errors, less the targets' noise where the
+/// samples carry variances, are both below `config.build.error_threshold`,
+/// it reaches `config.build.max_depth`, or a split would leave fewer than
+/// [`TrainConfig::leaf_min_samples`] (or, on a light coordinate, fewer than
+/// [`TrainConfig::min_split_lights`] distinct lights). Validation holds out
+/// whole light positions ([`crate::mlp::Holdout::Lights`] by default), so
+/// every stop decision measures the error on lights a fit has not seen.
+///
+/// `config.build.time_budget` bounds the wall time: once it is spent, nodes
+/// stop splitting and running fits stop with their best weights so far
+/// ([`crate::mlp::MlpTrainer::with_deadline`]); [`LeafRow::budget_cut`]
+/// says which leaves it cut short.
 ///
 /// `progress` is called (from any thread) with the samples of every leaf as
 /// it is finished; they add up to `dataset.len()` by the end, which is what
@@ -88,6 +98,7 @@ pub fn train_scene(
             reason: "must be at least 1",
         });
     }
+    config.leaf.validate()?;
     let layout = dataset.layout();
     if let Some(&k) = config.leaf.ignored_inputs().iter().find(|&&k| k >= layout.dim()) {
         return Err(TrainError::InvalidParameter {
@@ -97,6 +108,8 @@ pub fn train_scene(
         });
     }
     let min_samples = config.leaf_min_samples(layout.dim());
+    let deadline = config.build.time_budget.and_then(|b| start.checked_add(b));
+    let trainer = config.leaf_for(dataset).with_deadline(deadline);
 
     let mut objects = Vec::new();
     let mut leaves = Vec::new();
@@ -105,9 +118,18 @@ pub fn train_scene(
         let data =
             if indices.len() == dataset.len() { Cow::Borrowed(dataset) } else { Cow::Owned(dataset.subset(&indices)?) };
         let columns = data.input_columns();
-        let fitter = LeafFitter { data: &data, trainer: &config.leaf, min_samples, progress };
+        let (lights, _) = light_ids(&data);
+        let fitter = LeafFitter {
+            data: &data,
+            trainer: &trainer,
+            min_samples,
+            lights: &lights,
+            min_split_lights: config.min_split_lights,
+            progress,
+        };
         let build = BuildConfig {
             min_samples: Some(min_samples),
+            max_leaf_samples: config.max_leaf_samples(layout.dim()),
             time_budget: config.build.time_budget.map(|b| b.saturating_sub(start.elapsed())),
             seed: object_seed(config.build.seed, object),
             ..config.build.clone()
@@ -131,6 +153,11 @@ pub fn train_scene(
                 warnings: fit.warnings.clone(),
                 trace: fit.trace.clone(),
                 validation_samples: fit.validation_samples,
+                validation_lights: fit.validation_lights,
+                train_noise: fit.train_noise,
+                validation_noise: fit.validation_noise,
+                budget_cut: fit.termination == crate::Termination::TimeBudget
+                    || fit.warnings.contains(&TrainWarning::DeadlineReached),
             });
         }
         objects.push((object, Rrf::new(layout, tree.map(|f| f.leaf))?));
@@ -149,6 +176,7 @@ pub fn train_scene(
         nodes_fitted,
         wall_seconds: start.elapsed().as_secs_f64(),
         error_threshold: config.build.error_threshold,
+        ignored_view: trainer.ignored_inputs().contains(&rrf_core::Layout::VIEW),
     };
     Ok((scene, report))
 }

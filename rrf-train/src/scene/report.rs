@@ -44,6 +44,34 @@ pub struct LeafRow {
     pub trace: Vec<TraceEntry>,
     /// Samples held out for validation in the fit.
     pub validation_samples: usize,
+    /// Distinct light positions among them.
+    pub validation_lights: usize,
+    /// The training samples' noise floor: the relative error a perfect model
+    /// would show against their targets' own noise
+    /// ([`crate::mlp::noise_floor`]); `None` without variances.
+    pub train_noise: Option<f64>,
+    /// The validation samples' noise floor.
+    pub validation_noise: Option<f64>,
+    /// The time budget stopped the fit early (or left it only
+    /// [`crate::mlp::ITERATIONS_PAST_DEADLINE`] iterations).
+    pub budget_cut: bool,
+}
+
+impl LeafRow {
+    /// The validation error with the noise floor taken out in quadrature
+    /// ([`rrf_kdtree::signal_error`]): the model's part of it.
+    #[must_use]
+    pub fn validation_signal_error(&self) -> f64 {
+        rrf_kdtree::signal_error(self.validation_error, self.validation_noise.unwrap_or(0.0))
+    }
+
+    /// Whether the leaf is limited by its data rather than its model: its
+    /// validation error is within 1.25× its noise floor (the model's own
+    /// part is below 75 % of the noise).
+    #[must_use]
+    pub fn at_noise_floor(&self) -> bool {
+        self.validation_noise.is_some_and(|f| self.validation_error <= 1.25 * f)
+    }
 }
 
 /// What a partitioned training run did: every leaf, and the totals.
@@ -66,6 +94,8 @@ pub struct TrainReport {
     pub wall_seconds: f64,
     /// The error threshold the run used.
     pub error_threshold: f64,
+    /// Whether the networks left the view direction out.
+    pub ignored_view: bool,
 }
 
 impl TrainReport {
@@ -73,6 +103,12 @@ impl TrainReport {
     #[must_use]
     pub fn leaf_count(&self) -> usize {
         self.leaves.len()
+    }
+
+    /// Leaves cut short by the time budget.
+    #[must_use]
+    pub fn budget_cut_leaves(&self) -> usize {
+        self.leaves.iter().filter(|l| l.budget_cut).count()
     }
 
     /// Leaves whose training and validation errors are both below the
@@ -86,12 +122,15 @@ impl TrainReport {
     #[must_use]
     pub fn summary(&self) -> String {
         format!(
-            "{} samples, {} objects, {} leaves ({} below {:.0} %), {} weights, {} bytes, {} nodes fitted in {:.1} s",
+            "{} samples, {} objects, {} leaves ({} below {:.0} %, {} at the noise floor, {} cut short by the time budget), \
+             {} weights, {} bytes, {} nodes fitted in {:.1} s",
             self.samples,
             self.objects,
             self.leaf_count(),
             self.converged_leaves(),
             100.0 * self.error_threshold,
+            self.leaves.iter().filter(|l| l.at_noise_floor()).count(),
+            self.budget_cut_leaves(),
             self.weights,
             self.model_bytes,
             self.nodes_fitted,
@@ -100,7 +139,9 @@ impl TrainReport {
     }
 
     /// Writes the per-leaf table as CSV: `object,leaf,depth,samples,
-    /// train_error,validation_error,lm_iterations,termination,stop,seconds`,
+    /// train_error,validation_error,lm_iterations,termination,stop,seconds,
+    /// validation_samples,validation_lights,train_noise,validation_noise,
+    /// budget_cut` (noise empty without variances),
     /// then `<column>_lo,<column>_hi` of the leaf's box for every raw input
     /// column (`px_lo,px_hi,…`).
     ///
@@ -109,7 +150,11 @@ impl TrainReport {
     pub fn write_csv_to(&self, mut w: impl Write) -> io::Result<()> {
         let dim = self.leaves.first().map_or(0, |l| l.bounds.dim());
         let layout = Layout::new(dim.saturating_sub(rrf_core::GEOMETRY_ATTRIBUTES)).ok();
-        write!(w, "object,leaf,depth,samples,train_error,validation_error,lm_iterations,termination,stop,seconds")?;
+        write!(
+            w,
+            "object,leaf,depth,samples,train_error,validation_error,lm_iterations,termination,stop,seconds,\
+             validation_samples,validation_lights,train_noise,validation_noise,budget_cut"
+        )?;
         for k in 0..dim {
             let name = layout.and_then(|l| l.column_name(k)).unwrap_or_else(|| format!("x{k}"));
             write!(w, ",{name}_lo,{name}_hi")?;
@@ -129,6 +174,16 @@ impl TrainReport {
                 l.termination.name(),
                 l.stop.name(),
                 l.seconds
+            )?;
+            let noise = |f: Option<f64>| f.map_or(String::new(), |f| format!("{f:e}"));
+            write!(
+                w,
+                ",{},{},{},{},{}",
+                l.validation_samples,
+                l.validation_lights,
+                noise(l.train_noise),
+                noise(l.validation_noise),
+                l.budget_cut
             )?;
             for (lo, hi) in l.bounds.min().iter().zip(l.bounds.max()) {
                 write!(w, ",{lo:?},{hi:?}")?;
