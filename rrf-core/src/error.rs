@@ -106,6 +106,20 @@ pub enum CoreError {
         object: u32,
     },
 
+    /// Per-leaf training statistics break a rule of
+    /// [`crate::model::LeafStats`].
+    #[error("leaf statistics of object {object}, leaf {leaf}: {field}: {reason}")]
+    InvalidLeafStats {
+        /// The object id.
+        object: u32,
+        /// The leaf (payload) index in the object's tree.
+        leaf: usize,
+        /// The field that breaks the rule, e.g. `"train_error"`.
+        field: &'static str,
+        /// The value and the rule it breaks.
+        reason: String,
+    },
+
     /// The kd-tree of a model is invalid.
     #[error(transparent)]
     KdTree(#[from] rrf_kdtree::KdTreeError),

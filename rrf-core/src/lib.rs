@@ -16,8 +16,8 @@
 //! option [`Rrf::eval`] and [`Rrf::eval_batch`] agree bit for bit) and
 //! [`CoreError`]. The rest is in a few modules:
 //! - [`model`]: the parts a model is built from (leaf, network,
-//!   normalisation, input mask, material parameter descriptions), for
-//!   training and inspection;
+//!   normalisation, input mask, material parameter descriptions, per-leaf
+//!   training statistics), for training and inspection;
 //! - [`data`]: training samples ([`data::Dataset`], with the CSV sample
 //!   file and its binary form) and the relative L2 error metric;
 //! - [`mod@format`]: the model and sample files' byte layout and atomic
@@ -104,6 +104,7 @@ mod options;
 mod rrf;
 mod scene;
 mod simd;
+mod stats;
 mod tanh;
 #[cfg(feature = "wgsl")]
 pub mod wgsl;
@@ -126,7 +127,8 @@ pub use tanh::Tanh;
 /// [`model::Dense`] layers) and its activation ([`model::fast_tanh`]), the
 /// normalisation ([`model::MinMax`], MATLAB `mapminmax`), the input mask
 /// ([`model::InputMask`]), the material parameters' descriptions
-/// ([`model::MaterialParam`]), and the bounds that make every evaluation
+/// ([`model::MaterialParam`]), what training measured at each leaf
+/// ([`model::LeafStats`]), and the bounds that make every evaluation
 /// finite. The kd-tree they sit in is [`rrf_kdtree::KdTree`].
 pub mod model {
     pub use crate::layout::InputMask;
@@ -134,6 +136,7 @@ pub mod model {
     pub use crate::meta::{MAX_MEANING_BYTES, MAX_NAME_BYTES, MaterialParam};
     pub use crate::minmax::{MAX_GAIN, MIN_RELATIVE_RANGE, MinMax, YMAX, YMIN, column_range};
     pub use crate::mlp::{ACTIVATION_LIMIT, Dense, Mlp};
+    pub use crate::stats::{LeafStats, MAX_STOP_BYTES};
     pub use crate::tanh::{FAST_TANH_MAX_ABS_ERROR, FAST_TANH_MAX_ULPS, fast_tanh};
 }
 

@@ -8,14 +8,16 @@ use crate::meta::{self, MaterialParam};
 use crate::metric::ErrorReport;
 use crate::options::EvalOptions;
 use crate::rrf::PointLight;
+use crate::stats::LeafStats;
 use crate::{CoreError, Layout, Result, Rrf};
 
 /// The trained model of a scene: one [`Rrf`] per object id (objects are
 /// topologically disconnected, so each gets its own partition; Ren et al.
 /// 2013 §5), all with the same attribute layout. This is what a model file
 /// holds, together with metadata that does not change evaluation: the
-/// objects' names ([`SceneRrf::object_name`]) and the names and meanings of
-/// the material parameters ([`SceneRrf::material_params`]).
+/// objects' names ([`SceneRrf::object_name`]), the names and meanings of
+/// the material parameters ([`SceneRrf::material_params`]) and what training
+/// measured at each leaf ([`SceneRrf::leaf_stats`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SceneRrf {
     layout: Layout,
@@ -24,6 +26,8 @@ pub struct SceneRrf {
     object_names: Vec<(u32, String)>,
     /// One per material parameter.
     material_params: Vec<MaterialParam>,
+    /// Sorted by id, each id one of `objects`, one entry per leaf.
+    leaf_stats: Vec<(u32, Vec<LeafStats>)>,
 }
 
 impl SceneRrf {
@@ -41,7 +45,13 @@ impl SceneRrf {
         for (id, rrf) in &objects {
             check_len(|| format!("n_p of object {id}"), layout.n_p(), rrf.layout().n_p())?;
         }
-        Ok(Self { layout, objects, object_names: Vec::new(), material_params: meta::default_params(layout) })
+        Ok(Self {
+            layout,
+            objects,
+            object_names: Vec::new(),
+            material_params: meta::default_params(layout),
+            leaf_stats: Vec::new(),
+        })
     }
 
     /// A scene with a single object, id 0.
@@ -53,6 +63,7 @@ impl SceneRrf {
             objects: vec![(0, rrf)],
             object_names: Vec::new(),
             material_params: meta::default_params(layout),
+            leaf_stats: Vec::new(),
         }
     }
 
@@ -99,6 +110,45 @@ impl SceneRrf {
     #[must_use]
     pub fn material_params(&self) -> &[MaterialParam] {
         &self.material_params
+    }
+
+    /// The same model with these training statistics for the leaves of
+    /// `object`, replacing any it had: `stats[k]` describes leaf `k` (the
+    /// payload index of the object's kd-tree, [`rrf_kdtree::KdTree::payloads`]).
+    ///
+    /// # Errors
+    /// [`CoreError::UnknownObject`] when the model has no such object,
+    /// [`CoreError::DimensionMismatch`] (naming the object, its leaf count
+    /// and the number of statistics) unless there is one per leaf,
+    /// [`CoreError::InvalidLeafStats`] naming the leaf and field of a value
+    /// that breaks the rules of [`LeafStats`].
+    pub fn with_leaf_stats(mut self, object: u32, stats: Vec<LeafStats>) -> Result<Self> {
+        let rrf = self.get(object).ok_or(CoreError::UnknownObject { object })?;
+        check_len(
+            || format!("leaf statistics of object {object} (one per leaf)"),
+            rrf.tree().leaf_count(),
+            stats.len(),
+        )?;
+        for (leaf, s) in stats.iter().enumerate() {
+            s.check().map_err(|(field, reason)| CoreError::InvalidLeafStats { object, leaf, field, reason })?;
+        }
+        match self.leaf_stats.binary_search_by_key(&object, |(id, _)| *id) {
+            Ok(i) => self.leaf_stats[i].1 = stats,
+            Err(i) => self.leaf_stats.insert(i, (object, stats)),
+        }
+        Ok(self)
+    }
+
+    /// The training statistics of an object's leaves, one per leaf in
+    /// payload order; `None` when the object has none (or no model).
+    #[must_use]
+    pub fn leaf_stats(&self, object: u32) -> Option<&[LeafStats]> {
+        self.leaf_stats.binary_search_by_key(&object, |(id, _)| *id).ok().map(|i| self.leaf_stats[i].1.as_slice())
+    }
+
+    /// The objects with training statistics, in increasing id order.
+    pub(crate) fn all_leaf_stats(&self) -> impl Iterator<Item = (u32, &[LeafStats])> {
+        self.leaf_stats.iter().map(|(id, s)| (*id, s.as_slice()))
     }
 
     /// The same model with every object evaluating with `options`

@@ -19,7 +19,10 @@ use common::golden;
 use proptest::prelude::*;
 use rrf_core::glam::Vec3;
 use rrf_core::{
-    Arithmetic, CoreError, EvalOptions, SceneRrf, Tanh, data::Dataset, format::FormatProblem, model::MaterialParam,
+    Arithmetic, CoreError, EvalOptions, SceneRrf, Tanh,
+    data::Dataset,
+    format::FormatProblem,
+    model::{LeafStats, MaterialParam},
 };
 
 fn path(name: &str) -> PathBuf {
@@ -376,6 +379,252 @@ fn section_rules_are_enforced() {
     assert!(matches!(&p, FormatProblem::Invalid { section, .. } if section == "vari"), "{p}");
 }
 
+/// Statistics for the golden model's leaves: the floor's two leaves, one
+/// with everything and one without validation, and the wall's leaf with a
+/// validation error but no noise floor.
+fn golden_stats() -> [(u32, Vec<LeafStats>); 2] {
+    let floor = vec![
+        LeafStats {
+            samples: 1200,
+            validation_samples: 240,
+            train_error: 0.0125,
+            validation_error: Some(0.02),
+            noise_floor: Some(0.0075),
+            stop: "Converged".into(),
+            budget_cut: false,
+        },
+        LeafStats {
+            samples: 90,
+            validation_samples: 0,
+            train_error: 0.25,
+            validation_error: None,
+            noise_floor: None,
+            stop: "MinSamples".into(),
+            budget_cut: false,
+        },
+    ];
+    let wall = vec![LeafStats {
+        samples: 3,
+        validation_samples: 1,
+        train_error: 0.0,
+        validation_error: Some(1.5),
+        noise_floor: None,
+        stop: "TimeBudget".into(),
+        budget_cut: true,
+    }];
+    [(golden::FLOOR, floor), (golden::WALL, wall)]
+}
+
+fn golden_with_stats() -> SceneRrf {
+    golden_stats().into_iter().fold(golden::scene(), |s, (id, v)| s.with_leaf_stats(id, v).unwrap())
+}
+
+/// An `lsta` body decoded from the layout of docs/model-format.md alone.
+fn decode_lsta(body: &[u8]) -> (u32, Vec<LeafStats>) {
+    let u32_at = |at: usize| u32::from_le_bytes(body[at..at + 4].try_into().unwrap());
+    let u64_at = |at: usize| u64::from_le_bytes(body[at..at + 8].try_into().unwrap());
+    let (id, count) = (u32_at(0), u32_at(4));
+    let mut at = 8;
+    let mut out = Vec::new();
+    for _ in 0..count {
+        let flags = u32_at(at + 16);
+        assert_eq!(flags & !7, 0);
+        let value = |offset: usize, bit: u32| {
+            let x = f64::from_bits(u64_at(at + offset));
+            if flags & bit != 0 {
+                Some(x)
+            } else {
+                assert_eq!(x.to_bits(), 0);
+                None
+            }
+        };
+        let n = u32_at(at + 44) as usize;
+        out.push(LeafStats {
+            samples: u64_at(at),
+            validation_samples: u64_at(at + 8),
+            train_error: f64::from_bits(u64_at(at + 20)),
+            validation_error: value(28, 1),
+            noise_floor: value(36, 2),
+            stop: std::str::from_utf8(&body[at + 48..at + 48 + n]).unwrap().to_owned(),
+            budget_cut: flags & 4 != 0,
+        });
+        at += 48 + n;
+    }
+    assert_eq!(at, body.len());
+    (id, out)
+}
+
+#[test]
+fn models_without_stats_are_the_golden_bytes() {
+    let golden = read("model-v2.rrf");
+    let scene = SceneRrf::load(path("model-v2.rrf")).unwrap();
+    assert!(scene.objects().all(|(id, _)| scene.leaf_stats(id).is_none()));
+    assert_eq!(scene.to_bytes().unwrap(), golden);
+    let tiny = SceneRrf::load(path("tiny-v2.rrf")).unwrap();
+    assert_eq!(tiny.leaf_stats(7), None);
+    assert_eq!(tiny.to_bytes().unwrap(), read("tiny-v2.rrf"));
+    assert_eq!(SceneRrf::load(path("model-v1.rrf")).unwrap().leaf_stats(golden::FLOOR), None);
+}
+
+/// The statistics are one `lsta` section per object that has them, after
+/// the sections of the model without them, which are unchanged.
+#[test]
+fn leaf_stats_are_lsta_sections_after_the_unchanged_model() {
+    let with = golden_with_stats();
+    let file = with.to_bytes().unwrap();
+    let sections = split(&file);
+    let golden = split(&read("model-v2.rrf"));
+    assert_eq!(sections[..4], golden[..]);
+    let tags: Vec<&[u8]> = sections[4..].iter().map(|(t, _)| &t[..]).collect();
+    assert_eq!(tags, [&b"lsta"[..], b"lsta"]);
+    for ((_, body), (id, stats)) in sections[4..].iter().zip(golden_stats()) {
+        assert_eq!(decode_lsta(body), (id, stats));
+    }
+    let back = model(&file).unwrap();
+    assert_eq!(back, with);
+    assert_eq!(back.leaf_stats(golden::WALL).unwrap()[0].validation_error, Some(1.5));
+    assert_eq!(back.leaf_stats(golden::FLOOR).unwrap()[1].noise_floor, None);
+    // Evaluation does not change.
+    assert_eq!(eval_bits(&back), eval_bits(&golden::scene()));
+}
+
+/// The `lsta` example of docs/model-format.md, Part 4.
+#[test]
+fn the_worked_lsta_example_is_what_the_writer_writes() {
+    let stats = LeafStats {
+        samples: 1000,
+        validation_samples: 200,
+        train_error: 0.015625,
+        validation_error: Some(0.03125),
+        noise_floor: Some(0.0078125),
+        stop: "TimeBudget".into(),
+        budget_cut: true,
+    };
+    let file = golden::tiny_scene().with_leaf_stats(7, vec![stats.clone()]).unwrap().to_bytes().unwrap();
+    let sections = split(&file);
+    assert_eq!(sections[..3], split(&read("tiny-v2.rrf"))[..]);
+    let mut section = b"lsta".to_vec();
+    section.extend_from_slice(&(sections[3].1.len() as u64).to_le_bytes());
+    section.extend_from_slice(&sections[3].1);
+    let hex: Vec<String> = section.iter().map(|b| format!("{b:02x}")).collect();
+    let documented = "6c 73 74 61 42 00 00 00 00 00 00 00 07 00 00 00 \
+                      01 00 00 00 e8 03 00 00 00 00 00 00 c8 00 00 00 \
+                      00 00 00 00 07 00 00 00 00 00 00 00 00 00 90 3f \
+                      00 00 00 00 00 00 a0 3f 00 00 00 00 00 00 80 3f \
+                      0a 00 00 00 54 69 6d 65 42 75 64 67 65 74";
+    assert_eq!(hex.join(" "), documented.split_whitespace().collect::<Vec<_>>().join(" "));
+    assert_eq!(file.len(), 339 + section.len());
+    assert_eq!(decode_lsta(&sections[3].1), (7, vec![stats]));
+}
+
+/// A reader that does not know `lsta` (a lower-case, optional tag) reads
+/// the model without its statistics: the section renamed to a tag no
+/// reader knows, or removed, gives the golden model.
+#[test]
+fn lsta_is_optional_and_skipped_by_readers_that_do_not_know_it() {
+    let sections = split(&golden_with_stats().to_bytes().unwrap());
+    let mut renamed = sections.clone();
+    for s in &mut renamed[4..] {
+        s.0 = *b"lstz";
+    }
+    assert_eq!(model(&join(b"RRFMODEL", &renamed)).unwrap(), golden::scene());
+    assert_eq!(model(&join(b"RRFMODEL", &sections[..4].to_vec())).unwrap(), golden::scene());
+    // The golden model's bytes plus one lsta section: only that object has
+    // statistics; sections may come in any order.
+    let plain = split(&read("model-v2.rrf"));
+    for at in 0..=plain.len() {
+        let mut s = plain.clone();
+        s.insert(at, sections[5].clone());
+        let m = model(&join(b"RRFMODEL", &s)).unwrap();
+        assert_eq!(m.leaf_stats(golden::WALL), Some(&golden_stats()[1].1[..]), "at {at}");
+        assert_eq!(m.leaf_stats(golden::FLOOR), None);
+    }
+    // A sample file does not know lsta: it is skipped there.
+    let mut s = split(&read("samples-v2.bin"));
+    s.insert(2, sections[4].clone());
+    assert_eq!(Dataset::from_bytes(&join(b"RRFSAMPL", &s), "golden").unwrap(), golden::samples());
+}
+
+#[test]
+fn lsta_rules_are_enforced() {
+    let sections = split(&golden_with_stats().to_bytes().unwrap());
+    let (floor, wall) = (sections[4].clone(), sections[5].clone());
+    let base = sections[..4].to_vec();
+    let fails = |extra: &[([u8; 4], Vec<u8>)]| {
+        let mut s = base.clone();
+        s.extend_from_slice(extra);
+        problem(model(&join(b"RRFMODEL", &s)).unwrap_err())
+    };
+    let invalid = |p: &FormatProblem, sec: &str, fld: &str| matches!(p, FormatProblem::Invalid { section, field, .. } if section == sec && field == fld);
+    // Ids must increase from section to section, so an object appears once.
+    let p = fails(&[wall.clone(), floor.clone()]);
+    assert!(invalid(&p, "lsta #1", "object id"), "{p}");
+    let p = fails(&[floor.clone(), floor.clone()]);
+    assert!(invalid(&p, "lsta #1", "object id"), "{p}");
+    // An object without OBJT.
+    let mut other = wall.clone();
+    other.1[..4].copy_from_slice(&9u32.to_le_bytes());
+    let p = fails(&[other]);
+    assert!(invalid(&p, "lsta #0 (object 9)", "object id") && p.to_string().contains("no OBJT"), "{p}");
+    // A leaf count that is not the object's.
+    for count in [0u32, 1, 3, u32::MAX] {
+        let mut b = floor.clone();
+        b.1[4..8].copy_from_slice(&count.to_le_bytes());
+        let p = fails(&[b]);
+        assert!(invalid(&p, "lsta #0 (object 2)", "leaf count"), "{count}: {p}");
+        assert!(p.to_string().contains(&format!("{count}, but object 2 has 2 leaves")), "{p}");
+    }
+    // Record fields (floor's leaf 0 starts at body offset 8).
+    let record = 8;
+    let edits: [(usize, &[u8], &str); 10] = [
+        (16, &8u32.to_le_bytes(), "leaf 0, flags"),
+        (16, &1u32.to_le_bytes(), "leaf 0, noise floor"), // noise floor present but flag cleared
+        (20, &f64::NAN.to_le_bytes(), "leaf 0, train error"),
+        (20, &(-1.0f64).to_le_bytes(), "leaf 0, train error"),
+        (28, &f64::INFINITY.to_le_bytes(), "leaf 0, validation error"),
+        (36, &f64::NAN.to_le_bytes(), "leaf 0, noise floor"),
+        (8, &1201u64.to_le_bytes(), "leaf 0, validation samples"),
+        (8, &0u64.to_le_bytes(), "leaf 0, validation error"),
+        (48, b"Con erged", "leaf 0, stop"),
+        (48, b"Conv\xc3\xa9ged", "leaf 0, stop"),
+    ];
+    for (at, bytes, field) in edits {
+        let mut b = floor.clone();
+        b.1[record + at..record + at + bytes.len()].copy_from_slice(bytes);
+        let p = fails(&[b]);
+        assert!(invalid(&p, "lsta #0 (object 2)", field), "{field}: {p}");
+    }
+    // An absent value whose bytes are not zero (leaf 1 has no validation).
+    let leaf1 = record + 48 + "Converged".len();
+    let mut b = floor.clone();
+    b.1[leaf1 + 28] = 1;
+    let p = fails(&[b]);
+    assert!(invalid(&p, "lsta #0 (object 2)", "leaf 1, validation error"), "{p}");
+    // A stop text longer than 32 bytes, before its bytes are read.
+    let mut b = floor.clone();
+    b.1[record + 44..record + 48].copy_from_slice(&33u32.to_le_bytes());
+    let p = fails(&[b]);
+    assert!(invalid(&p, "lsta #0 (object 2)", "leaf 0, stop"), "{p}");
+    // Bytes left over.
+    let mut b = wall.clone();
+    b.1.push(0);
+    assert!(matches!(fails(&[b]), FormatProblem::TrailingBytes { .. }));
+    // Every truncation of the body, inside a valid container, is an error
+    // naming the section.
+    for (tag, body) in [&floor, &wall] {
+        for len in 0..body.len() {
+            let p = fails(&[(*tag, body[..len].to_vec())]);
+            let named = match &p {
+                FormatProblem::Truncated { section, .. } | FormatProblem::Invalid { section, .. } => {
+                    section.starts_with("lsta #0")
+                }
+                _ => false,
+            };
+            assert!(named, "len {len}: {p}");
+        }
+    }
+}
+
 /// Offsets in `tiny-v2.rrf`, from the worked example in
 /// docs/model-format.md.
 mod tiny {
@@ -532,11 +781,14 @@ proptest! {
 
     #[test]
     fn damage_under_a_valid_checksum_never_panics(
-        which in 0usize..3,
+        which in 0usize..4,
         edits in prop::collection::vec((any::<prop::sample::Index>(), any::<u8>()), 1..6),
     ) {
-        let name = ["tiny-v2.rrf", "model-v2.rrf", "samples-v2.bin"][which];
-        let bad = damaged(&read(name), &edits);
+        let file = match which {
+            3 => golden_with_stats().to_bytes().unwrap(),
+            _ => read(["tiny-v2.rrf", "model-v2.rrf", "samples-v2.bin"][which]),
+        };
+        let bad = damaged(&file, &edits);
         if which == 2 {
             let _ = Dataset::from_bytes(&bad, "fuzz");
         } else if let Ok(m) = model(&bad) {

@@ -5,7 +5,12 @@ mod common;
 
 use common::random_scene;
 use proptest::prelude::*;
-use rrf_core::{CoreError, SceneRrf, data::Dataset, format::FormatProblem, model::MaterialParam};
+use rrf_core::{
+    CoreError, EvalOptions, SceneRrf, Tanh,
+    data::Dataset,
+    format::FormatProblem,
+    model::{LeafStats, MaterialParam},
+};
 
 fn tmp_dir(name: &str) -> std::path::PathBuf {
     let d = std::env::temp_dir().join(format!("rrf-core-test-{}-{name}", std::process::id()));
@@ -25,14 +30,26 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
 
     #[test]
-    fn round_trip_is_exact(seed in any::<u64>(), n_p in 0usize..4, objects in 1u32..4, named in any::<bool>()) {
+    fn round_trip_is_exact(
+        seed in any::<u64>(),
+        n_p in 0usize..4,
+        objects in 1u32..4,
+        named in any::<bool>(),
+        stats in any::<bool>(),
+    ) {
         let scene = random_scene(seed, n_p, objects);
         let scene = if named { common::with_random_metadata(scene, seed) } else { scene };
+        let scene = if stats { common::with_random_stats(scene, seed) } else { scene };
         let bytes = scene.to_bytes().unwrap();
         let back = SceneRrf::from_bytes(&bytes, "mem").unwrap();
         // PartialEq on f32 would accept -0.0 == 0.0; compare encodings too.
         prop_assert_eq!(&back, &scene);
         prop_assert_eq!(back.to_bytes().unwrap(), bytes);
+        // PartialEq on f64 would accept -0.0 == 0.0 too; compare the bits.
+        for (id, _) in scene.objects() {
+            let bits = |m: &SceneRrf| m.leaf_stats(id).map(|s| s.iter().map(stats_bits).collect::<Vec<_>>());
+            prop_assert_eq!(bits(&back), bits(&scene));
+        }
     }
 
     #[test]
@@ -45,6 +62,129 @@ proptest! {
         }
         prop_assume!(bad != bytes);
         prop_assert!(SceneRrf::from_bytes(&bad, "mem").is_err());
+    }
+}
+
+/// A leaf's statistics with its floats as bits.
+fn stats_bits(s: &LeafStats) -> (u64, u64, u64, Option<u64>, Option<u64>, String, bool) {
+    (
+        s.samples,
+        s.validation_samples,
+        s.train_error.to_bits(),
+        s.validation_error.map(f64::to_bits),
+        s.noise_floor.map(f64::to_bits),
+        s.stop.clone(),
+        s.budget_cut,
+    )
+}
+
+/// Statistics for a leaf of `samples` samples.
+fn stats(samples: u64, validation: Option<(u64, f64, Option<f64>)>, stop: &str) -> LeafStats {
+    LeafStats {
+        samples,
+        validation_samples: validation.map_or(0, |v| v.0),
+        train_error: 0.0125,
+        validation_error: validation.map(|v| v.1),
+        noise_floor: validation.and_then(|v| v.2),
+        stop: stop.to_owned(),
+        budget_cut: stop == "TimeBudget",
+    }
+}
+
+#[test]
+fn leaf_stats_round_trip_with_their_exact_values() {
+    let scene = random_scene(11, 2, 3);
+    let leaves: Vec<usize> = scene.objects().map(|(_, r)| r.tree().leaf_count()).collect();
+    let ids: Vec<u32> = scene.objects().map(|(id, _)| id).collect();
+    let kinds = [
+        stats(1000, Some((250, 0.03, Some(0.01))), "Converged"),
+        stats(7, Some((1, -0.0, None)), "MaxDepth"),
+        stats(0, None, "MinSamples"),
+        stats(u64::MAX, Some((u64::MAX, f64::MAX, Some(f64::MIN_POSITIVE / 2.0))), "TimeBudget"),
+    ];
+    let first: Vec<LeafStats> = (0..leaves[0]).map(|k| kinds[k % kinds.len()].clone()).collect();
+    let last: Vec<LeafStats> = (0..leaves[2]).map(|k| kinds[(k + 1) % kinds.len()].clone()).collect();
+    // Object ids[1] has no statistics.
+    let with =
+        scene.clone().with_leaf_stats(ids[2], last.clone()).unwrap().with_leaf_stats(ids[0], first.clone()).unwrap();
+    let back = SceneRrf::from_bytes(&with.to_bytes().unwrap(), "mem").unwrap();
+    assert_eq!(back, with);
+    assert_ne!(back, scene);
+    for (id, want) in [(ids[0], Some(&first)), (ids[1], None), (ids[2], Some(&last))] {
+        let got = back.leaf_stats(id);
+        assert_eq!(
+            got.map(|s| s.iter().map(stats_bits).collect::<Vec<_>>()),
+            want.map(|s| s.iter().map(stats_bits).collect())
+        );
+    }
+    assert_eq!(back.leaf_stats(1000), None);
+    // The same model without statistics is the same bytes as before.
+    assert_eq!(SceneRrf::from_bytes(&scene.to_bytes().unwrap(), "mem").unwrap().leaf_stats(ids[0]), None);
+    // Replacing an object's statistics.
+    let again = back.with_leaf_stats(ids[0], last.iter().cycle().take(leaves[0]).cloned().collect()).unwrap();
+    assert_eq!(again.leaf_stats(ids[0]).unwrap()[0], last[0]);
+    assert_eq!(again.leaf_stats(ids[2]).unwrap(), &last[..]);
+}
+
+#[test]
+fn leaf_stats_are_validated() {
+    let scene = random_scene(12, 1, 2);
+    let (id, rrf) = scene.objects().nth(1).unwrap();
+    let n = rrf.tree().leaf_count();
+    let good = vec![stats(10, Some((2, 0.5, Some(0.25))), "Converged"); n];
+    let e = scene.clone().with_leaf_stats(77, good.clone()).unwrap_err();
+    assert!(matches!(e, CoreError::UnknownObject { object: 77 }), "{e}");
+    let e = scene.clone().with_leaf_stats(id, vec![good[0].clone(); n + 1]).unwrap_err();
+    assert_eq!(e.to_string(), format!("leaf statistics of object {id} (one per leaf): expected {n}, found {}", n + 1));
+    let bad = |k: usize, f: fn(&mut LeafStats)| {
+        let mut v = good.clone();
+        f(&mut v[k]);
+        scene.clone().with_leaf_stats(id, v).unwrap_err()
+    };
+    let last = n - 1;
+    for (f, field) in [
+        ((|s| s.train_error = f64::NAN) as fn(&mut LeafStats), "train_error"),
+        (|s| s.train_error = f64::INFINITY, "train_error"),
+        (|s| s.train_error = -0.5, "train_error"),
+        (|s| s.validation_error = Some(f64::NAN), "validation_error"),
+        (|s| s.noise_floor = Some(f64::NEG_INFINITY), "noise_floor"),
+        (|s| s.validation_samples = 11, "validation_samples"),
+        (|s| s.validation_samples = 0, "validation_error"),
+        (|s| s.stop = String::new(), "stop"),
+        (|s| s.stop = "Max depth".into(), "stop"),
+        (|s| s.stop = "y".repeat(33), "stop"),
+    ] {
+        let e = bad(last, f);
+        assert!(
+            matches!(&e, CoreError::InvalidLeafStats { object, leaf, field: fd, .. } if *object == id && *leaf == last && *fd == field),
+            "{e}"
+        );
+        assert!(e.to_string().starts_with(&format!("leaf statistics of object {id}, leaf {last}: {field}: ")), "{e}");
+    }
+    assert!(bad(0, |s| s.train_error = f64::NAN).to_string().contains("NaN"));
+    // The statistics survive the other builders.
+    let with = scene.with_leaf_stats(id, good.clone()).unwrap();
+    let with = with.with_options(EvalOptions { tanh: Tanh::Exact, ..EvalOptions::default() });
+    let with = common::with_random_metadata(with, 3);
+    assert_eq!(with.leaf_stats(id), Some(&good[..]));
+    assert_eq!(SceneRrf::from_bytes(&with.to_bytes().unwrap(), "mem").unwrap().leaf_stats(id), Some(&good[..]));
+}
+
+#[test]
+fn every_truncation_of_a_file_with_stats_is_an_error() {
+    let scene = common::with_random_stats(random_scene(42, 3, 2), 1);
+    assert!(scene.objects().any(|(id, _)| scene.leaf_stats(id).is_some()));
+    let bytes = scene.to_bytes().unwrap();
+    assert_eq!(SceneRrf::from_bytes(&bytes, "mem").unwrap(), scene);
+    for len in 0..bytes.len() {
+        let p = problem(SceneRrf::from_bytes(&bytes[..len], "mem").unwrap_err());
+        assert!(
+            matches!(
+                p,
+                FormatProblem::Length { .. } | FormatProblem::WrongMagic { .. } | FormatProblem::TooShort { .. }
+            ),
+            "len {len}: {p}"
+        );
     }
 }
 

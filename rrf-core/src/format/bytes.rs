@@ -45,6 +45,11 @@ impl Writer {
         self.u32(x.to_bits());
     }
 
+    /// An f64 as its IEEE 754 bits.
+    pub(crate) fn f64(&mut self, x: f64) {
+        self.u64(x.to_bits());
+    }
+
     pub(crate) fn f32s(&mut self, xs: &[f32]) {
         self.buf.reserve(4 * xs.len());
         for &x in xs {
@@ -171,6 +176,11 @@ impl<'a> Reader<'a> {
         self.array(field).map(u64::from_le_bytes)
     }
 
+    /// An f64 from its IEEE 754 bits (any bits: the caller validates).
+    pub(crate) fn f64(&mut self, field: &str) -> Result<f64> {
+        self.u64(field).map(f64::from_bits)
+    }
+
     /// The bytes of `count` items of `size` bytes each, checked against the
     /// bytes left before anything is allocated.
     fn items(&mut self, count: u64, size: u64, field: &str) -> Result<&'a [u8]> {
@@ -228,17 +238,20 @@ mod tests {
         w.u32(0x0403_0201);
         w.f32(-0.0);
         w.text("é");
+        w.f64(-2.0);
         w.end_section(at);
         let b = w.into_bytes();
         assert_eq!(&b[..4], b"TEST");
-        assert_eq!(&b[4..12], &14u64.to_le_bytes());
+        assert_eq!(&b[4..12], &22u64.to_le_bytes());
         assert_eq!(&b[12..16], &[1, 2, 3, 4]);
         assert_eq!(&b[16..20], &[0, 0, 0, 0x80]);
-        assert_eq!(&b[20..], &[2, 0, 0, 0, 0xC3, 0xA9]);
+        assert_eq!(&b[20..26], &[2, 0, 0, 0, 0xC3, 0xA9]);
+        assert_eq!(&b[26..], &[0, 0, 0, 0, 0, 0, 0, 0xC0]);
         let mut r = Reader::new("m", "TEST".into(), &b[12..], 12);
         assert_eq!(r.u32("x").unwrap(), 0x0403_0201);
         assert_eq!(r.u32("y").unwrap(), (-0.0f32).to_bits());
         assert_eq!(r.text(2, "z").unwrap(), "é");
+        assert_eq!(r.f64("w").unwrap(), -2.0);
         r.finish().unwrap();
     }
 

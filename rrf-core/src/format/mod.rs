@@ -68,6 +68,9 @@ pub const TAG_LAYOUT: [u8; 4] = *b"LAYT";
 pub const TAG_OBJECT_NAMES: [u8; 4] = *b"onam";
 /// Section `OBJT` (required, models): one object's kd-tree and leaves.
 pub const TAG_OBJECT: [u8; 4] = *b"OBJT";
+/// Section `lsta` (optional, models): one object's per-leaf training
+/// statistics ([`crate::model::LeafStats`]).
+pub const TAG_LEAF_STATS: [u8; 4] = *b"lsta";
 /// Section `DATA` (required, samples): inputs and targets.
 pub const TAG_SAMPLES: [u8; 4] = *b"DATA";
 /// Section `OBJS` (required, samples with an object column): object ids.

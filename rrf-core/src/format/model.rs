@@ -1,11 +1,12 @@
-//! The model file's sections: `LAYT`, `onam` and one `OBJT` per object.
+//! The model file's sections: `LAYT`, `onam`, one `OBJT` per object and
+//! one `lsta` per object with training statistics.
 
 use rrf_kdtree::{Aabb, KdTree, Node};
 
 use super::bytes::{Reader, Writer};
 use super::{
-    Activation, MODEL, TAG_LAYOUT, TAG_OBJECT, TAG_OBJECT_NAMES, at_most_one, begin, exactly_one, finish, payload,
-    sections, shared,
+    Activation, MODEL, TAG_LAYOUT, TAG_LEAF_STATS, TAG_OBJECT, TAG_OBJECT_NAMES, at_most_one, begin, exactly_one,
+    finish, payload, sections, shared,
 };
 use crate::error::FormatProblem;
 use crate::layout::InputMask;
@@ -13,6 +14,7 @@ use crate::leaf::Leaf;
 use crate::minmax::MinMax;
 use crate::mlp::Dense;
 use crate::mlp::Mlp;
+use crate::stats::{LeafStats, MAX_STOP_BYTES};
 use crate::{Layout, MAX_WIDTH, Result, Rrf, SceneRrf};
 
 /// Node kinds in `OBJT`.
@@ -20,6 +22,17 @@ const NODE_LEAF: u32 = 0;
 const NODE_SPLIT: u32 = 1;
 /// Size of a node record.
 const NODE_BYTES: u64 = 20;
+
+/// The flag bits of an `lsta` record: which optional values it holds, and
+/// the budget cut.
+const STATS_VALIDATION_ERROR: u32 = 1;
+const STATS_NOISE_FLOOR: u32 = 2;
+const STATS_BUDGET_CUT: u32 = 4;
+const STATS_FLAGS: u32 = STATS_VALIDATION_ERROR | STATS_NOISE_FLOOR | STATS_BUDGET_CUT;
+/// Offsets of the fields in an `lsta` record.
+const STATS_FLAGS_AT: u64 = 16;
+const STATS_VALIDATION_ERROR_AT: u64 = 28;
+const STATS_NOISE_FLOOR_AT: u64 = 36;
 
 /// The model as a format-2 file.
 pub(crate) fn encode_scene(scene: &SceneRrf) -> Vec<u8> {
@@ -31,7 +44,38 @@ pub(crate) fn encode_scene(scene: &SceneRrf) -> Vec<u8> {
         write_object(&mut w, id, rrf);
         w.end_section(at);
     }
+    for (id, stats) in scene.all_leaf_stats() {
+        let at = w.begin_section(&TAG_LEAF_STATS);
+        write_stats(&mut w, id, stats);
+        w.end_section(at);
+    }
     finish(w)
+}
+
+/// `lsta`: `u32` object id, `u32` leaf count, then one record per leaf.
+fn write_stats(w: &mut Writer, id: u32, stats: &[LeafStats]) {
+    w.u32(id);
+    w.count(stats.len());
+    for s in stats {
+        w.u64(s.samples);
+        w.u64(s.validation_samples);
+        let mut flags = 0;
+        for (set, bit) in [
+            (s.validation_error.is_some(), STATS_VALIDATION_ERROR),
+            (s.noise_floor.is_some(), STATS_NOISE_FLOOR),
+            (s.budget_cut, STATS_BUDGET_CUT),
+        ] {
+            if set {
+                flags |= bit;
+            }
+        }
+        w.u32(flags);
+        w.f64(s.train_error);
+        // An absent value is stored as 8 zero bytes.
+        w.f64(s.validation_error.unwrap_or(0.0));
+        w.f64(s.noise_floor.unwrap_or(0.0));
+        w.text(&s.stop);
+    }
 }
 
 fn write_object(w: &mut Writer, id: u32, rrf: &Rrf) {
@@ -88,7 +132,7 @@ fn write_leaf(w: &mut Writer, leaf: &Leaf) {
 
 /// A model from format-2 bytes.
 pub(crate) fn decode_scene(bytes: &[u8], origin: &str) -> Result<SceneRrf> {
-    let all = sections(MODEL, bytes, origin, &[TAG_LAYOUT, TAG_OBJECT_NAMES, TAG_OBJECT])?;
+    let all = sections(MODEL, bytes, origin, &[TAG_LAYOUT, TAG_OBJECT_NAMES, TAG_OBJECT, TAG_LEAF_STATS])?;
     let (layout, params) = shared::read_layout(exactly_one(&all, TAG_LAYOUT, "LAYT", origin)?, origin)?;
     let names = match at_most_one(&all, TAG_OBJECT_NAMES, origin)? {
         Some(s) => shared::read_names(s, origin)?,
@@ -112,12 +156,98 @@ pub(crate) fn decode_scene(bytes: &[u8], origin: &str) -> Result<SceneRrf> {
         objects.push((id, read_object(&mut r, layout)?));
         r.finish()?;
     }
-    // Ids increase, the layout is shared and the metadata was validated as
-    // it was read, so this does not fail.
+    let mut stats: Vec<(u32, Vec<LeafStats>)> = Vec::new();
+    for (i, section) in all.iter().filter(|s| s.tag == TAG_LEAF_STATS).enumerate() {
+        let mut r = section.reader(origin, format!("lsta #{i}"));
+        let at = r.offset();
+        let id = r.u32("object id")?;
+        if let Some(&(last, _)) = stats.last()
+            && id <= last
+        {
+            return Err(r.invalid(
+                "object id",
+                at,
+                format!("object ids must increase from section to section, {id} follows {last}"),
+            ));
+        }
+        r.section = format!("lsta #{i} (object {id})");
+        let Ok(k) = objects.binary_search_by_key(&id, |(o, _)| *o) else {
+            return Err(r.invalid("object id", at, format!("object {id} has no OBJT section")));
+        };
+        let leaves = objects[k].1.tree().leaf_count();
+        let count_at = r.offset();
+        let count = r.u32("leaf count")?;
+        if count as usize != leaves {
+            return Err(r.invalid("leaf count", count_at, format!("{count}, but object {id} has {leaves} leaves")));
+        }
+        // `leaves` counts leaves that were read, so the reservation is bounded.
+        let mut list = Vec::with_capacity(leaves);
+        for leaf in 0..count {
+            r.context = format!("leaf {leaf}, ");
+            list.push(read_stats(&mut r)?);
+        }
+        r.context.clear();
+        r.finish()?;
+        stats.push((id, list));
+    }
+    // Ids increase, the layout is shared, and the metadata and the leaf
+    // statistics (their objects and counts included) were validated as they
+    // were read, so this does not fail.
     SceneRrf::new(layout, objects)
         .and_then(|s| s.with_object_names(names))
         .and_then(|s| s.with_material_params(params))
+        .and_then(|s| stats.into_iter().try_fold(s, |s, (id, list)| s.with_leaf_stats(id, list)))
         .map_err(|e| payload(origin, e))
+}
+
+/// One `lsta` record, validated.
+fn read_stats(r: &mut Reader<'_>) -> Result<LeafStats> {
+    let at = r.offset();
+    let samples = r.u64("samples")?;
+    let validation_samples = r.u64("validation samples")?;
+    let flags = r.u32("flags")?;
+    let train_error = r.f64("train error")?;
+    let validation_error = r.f64("validation error")?;
+    let noise_floor = r.f64("noise floor")?;
+    let stop = r.text(MAX_STOP_BYTES, "stop")?;
+    if flags & !STATS_FLAGS != 0 {
+        return Err(r.invalid("flags", at + STATS_FLAGS_AT, format!("{flags:#x}: bits 3 to 31 must be zero")));
+    }
+    let optional = |bit: u32, value: f64, field: &str, offset: u64| {
+        if flags & bit != 0 {
+            Ok(Some(value))
+        } else if value.to_bits() == 0 {
+            Ok(None)
+        } else {
+            Err(r.invalid(field, at + offset, "its flag is clear (no value), so its 8 bytes must be zero"))
+        }
+    };
+    let stats = LeafStats {
+        samples,
+        validation_samples,
+        train_error,
+        validation_error: optional(
+            STATS_VALIDATION_ERROR,
+            validation_error,
+            "validation error",
+            STATS_VALIDATION_ERROR_AT,
+        )?,
+        noise_floor: optional(STATS_NOISE_FLOOR, noise_floor, "noise floor", STATS_NOISE_FLOOR_AT)?,
+        stop,
+        budget_cut: flags & STATS_BUDGET_CUT != 0,
+    };
+    stats.check().map_err(|(field, reason)| {
+        let offset = match field {
+            "samples" => 0,
+            "validation_samples" => 8,
+            "train_error" => 20,
+            "validation_error" => STATS_VALIDATION_ERROR_AT,
+            "noise_floor" => STATS_NOISE_FLOOR_AT,
+            _ => 44,
+        };
+        r.invalid(&field.replace('_', " "), at + offset, reason)
+    })?;
+    Ok(stats)
 }
 
 fn read_object(r: &mut Reader<'_>, layout: Layout) -> Result<Rrf> {

@@ -10,7 +10,7 @@ use rrf_core::glam::Vec3;
 use rrf_core::{
     Layout, Rrf, SceneRrf,
     data::{Dataset, Sample},
-    model::{InputMask, Leaf, MaterialParam, MinMax, Mlp},
+    model::{InputMask, Leaf, LeafStats, MaterialParam, MinMax, Mlp},
     rrf_kdtree::{Aabb, KdTree, Partition},
 };
 
@@ -138,4 +138,39 @@ pub fn with_random_metadata(scene: SceneRrf, seed: u64) -> SceneRrf {
         })
         .collect();
     scene.with_object_names(names).unwrap().with_material_params(params).unwrap()
+}
+
+/// Training statistics for the leaves of `rrf`, with every optional value
+/// both present and absent, zeros, both budget flags and varied stop texts.
+pub fn random_leaf_stats(g: &mut Gen, rrf: &Rrf) -> Vec<LeafStats> {
+    let stops = ["Converged", "MaxDepth", "MinSamples", "TimeBudget", "x", "Some_reason-2!"];
+    (0..rrf.tree().leaf_count())
+        .map(|_| {
+            let samples = g.next_u64() >> (g.below(64) as u32);
+            let validation_samples = if g.below(4) == 0 { 0 } else { samples / (1 + g.below(5) as u64) };
+            let error = |g: &mut Gen| if g.below(5) == 0 { 0.0 } else { f64::from(g.range(0.0, 2.0)) / 7.0 };
+            let with_validation = validation_samples > 0;
+            LeafStats {
+                samples,
+                validation_samples,
+                train_error: error(g),
+                validation_error: (with_validation && g.below(4) > 0).then(|| error(g)),
+                noise_floor: (with_validation && g.below(2) > 0).then(|| error(g)),
+                stop: stops[g.below(stops.len())].to_owned(),
+                budget_cut: g.below(3) == 0,
+            }
+        })
+        .collect()
+}
+
+/// `scene` with random training statistics for some of its objects.
+pub fn with_random_stats(scene: SceneRrf, seed: u64) -> SceneRrf {
+    let mut g = Gen::new(seed ^ 0x57a75);
+    let mut out = scene.clone();
+    for (id, rrf) in scene.objects() {
+        if g.below(4) > 0 {
+            out = out.with_leaf_stats(id, random_leaf_stats(&mut g, rrf)).unwrap();
+        }
+    }
+    out
 }
