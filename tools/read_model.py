@@ -3,8 +3,9 @@
 
 Written from ``docs/model-format.md`` alone, without reading the Rust code,
 to show that the document specifies the format completely: Part 1 (the
-container), Part 2 (the model file), Part 3 (evaluation), Part 5 (the CSV
-sample file, and the binary sample file) and Part 6 (format 1).
+container), Part 2 (the model file, its optional leaf statistics ``lsta``
+included), Part 3 (evaluation), Part 5 (the CSV sample file, and the binary
+sample file) and Part 6 (format 1).
 
 Install (numpy is the only dependency besides the standard library)::
 
@@ -77,6 +78,10 @@ MAX_NP = 116
 MAX_WIDTH = 128
 MAX_NAME = 255
 MAX_MEANING = 1023
+MAX_STOP = 32
+STATS_VALIDATION_ERROR = 1
+STATS_NOISE_FLOOR = 2
+STATS_BUDGET_CUT = 4
 BOUND_LIMIT = 1e37
 ACT_IDENTITY = 0
 ACT_TANH = 1
@@ -139,6 +144,9 @@ class Cursor:
 
     def u8(self, what: str) -> int:
         return self.take(1, what)[0]
+
+    def f64(self, what: str) -> float:
+        return struct.unpack("<d", self.take(8, what))[0]
 
     def f32s(self, n: int, what: str, finite: bool = True) -> np.ndarray:
         off = self.pos
@@ -214,6 +222,19 @@ class Node:
 
 
 @dataclass
+class LeafStats:
+    """What training measured at one leaf (section ``lsta``, Part 2)."""
+
+    samples: int  # training and validation together
+    validation_samples: int
+    train_error: float  # relative L2
+    validation_error: float | None
+    noise_floor: float | None
+    stop: str
+    budget_cut: bool
+
+
+@dataclass
 class Obj:
     id: int
     D: int
@@ -222,6 +243,7 @@ class Obj:
     nodes: list
     leaves: list
     name: str | None = None
+    stats: list | None = None  # LeafStats per leaf, from ``lsta``; None without
 
 
 @dataclass
@@ -568,10 +590,64 @@ def _read_objt(data: bytes, start: int, blen: int, path: str, idx: int, D_expect
     return Obj(oid, D, bmin, bmax, nodes, leaves)
 
 
+def _read_lsta(data: bytes, start: int, blen: int, path: str, idx: int, objects: dict, prev: int) -> tuple:
+    """Part 2 ``lsta``: returns (object id, [LeafStats]); ``prev`` is the previous lsta's id (or -1)."""
+    cur = Cursor(data, start, start + blen, f"{path}: lsta #{idx}")
+    off = cur.pos
+    oid = cur.u32("object id")
+    if oid <= prev:
+        raise cur.fail("object id", f"id {oid} is not greater than the previous lsta's ({prev})", off)
+    cur.where = f"{path}: lsta #{idx} (object {oid})"
+    if oid not in objects:
+        raise cur.fail("object id", f"object {oid} has no OBJT section", off)
+    off = cur.pos
+    K = cur.u32("leaf count K")
+    if K != len(objects[oid].leaves):
+        raise cur.fail("leaf count K", f"K = {K}, but object {oid} has {len(objects[oid].leaves)} leaves", off)
+    cur.need(49 * K, f"{K} leaf records")
+    stats = []
+    for k in range(K):
+        lw = f"leaf {k}"
+        rec = cur.pos
+        samples = cur.u64(f"{lw} samples")
+        vsamples = cur.u64(f"{lw} validation_samples")
+        flags = cur.u32(f"{lw} flags")
+        values = [cur.f64(f"{lw} {name}") for name in ("train_error", "validation_error", "noise_floor")]
+        stop = cur.text(f"{lw} stop", 1, MAX_STOP)
+        if flags & ~7:
+            raise cur.fail(f"{lw} flags", f"flags 0x{flags:X}: bits 3..31 must be 0", rec + 16)
+        if vsamples > samples:
+            raise cur.fail(
+                f"{lw} validation_samples", f"{vsamples} validation samples, more than the {samples} samples", rec + 8
+            )
+        train = values[0]
+        opt = []
+        for name, bit, at, v in (
+            ("validation_error", STATS_VALIDATION_ERROR, 28, values[1]),
+            ("noise_floor", STATS_NOISE_FLOOR, 36, values[2]),
+        ):
+            if flags & bit:
+                if vsamples == 0:
+                    raise cur.fail(f"{lw} {name}", "present, but the leaf has no validation samples", rec + at)
+                opt.append(v)
+            else:
+                if struct.pack("<d", v) != bytes(8):
+                    raise cur.fail(f"{lw} {name}", "absent (flag clear), but its 8 bytes are not 0", rec + at)
+                opt.append(None)
+        for name, at, v in (("train_error", 20, train), ("validation_error", 28, opt[0]), ("noise_floor", 36, opt[1])):
+            if v is not None and not (math.isfinite(v) and v >= 0.0):
+                raise cur.fail(f"{lw} {name}", f"{v} is not a finite number >= 0", rec + at)
+        if not all(0x21 <= ord(c) <= 0x7E for c in stop):
+            raise cur.fail(f"{lw} stop", f"{stop!r} has a character outside 0x21..0x7E", rec + 48)
+        stats.append(LeafStats(samples, vsamples, train, opt[0], opt[1], stop, bool(flags & STATS_BUDGET_CUT)))
+    cur.done()
+    return oid, stats
+
+
 def parse_model(data: bytes, path: str = "model") -> Model:
     if len(data) > MODEL_LIMIT:
         raise FormatError(f"{path}: file of {len(data)} bytes is larger than the 1 GiB a model may have")
-    version, rest = read_container(data, MODEL_MAGIC, "model", {"LAYT", "onam", "OBJT"}, path)
+    version, rest = read_container(data, MODEL_MAGIC, "model", {"LAYT", "onam", "OBJT", "lsta"}, path)
     if version == 1:
         return parse_model_v1(data, path)
     sections, skipped = rest
@@ -602,6 +678,11 @@ def parse_model(data: bytes, path: str = "model") -> Model:
         prev = obj.id
         obj.name = names.get(obj.id)
         objects[obj.id] = obj
+    prev = -1
+    for i, (_, start, blen) in enumerate(s for s in sections if s[0] == "lsta"):
+        oid, stats = _read_lsta(data, start, blen, path, i, objects, prev)
+        prev = oid
+        objects[oid].stats = stats
     return Model(2, n_p, pnames, pmeans, names, objects, skipped, [(t, s - 12, n) for t, s, n in sections])
 
 
@@ -1286,6 +1367,18 @@ def cmd_inspect(args) -> int:
                 f"    network {net} ({nw} weights and biases); "
                 f"output xoffset {_short(lf.out_xoffset)}, gain {_short(lf.out_gain)}"
             )
+            if obj.stats is not None:
+                st = obj.stats[k]
+
+                def pct(e):
+                    return "none" if e is None else f"{100 * e:.2f}%"
+
+                print(
+                    f"    training: {st.samples} samples ({st.validation_samples} validation), "
+                    f"train {pct(st.train_error)}, validation {pct(st.validation_error)}, "
+                    f"noise floor {pct(st.noise_floor)}, stop {st.stop}"
+                    + (" (budget cut)" if st.budget_cut else "")
+                )
     return 0
 
 
