@@ -3,6 +3,7 @@
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
+use rrf::rrf_core::model::LeafStats;
 use rrf::rrf_kdtree::LeafInfo;
 use rrf::{Layout, Leaf, Rrf};
 use serde::Serialize;
@@ -14,7 +15,9 @@ use crate::error::{CliError, CliResult};
 pub struct InspectArgs {
     /// Model file (from `rrf train`).
     model: PathBuf,
-    /// Also list every leaf: depth, inputs, weights, dropped columns and the box of its split sides.
+    /// Also list every leaf: depth, inputs, weights, dropped columns, the box of its split sides and, when the model
+    /// records them, its training statistics: training and validation errors, noise floor, why it was not split,
+    /// samples.
     #[arg(long)]
     leaves: bool,
     /// Print one JSON document on stdout instead of text (its fields with --help).
@@ -35,7 +38,14 @@ pub struct InspectArgs {
     ///   leaf_list        [{payload: leaf index, depth, inputs: columns read (count), weights,
     ///                      hidden: [widths], dropped_columns: [names],
     ///                      box: {column: [lo, hi]} for every column a split bounds, clipped to the
-    ///                      object's training box; {} for a leaf without splits}]
+    ///                      object's training box; {} for a leaf without splits,
+    ///                      and what training measured there (all null when the model does not record it):
+    ///                      samples: training and validation samples together, validation_samples,
+    ///                      train_error, validation_error: relative L2 errors (0.02 = 2 %; validation_error
+    ///                      null when not measured), noise_floor: the relative L2 error a perfect model would
+    ///                      show against the validation targets' noise (null without variance),
+    ///                      stop: why the leaf was not split (e.g. "Converged", "MaxDepth", "MinSamples",
+    ///                      "TimeBudget"), budget_cut: whether the time budget stopped its fit early}]
     #[arg(long, verbatim_doc_comment)]
     json: bool,
 }
@@ -94,6 +104,13 @@ struct LeafJson {
     dropped_columns: Vec<String>,
     #[serde(rename = "box")]
     bounds: OrderedMap<[f32; 2]>,
+    samples: Option<u64>,
+    validation_samples: Option<u64>,
+    train_error: Option<f64>,
+    validation_error: Option<f64>,
+    noise_floor: Option<f64>,
+    stop: Option<String>,
+    budget_cut: Option<bool>,
 }
 
 /// The dropped (constant, left out of the network's input) columns of each
@@ -172,7 +189,7 @@ fn split_sides(rrf: &Rrf, info: &LeafInfo) -> Vec<(usize, f32, f32)> {
         .collect()
 }
 
-fn leaf_json(rrf: &Rrf, info: &LeafInfo, leaf: &Leaf, dropped: &[usize]) -> LeafJson {
+fn leaf_json(rrf: &Rrf, info: &LeafInfo, leaf: &Leaf, dropped: &[usize], stats: Option<&LeafStats>) -> LeafJson {
     let layout = rrf.layout();
     LeafJson {
         payload: info.payload,
@@ -182,7 +199,36 @@ fn leaf_json(rrf: &Rrf, info: &LeafInfo, leaf: &Leaf, dropped: &[usize]) -> Leaf
         hidden: leaf.mlp().hidden(),
         dropped_columns: dropped.iter().map(|&k| name(layout, k)).collect(),
         bounds: OrderedMap(split_sides(rrf, info).into_iter().map(|(d, lo, hi)| (name(layout, d), [lo, hi])).collect()),
+        samples: stats.map(|s| s.samples),
+        validation_samples: stats.map(|s| s.validation_samples),
+        train_error: stats.map(|s| s.train_error),
+        validation_error: stats.and_then(|s| s.validation_error),
+        noise_floor: stats.and_then(|s| s.noise_floor),
+        stop: stats.map(|s| s.stop.clone()),
+        budget_cut: stats.map(|s| s.budget_cut),
     }
+}
+
+/// A relative error as a percentage, `none` when absent.
+fn percent(e: Option<f64>) -> String {
+    e.map_or_else(|| "none".into(), |e| format!("{:.2}%", 100.0 * e))
+}
+
+/// `, train 1.25%, validation 2.00%, noise floor 0.75%, stop Converged,
+/// 1200 samples (240 validation)`: the end of a leaf's text line, empty
+/// when the model has no statistics.
+fn stats_text(stats: Option<&LeafStats>) -> String {
+    let Some(s) = stats else { return String::new() };
+    format!(
+        ", train {}, validation {}, noise floor {}, stop {}{}, {} samples ({} validation)",
+        percent(Some(s.train_error)),
+        percent(s.validation_error),
+        percent(s.noise_floor),
+        s.stop,
+        if s.budget_cut { " (budget cut)" } else { "" },
+        s.samples,
+        s.validation_samples
+    )
 }
 
 pub fn run(a: &InspectArgs) -> CliResult<Stdout> {
@@ -224,22 +270,25 @@ pub fn run(a: &InspectArgs) -> CliResult<Stdout> {
         ));
         let mut leaf_list = Vec::new();
         if a.leaves {
+            let stats = model.leaf_stats(id);
             for info in tree.leaves() {
                 let leaf = &tree.payloads()[info.payload];
-                leaf_list.push(leaf_json(rrf, &info, leaf, &dropped[info.payload]));
+                let stats = stats.and_then(|s| s.get(info.payload));
+                leaf_list.push(leaf_json(rrf, &info, leaf, &dropped[info.payload], stats));
                 let sides: Vec<String> = split_sides(rrf, &info)
                     .into_iter()
                     .map(|(d, lo, hi)| format!("{} [{lo:.4}, {hi:.4}]", name(layout, d)))
                     .collect();
                 let names: Vec<String> = dropped[info.payload].iter().map(|&k| name(layout, k)).collect();
                 out.line(format_args!(
-                    "  leaf {}: depth {}, {} inputs, {} weights, dropped: {}, box: {}",
+                    "  leaf {}: depth {}, {} inputs, {} weights, dropped: {}, box: {}{}",
                     info.payload,
                     info.depth,
                     leaf.mask().len(),
                     leaf.mlp().n_params(),
                     if names.is_empty() { "none".into() } else { names.join(",") },
-                    if sides.is_empty() { "the object's box".into() } else { sides.join(" ") }
+                    if sides.is_empty() { "the object's box".into() } else { sides.join(" ") },
+                    stats_text(stats)
                 ));
             }
         }

@@ -969,3 +969,106 @@ fn a_model_file_is_not_a_sample_file() {
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(stderr.contains("this is a model file, not a sample file"), "{stderr}");
 }
+
+/// `rrf inspect --leaves` shows what training measured at each leaf, as
+/// text and as JSON, for a model that records it (object 0 here) and as
+/// nothing (text) or nulls (JSON) where it does not (object 1, and a model
+/// without statistics).
+#[test]
+fn inspect_shows_leaf_stats_beside_the_noise_floor() {
+    use rrf::rrf_core::model::LeafStats;
+    let d = dir("inspect-stats");
+    let samples = d.join("train.csv");
+    synthetic(&samples, 0.5);
+    let model = d.join("model.rrf");
+    run(rrf()
+        .args(["train", "--hidden", "2", "--min-samples", "100", "--max-depth", "1", "--threshold", "0", "--samples"])
+        .arg(&samples)
+        .arg("--out")
+        .arg(&model));
+    let trained = SceneRrf::load(&model).unwrap();
+    // Rebuilt from its objects, so that it has no statistics whatever the
+    // trainer records.
+    let plain = SceneRrf::new(trained.layout(), trained.objects().map(|(id, r)| (id, r.clone()))).unwrap();
+    let (floor, wall) = (plain.get(0).unwrap().tree(), plain.get(1).unwrap().tree());
+    assert!(floor.leaf_count() >= 2 && wall.leaf_count() >= 1);
+    let stats: Vec<LeafStats> = (0..floor.leaf_count())
+        .map(|k| LeafStats {
+            samples: 1200 + k as u64,
+            validation_samples: if k == 0 { 240 } else { 0 },
+            train_error: 0.0125 * (1 + k) as f64,
+            validation_error: (k == 0).then_some(0.02),
+            noise_floor: (k == 0).then_some(0.0075),
+            stop: if k == 0 { "Converged" } else { "TimeBudget" }.into(),
+            budget_cut: k != 0,
+        })
+        .collect();
+    let with = plain.clone().with_leaf_stats(0, stats.clone()).unwrap();
+    let (with_path, plain_path) = (d.join("with.rrf"), d.join("plain.rrf"));
+    with.save(&with_path).unwrap();
+    plain.save(&plain_path).unwrap();
+
+    let (_, text) = run(rrf().arg("inspect").arg(&with_path).arg("--leaves"));
+    let lines: Vec<&str> = text.lines().collect();
+    let object_line = |id: u32| lines.iter().position(|l| l.starts_with(&format!("object {id}"))).unwrap();
+    let leaf_lines = |id: u32| -> Vec<&str> {
+        lines[object_line(id) + 1..].iter().take_while(|l| l.starts_with("  leaf ")).copied().collect()
+    };
+    let floor_lines = leaf_lines(0);
+    assert_eq!(floor_lines.len(), floor.leaf_count(), "{text}");
+    for (line, info) in floor_lines.iter().zip(floor.leaves()) {
+        let want = if info.payload == 0 {
+            ", train 1.25%, validation 2.00%, noise floor 0.75%, stop Converged, 1200 samples (240 validation)"
+                .to_owned()
+        } else {
+            let k = info.payload;
+            format!(
+                ", train {:.2}%, validation none, noise floor none, stop TimeBudget (budget cut), {} samples (0 validation)",
+                1.25 * (1 + k) as f64,
+                1200 + k
+            )
+        };
+        assert!(line.starts_with(&format!("  leaf {}: ", info.payload)) && line.ends_with(&want), "{line}\n{want}");
+    }
+    for line in leaf_lines(1) {
+        assert!(!line.contains("train") && !line.contains("samples"), "{line}");
+    }
+
+    let (_, out) = run(rrf().arg("inspect").arg(&with_path).arg("--leaves").arg("--json"));
+    let doc = json(&out);
+    documented("inspect", &doc);
+    let keys =
+        ["samples", "validation_samples", "train_error", "validation_error", "noise_floor", "stop", "budget_cut"];
+    for (l, info) in doc["objects"][0]["leaf_list"].as_array().unwrap().iter().zip(floor.leaves()) {
+        let s = &stats[info.payload];
+        assert_eq!(count(&l["payload"]), info.payload);
+        assert_eq!(l["samples"], s.samples);
+        assert_eq!(l["validation_samples"], s.validation_samples);
+        assert_eq!(number(&l["train_error"]), s.train_error);
+        assert_eq!(l["validation_error"].as_f64(), s.validation_error);
+        assert_eq!(l["noise_floor"].as_f64(), s.noise_floor);
+        assert_eq!(l["stop"], s.stop.as_str());
+        assert_eq!(l["budget_cut"], s.budget_cut);
+    }
+    let nulls = |doc: &serde_json::Value, object: usize| {
+        let leaves = doc["objects"][object]["leaf_list"].as_array().unwrap().clone();
+        assert!(!leaves.is_empty());
+        for l in leaves {
+            for key in keys {
+                assert!(l.get(key).is_some_and(serde_json::Value::is_null), "{key}: {l}");
+            }
+        }
+    };
+    nulls(&doc, 1);
+
+    // A model without statistics: the text lines end at the box, the JSON
+    // fields are there and null.
+    let (_, text) = run(rrf().arg("inspect").arg(&plain_path).arg("--leaves"));
+    let leaf_count = text.lines().filter(|l| l.starts_with("  leaf ")).count();
+    assert_eq!(leaf_count, plain.leaf_count(), "{text}");
+    assert!(!text.contains("noise floor") && !text.contains("train "), "{text}");
+    let (_, out) = run(rrf().arg("inspect").arg(&plain_path).arg("--leaves").arg("--json"));
+    let doc = json(&out);
+    nulls(&doc, 0);
+    nulls(&doc, 1);
+}
