@@ -45,8 +45,9 @@ fn object_seed(seed: u64, object: u32) -> u64 {
 /// it is finished; they add up to `dataset.len()` by the end, which is what
 /// a progress bar with the time left needs.
 ///
-/// The model carries the dataset's material parameter names and meanings and
-/// the names of its objects (those that have samples).
+/// The model carries the dataset's material parameter names and meanings,
+/// the names of its objects (those that have samples) and each leaf's
+/// errors and noise floor ([`LeafRow::stats`]).
 ///
 /// The result depends only on the data, `config` and `config.build.seed`,
 /// not on the number of threads (unless the time budget runs out).
@@ -113,6 +114,7 @@ pub fn train_scene(
 
     let mut objects = Vec::new();
     let mut leaves = Vec::new();
+    let mut stats = Vec::new();
     let mut nodes_fitted = 0;
     for (object, indices) in dataset.indices_by_object() {
         let data =
@@ -160,13 +162,18 @@ pub fn train_scene(
                     || fit.warnings.contains(&TrainWarning::DeadlineReached),
             });
         }
+        let first = leaves.len() - report.leaves.len();
+        stats.push((object, leaves[first..].iter().map(LeafRow::stats).collect::<Vec<_>>()));
         objects.push((object, Rrf::new(layout, tree.map(|f| f.leaf))?));
     }
     let trained: Vec<u32> = objects.iter().map(|(id, _)| *id).collect();
     let names = dataset.object_names().filter(|(id, _)| trained.binary_search(id).is_ok());
-    let scene = SceneRrf::new(layout, objects)?
+    let mut scene = SceneRrf::new(layout, objects)?
         .with_object_names(names)?
         .with_material_params(dataset.material_params().to_vec())?;
+    for (object, s) in stats {
+        scene = scene.with_leaf_stats(object, s)?;
+    }
     let report = TrainReport {
         leaves,
         samples: dataset.len(),

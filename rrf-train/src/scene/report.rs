@@ -3,7 +3,7 @@
 use std::io::{self, Write};
 use std::path::Path;
 
-use rrf_core::{CoreError, Layout, rrf_kdtree::Aabb};
+use rrf_core::{CoreError, Layout, model::LeafStats, rrf_kdtree::Aabb};
 use rrf_kdtree::StopReason;
 
 use crate::mlp::TrainWarning;
@@ -58,6 +58,26 @@ pub struct LeafRow {
 }
 
 impl LeafRow {
+    /// What the model file keeps of the row ([`rrf_core::model::LeafStats`]):
+    /// sample counts, errors, the validation noise floor, the stop reason and
+    /// the budget flag (not the timings, so the file does not depend on the
+    /// machine). An error that is not finite (a leaf whose references are
+    /// all zero) is kept as `f64::MAX`.
+    #[must_use]
+    pub fn stats(&self) -> LeafStats {
+        let finite = |e: f64| if e.is_finite() { e } else { f64::MAX };
+        let held = self.validation_samples > 0;
+        LeafStats {
+            samples: self.samples as u64,
+            validation_samples: self.validation_samples as u64,
+            train_error: finite(self.train_error),
+            validation_error: held.then(|| finite(self.validation_error)),
+            noise_floor: if held { self.validation_noise } else { None },
+            stop: self.stop.name().to_owned(),
+            budget_cut: self.budget_cut,
+        }
+    }
+
     /// The validation error with the noise floor taken out in quadrature
     /// ([`rrf_kdtree::signal_error`]): the model's part of it.
     #[must_use]
