@@ -325,7 +325,7 @@ impl DemoReport {
              measured errors include; the column after it takes it out in quadrature, √(e² − noise²), since the \
              reference's noise is independent of the model's error). Mean indirect error {:.1} %, largest {:.1} %. The references' paths start at the pixel centres, where the RRF render \
              evaluates direct light and the model, so they converge to what the RRF render approximates. The last \
-             column compares the RRF's indirect term with a box-filtered reference of half as many paths instead \
+             column compares the RRF's indirect term with a box-filtered reference of a quarter as many paths instead \
              (paths start anywhere in their pixel: the anti-aliased image), which adds the edge aliasing of an image of one sample per \
              pixel to the model's error. The path tracer's curve below starts its paths at the pixel centres too. \
              `two_lights` is rendered by linearity, `Σ_k I_k Φ(…, l_k, …)`, against a \

@@ -149,9 +149,9 @@ pub fn run(config: &DemoConfig, out: &Path, progress: &dyn Progress) -> Result<D
         // `centre_filter_starts_every_path_at_the_pixel_centre` checks it
         // against `direct_light`).
         let (ref_direct, t_dir, _) = reference(&scene, &camera, (Mode::Direct, centre), 2, seed, &mask)?;
-        // Half the samples: this column is for comparison, and its own
-        // noise is reported beside it.
-        let box_spp = config.reference_spp / 2;
+        // A quarter of the samples: this column is for comparison, and its
+        // own noise is reported beside it.
+        let box_spp = (config.reference_spp / 4).max(2);
         let (box_indirect, t_box, box_noise) =
             reference(&scene, &camera, (Mode::Indirect, PixelFilter::Box), box_spp, seed ^ 0xB0C5, &mask)?;
         let ref_full = Image::from_pixels(

@@ -165,6 +165,29 @@ impl Image {
         })
     }
 
+    /// Reads the first RGB(A) layer of an OpenEXR file (alpha ignored), as
+    /// [`Image::write_exr`] writes it.
+    ///
+    /// # Errors
+    /// [`SceneError::Image`] naming the file for a decoder error or a file
+    /// without red, green and blue channels.
+    pub fn read_exr(path: impl AsRef<Path>) -> Result<Self> {
+        let path = path.as_ref();
+        let image = exr::prelude::read_first_rgba_layer_from_file(
+            path,
+            |size, _| (size.width(), vec![Vec3::ZERO; size.width() * size.height()]),
+            |(w, px): &mut (usize, Vec<Vec3>), at, (r, g, b, _a): (f32, f32, f32, f32)| {
+                px[at.y() * *w + at.x()] = Vec3::new(r, g, b);
+            },
+        )
+        .map_err(|e| SceneError::Image { path: path.to_owned(), reason: e.to_string() })?;
+        let size = image.layer_data.size;
+        let too_large = || SceneError::Image { path: path.to_owned(), reason: "image too large".into() };
+        let width = u32::try_from(size.width()).map_err(|_| too_large())?;
+        let height = u32::try_from(size.height()).map_err(|_| too_large())?;
+        Ok(Self { width, height, pixels: image.layer_data.channel_data.pixels.1 })
+    }
+
     /// Writes an 8-bit sRGB PNG of `exposure · value`, clamped to `[0, 1]`
     /// and encoded with the sRGB transfer function (IEC 61966-2-1).
     ///
@@ -268,6 +291,17 @@ mod tests {
         let back = Image::read_pfm(&path).unwrap();
         assert_eq!(back, img);
         assert_eq!(back.get(1, 0), Some(Vec3::new(0.25, 0.5, 0.5)));
+    }
+
+    #[test]
+    fn exr_round_trips_exactly_and_a_bad_file_is_named() {
+        let img = gradient();
+        let path = temp("rt.exr");
+        img.write_exr(&path).unwrap();
+        assert_eq!(Image::read_exr(&path).unwrap(), img);
+        let bad = temp("bad.exr");
+        std::fs::write(&bad, b"not an exr").unwrap();
+        assert!(Image::read_exr(&bad).unwrap_err().to_string().contains("bad.exr"));
     }
 
     #[test]

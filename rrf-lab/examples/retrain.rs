@@ -1,0 +1,147 @@
+//! Retrains the main job's model on the samples of a finished run, with one
+//! setting changed, and measures it on that run's held-out references: a
+//! training experiment without the extraction and the references.
+//!
+//! ```text
+//! cargo run --release --example cornell_box -- --out out/s1 --seed 1
+//! cargo run --release -p rrf-lab --example retrain -- --run out/s1 --seed 1 [changes]
+//!   changes: --split-dims px,py,pz,nx,ny,nz  --holdout samples|lights  --ensemble K
+//!            --min-split-lights N  --samples-per-weight N  --max-depth N  --threshold E
+//!            --split-unfitted-above F (0: fit every node)
+//! ```
+//!
+//! With no change it gives the run's own held-out indirect errors (its
+//! `samples.csv` holds the samples exactly), which is how to check it. The
+//! scene must be the run's (default: the Cornell box) and Lambertian: the
+//! sample file does not say what its material parameters mean, so the view
+//! direction is left out as the main job does for Lambertian scenes.
+
+#![allow(clippy::print_stdout, clippy::print_stderr)]
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use rrf::rrf_scene::{GBuffer, Image, SceneFile, edge_pixels, relative_l2};
+use rrf::rrf_train::mlp::Holdout;
+use rrf::{Dataset, PointLight, RrfMode, ViewInput, render_rrf, train_scene};
+use rrf_lab::DemoConfig;
+
+fn value<'a>(args: &'a [String], i: &mut usize, flag: &str) -> Result<&'a str, String> {
+    *i += 1;
+    args.get(*i).map(String::as_str).ok_or_else(|| format!("{flag} needs a value"))
+}
+
+fn parse<T: std::str::FromStr>(s: &str, flag: &str) -> Result<T, String> {
+    s.parse().map_err(|_| format!("{flag}: cannot read {s:?}"))
+}
+
+fn main() -> ExitCode {
+    match run() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn run() -> Result<(), String> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    let mut config = DemoConfig::default_preset(root.join("scenes/cornell/scene.json"));
+    let mut dir = None;
+    let mut changes = Vec::new();
+    let mut i = 0;
+    while i < args.len() {
+        let flag = args[i].as_str();
+        match flag {
+            "--run" => dir = Some(PathBuf::from(value(&args, &mut i, flag)?)),
+            "--scene" => config.scene = PathBuf::from(value(&args, &mut i, flag)?),
+            "--seed" => config.seed = parse(value(&args, &mut i, flag)?, flag)?,
+            "--split-dims" => {
+                let layout = rrf::Layout::new(3).map_err(|e| e.to_string())?;
+                let names = value(&args, &mut i, flag)?;
+                config.train.build.split_dims = names
+                    .split(',')
+                    .map(|n| layout.column_index(n).ok_or_else(|| format!("{flag}: no column {n:?}")))
+                    .collect::<Result<_, _>>()?;
+                changes.push(format!("{flag} {names}"));
+            }
+            "--holdout" => {
+                let h = value(&args, &mut i, flag)?;
+                let holdout = match h {
+                    "lights" => Holdout::Lights,
+                    "samples" => Holdout::Samples,
+                    _ => return Err(format!("{flag}: lights or samples, not {h:?}")),
+                };
+                config.train.leaf = config.train.leaf.clone().with_holdout(holdout);
+                changes.push(format!("{flag} {h}"));
+            }
+            "--ensemble" => {
+                let k = value(&args, &mut i, flag)?;
+                config.train.leaf = config.train.leaf.clone().with_ensemble(parse(k, flag)?);
+                changes.push(format!("{flag} {k}"));
+            }
+            "--min-split-lights" | "--samples-per-weight" | "--max-depth" | "--split-unfitted-above" => {
+                let v = value(&args, &mut i, flag)?;
+                let n: usize = parse(v, flag)?;
+                match flag {
+                    "--min-split-lights" => config.train.min_split_lights = n,
+                    "--samples-per-weight" => config.train.samples_per_weight = n,
+                    "--max-depth" => config.train.build.max_depth = n,
+                    _ => config.train.split_unfitted_above = (n > 0).then_some(n),
+                }
+                changes.push(format!("{flag} {v}"));
+            }
+            "--threshold" => {
+                let v = value(&args, &mut i, flag)?;
+                config.train.build.error_threshold = parse(v, flag)?;
+                changes.push(format!("{flag} {v}"));
+            }
+            _ => return Err(format!("unknown argument {flag:?} (see the example's header)")),
+        }
+        i += 1;
+    }
+    let dir = dir.ok_or("--run DIR (the --out of a cornell_box run) is required")?;
+    let samples = Dataset::read_csv(dir.join("samples.csv")).map_err(|e| e.to_string())?;
+    let file = SceneFile::load(&config.scene).map_err(|e| e.to_string())?;
+    let mut train = config.train.clone();
+    train.build.seed = config.seed;
+    train.view = ViewInput::Ignore;
+    let t = Instant::now();
+    let (model, report) = train_scene(&samples, &train, &|_| {}).map_err(|e| e.to_string())?;
+    let seconds = t.elapsed().as_secs_f64();
+
+    let camera = file.camera.with_size(config.size.0, config.size.1).map_err(|e| e.to_string())?;
+    let edges = edge_pixels(&file.scene, &camera, 1e-3);
+    let covered = GBuffer::trace(&file.scene, &camera).coverage();
+    let mask: Vec<bool> = covered.iter().zip(&edges).map(|(&c, &e)| c && !e).collect();
+    let light = |position| PointLight { position, intensity: config.intensity };
+    let mut held: Vec<(String, Vec<PointLight>)> =
+        config.lights.iter().enumerate().map(|(k, &p)| (format!("light{k}"), vec![light(p)])).collect();
+    held.push(("two_lights".into(), config.lights[..2].iter().map(|&p| light(p)).collect()));
+    let mut errors = Vec::new();
+    for (name, lights) in &held {
+        let reference =
+            Image::read_exr(dir.join(format!("{name}_reference_indirect.exr"))).map_err(|e| e.to_string())?;
+        let mut scene = file.scene.clone();
+        scene.set_lights(lights.clone()).map_err(|e| e.to_string())?;
+        let frame = render_rrf(&scene, &camera, &model, lights, RrfMode::Indirect).map_err(|e| e.to_string())?;
+        errors.push(relative_l2(&frame.image, &reference, Some(&mask)).map_err(|e| e.to_string())?);
+    }
+    let mean = errors.iter().sum::<f64>() / errors.len() as f64;
+    let max = errors.iter().copied().fold(0.0, f64::max);
+    let shown: Vec<String> = errors.iter().map(|e| format!("{:.1}", 100.0 * e)).collect();
+    println!(
+        "seed {} [{}]: indirect errors {} % (mean {:.1}, max {:.1}); {} leaves, training {:.1} s",
+        config.seed,
+        if changes.is_empty() { "as the run".to_owned() } else { changes.join(" ") },
+        shown.join(" / "),
+        100.0 * mean,
+        100.0 * max,
+        report.leaf_count(),
+        seconds
+    );
+    Ok(())
+}
