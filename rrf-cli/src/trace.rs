@@ -1,13 +1,20 @@
-//! `rrf extract` and the path tracer options it shares with `rrf render`.
+//! `rrf extract` (spherical cameras, or `--per-pixel` through the scene
+//! file's camera) and the path tracer options it shares with `rrf render`.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use clap::ValueEnum;
-use rrf::rrf_scene::{ExtractSettings, PathTracer, SceneError, SphereMethod, extract_scene};
+use glam::Vec3;
+use rrf::Dataset;
+use rrf::rrf_scene::{
+    ExtractSettings, InsideTest, PathTracer, PixelSettings, SceneError, SceneFile, SphereMethod, extract_pixels,
+    extract_scene, lhs_light_positions,
+};
 
 use crate::common::{
-    SampleFormat, Stdout, ThreadArgs, check_output, load_scene, parse_at_least_one, progress_bar, sample_format,
+    SampleFormat, Stdout, ThreadArgs, check_output, load_scene, parse_at_least_one, parse_vec3, progress_bar,
+    sample_format,
 };
 use crate::error::{CliError, CliResult, ResultExt};
 
@@ -52,24 +59,55 @@ pub enum SphereArg {
     Muller,
 }
 
+/// `--per-pixel` and the options only it reads. (A `requires = "per_pixel"`
+/// on the others would always hold: clap counts a flag's default `false` as
+/// present. So they conflict with the spherical mode's options instead, and
+/// [`run_extract`] refuses them without `--per-pixel`.)
+const PER_PIXEL_ONLY: [&str; 5] = ["per_pixel", "lights", "light", "width", "height"];
+
+/// `rrf extract` in one of two modes: spherical cameras (`--configs`,
+/// `--dirs`) or, with `--per-pixel`, the scene file's pinhole camera and a
+/// few light positions (`--lights N` or `--light x,y,z`…).
 #[derive(clap::Args)]
+#[command(group(clap::ArgGroup::new("light_source").args(["lights", "light"]).multiple(false)))]
 pub struct ExtractArgs {
-    /// Scene file (JSON, DESIGN §4); its camera_region and light_region bound the configurations.
+    /// Scene file (JSON, DESIGN §4): its camera_region and light_region bound the configurations;
+    /// with --per-pixel, its camera and its light_region (for --lights) are used.
     #[arg(long)]
     scene: PathBuf,
-    /// Camera/light configurations, drawn with a Latin hypercube (at least 1).
-    #[arg(long, value_parser = parse_at_least_one)]
-    configs: usize,
-    /// Directions (samples) per configuration, uniform on the sphere around the camera (at least 1).
-    #[arg(long, value_parser = parse_at_least_one)]
-    dirs: usize,
+    /// Camera/light configurations, drawn with a Latin hypercube (at least 1; spherical-camera mode).
+    #[arg(long, value_parser = parse_at_least_one, required_unless_present_any = PER_PIXEL_ONLY, conflicts_with = "per_pixel")]
+    configs: Option<usize>,
+    /// Directions (samples) per configuration, uniform on the sphere around the camera (at least 1;
+    /// spherical-camera mode).
+    #[arg(long, value_parser = parse_at_least_one, required_unless_present_any = PER_PIXEL_ONLY, conflicts_with = "per_pixel")]
+    dirs: Option<usize>,
+    /// Per-pixel mode: the scene file's pinhole camera, one sample per pixel whose centre sees
+    /// geometry and per light position (`--lights N` or `--light x,y,z`), each with the variance of
+    /// its target (var_r, var_g, var_b; with --spp 2 or more). The data a renderer of its own
+    /// produces for training: a few dozen light positions through one fixed camera.
+    #[arg(long, requires = "light_source")]
+    per_pixel: bool,
+    /// Per-pixel mode: N light positions drawn with a Latin hypercube over the scene file's
+    /// light_region (with --seed), those inside closed geometry replaced.
+    #[arg(long, value_parser = parse_at_least_one, conflicts_with_all = ["configs", "dirs"])]
+    lights: Option<usize>,
+    /// Per-pixel mode: a light position `x,y,z` (unit intensity); repeat for several.
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true, conflicts_with_all = ["configs", "dirs"])]
+    light: Vec<Vec3>,
+    /// Per-pixel mode: image width (default: the scene file's camera.width).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..), conflicts_with_all = ["configs", "dirs"])]
+    width: Option<u32>,
+    /// Per-pixel mode: image height (default: the scene file's camera.height).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..), conflicts_with_all = ["configs", "dirs"])]
+    height: Option<u32>,
     /// Paths per sample (at least 1).
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
     spp: u32,
     /// Random seed; the same seed gives the same file on any number of threads.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Uniform sphere sampler for the directions.
+    /// Uniform sphere sampler for the directions (spherical-camera mode).
     #[arg(long, value_enum, default_value_t = SphereArg::Marsaglia)]
     sphere: SphereArg,
     #[command(flatten)]
@@ -87,31 +125,49 @@ fn is_input_error(e: &SceneError) -> bool {
     matches!(e, SceneError::InvalidParameter { .. } | SceneError::Sampling(_))
 }
 
+/// An extraction error as the CLI's: input or run-time.
+fn classify(e: SceneError) -> CliError {
+    if is_input_error(&e) { CliError::input(e.to_string()) } else { CliError::run(e.to_string()) }
+}
+
+/// Writes the samples in the format `--out` asked for.
+fn write_samples(data: &Dataset, format: SampleFormat, out: &Path) -> CliResult<()> {
+    match format {
+        SampleFormat::Csv => data.write_csv(out),
+        SampleFormat::Binary => data.save_bin(out),
+    }
+    .or_run()
+}
+
 pub fn run_extract(a: &ExtractArgs) -> CliResult<Stdout> {
+    if !a.per_pixel && (a.lights.is_some() || !a.light.is_empty() || a.width.is_some() || a.height.is_some()) {
+        return Err(CliError::input("--lights, --light, --width and --height need --per-pixel"));
+    }
     check_output("--out", &a.out)?;
     let format = sample_format(&a.out)?;
     let file = load_scene(&a.scene)?;
     let tracer = a.trace.tracer(true)?;
-    let settings = ExtractSettings { dirs: a.dirs, spp: a.spp, seed: a.seed, tracer, ..Default::default() };
+    let pool = a.trace.threads.pool()?;
+    let (configs, dirs) = match (a.per_pixel, a.configs, a.dirs) {
+        (true, _, _) => return run_per_pixel(a, &file, tracer, &pool, format),
+        (false, Some(configs), Some(dirs)) => (configs, dirs),
+        // clap requires both without --per-pixel or its options.
+        _ => return Err(CliError::input("--configs and --dirs are required without --per-pixel")),
+    };
+    let settings = ExtractSettings { dirs, spp: a.spp, seed: a.seed, tracer, ..Default::default() };
     let sphere = match a.sphere {
         SphereArg::Marsaglia => SphereMethod::Marsaglia,
         SphereArg::Cook => SphereMethod::Cook,
         SphereArg::Muller => SphereMethod::Muller,
     };
-    let total = a.configs.checked_mul(a.dirs).ok_or_else(|| CliError::input("--configs x --dirs overflows"))?;
-    let pool = a.trace.threads.pool()?;
+    let total = configs.checked_mul(dirs).ok_or_else(|| CliError::input("--configs x --dirs overflows"))?;
     let bar = progress_bar(total as u64, "extracting");
     let start = Instant::now();
-    let (data, report) = pool
-        .install(|| extract_scene(&file, a.configs, sphere, &settings, &|n| bar.inc(n as u64)))
-        .map_err(|e| if is_input_error(&e) { CliError::input(e.to_string()) } else { CliError::run(e.to_string()) })?;
+    let (data, report) =
+        pool.install(|| extract_scene(&file, configs, sphere, &settings, &|n| bar.inc(n as u64))).map_err(classify)?;
     let seconds = start.elapsed().as_secs_f64();
     bar.finish_and_clear();
-    match format {
-        SampleFormat::Csv => data.write_csv(&a.out),
-        SampleFormat::Binary => data.save_bin(&a.out),
-    }
-    .or_run()?;
+    write_samples(&data, format, &a.out)?;
     let mut out = Stdout::default();
     out.line(format_args!(
         "{}: {} samples ({} directions hit nothing), {} camera and {} light positions inside closed geometry replaced, \
@@ -121,8 +177,57 @@ pub fn run_extract(a: &ExtractArgs) -> CliResult<Stdout> {
         report.misses,
         report.replaced_cameras,
         report.replaced_lights,
-        a.configs,
-        a.dirs,
+        configs,
+        dirs,
+        a.spp,
+        pool.current_num_threads(),
+        seconds
+    ));
+    Ok(out)
+}
+
+/// `rrf extract --per-pixel`: the scene file's camera at `--width` x
+/// `--height` (default its own size), the lights of `--lights N` (a Latin
+/// hypercube over its light_region) or of `--light`.
+fn run_per_pixel(
+    a: &ExtractArgs,
+    file: &SceneFile,
+    tracer: PathTracer,
+    pool: &rayon::ThreadPool,
+    format: SampleFormat,
+) -> CliResult<Stdout> {
+    let camera = file
+        .camera
+        .with_size(a.width.unwrap_or(file.camera.width()), a.height.unwrap_or(file.camera.height()))
+        .or_input()?;
+    let (lights, replaced) = match a.lights {
+        Some(n) => pool
+            .install(|| lhs_light_positions(&file.scene, &file.light_region, n, &InsideTest::default(), a.seed))
+            .map_err(classify)?,
+        None => (a.light.clone(), 0),
+    };
+    let settings = PixelSettings { spp: a.spp, seed: a.seed, tracer };
+    let pixels = camera.width() as u64 * u64::from(camera.height());
+    let bar = progress_bar(pixels.saturating_mul(lights.len() as u64), "extracting");
+    let start = Instant::now();
+    let (data, report) = pool
+        .install(|| extract_pixels(&file.scene, &camera, &lights, &settings, &|n| bar.inc(n as u64)))
+        .map_err(classify)?;
+    let seconds = start.elapsed().as_secs_f64();
+    bar.finish_and_clear();
+    write_samples(&data, format, &a.out)?;
+    let mut out = Stdout::default();
+    out.line(format_args!(
+        "{}: {} samples ({} of {} pixels see geometry) x {} lights ({} positions inside closed geometry replaced), \
+         {}x{} pixels x {} spp, {} threads, {:.2} s",
+        a.out.display(),
+        report.samples,
+        report.covered,
+        report.pixels,
+        report.lights,
+        replaced,
+        camera.width(),
+        camera.height(),
         a.spp,
         pool.current_num_threads(),
         seconds

@@ -1,0 +1,92 @@
+//! `rrf extract --per-pixel`: the scene file's camera and a few light
+//! positions; and the usage errors of mixing its options with the
+//! spherical-camera mode's.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+use rrf::Dataset;
+use rrf::rrf_scene::{GBuffer, SceneFile};
+
+fn cornell() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../scenes/cornell/scene.json")
+}
+
+fn out(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("rrf-cli-per-pixel-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+/// `rrf extract` of the Cornell box with `args` into `path`.
+fn extract(args: &[&str], path: &std::path::Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_rrf"))
+        .args(["extract", "--scene"])
+        .arg(cornell())
+        .args(args)
+        .arg("--out")
+        .arg(path)
+        .output()
+        .unwrap()
+}
+
+/// Pixels of the Cornell camera at `w`×`h` whose centre sees geometry.
+fn covered(w: u32, h: u32) -> usize {
+    let f = SceneFile::load(cornell()).unwrap();
+    GBuffer::trace(&f.scene, &f.camera.with_size(w, h).unwrap()).coverage().iter().filter(|&&c| c).count()
+}
+
+#[test]
+fn per_pixel_extraction_writes_covered_pixels_times_lights() {
+    let path = out("lhs.csv");
+    let args = ["--per-pixel", "--lights", "3", "--width", "9", "--height", "7", "--spp", "2", "--seed", "4"];
+    let o = extract(&args, &path);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let data = Dataset::read_csv(&path).unwrap();
+    assert_eq!(data.len(), covered(9, 7) * 3);
+    assert!(data.has_variance(), "two paths per sample give a variance");
+    assert!(String::from_utf8_lossy(&o.stdout).contains(&format!("{} samples", data.len())));
+    let light = |i: usize| (0..3).map(|k| data.input(6 + k).unwrap()[i]).collect::<Vec<f32>>();
+    let mut distinct: Vec<Vec<f32>> = (0..data.len()).map(light).collect();
+    distinct.dedup();
+    assert_eq!(distinct.len(), 3, "three lights, light-major");
+
+    // Lights given one by one; the binary form.
+    let path = out("given.bin");
+    let args = ["--per-pixel", "--light", "0.2,0.55,0.1", "--light", "-0.5,0,0.4", "--width", "5", "--height", "5"];
+    let o = extract(&[&args[..], &["--spp", "1"]].concat(), &path);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let data = Dataset::load_bin(&path).unwrap();
+    assert_eq!(data.len(), covered(5, 5) * 2);
+    assert!(!data.has_variance(), "one path per sample has none");
+    assert_eq!(data.input(6).unwrap()[0], 0.2);
+    assert_eq!(data.input(6).unwrap()[data.len() - 1], -0.5);
+}
+
+#[test]
+fn mixing_the_modes_is_a_usage_error() {
+    let spherical = ["--configs", "2", "--dirs", "4"];
+    let bad: Vec<Vec<&str>> = vec![
+        // Per-pixel with the spherical mode's options.
+        vec!["--per-pixel", "--lights", "2", "--configs", "2", "--spp", "1"],
+        vec!["--per-pixel", "--lights", "2", "--dirs", "4", "--spp", "1"],
+        // Per-pixel without lights, or with both kinds.
+        vec!["--per-pixel", "--spp", "1"],
+        vec!["--per-pixel", "--lights", "2", "--light", "0,0,0", "--spp", "1"],
+        // Per-pixel options without --per-pixel.
+        [&spherical[..], &["--lights", "2", "--spp", "1"]].concat(),
+        [&spherical[..], &["--width", "8", "--spp", "1"]].concat(),
+        // Neither mode.
+        vec!["--spp", "1"],
+    ];
+    for args in bad {
+        let path = out("mixed.csv");
+        let o = extract(&args, &path);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+        assert!(String::from_utf8_lossy(&o.stderr).starts_with("error: "), "{args:?}");
+        assert!(!path.exists(), "{args:?}");
+    }
+    let o = extract(&["--per-pixel", "--lights", "0", "--spp", "1"], &out("zero.csv"));
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--lights"));
+}
