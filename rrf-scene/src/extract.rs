@@ -289,7 +289,7 @@ pub fn extract<D: Distribution<Vec3> + Sync + ?Sized>(
             let sample = scene.intersect(&ray).map(|sp| {
                 let v = -ray.dir.normalize();
                 let light = [PointLight { position: c.light, intensity: Vec3::ONE }];
-                let mut estimate = MeanVar::default();
+                let mut estimate = MeanVar::new();
                 for _ in 0..settings.spp {
                     estimate
                         .add(settings.tracer.radiance_at(scene, &sp, v, &light, Mode::Indirect, &mut rng).as_dvec3());
