@@ -292,7 +292,7 @@ pub fn extract<D: Distribution<Vec3> + Sync + ?Sized>(
                 let mut estimate = MeanVar::new();
                 for _ in 0..settings.spp {
                     estimate
-                        .add(settings.tracer.radiance_at(scene, &sp, v, &light, Mode::Indirect, &mut rng).as_dvec3());
+                        .push(settings.tracer.radiance_at(scene, &sp, v, &light, Mode::Indirect, &mut rng).as_dvec3());
                 }
                 Sample {
                     object: sp.object,
