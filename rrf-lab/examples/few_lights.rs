@@ -34,7 +34,7 @@ use std::time::Instant;
 use rand::SeedableRng;
 use rrf::glam::{DVec3, Vec3};
 use rrf::rrf_core::EvalOptions;
-use rrf::rrf_scene::{Bsdf, InsideTest, PixelSettings, SceneFile, extract_pixels, lhs_light_positions};
+use rrf::rrf_scene::{InsideTest, PixelSettings, SceneFile, extract_pixels, lhs_light_positions};
 use rrf::{Dataset, Layout, RelativeL2, train_scene};
 use rrf_lab::DemoConfig;
 
@@ -286,22 +286,13 @@ fn run(a: &Args) -> Result<(), Box<dyn std::error::Error>> {
     // The noise floor: what a perfect predictor's error against the noisy targets is.
     let floor = noise_floor(&heldout, 0..heldout.len());
 
-    let lambertian = file.scene.materials().iter().all(|m| matches!(m.bsdf, Bsdf::Lambert(_)));
-    let view = Layout::VIEW..Layout::VIEW + 3;
     let mut table = Vec::new();
 
-    // (a) The partitioned RRF, trained as the main job trains.
+    // (a) The partitioned RRF, trained as the main job trains (its samples
+    // say the materials are diffuse, so the view direction is left out).
     let preset = DemoConfig::default_preset(scene_path);
     let mut config = preset.train.clone();
     config.build.seed = a.seed;
-    if lambertian && config.leaf.ignored_inputs().is_empty() {
-        config.leaf = config.leaf.with_ignored_inputs(view.clone());
-    }
-    if let Some(factor) = preset.split_unfitted_above
-        && config.build.max_leaf_samples.is_none()
-    {
-        config.build.max_leaf_samples = Some(factor * config.leaf_min_samples(train.layout().dim()));
-    }
     eprintln!("training (a), the partitioned RRF ...");
     let t = Instant::now();
     let (model, train_report) = train_scene(&train, &config, &|_| {})?;
@@ -319,7 +310,7 @@ fn run(a: &Args) -> Result<(), Box<dyn std::error::Error>> {
 
     // (b) One network on all training rows.
     for members in [1, 2] {
-        let trainer = config.leaf.clone().with_hidden(&[20, 10]).with_ensemble(members);
+        let trainer = config.leaf_for(&train).with_hidden(&[20, 10]).with_ensemble(members);
         eprintln!("training (b), one 20-10 network, ensemble {members} ...");
         let t = Instant::now();
         let fit = trainer.train(&train, &mut rand::rngs::StdRng::seed_from_u64(a.seed))?;
