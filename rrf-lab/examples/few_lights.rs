@@ -22,7 +22,15 @@
 //!    (b) one 20-10 network on all training rows (ensembles of 1 and 2),
 //!    (c) copying the same pixel's target under the nearest training light;
 //!    and the noise floor of the held-out targets, the error a perfect
-//!    predictor shows against them.
+//!    predictor shows against them. Overall and by held-out light, also in
+//!    `results.md` under `--out`.
+//!
+//! Cost on the project's shared two-core machine: at the default size (92,
+//! 139 230 training rows) extraction takes about 40 s, (a) 7 minutes and
+//! (b) with one network 23 minutes (244 Levenberg-Marquardt iterations
+//! before validation stops it), twice that with two: about 70 minutes in
+//! all. `--size 48` (37 962 training rows, 96 iterations) takes 6 to 11
+//! minutes.
 
 #![allow(clippy::print_stdout, clippy::print_stderr)]
 

@@ -65,7 +65,7 @@ pub struct PixelReport {
 /// parameters, the object id), `l = lights[k]`, and as target the mean of
 /// `settings.spp` estimates of the indirect radiance leaving `x_p` toward
 /// the camera ([`PathTracer::radiance_at`] in [`Mode::Indirect`], as
-/// [`crate::extract`] computes it). With `spp >= 2` each sample records the
+/// [`crate::extract()`] computes it). With `spp >= 2` each sample records the
 /// variance of that mean (the unbiased sample variance of the estimates
 /// over `spp`, per channel); with `spp == 1` the dataset has no variance.
 ///
@@ -75,7 +75,7 @@ pub struct PixelReport {
 /// number of threads. `progress(n)` reports `n` more (light, pixel) pairs
 /// done, `lights.len() × width × height` in all (covered or not). The
 /// dataset records the scene's object names and what its material
-/// parameters mean, as [`crate::extract`]'s does.
+/// parameters mean, as [`crate::extract()`]'s does.
 ///
 /// # Errors
 /// [`crate::SceneError::InvalidParameter`] for `settings.spp == 0`
