@@ -8,10 +8,14 @@
 //! rrf render --scene S.json --model M.rrf [--gpu] [--mode full|indirect] … --out IMG
 //! rrf extract --scene S.json --configs C --dirs D --spp K [--seed s] [--sphere marsaglia|cook|muller]
 //!             [--light-connections on|off] --out samples.{csv,bin}
+//! rrf extract --scene S.json --per-pixel (--lights N | --light x,y,z …) --spp K [--width W --height H]
+//!             [--seed s] --out samples.{csv,bin}
 //! rrf train --samples train.{csv,bin} --out M.rrf [--hidden 20,10] [--threshold 0.05] [--max-depth D]
-//!           [--min-samples N] [--max-leaf-samples N] [--samples-per-weight N] [--split-dims px,py,…]
+//!           [--min-samples N] [--max-leaf-samples N] [--split-unfitted-above F] [--samples-per-weight N]
+//!           [--split-dims px,py,…] [--view auto|keep|ignore] [--holdout lights|samples] [--min-split-lights N]
 //!           [--ignore-columns vx,vy,vz] [--ensemble N] [--restarts N] [--schedule marquardt|trainlm|nielsen]
 //!           [--time-budget SECONDS] [--seed s] [--report leaves.csv] [--json]
+//!           (the defaults are the main job's training, rrf_train::TrainConfig::default())
 //! rrf eval --model M.rrf --samples test.{csv,bin} [--out predictions.{csv,bin}] [--tanh fast|exact]
 //!          [--arithmetic native|fused|separate] [--json]
 //! rrf inspect M.rrf [--leaves] [--json]
