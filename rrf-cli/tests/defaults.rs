@@ -57,5 +57,5 @@ fn rrf_train_defaults_are_the_main_jobs_training() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let trained = std::fs::read(&model).unwrap();
     assert_eq!(trained, expected.to_bytes().unwrap(), "rrf train's defaults differ from the main job's training");
-    assert_eq!(SceneRrf::from_bytes(&trained).unwrap().leaf_count(), report.leaf_count());
+    assert_eq!(SceneRrf::from_bytes(&trained, "model.rrf").unwrap().leaf_count(), report.leaf_count());
 }
