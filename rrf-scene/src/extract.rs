@@ -288,12 +288,7 @@ pub fn extract<D: Distribution<Vec3> + Sync + ?Sized>(
             let ray = SphericalCamera { position: c.camera }.ray(directions, &mut rng);
             let sample = scene.intersect(&ray).map(|sp| {
                 let v = -ray.dir.normalize();
-                let light = [PointLight { position: c.light, intensity: Vec3::ONE }];
-                let mut estimate = MeanVar::new();
-                for _ in 0..settings.spp {
-                    estimate
-                        .push(settings.tracer.radiance_at(scene, &sp, v, &light, Mode::Indirect, &mut rng).as_dvec3());
-                }
+                let estimate = indirect_estimate(scene, &settings.tracer, settings.spp, (&sp, v, c.light), &mut rng);
                 Sample {
                     object: sp.object,
                     x_p: sp.p,
@@ -309,12 +304,7 @@ pub fn extract<D: Distribution<Vec3> + Sync + ?Sized>(
             sample
         })
         .collect();
-    let names = scene.objects().iter().enumerate().map(|(id, name)| (id as u32, name.as_str()));
-    let mut data =
-        Dataset::new(scene.layout(), true).with_object_names(names)?.with_material_params(scene.material_params())?;
-    if settings.spp >= 2 {
-        data = data.with_variance([Vec::new(), Vec::new(), Vec::new()])?;
-    }
+    let mut data = empty_samples(scene, settings.spp)?;
     let mut report = ExtractReport::default();
     for s in samples {
         match s {
@@ -324,4 +314,31 @@ pub fn extract<D: Distribution<Vec3> + Sync + ?Sized>(
     }
     report.samples = data.len();
     Ok((data, report))
+}
+
+/// The mean of `spp` estimates of the indirect radiance leaving `sp` toward
+/// `v` under a unit-intensity point light at `light`, and its variance.
+pub(crate) fn indirect_estimate<R: Rng + ?Sized>(
+    scene: &Scene,
+    tracer: &PathTracer,
+    spp: u32,
+    (sp, v, light): (&crate::SurfacePoint, Vec3, Vec3),
+    rng: &mut R,
+) -> MeanVar {
+    let light = [PointLight { position: light, intensity: Vec3::ONE }];
+    let mut estimate = MeanVar::new();
+    for _ in 0..spp {
+        estimate.push(tracer.radiance_at(scene, sp, v, &light, Mode::Indirect, rng).as_dvec3());
+    }
+    estimate
+}
+
+/// An empty sample set of `scene`'s layout, object names and material
+/// parameters, with variance columns when targets are means of `spp ≥ 2`
+/// estimates.
+pub(crate) fn empty_samples(scene: &Scene, spp: u32) -> Result<Dataset> {
+    let names = scene.objects().iter().enumerate().map(|(id, name)| (id as u32, name.as_str()));
+    let data =
+        Dataset::new(scene.layout(), true).with_object_names(names)?.with_material_params(scene.material_params())?;
+    Ok(if spp >= 2 { data.with_variance([Vec::new(), Vec::new(), Vec::new()])? } else { data })
 }

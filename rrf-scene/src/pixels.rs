@@ -4,18 +4,14 @@
 
 use glam::Vec3;
 use rayon::prelude::*;
-use rrf_core::{
-    PointLight,
-    data::{Dataset, Sample},
-};
+use rrf_core::data::{Dataset, Sample};
 use rrf_sampling::LatinHypercube;
 
 use crate::camera::PinholeCamera;
 use crate::error::{Result, invalid};
-use crate::estimate::MeanVar;
-use crate::extract::{InsideTest, SphereMethod, replace_inside};
+use crate::extract::{InsideTest, SphereMethod, empty_samples, indirect_estimate, replace_inside};
 use crate::gbuffer::GBuffer;
-use crate::integrator::{Mode, PathTracer};
+use crate::integrator::PathTracer;
 use crate::rng::{splitmix64, stream};
 use crate::scene::Scene;
 use crate::scene_file::Region;
@@ -104,19 +100,14 @@ pub fn extract_pixels(
         .filter(|&t| u64::try_from(t).is_ok())
         .ok_or_else(|| invalid("lights", lights.len(), "lights × pixels overflows the sample index"))?;
     let g = GBuffer::trace(scene, camera);
-    let with_variance = settings.spp >= 2;
     let samples: Vec<Option<Sample>> = (0..total)
         .into_par_iter()
         .map(|index| {
             let (k, p) = (index / pixels, index % pixels);
             let sample = g.points()[p].as_ref().zip(g.inputs(scene, p)).map(|(sp, inputs)| {
                 let mut rng = stream(settings.seed, index as u64);
-                let light = [PointLight { position: lights[k], intensity: Vec3::ONE }];
-                let mut estimate = MeanVar::new();
-                for _ in 0..settings.spp {
-                    let l = settings.tracer.radiance_at(scene, sp, inputs.v, &light, Mode::Indirect, &mut rng);
-                    estimate.push(l.as_dvec3());
-                }
+                let estimate =
+                    indirect_estimate(scene, &settings.tracer, settings.spp, (sp, inputs.v, lights[k]), &mut rng);
                 Sample {
                     object: inputs.object,
                     x_p: inputs.x_p,
@@ -132,12 +123,7 @@ pub fn extract_pixels(
             sample
         })
         .collect();
-    let names = scene.objects().iter().enumerate().map(|(id, name)| (id as u32, name.as_str()));
-    let mut data =
-        Dataset::new(scene.layout(), true).with_object_names(names)?.with_material_params(scene.material_params())?;
-    if with_variance {
-        data = data.with_variance([Vec::new(), Vec::new(), Vec::new()])?;
-    }
+    let mut data = empty_samples(scene, settings.spp)?;
     for s in samples.iter().flatten() {
         data.push(s)?;
     }
