@@ -42,6 +42,9 @@ pub enum ScheduleArg {
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
 pub enum HoldoutArg {
+    /// Whole lights where each light has many samples (16 or more on average: a few lights seen
+    /// at many points), random samples where lights are many with a few samples each.
+    Auto,
     /// Whole light positions: the validation error measures lights the fit has not seen.
     Lights,
     /// Samples drawn at random.
@@ -108,9 +111,10 @@ pub struct TrainArgs {
     /// on it), as the sample file's parameter meanings say.
     #[arg(long, value_enum, default_value_t = ViewArg::Auto)]
     view: ViewArg,
-    /// How validation samples are held out: whole light positions, so that early stopping and the
-    /// stop rule measure lights a fit has not seen (samples at random over-fit a few lights).
-    #[arg(long, value_enum, default_value_t = HoldoutArg::Lights)]
+    /// How validation samples are held out: whole light positions make early stopping and the stop
+    /// rule measure lights a fit has not seen (random samples over-fit a few lights); `auto` does so
+    /// where lights are few and random samples measured better where they are many.
+    #[arg(long, value_enum, default_value_t = HoldoutArg::Auto)]
     holdout: HoldoutArg,
     /// A split on a light coordinate must leave each child at least this many distinct lights.
     #[arg(long, default_value_t = TrainConfig::default().min_split_lights)]
@@ -319,6 +323,7 @@ impl TrainArgs {
                 .with_restarts(self.restarts)
                 .with_ensemble(self.ensemble)
                 .with_holdout(match self.holdout {
+                    HoldoutArg::Auto => Holdout::Auto,
                     HoldoutArg::Lights => Holdout::Lights,
                     HoldoutArg::Samples => Holdout::Samples,
                 })

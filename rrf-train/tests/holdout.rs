@@ -67,6 +67,23 @@ fn validation_holds_whole_lights_out() {
     assert_eq!(fit.validation_indices.len(), 300);
 }
 
+/// `Holdout::Auto` (the default) holds lights out where each has many
+/// samples and draws rows at random where lights are many with a few
+/// samples each, exactly as `Holdout::Samples` does.
+#[test]
+fn auto_holds_lights_out_only_where_each_light_has_many_samples() {
+    let few = lit_dataset(20, 50, None, 1);
+    let auto = small_trainer().train(&few, &mut StdRng::seed_from_u64(2)).unwrap();
+    let lights = small_trainer().with_holdout(Holdout::Lights).train(&few, &mut StdRng::seed_from_u64(2)).unwrap();
+    assert_eq!(auto.validation_indices, lights.validation_indices);
+    let many = lit_dataset(250, 4, None, 1);
+    let auto = small_trainer().train(&many, &mut StdRng::seed_from_u64(2)).unwrap();
+    let samples = small_trainer().with_holdout(Holdout::Samples).train(&many, &mut StdRng::seed_from_u64(2)).unwrap();
+    assert_eq!(auto.validation_indices, samples.validation_indices);
+    assert_eq!(auto.leaf, samples.leaf);
+    assert_eq!(small_trainer().holdout(), Holdout::Auto);
+}
+
 #[test]
 fn few_lights_fall_back_to_random_samples_with_a_warning_and_one_light_without() {
     let data = lit_dataset(3, 200, None, 3);

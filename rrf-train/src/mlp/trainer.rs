@@ -44,9 +44,23 @@ pub enum Holdout {
     /// random samples, a model of 18 lights looked 5 % good and was 43 %
     /// wrong on new lights). Falls back to [`Holdout::Samples`] with fewer
     /// than [`MIN_HOLDOUT_LIGHTS`] lights.
-    #[default]
     Lights,
+    /// [`Holdout::Lights`] where each light has at least
+    /// [`AUTO_SAMPLES_PER_LIGHT`] samples on average (a few lights, each
+    /// seen at many points: per-pixel images from a user's renderer), where
+    /// random rows would put every light on both sides; [`Holdout::Samples`]
+    /// where lights are many and each has a handful of samples (the main
+    /// job's design: about 2 per light in a leaf), where random rows are
+    /// mostly new lights already and measured better on the held-out
+    /// renders of seeds 1–3 (`docs/experiments.md`).
+    #[default]
+    Auto,
 }
+
+/// Samples per distinct light from which [`Holdout::Auto`] holds whole
+/// lights out: per-pixel data has hundreds per light in a leaf, the main
+/// job's design about 2.
+pub const AUTO_SAMPLES_PER_LIGHT: usize = 16;
 
 /// Something a user should know about a fit that is not an error.
 #[derive(Debug, Clone, PartialEq)]
@@ -198,7 +212,7 @@ impl MlpTrainer {
         }
     }
 
-    /// How validation samples are chosen (default [`Holdout::Lights`]).
+    /// How validation samples are chosen (default [`Holdout::Auto`]).
     #[must_use]
     pub fn holdout(&self) -> Holdout {
         self.holdout
@@ -396,7 +410,12 @@ impl MlpTrainer {
 
         let n_val = ((self.validation_fraction * n as f64).round() as usize).min(n - 1);
         let lights = light_groups(dataset);
-        let by_light = self.holdout == Holdout::Lights && n_val > 0;
+        let by_light = n_val > 0
+            && match self.holdout {
+                Holdout::Lights => true,
+                Holdout::Samples => false,
+                Holdout::Auto => n >= AUTO_SAMPLES_PER_LIGHT * lights.count,
+            };
         // One light: the light columns are constant and dropped, so there is nothing to generalise over.
         if by_light && (2..MIN_HOLDOUT_LIGHTS).contains(&lights.count) {
             warnings.push(TrainWarning::FewLights { lights: lights.count });
