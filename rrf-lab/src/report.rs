@@ -259,8 +259,8 @@ impl DemoReport {
         let _ = writeln!(
             s,
             "\nPer leaf (`leaves.csv`, and the table below): median training error {:.1} %, median validation error \
-             {:.1} % against the extracted targets, whose validation lights none of the leaf's training samples \
-             saw. Those targets are {}-path estimates and carry their own noise: the median noise floor (the error \
+             {:.1} % against the extracted targets (held out as `rrf_train::mlp::Holdout::Auto` chooses). Those \
+             targets are {}-path estimates and carry their own noise: the median noise floor (the error \
              a perfect model would show against them) is {:.1} %. The held-out renders below compare with converged \
              references.\n",
             100.0 * median(tr),
