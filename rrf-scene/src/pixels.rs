@@ -60,7 +60,7 @@ pub struct PixelReport {
 /// toward the camera, `n` the shading normal, `a` the material's
 /// parameters, the object id), `l = lights[k]`, and as target the mean of
 /// `settings.spp` estimates of the indirect radiance leaving `x_p` toward
-/// the camera ([`PathTracer::radiance_at`] in [`Mode::Indirect`], as
+/// the camera ([`PathTracer::radiance_at`] in [`Mode::Indirect`](crate::Mode::Indirect), as
 /// [`crate::extract()`] computes it). With `spp >= 2` each sample records the
 /// variance of that mean (the unbiased sample variance of the estimates
 /// over `spp`, per channel); with `spp == 1` the dataset has no variance.
