@@ -6,7 +6,7 @@
 //! cargo run --release --example cornell_box                      # default preset, a few minutes
 //! cargo run --release --example cornell_box -- --preset quality  # better numbers, much longer
 //! cargo run --release --example cornell_box -- --preset tiny     # seconds, for a smoke test
-//!     [--scene scenes/cornell/scene.json] [--out out/cornell_box] [--seed 1]
+//!     [--scene scenes/cornell/scene.json] [--out out/cornell_box] [--seed 1] [--design plain|cd]
 //! ```
 //!
 //! Everything goes under `out/cornell_box/` (see `report.md` there).
@@ -19,6 +19,7 @@ use std::sync::Mutex;
 use std::time::Duration;
 
 use indicatif::{ProgressBar, ProgressStyle};
+use rrf::rrf_scene::ConfigDesign;
 use rrf_lab::{DemoConfig, Progress, run};
 
 /// Progress bars with the time left, one per stage.
@@ -61,11 +62,14 @@ fn main() -> ExitCode {
     let mut scene = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/cornell/scene.json"));
     let mut out = PathBuf::from("out/cornell_box");
     let mut seed = None;
+    let mut design = None;
     let mut it = args.iter();
     while let Some(a) = it.next() {
         // A flag's value: the next argument, unless it is missing or another flag.
         let Some(value) = (match a.as_str() {
-            "--preset" | "--scene" | "--out" | "--seed" => it.next().filter(|v| !v.starts_with("--")).cloned(),
+            "--preset" | "--scene" | "--out" | "--seed" | "--design" => {
+                it.next().filter(|v| !v.starts_with("--")).cloned()
+            }
             _ => Some(String::new()),
         }) else {
             eprintln!("error: {a} needs a value (try --help)");
@@ -82,9 +86,22 @@ fn main() -> ExitCode {
                     return ExitCode::from(2);
                 }
             },
+            "--design" => match value.as_str() {
+                "plain" => design = Some(ConfigDesign::Plain),
+                "cd" => design = Some(ConfigDesign::CenteredDiscrepancy),
+                _ => {
+                    eprintln!("error: --design {value:?}: plain or cd");
+                    return ExitCode::from(2);
+                }
+            },
             "-h" | "--help" => {
-                println!("cornell_box [--preset default|quality|tiny] [--scene SCENE.json] [--out DIR] [--seed N]");
+                println!(
+                    "cornell_box [--preset default|quality|tiny] [--scene SCENE.json] [--out DIR] [--seed N] [--design plain|cd]"
+                );
                 println!("  --seed N: seed of the design, extraction, training and references (default 1)");
+                println!(
+                    "  --design: the configurations' Latin hypercube, plain (default) or optimised for centred discrepancy"
+                );
                 return ExitCode::SUCCESS;
             }
             other => {
@@ -99,6 +116,9 @@ fn main() -> ExitCode {
     };
     if let Some(s) = seed {
         config.seed = s;
+    }
+    if let Some(d) = design {
+        config.design = d;
     }
     println!(
         "RRF main job, {} preset, seed {}: {} configurations x {} directions x {} paths, {}x{} renders, references {} spp",

@@ -437,3 +437,74 @@ fn every_leaf_is_reported_done_once() {
     assert_eq!(done, expected);
     assert_eq!(done.iter().map(|d| d.1).sum::<usize>(), 256);
 }
+
+/// Records the samples each fit sees, keyed by the fit's seed (unique per node).
+struct Recorder {
+    seen: std::sync::Mutex<Vec<(u64, Vec<usize>)>>,
+}
+
+impl Fitter for Recorder {
+    type Fit = u64;
+    type Error = NoSamples;
+    fn min_samples(&self) -> usize {
+        1
+    }
+    fn fit(&self, indices: &[usize], seed: u64) -> Result<FitOutcome<u64>, NoSamples> {
+        self.seen.lock().unwrap().push((seed, indices.to_vec()));
+        // Never good enough: every node splits down to the depth limit.
+        Ok(FitOutcome { fit: seed, train_error: 1.0, validation_error: 1.0, train_noise: 0.0, validation_noise: 0.0 })
+    }
+}
+
+#[test]
+fn overlapping_children_fit_the_band_across_each_split() {
+    // 100 points at (k + 0.5) / 100 on [0.005, 0.995]: root box side 0.99, midpoint 0.5.
+    let x: Vec<f32> = (0..100).map(|k| (k as f32 + 0.5) / 100.0).collect();
+    let cols = [x.as_slice()];
+    let fitter = Recorder { seen: std::sync::Mutex::new(Vec::new()) };
+    let config = BuildConfig { max_depth: 2, split_dims: vec![0], overlap: 0.1, ..BuildConfig::default() };
+    let (tree, report) = build(&cols, &fitter, &config).unwrap();
+    let seen = fitter.seen.into_inner().unwrap();
+    let fitted = |seed: u64| seen.iter().find(|(s, _)| *s == seed).map(|(_, v)| v.clone()).unwrap();
+    let band = |lo: f32, hi: f32| (0..100).filter(|&i| x[i] >= lo && x[i] < hi).collect::<Vec<_>>();
+    // Depth 1: the margin is 0.1 × 0.99 on each side of 0.5.
+    let m1 = 0.1f32 * (0.995 - 0.005);
+    // Depth 2: the children's sides are 0.495, their margins 0.0495 around 0.2525 and 0.7475.
+    let mid_lo = ((0.005f64 + 0.5) / 2.0) as f32;
+    let mid_hi = ((0.5f64 + 0.995) / 2.0) as f32;
+    let m2 = 0.1f32 * (0.5 - 0.005);
+    let m2u = 0.1f32 * (0.995 - 0.5);
+    let expected = [
+        band(f32::MIN, (mid_lo + m2).min(0.5 + m1)),
+        band(mid_lo - m2, 0.5 + m1),
+        band(0.5 - m1, mid_hi + m2u),
+        band((mid_hi - m2u).max(0.5 - m1), f32::MAX),
+    ];
+    assert_eq!(report.leaves.len(), 4);
+    for (leaf, want) in report.leaves.iter().zip(&expected) {
+        let seed = tree.payloads()[leaf.payload];
+        assert_eq!(&fitted(seed), want, "leaf {}", leaf.payload);
+        assert_eq!(leaf.fit_samples, want.len());
+        assert!(leaf.fit_samples > leaf.samples);
+    }
+    // Each leaf still counts, and lookups still reach, its own box only.
+    assert_eq!(report.leaves.iter().map(|l| l.samples).sum::<usize>(), 100);
+    assert_eq!(report.leaves.iter().map(|l| l.samples).collect::<Vec<_>>(), vec![25, 25, 25, 25]);
+    // Without overlap the same build fits each leaf on its own samples.
+    let fitter = Recorder { seen: std::sync::Mutex::new(Vec::new()) };
+    let (_, plain) = build(&cols, &fitter, &BuildConfig { overlap: 0.0, ..config.clone() }).unwrap();
+    assert!(plain.leaves.iter().all(|l| l.fit_samples == l.samples));
+}
+
+#[test]
+fn overlap_out_of_range_is_a_config_error() {
+    let x = [0.0f32, 1.0];
+    let fitter = Recorder { seen: std::sync::Mutex::new(Vec::new()) };
+    for overlap in [-0.1, 0.5, f32::NAN] {
+        let config = BuildConfig { overlap, split_dims: vec![0], ..BuildConfig::default() };
+        match build(&[&x[..]], &fitter, &config) {
+            Err(BuildError::Config { parameter: "overlap", .. }) => {}
+            other => panic!("overlap {overlap}: {:?}", other.map(|(_, r)| r.leaves.len())),
+        }
+    }
+}

@@ -5,11 +5,12 @@
 //!
 //! ```text
 //! cargo run --release -p rrf-lab --example few_lights -- [--seed S] [--size W] [--spp K]
-//!     [--lights 24] [--held-out 6] [--out DIR]
+//!     [--lights 24] [--held-out 6] [--light-scale F] [--out DIR]
 //! ```
 //!
 //! 1. `--lights` light positions from a Latin hypercube over the Cornell
-//!    box's `light_region` (`rrf_scene::lhs_light_positions`), `--held-out`
+//!    box's `light_region` (`rrf_scene::lhs_light_positions`), scaled about
+//!    its centre by `--light-scale` (default 1), `--held-out`
 //!    of them chosen inside the convex hull of the others
 //!    ([`choose_held_out`]), so that predicting them is interpolation.
 //! 2. Per-pixel samples (`rrf_scene::extract_pixels`) through the scene
@@ -42,7 +43,7 @@ use std::time::Instant;
 use rand::SeedableRng;
 use rrf::glam::{DVec3, Vec3};
 use rrf::rrf_core::EvalOptions;
-use rrf::rrf_scene::{InsideTest, PixelSettings, SceneFile, extract_pixels, lhs_light_positions};
+use rrf::rrf_scene::{InsideTest, PixelSettings, Region, SceneFile, extract_pixels, lhs_light_positions};
 use rrf::{Dataset, Layout, RelativeL2, train_scene};
 use rrf_lab::DemoConfig;
 
@@ -58,12 +59,23 @@ struct Args {
     spp: u32,
     lights: usize,
     held_out: usize,
+    /// The light region: the scene's `light_region` scaled about its centre
+    /// by this factor (1: the whole region).
+    light_scale: f32,
     out: PathBuf,
 }
 
 impl Default for Args {
     fn default() -> Self {
-        Self { seed: 1, size: 92, spp: 128, lights: 24, held_out: 6, out: PathBuf::from("target/few_lights") }
+        Self {
+            seed: 1,
+            size: 92,
+            spp: 128,
+            lights: 24,
+            held_out: 6,
+            light_scale: 1.0,
+            out: PathBuf::from("target/few_lights"),
+        }
     }
 }
 
@@ -83,6 +95,13 @@ fn parse_args(args: &[String]) -> Result<Args, String> {
             "--lights" => a.lights = number(value())? as usize,
             "--held-out" => a.held_out = number(value())? as usize,
             "--out" => a.out = PathBuf::from(value().ok_or("--out needs a value")?),
+            "--light-scale" => {
+                let v = value().ok_or("--light-scale needs a value")?;
+                a.light_scale = v.parse().map_err(|e| format!("--light-scale {v}: {e}"))?;
+                if !(a.light_scale > 0.0 && a.light_scale <= 1.0) {
+                    return Err(format!("--light-scale {v}: must be in (0, 1]"));
+                }
+            }
             "--help" | "-h" => return Err(String::new()),
             other => return Err(format!("unknown argument {other}")),
         }
@@ -248,8 +267,10 @@ fn run(a: &Args) -> Result<(), Box<dyn std::error::Error>> {
     std::fs::create_dir_all(&a.out)?;
 
     // 1. Lights, and the held-out ones inside the hull of the others.
-    let (lights, replaced) =
-        lhs_light_positions(&file.scene, &file.light_region, a.lights, &InsideTest::default(), a.seed)?;
+    let centre = (file.light_region.min + file.light_region.max) / 2.0;
+    let half = (file.light_region.max - file.light_region.min) / 2.0 * a.light_scale;
+    let region = Region::new("light_region", centre - half, centre + half)?;
+    let (lights, replaced) = lhs_light_positions(&file.scene, &region, a.lights, &InsideTest::default(), a.seed)?;
     let points: Vec<DVec3> = lights.iter().map(|l| l.as_dvec3()).collect();
     let held: Vec<usize> = choose_held_out(&points, a.held_out).ok_or_else(|| {
         format!("fewer than {} of the {} lights lie inside the hull of the others", a.held_out, a.lights)
@@ -258,9 +279,12 @@ fn run(a: &Args) -> Result<(), Box<dyn std::error::Error>> {
     held_sorted.sort_unstable();
     let train_lights: Vec<usize> = (0..lights.len()).filter(|k| !held.contains(k)).collect();
     println!(
-        "{} lights by LHS over light_region ({replaced} inside the blocks replaced); held out (inside the hull of the \
-         other {}): {held_sorted:?}",
+        "{} lights by LHS over light_region x {} ({:?} to {:?}; {replaced} inside the blocks replaced); held out \
+         (inside the hull of the other {}): {held_sorted:?}",
         a.lights,
+        a.light_scale,
+        region.min.to_array(),
+        region.max.to_array(),
         train_lights.len()
     );
 
@@ -413,12 +437,13 @@ fn run(a: &Args) -> Result<(), Box<dyn std::error::Error>> {
     );
     let command = format!(
         "cargo run --release -p rrf-lab --example few_lights -- --seed {} --size {} --spp {} --lights {} --held-out {} \
-         --out {}",
+         --light-scale {} --out {}",
         a.seed,
         a.size,
         a.spp,
         a.lights,
         a.held_out,
+        a.light_scale,
         a.out.display()
     );
     let _ = writeln!(text, "command: {command}");
@@ -545,12 +570,23 @@ mod tests {
     #[test]
     fn arguments_parse_with_defaults() {
         let a = parse_args(&[]).unwrap();
-        assert_eq!((a.seed, a.size, a.spp, a.lights, a.held_out), (1, 92, 128, 24, 6));
-        let args: Vec<String> =
-            ["--size", "16", "--spp", "4", "--seed", "3", "--out", "x"].iter().map(|s| s.to_string()).collect();
+        assert_eq!((a.seed, a.size, a.spp, a.lights, a.held_out, a.light_scale), (1, 92, 128, 24, 6, 1.0));
+        let args: Vec<String> = ["--size", "16", "--spp", "4", "--seed", "3", "--out", "x", "--light-scale", "0.5"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
         let a = parse_args(&args).unwrap();
-        assert_eq!((a.seed, a.size, a.spp, a.out), (3, 16, 4, PathBuf::from("x")));
-        for bad in [&["--size"][..], &["--size", "0"], &["--held-out", "21"], &["--what"], &["--spp", "x"]] {
+        assert_eq!((a.seed, a.size, a.spp, a.out, a.light_scale), (3, 16, 4, PathBuf::from("x"), 0.5));
+        for bad in [
+            &["--size"][..],
+            &["--size", "0"],
+            &["--held-out", "21"],
+            &["--what"],
+            &["--spp", "x"],
+            &["--light-scale", "0"],
+            &["--light-scale", "1.5"],
+            &["--light-scale", "nan"],
+        ] {
             let args: Vec<String> = bad.iter().map(|s| s.to_string()).collect();
             assert!(parse_args(&args).is_err(), "{bad:?}");
         }

@@ -7,7 +7,7 @@
 //! cargo run --release -p rrf-lab --example retrain -- --run out/s1 --seed 1 [changes]
 //!   changes: --split-dims px,py,pz,nx,ny,nz  --holdout samples|lights  --ensemble K
 //!            --min-split-lights N  --samples-per-weight N  --max-depth N  --threshold E
-//!            --split-unfitted-above F (0: fit every node)
+//!            --split-unfitted-above F (0: fit every node)  --overlap F (of the parent's side)
 //! ```
 //!
 //! With no change it gives the run's own held-out indirect errors (its
@@ -97,6 +97,11 @@ fn run() -> Result<(), String> {
             "--threshold" => {
                 let v = value(&args, &mut i, flag)?;
                 config.train.build.error_threshold = parse(v, flag)?;
+                changes.push(format!("{flag} {v}"));
+            }
+            "--overlap" => {
+                let v = value(&args, &mut i, flag)?;
+                config.train.build.overlap = parse(v, flag)?;
                 changes.push(format!("{flag} {v}"));
             }
             _ => return Err(format!("unknown argument {flag:?} (see the example's header)")),

@@ -4,6 +4,7 @@ use std::path::PathBuf;
 
 use glam::Vec3;
 use rrf::TrainConfig;
+use rrf::rrf_scene::ConfigDesign;
 
 /// Sizes of a run.
 #[derive(Debug, Clone, PartialEq)]
@@ -38,6 +39,8 @@ pub struct DemoConfig {
     pub intensity: Vec3,
     /// Seed of everything.
     pub seed: u64,
+    /// How the configurations are placed (plain Latin hypercube by default).
+    pub design: ConfigDesign,
 }
 
 /// Held-out light positions: none lies on the Latin hypercube of the
@@ -69,6 +72,7 @@ impl DemoConfig {
             lights: held_out_lights(),
             intensity: Vec3::splat(10.0),
             seed: 1,
+            design: ConfigDesign::Plain,
         }
     }
 

@@ -89,6 +89,7 @@ pub fn run(config: &DemoConfig, out: &Path, progress: &dyn Progress) -> Result<D
         spp: config.extract_spp,
         seed: config.seed,
         tracer: PathTracer::default().with_light_connections(config.light_connections),
+        design: config.design,
         ..Default::default()
     };
     let t = Instant::now();

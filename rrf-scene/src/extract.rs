@@ -11,6 +11,7 @@ use rrf_core::{
     data::{Dataset, Sample},
 };
 use rrf_sampling::LatinHypercube;
+use rrf_sampling::optimize::CdOptimizer;
 use rrf_sampling::sphere::{Cook, Marsaglia, Muller};
 
 use crate::camera::SphericalCamera;
@@ -63,12 +64,44 @@ pub fn lhs_configurations<R: Rng + ?Sized>(
     light_region: &Region,
     rng: &mut R,
 ) -> Result<Vec<Configuration>> {
+    designed_configurations(n, camera_region, light_region, ConfigDesign::Plain, rng)
+}
+
+/// How [`extract_scene`] places its configurations in the product of the
+/// camera and light regions: a Latin hypercube, optimised or not.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
+pub enum ConfigDesign {
+    /// A random Latin hypercube ([`lhs_configurations`]).
+    #[default]
+    Plain,
+    /// A Latin hypercube whose centred L2 discrepancy is lowered by random
+    /// column exchanges (`rrf_sampling::optimize::CdOptimizer` with its
+    /// default budget; 8·N² bytes while it runs).
+    CenteredDiscrepancy,
+}
+
+/// `n` configurations from a Latin hypercube over the two regions, placed
+/// as `design` says ([`lhs_configurations`] is the plain one).
+///
+/// # Errors
+/// As [`lhs_configurations`].
+pub fn designed_configurations<R: Rng + ?Sized>(
+    n: usize,
+    camera_region: &Region,
+    light_region: &Region,
+    design: ConfigDesign,
+    rng: &mut R,
+) -> Result<Vec<Configuration>> {
     let lo: Vec<f64> =
         camera_region.min.to_array().into_iter().chain(light_region.min.to_array()).map(f64::from).collect();
     let hi: Vec<f64> =
         camera_region.max.to_array().into_iter().chain(light_region.max.to_array()).map(f64::from).collect();
-    let design = LatinHypercube::new(n, &lo, &hi)?.sample(rng);
-    Ok(design
+    let mut points = LatinHypercube::new(n, &lo, &hi)?.sample(rng);
+    if design == ConfigDesign::CenteredDiscrepancy {
+        CdOptimizer::new().optimize(&mut points, rng);
+    }
+    Ok(points
         .rows()
         .map(|r| {
             let v = |k: usize| Vec3::new(r[k] as f32, r[k + 1] as f32, r[k + 2] as f32);
@@ -93,7 +126,8 @@ pub fn extract_scene(
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<(Dataset, ExtractReport)> {
     let mut rng = stream(settings.seed, u64::MAX);
-    let mut configs = lhs_configurations(n_configs, &file.camera_region, &file.light_region, &mut rng)?;
+    let mut configs =
+        designed_configurations(n_configs, &file.camera_region, &file.light_region, settings.design, &mut rng)?;
     let mut cameras: Vec<Vec3> = configs.iter().map(|c| c.camera).collect();
     let mut lights: Vec<Vec3> = configs.iter().map(|c| c.light).collect();
     let scene = &file.scene;
@@ -157,6 +191,9 @@ pub struct ExtractSettings {
     pub tracer: PathTracer,
     /// The test for positions inside closed geometry.
     pub inside: InsideTest,
+    /// How [`extract_scene`] places its configurations (plain Latin
+    /// hypercube by default).
+    pub design: ConfigDesign,
 }
 
 impl Default for ExtractSettings {
@@ -167,6 +204,7 @@ impl Default for ExtractSettings {
             seed: 0,
             tracer: PathTracer::default().with_light_connections(true),
             inside: InsideTest::default(),
+            design: ConfigDesign::Plain,
         }
     }
 }

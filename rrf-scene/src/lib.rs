@@ -98,8 +98,8 @@ pub use camera::{PinholeCamera, SphericalCamera};
 pub use direct::direct_light;
 pub use error::{Result, SceneError};
 pub use extract::{
-    Configuration, ExtractReport, ExtractSettings, InsideTest, SphereMethod, extract, extract_scene, is_inside,
-    lhs_configurations, replace_inside,
+    ConfigDesign, Configuration, ExtractReport, ExtractSettings, InsideTest, SphereMethod, designed_configurations,
+    extract, extract_scene, is_inside, lhs_configurations, replace_inside,
 };
 pub use frame::Frame;
 pub use gbuffer::{GBuffer, PixelInputs};
