@@ -138,7 +138,7 @@ fn main() -> ExitCode {
             for h in &report.held_out {
                 println!(
                     "{:>10}: indirect error {:5.1} %, full {:5.1} % (reference noise {:.1} %), against a box-filtered \
-                     reference {:.1} %; RRF {:.4} s, reference {:.1} s",
+                     reference {:.1} %; RRF {:.4} s, reference {:.1} s beside training",
                     h.name,
                     100.0 * h.indirect_error,
                     100.0 * h.full_error,

@@ -69,15 +69,6 @@ pub fn parse_non_negative(s: &str) -> Result<f64, String> {
     }
 }
 
-/// A kd-tree overlap: a fraction in `[0, 0.5)` of a parent's side.
-pub fn parse_overlap(s: &str) -> Result<f32, String> {
-    match parse_non_negative(s)? {
-        #[allow(clippy::cast_possible_truncation)]
-        x if x < 0.5 => Ok(x as f32),
-        _ => Err("must be in [0, 0.5)".into()),
-    }
-}
-
 /// A fraction in `[0, 1)`.
 pub fn parse_fraction(s: &str) -> Result<f64, String> {
     match parse_non_negative(s)? {

@@ -15,7 +15,7 @@ use serde::Serialize;
 
 use crate::common::{
     Stdout, ThreadArgs, check_distinct, check_output, parse_at_least_one, parse_fraction, parse_hidden,
-    parse_non_negative, parse_overlap, parse_seconds, path_string, progress_bar, read_samples, spinner,
+    parse_non_negative, parse_seconds, path_string, progress_bar, read_samples, spinner,
 };
 use crate::error::{CliError, CliResult, ResultExt};
 
@@ -82,10 +82,6 @@ pub struct TrainArgs {
     /// Deepest kd-tree split level (0: one network per object).
     #[arg(long, default_value_t = TrainConfig::default().build.max_depth)]
     max_depth: usize,
-    /// Each child of a split is fitted on its box widened across the split plane by this fraction of
-    /// the parent's side, so that lookups near a seam meet a model that saw both sides (0: no overlap).
-    #[arg(long, value_parser = parse_overlap, default_value_t = TrainConfig::default().build.overlap)]
-    overlap: f32,
     /// Fewest samples a leaf may have [default: --samples-per-weight × the weights of a leaf network
     /// that reads every input].
     #[arg(long, value_parser = parse_at_least_one)]
@@ -318,7 +314,6 @@ impl TrainArgs {
                 split_dims,
                 time_budget: self.time_budget,
                 seed: self.seed,
-                overlap: self.overlap,
             },
             leaf: MlpTrainer::new()
                 .with_hidden(&self.hidden.0)

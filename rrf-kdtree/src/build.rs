@@ -115,12 +115,6 @@ pub struct BuildConfig {
     pub time_budget: Option<Duration>,
     /// Seed from which every node's fitting seed is derived.
     pub seed: u64,
-    /// Each child of a split is fitted on the samples of its box widened
-    /// across the split plane by this fraction of the parent's side (default
-    /// 0: boxes do not overlap), so that a lookup near a seam meets a model
-    /// that saw both sides (the issue-20 "seams" direction). Routing, sizes
-    /// and the minimum-size rule still count the box's own samples.
-    pub overlap: f32,
 }
 
 impl Default for BuildConfig {
@@ -133,7 +127,6 @@ impl Default for BuildConfig {
             split_dims: vec![0, 1, 2],
             time_budget: None,
             seed: 0,
-            overlap: 0.0,
         }
     }
 }
@@ -185,9 +178,6 @@ pub struct LeafReport {
     pub bounds: Aabb,
     /// Number of samples in the leaf.
     pub samples: usize,
-    /// Number of samples its fit saw: [`LeafReport::samples`] and, with
-    /// [`BuildConfig::overlap`], those of the neighbouring band.
-    pub fit_samples: usize,
     /// Relative training error of its fit.
     pub train_error: f64,
     /// Relative validation error of its fit.
@@ -310,12 +300,6 @@ pub fn build<F: Fitter>(columns: &[&[f32]], fitter: &F, config: &BuildConfig) ->
     if config.split_dims.is_empty() {
         return Err(BuildError::Config { parameter: "split_dims", reason: "at least one dimension is needed".into() });
     }
-    if !(0.0..0.5).contains(&config.overlap) {
-        return Err(BuildError::Config {
-            parameter: "overlap",
-            reason: format!("{} must be at least 0 and below 0.5", config.overlap),
-        });
-    }
     if config.error_threshold.is_nan() || config.error_threshold < 0.0 {
         return Err(BuildError::Config {
             parameter: "error_threshold",
@@ -339,8 +323,7 @@ pub fn build<F: Fitter>(columns: &[&[f32]], fitter: &F, config: &BuildConfig) ->
         start,
     };
     let indices: Vec<usize> = (0..n).collect();
-    let samples = Samples { fit: (config.overlap > 0.0).then(|| indices.clone()), own: indices };
-    let (partition, mut leaves, nodes_fitted, fit_seconds) = node(&ctx, samples, bounds.clone(), 0, config.seed)?;
+    let (partition, mut leaves, nodes_fitted, fit_seconds) = node(&ctx, indices, bounds.clone(), 0, config.seed)?;
     for (i, leaf) in leaves.iter_mut().enumerate() {
         leaf.payload = i;
     }
@@ -349,44 +332,25 @@ pub fn build<F: Fitter>(columns: &[&[f32]], fitter: &F, config: &BuildConfig) ->
     Ok((tree, BuildReport { leaves, nodes_fitted, fit_seconds, wall_seconds }))
 }
 
-/// A node's samples: those of its box (`own`), and with an overlap those
-/// its fit sees (`fit`, a superset; `None` when it is `own`), both in
-/// increasing order.
-struct Samples {
-    own: Vec<usize>,
-    fit: Option<Vec<usize>>,
-}
-
-impl Samples {
-    fn fit(&self) -> &[usize] {
-        self.fit.as_deref().unwrap_or(&self.own)
-    }
-}
-
 fn node<F: Fitter>(
     ctx: &Ctx<'_, F>,
-    samples: Samples,
+    indices: Vec<usize>,
     bounds: Aabb,
     depth: usize,
     seed: u64,
 ) -> Subtree<F::Fit, F::Error> {
-    let indices = &samples.own;
     let at_max_depth = depth >= ctx.config.max_depth;
     let out_of_time = || ctx.config.time_budget.is_some_and(|b| ctx.start.elapsed() >= b);
     if ctx.config.max_leaf_samples.is_some_and(|m| indices.len() > m)
         && !at_max_depth
         && !out_of_time()
-        && let Some(split) = choose_split(ctx, indices, &bounds)
+        && let Some(split) = choose_split(ctx, &indices, &bounds)
     {
-        return children(ctx, split, &samples, bounds, depth, seed, 0.0, 0);
+        return children(ctx, split, bounds, depth, seed, 0.0, 0);
     }
     let t = Instant::now();
-    let fit_indices = samples.fit();
-    let outcome = ctx.fitter.fit(fit_indices, seed).map_err(|source| BuildError::Fit {
-        depth,
-        samples: fit_indices.len(),
-        source,
-    })?;
+    let outcome =
+        ctx.fitter.fit(&indices, seed).map_err(|source| BuildError::Fit { depth, samples: indices.len(), source })?;
     let seconds = t.elapsed().as_secs_f64();
     let thr = ctx.config.error_threshold;
     let stop = if outcome.train_signal_error() < thr && outcome.validation_signal_error() < thr {
@@ -398,14 +362,13 @@ fn node<F: Fitter>(
     } else {
         None
     };
-    let split = if stop.is_none() { choose_split(ctx, indices, &bounds) } else { None };
+    let split = if stop.is_none() { choose_split(ctx, &indices, &bounds) } else { None };
     let Some(split) = split else {
         let report = LeafReport {
             payload: 0,
             depth,
             bounds,
             samples: indices.len(),
-            fit_samples: fit_indices.len(),
             train_error: outcome.train_error,
             validation_error: outcome.validation_error,
             train_noise: outcome.train_noise,
@@ -417,33 +380,20 @@ fn node<F: Fitter>(
         return Ok((Partition::Leaf(outcome.fit), vec![report], 1, seconds));
     };
     drop(outcome);
-    children(ctx, split, &samples, bounds, depth, seed, seconds, 1)
+    children(ctx, split, bounds, depth, seed, seconds, 1)
 }
 
-/// Builds the two children of a node (whose samples are `parent`) split by
-/// `split`, adding the node's own fitting time and count (`seconds`,
-/// `fitted`: 0 when it was not fitted).
-#[allow(clippy::too_many_arguments)]
+/// Builds the two children of a node split by `split`, adding the node's
+/// own fitting time and count (`seconds`, `fitted`: 0 when it was not fitted).
 fn children<F: Fitter>(
     ctx: &Ctx<'_, F>,
     (dim, value, below, above): (usize, f32, Vec<usize>, Vec<usize>),
-    parent: &Samples,
     bounds: Aabb,
     depth: usize,
     seed: u64,
     seconds: f64,
     fitted: usize,
 ) -> Subtree<F::Fit, F::Error> {
-    let (below, above) = match &parent.fit {
-        None => (Samples { own: below, fit: None }, Samples { own: above, fit: None }),
-        Some(fit) => {
-            let margin = ctx.config.overlap * (bounds.max()[dim] - bounds.min()[dim]);
-            let col = ctx.columns[dim];
-            let fit_below = fit.iter().copied().filter(|&i| col[i] < value + margin).collect();
-            let fit_above = fit.iter().copied().filter(|&i| col[i] >= value - margin).collect();
-            (Samples { own: below, fit: Some(fit_below) }, Samples { own: above, fit: Some(fit_above) })
-        }
-    };
     let mut lower = bounds.clone();
     let mut upper = bounds;
     lower.set_max(dim, value);

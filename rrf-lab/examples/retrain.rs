@@ -7,7 +7,9 @@
 //! cargo run --release -p rrf-lab --example retrain -- --run out/s1 --seed 1 [changes]
 //!   changes: --split-dims px,py,pz,nx,ny,nz  --holdout samples|lights  --ensemble K
 //!            --min-split-lights N  --samples-per-weight N  --max-depth N  --threshold E
-//!            --split-unfitted-above F (0: fit every node)  --overlap F (of the parent's side)
+//!            --split-unfitted-above F (0: fit every node)
+//!   --model PATH: load the model from PATH if it exists, else train it and save it there
+//!   --seam-probe D: also the errors with every light moved ±D in height, and of their mean
 //! ```
 //!
 //! With no change it gives the run's own held-out indirect errors (its
@@ -24,7 +26,7 @@ use std::time::Instant;
 
 use rrf::rrf_scene::{GBuffer, Image, SceneFile, edge_pixels, relative_l2};
 use rrf::rrf_train::mlp::Holdout;
-use rrf::{Dataset, PointLight, RrfMode, ViewInput, render_rrf, train_scene};
+use rrf::{Dataset, PointLight, RrfMode, SceneRrf, ViewInput, render_rrf, train_scene};
 use rrf_lab::DemoConfig;
 
 fn value<'a>(args: &'a [String], i: &mut usize, flag: &str) -> Result<&'a str, String> {
@@ -52,6 +54,8 @@ fn run() -> Result<(), String> {
     let mut config = DemoConfig::default_preset(root.join("scenes/cornell/scene.json"));
     let mut dir = None;
     let mut changes = Vec::new();
+    let mut model_path: Option<PathBuf> = None;
+    let mut seam_probe: Option<f32> = None;
     let mut i = 0;
     while i < args.len() {
         let flag = args[i].as_str();
@@ -99,11 +103,8 @@ fn run() -> Result<(), String> {
                 config.train.build.error_threshold = parse(v, flag)?;
                 changes.push(format!("{flag} {v}"));
             }
-            "--overlap" => {
-                let v = value(&args, &mut i, flag)?;
-                config.train.build.overlap = parse(v, flag)?;
-                changes.push(format!("{flag} {v}"));
-            }
+            "--model" => model_path = Some(PathBuf::from(value(&args, &mut i, flag)?)),
+            "--seam-probe" => seam_probe = Some(parse(value(&args, &mut i, flag)?, flag)?),
             _ => return Err(format!("unknown argument {flag:?} (see the example's header)")),
         }
         i += 1;
@@ -115,7 +116,16 @@ fn run() -> Result<(), String> {
     train.build.seed = config.seed;
     train.view = ViewInput::Ignore;
     let t = Instant::now();
-    let (model, report) = train_scene(&samples, &train, &|_| {}).map_err(|e| e.to_string())?;
+    let model = match &model_path {
+        Some(p) if p.exists() => SceneRrf::load(p).map_err(|e| e.to_string())?,
+        _ => {
+            let (model, _) = train_scene(&samples, &train, &|_| {}).map_err(|e| e.to_string())?;
+            if let Some(p) = &model_path {
+                model.save(p).map_err(|e| e.to_string())?;
+            }
+            model
+        }
+    };
     let seconds = t.elapsed().as_secs_f64();
 
     let camera = file.camera.with_size(config.size.0, config.size.1).map_err(|e| e.to_string())?;
@@ -134,18 +144,41 @@ fn run() -> Result<(), String> {
         scene.set_lights(lights.clone()).map_err(|e| e.to_string())?;
         let frame = render_rrf(&scene, &camera, &model, lights, RrfMode::Indirect).map_err(|e| e.to_string())?;
         errors.push(relative_l2(&frame.image, &reference, Some(&mask)).map_err(|e| e.to_string())?);
+        if let Some(d) = seam_probe {
+            // The mean of the model's predictions with the lights moved ±d in height: on either
+            // side of a light-height split plane near the light, a blend of the two leaves.
+            let shifted = |sign: f32| -> Result<Image, String> {
+                let moved: Vec<PointLight> = lights
+                    .iter()
+                    .map(|l| PointLight { position: l.position + rrf::glam::Vec3::Y * (sign * d), ..*l })
+                    .collect();
+                Ok(render_rrf(&scene, &camera, &model, &moved, RrfMode::Indirect).map_err(|e| e.to_string())?.image)
+            };
+            let (up, down) = (shifted(1.0)?, shifted(-1.0)?);
+            let pixels = up.pixels().iter().zip(down.pixels()).map(|(a, b)| 0.5 * (*a + *b)).collect();
+            let mean = Image::from_pixels(up.width(), up.height(), pixels).map_err(|e| e.to_string())?;
+            let blended = relative_l2(&mean, &reference, Some(&mask)).map_err(|e| e.to_string())?;
+            let e_up = relative_l2(&up, &reference, Some(&mask)).map_err(|e| e.to_string())?;
+            let e_down = relative_l2(&down, &reference, Some(&mask)).map_err(|e| e.to_string())?;
+            println!(
+                "  {name}: +{d} {:.1} %, -{d} {:.1} %, their mean {:.1} %",
+                100.0 * e_up,
+                100.0 * e_down,
+                100.0 * blended
+            );
+        }
     }
     let mean = errors.iter().sum::<f64>() / errors.len() as f64;
     let max = errors.iter().copied().fold(0.0, f64::max);
     let shown: Vec<String> = errors.iter().map(|e| format!("{:.1}", 100.0 * e)).collect();
     println!(
-        "seed {} [{}]: indirect errors {} % (mean {:.1}, max {:.1}); {} leaves, training {:.1} s",
+        "seed {} [{}]: indirect errors {} % (mean {:.1}, max {:.1}); {} leaves, training (or loading) {:.1} s",
         config.seed,
         if changes.is_empty() { "as the run".to_owned() } else { changes.join(" ") },
         shown.join(" / "),
         100.0 * mean,
         100.0 * max,
-        report.leaf_count(),
+        model.leaf_count(),
         seconds
     );
     Ok(())

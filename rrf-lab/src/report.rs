@@ -20,7 +20,9 @@ pub struct HeldOut {
     pub rrf_seconds: f64,
     /// Seconds of the RRF's indirect term alone (G-buffer and RRF).
     pub rrf_indirect_seconds: f64,
-    /// Seconds of the path-traced references (indirect and direct).
+    /// Wall seconds of the path-traced references (indirect and direct),
+    /// rendered beside training: longer than alone, and not a measure of a
+    /// reference's cost (the error-against-time curves, timed alone, are).
     pub reference_seconds: f64,
     /// Relative L2 error of the RRF's indirect term against the reference.
     pub indirect_error: f64,
@@ -91,8 +93,11 @@ pub struct DemoReport {
     pub edge_pixels: usize,
     /// Seconds of the whole run.
     pub wall_seconds: f64,
-    /// Seconds of all references (indirect, direct and box-filtered).
+    /// Wall seconds of all references (indirect, direct and box-filtered),
+    /// rendered one after the other beside training.
     pub references_seconds: f64,
+    /// Wall seconds of training and the references beside it, together.
+    pub train_and_references_seconds: f64,
     /// Seconds of the two error-against-time curves.
     pub curve_seconds: f64,
 }
@@ -196,8 +201,11 @@ impl DemoReport {
             ("extraction time", format!("{:.1} s", self.extract_seconds)),
             ("training time", format!("{:.1} s ({} nodes fitted)", t.wall_seconds, t.nodes_fitted)),
             (
-                "held-out references, error curves",
-                format!("{:.1} s, {:.1} s", self.references_seconds, self.curve_seconds),
+                "held-out references (beside training), training and references together, error curves",
+                format!(
+                    "{:.1} s, {:.1} s, {:.1} s",
+                    self.references_seconds, self.train_and_references_seconds, self.curve_seconds
+                ),
             ),
             ("objects / leaves", format!("{} / {}", t.objects, t.leaf_count())),
             (
@@ -295,7 +303,7 @@ impl DemoReport {
         let _ = writeln!(s, "## Held-out configurations\n");
         let _ = writeln!(
             s,
-            "| configuration | lights | RRF render (s) | RRF indirect only (s) | reference render (s) | indirect error | reference noise | indirect error, reference noise removed | full-image error | indirect error, box-filtered reference (noise) |"
+            "| configuration | lights | RRF render (s) | RRF indirect only (s) | reference render beside training (s) | indirect error | reference noise | indirect error, reference noise removed | full-image error | indirect error, box-filtered reference (noise) |"
         );
         let _ = writeln!(s, "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |");
         for h in &self.held_out {

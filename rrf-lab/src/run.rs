@@ -61,6 +61,55 @@ fn reference(
     Ok((mean, seconds, noise))
 }
 
+/// A held-out configuration's references.
+struct References {
+    /// Indirect light, paths from the pixel centres.
+    indirect: Image,
+    /// Its relative noise.
+    noise: f64,
+    /// Direct light at the pixel centres.
+    direct: Image,
+    /// Indirect light, box-filtered, and its relative noise.
+    box_indirect: Image,
+    box_noise: f64,
+    /// Wall seconds of the indirect and direct references, and of the
+    /// box-filtered one (rendered beside training, so longer than alone).
+    seconds: f64,
+    box_seconds: f64,
+}
+
+/// The references of the held-out configuration `index` lit by `lights`.
+fn references(
+    scene: &Scene,
+    lights: &[PointLight],
+    camera: &PinholeCamera,
+    config: &DemoConfig,
+    index: usize,
+    mask: &[bool],
+) -> Result<References, LabError> {
+    let mut scene = scene.clone();
+    scene.set_lights(lights.to_vec())?;
+    let seed = config.seed.wrapping_add(1000 + index as u64);
+    // The references start every path at the pixel centre, where the RRF
+    // render evaluates direct light and the model; a box-filtered one adds
+    // edge aliasing, which is not the model's error, so it is reported
+    // beside it (`docs/experiments.md`, "Which reference").
+    let centre = PixelFilter::Centre;
+    let (indirect, t_ind, noise) =
+        reference(&scene, camera, (Mode::Indirect, centre), config.reference_spp, seed, mask)?;
+    // Direct light from point lights at a fixed point is one shadow ray per
+    // light, without sampling: one path per half is exact (the test
+    // `centre_filter_starts_every_path_at_the_pixel_centre` checks it
+    // against `direct_light`).
+    let (direct, t_dir, _) = reference(&scene, camera, (Mode::Direct, centre), 2, seed, mask)?;
+    // A quarter of the samples: this column is for comparison, and its own
+    // noise is reported beside it.
+    let box_spp = (config.reference_spp / 4).max(2);
+    let (box_indirect, box_seconds, box_noise) =
+        reference(&scene, camera, (Mode::Indirect, PixelFilter::Box), box_spp, seed ^ 0xB0C5, mask)?;
+    Ok(References { indirect, noise, direct, box_indirect, box_noise, seconds: t_ind + t_dir, box_seconds })
+}
+
 /// Runs the main job, writing everything under `out`.
 ///
 /// # Errors
@@ -99,17 +148,6 @@ pub fn run(config: &DemoConfig, out: &Path, progress: &dyn Progress) -> Result<D
     progress.finish();
     samples.write_csv(out.join("samples.csv"))?;
 
-    // 2. Training (a Lambertian scene's samples say so, and the view
-    // direction is left out: `rrf::ViewInput::Auto`).
-    let mut train_config = config.train.clone();
-    train_config.build.seed = config.seed;
-    progress.start("training the partitioned RRF (samples in finished leaves)", samples.len() as u64);
-    let (model, train_report): (SceneRrf, TrainReport) =
-        train_scene(&samples, &train_config, &|n| progress.advance(n as u64))?;
-    progress.finish();
-    model.save(out.join("model.rrf"))?;
-    train_report.write_csv(out.join("leaves.csv"))?;
-
     // 3. Held-out configurations.
     let camera = file.camera.with_size(config.size.0, config.size.1)?;
     // Pixels whose centre lies on an edge between two objects are left out
@@ -130,60 +168,72 @@ pub fn run(config: &DemoConfig, out: &Path, progress: &dyn Progress) -> Result<D
         let two = config.lights[..2].iter().map(|&position| PointLight { position, intensity: config.intensity });
         configurations.push(("two_lights".into(), two.collect()));
     }
+
+    // 2. Training (a Lambertian scene's samples say so, and the view
+    // direction is left out: `rrf::ViewInput::Auto`), and beside it the
+    // held-out references, which do not depend on the model: they fill the
+    // cores that training leaves idle (docs/experiments.md, "Time").
+    let mut train_config = config.train.clone();
+    train_config.build.seed = config.seed;
+    progress.start(
+        "training the partitioned RRF (samples in finished leaves; the references render beside it)",
+        samples.len() as u64,
+    );
+    let t = Instant::now();
+    let (trained, references) = rayon::join(
+        || train_scene(&samples, &train_config, &|n| progress.advance(n as u64)),
+        || {
+            configurations
+                .iter()
+                .enumerate()
+                .map(|(index, (_, lights))| references(&file.scene, lights, &camera, config, index, &mask))
+                .collect::<Result<Vec<_>, LabError>>()
+        },
+    );
+    let train_and_references_seconds = t.elapsed().as_secs_f64();
+    let (model, train_report): (SceneRrf, TrainReport) = trained?;
+    let references = references?;
+    progress.finish();
+    model.save(out.join("model.rrf"))?;
+    train_report.write_csv(out.join("leaves.csv"))?;
+
     progress.start("rendering held-out configurations", configurations.len() as u64);
     let mut held_out = Vec::new();
     let (mut curve, mut curve_connected) = (Vec::new(), Vec::new());
-    let (mut references_seconds, mut curve_seconds) = (0.0, 0.0);
-    for (index, (name, lights)) in configurations.iter().enumerate() {
+    let mut curve_seconds = 0.0;
+    let references_seconds = references.iter().map(|r| r.seconds + r.box_seconds).sum();
+    for (index, ((name, lights), r)) in configurations.iter().zip(references).enumerate() {
         let mut scene = file.scene.clone();
         scene.set_lights(lights.clone())?;
-        let seed = config.seed.wrapping_add(1000 + index as u64);
-        // The references start every path at the pixel centre, where the
-        // RRF render evaluates direct light and the model; a box-filtered
-        // one adds edge aliasing, which is not the model's error, so it is
-        // reported beside it (`docs/experiments.md`, "Which reference").
-        let centre = PixelFilter::Centre;
-        let (ref_indirect, t_ind, noise) =
-            reference(&scene, &camera, (Mode::Indirect, centre), config.reference_spp, seed, &mask)?;
-        // Direct light from point lights at a fixed point is one shadow ray
-        // per light, without sampling: one path per half is exact (the test
-        // `centre_filter_starts_every_path_at_the_pixel_centre` checks it
-        // against `direct_light`).
-        let (ref_direct, t_dir, _) = reference(&scene, &camera, (Mode::Direct, centre), 2, seed, &mask)?;
-        // A quarter of the samples: this column is for comparison, and its
-        // own noise is reported beside it.
-        let box_spp = (config.reference_spp / 4).max(2);
-        let (box_indirect, t_box, box_noise) =
-            reference(&scene, &camera, (Mode::Indirect, PixelFilter::Box), box_spp, seed ^ 0xB0C5, &mask)?;
         let ref_full = Image::from_pixels(
-            ref_direct.width(),
-            ref_direct.height(),
-            ref_direct.pixels().iter().zip(ref_indirect.pixels()).map(|(d, i)| *d + *i).collect(),
+            r.direct.width(),
+            r.direct.height(),
+            r.direct.pixels().iter().zip(r.indirect.pixels()).map(|(d, i)| *d + *i).collect(),
         )?;
         // Each RRF render traces its own G-buffer: its time is a frame's.
         let frame_full = render_rrf(&scene, &camera, &model, lights, RrfMode::Full)?;
         let frame_ind = render_rrf(&scene, &camera, &model, lights, RrfMode::Indirect)?;
         let rrf_seconds = frame_full.timing.total();
         let rrf_indirect_seconds = frame_ind.timing.total();
-        let indirect_error = relative_l2(&frame_ind.image, &ref_indirect, Some(&mask))?;
-        let box_error = relative_l2(&frame_ind.image, &box_indirect, Some(&mask))?;
+        let indirect_error = relative_l2(&frame_ind.image, &r.indirect, Some(&mask))?;
+        let box_error = relative_l2(&frame_ind.image, &r.box_indirect, Some(&mask))?;
         let full_error = relative_l2(&frame_full.image, &ref_full, Some(&mask))?;
         // One exposure per pair, from the reference, so that the two PNGs
         // of a pair compare directly.
-        let (full_exposure, ind_exposure) = (exposure(&ref_full, &mask), exposure(&ref_indirect, &mask));
+        let (full_exposure, ind_exposure) = (exposure(&ref_full, &mask), exposure(&r.indirect, &mask));
         write_image(out, &format!("{name}_rrf_full"), &frame_full.image, full_exposure)?;
         write_image(out, &format!("{name}_rrf_indirect"), &frame_ind.image, ind_exposure)?;
         write_image(out, &format!("{name}_reference_full"), &ref_full, full_exposure)?;
-        write_image(out, &format!("{name}_reference_indirect"), &ref_indirect, ind_exposure)?;
-        plot::false_colour(&frame_ind.image, &ref_indirect, &mask, 0.5)?
+        write_image(out, &format!("{name}_reference_indirect"), &r.indirect, ind_exposure)?;
+        plot::false_colour(&frame_ind.image, &r.indirect, &mask, 0.5)?
             .write_png(out.join(format!("{name}_indirect_error.png")), 1.0)?;
-        references_seconds += t_ind + t_dir + t_box;
         if index == 0 {
+            // Timed alone, after training: the equal-error speed-up reads these times.
             let t = Instant::now();
             let plain = PathTracer::default();
-            curve = error_curve(&scene, &camera, config, plain, &ref_indirect, &mask)?;
+            curve = error_curve(&scene, &camera, config, plain, &r.indirect, &mask)?;
             curve_connected =
-                error_curve(&scene, &camera, config, plain.with_light_connections(true), &ref_indirect, &mask)?;
+                error_curve(&scene, &camera, config, plain.with_light_connections(true), &r.indirect, &mask)?;
             curve_seconds = t.elapsed().as_secs_f64();
         }
         held_out.push(HeldOut {
@@ -191,12 +241,12 @@ pub fn run(config: &DemoConfig, out: &Path, progress: &dyn Progress) -> Result<D
             lights: lights.clone(),
             rrf_seconds,
             rrf_indirect_seconds,
-            reference_seconds: t_ind + t_dir,
+            reference_seconds: r.seconds,
             indirect_error,
             full_error,
-            reference_noise: noise,
+            reference_noise: r.noise,
             box_indirect_error: box_error,
-            box_reference_noise: box_noise,
+            box_reference_noise: r.box_noise,
             missing_pixels: frame_full.missing,
         });
         progress.advance(1);
@@ -215,6 +265,7 @@ pub fn run(config: &DemoConfig, out: &Path, progress: &dyn Progress) -> Result<D
         edge_pixels: edge_count,
         wall_seconds: started.elapsed().as_secs_f64(),
         references_seconds,
+        train_and_references_seconds,
         curve_seconds,
     };
     plot::error_against_time(&report, &out.join("error_vs_time.svg"))?;

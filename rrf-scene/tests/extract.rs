@@ -13,8 +13,8 @@ use glam::Vec3;
 use rrf_core::{PointLight, data::Dataset};
 use rrf_scene::rng::stream;
 use rrf_scene::{
-    Configuration, ExtractSettings, InsideTest, PathTracer, SceneFile, SphereMethod, extract, extract_scene, is_inside,
-    lhs_configurations, replace_inside,
+    ConfigDesign, Configuration, ExtractSettings, InsideTest, PathTracer, SceneFile, SphereMethod,
+    designed_configurations, extract, extract_scene, is_inside, lhs_configurations, replace_inside,
 };
 
 /// Inside the Cornell box's large and small blocks.
@@ -152,4 +152,37 @@ fn scene_extraction_draws_a_latin_hypercube_and_is_reproducible() {
         assert_ne!(other, data);
     }
     assert!(lhs_configurations(0, &f.camera_region, &f.light_region, &mut stream(4, 0)).is_err());
+}
+
+#[test]
+fn the_optimised_design_is_a_latin_hypercube_of_lower_centred_discrepancy() {
+    let f = SceneFile::load(cornell_path()).unwrap();
+    let n = 64;
+    let (cam, light) = (&f.camera_region, &f.light_region);
+    // The configurations mapped back to the unit cube, as an rrf-sampling design.
+    let unit = |configs: &[Configuration]| {
+        let mut u = Vec::new();
+        for c in configs {
+            for (p, r) in [(c.camera, cam), (c.light, light)] {
+                u.extend((0..3).map(|k| f64::from((p[k] - r.min[k]) / (r.max[k] - r.min[k])).clamp(0.0, 1.0)));
+            }
+        }
+        rrf_sampling::Design::from_unit(u, &[0.0; 6], &[1.0; 6]).unwrap()
+    };
+    let plain = designed_configurations(n, cam, light, ConfigDesign::Plain, &mut stream(4, 0)).unwrap();
+    assert_eq!(plain, lhs_configurations(n, cam, light, &mut stream(4, 0)).unwrap());
+    let optimised =
+        designed_configurations(n, cam, light, ConfigDesign::CenteredDiscrepancy, &mut stream(4, 0)).unwrap();
+    let (p, o) = (unit(&plain), unit(&optimised));
+    assert!(o.is_latin_hypercube() && p.is_latin_hypercube());
+    assert!(
+        o.centered_discrepancy() < 0.8 * p.centered_discrepancy(),
+        "{} against {}",
+        o.centered_discrepancy(),
+        p.centered_discrepancy()
+    );
+    // Extraction places its configurations as the settings say.
+    let settings = ExtractSettings { dirs: 4, spp: 1, seed: 2, ..Default::default() };
+    let run = |design| extract_scene(&f, 8, SphereMethod::Marsaglia, &ExtractSettings { design, ..settings }, &|_| {});
+    assert_ne!(run(ConfigDesign::Plain).unwrap().0, run(ConfigDesign::CenteredDiscrepancy).unwrap().0);
 }
