@@ -26,12 +26,10 @@
 //!    predictor shows against them. Overall and by held-out light, also in
 //!    `results.md` under `--out`.
 //!
-//! Cost on the project's shared two-core machine: at the default size (92,
-//! 139 230 training rows) extraction takes about 40 s, (a) 7 minutes and
-//! (b) with one network 23 minutes (244 Levenberg-Marquardt iterations
-//! before validation stops it), twice that with two: about 70 minutes in
-//! all. `--size 48` (37 962 training rows, 96 iterations) takes 6 to 11
-//! minutes.
+//! Cost on the project's shared two-core machine: about 5 minutes at the
+//! default size (92: 139 230 training rows; extraction 23 s, (a) 42 s, (b)
+//! 34 s and 202 s), 3 minutes with `--light-scale 0.5`
+//! (`docs/experiments.md`, "The few-light dataset").
 
 #![allow(clippy::print_stdout, clippy::print_stderr)]
 
