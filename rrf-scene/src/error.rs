@@ -37,6 +37,34 @@ pub enum SceneError {
         message: String,
     },
 
+    /// A Mitsuba 3 scene file (XML) is malformed or uses what `rrf-scene`
+    /// does not support; the message names the element, its `id` if any,
+    /// and `line` is 1-based (in the file that holds the element, which may
+    /// be an included one).
+    #[error("{}: line {line}: {message}", path.display())]
+    Xml {
+        /// The XML file.
+        path: PathBuf,
+        /// Line, 1-based.
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
+
+    /// The sidecar file of a Mitsuba scene (`NAME.rrf.json` beside
+    /// `NAME.xml`), which holds the settings that Mitsuba files do not
+    /// carry, does not exist.
+    #[error(
+        "{}: missing: the Mitsuba scene {} needs this file beside it, a JSON object with \"light_region\" and \"camera_region\" (each {{\"min\": [x, y, z], \"max\": [x, y, z]}}) and optionally \"lights\" ([{{\"position\": [x, y, z], \"intensity\": [r, g, b]}}])",
+        path.display(), scene.display()
+    )]
+    MissingSidecar {
+        /// The sidecar file that was looked for.
+        path: PathBuf,
+        /// The scene file.
+        scene: PathBuf,
+    },
+
     /// A line of an OBJ or MTL file is malformed (a bad face, an index out of
     /// range, a number that does not parse or is not finite).
     #[error("{}: line {line}: {reason}", path.display())]

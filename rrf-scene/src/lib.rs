@@ -3,7 +3,8 @@
 //!
 //! This crate is the project's reference data source and reference
 //! renderer (DESIGN §2):
-//! - scene files ([`SceneFile::load`]: JSON + OBJ/MTL, DESIGN §4), point
+//! - scene files ([`SceneFile::load`]: JSON + OBJ/MTL, DESIGN §4, or a
+//!   Mitsuba 3 XML subset, [`mitsuba`]), point
 //!   lights ([`rrf_core::PointLight`]), materials ([`Bsdf`]: [`Lambert`],
 //!   [`BurleyGgx`]);
 //! - ray casting with a SAH [`Bvh`] and the watertight ray–triangle test;
@@ -83,6 +84,7 @@ mod image;
 mod integrator;
 mod mesh;
 pub mod microfacet;
+pub mod mitsuba;
 mod obj;
 mod pixels;
 mod ray;
@@ -106,6 +108,7 @@ pub use gbuffer::{GBuffer, PixelInputs};
 pub use image::{Image, relative_l2, srgb_encode};
 pub use integrator::{Mode, PathTracer};
 pub use mesh::{RAY_EPSILON, SurfacePoint, Triangle};
+pub use mitsuba::ReconstructionFilter;
 pub use obj::{MtlMaterial, ObjMesh, load_obj};
 pub use pixels::{PixelReport, PixelSettings, extract_pixels, lhs_light_positions};
 pub use ray::{Ray, ShearedRay, TriangleHit};

@@ -100,10 +100,25 @@ fn mesh_error(path: &Path, line: usize, reason: impl Into<String>) -> SceneError
 /// define; [`SceneError::MissingMaterial`] for faces without `usemtl`;
 /// [`SceneError::EmptyMesh`] when no triangle is left.
 pub fn load_obj(path: &Path) -> Result<ObjMesh> {
+    load(path, true)
+}
+
+/// [`load_obj`] without materials, as Mitsuba 3's `obj` shape reads a file:
+/// `mtllib` and `usemtl` are ignored (no MTL file is opened) and every
+/// triangle gets material 0; `o`/`g` groups still become
+/// [`ObjMesh::objects`], which the caller may merge.
+pub(crate) fn load_obj_geometry(path: &Path) -> Result<ObjMesh> {
+    load(path, false)
+}
+
+fn load(path: &Path, with_materials: bool) -> Result<ObjMesh> {
     let text = read_text(path)?;
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let mtl_error: RefCell<Option<SceneError>> = RefCell::new(None);
     let loader = |name: &Path| -> tobj::MTLLoadResult {
+        if !with_materials {
+            return Ok((Vec::new(), Default::default()));
+        }
         let mtl_path = dir.join(name);
         let fail = |e: SceneError| {
             mtl_error.borrow_mut().get_or_insert(e);
@@ -128,13 +143,13 @@ pub fn load_obj(path: &Path) -> Result<ObjMesh> {
         Ok((_, Ok(m))) => m.iter().map(|m| m.name.clone()).collect(),
         _ => Vec::new(),
     };
-    validate_lines(path, &text, loaded.is_ok().then_some(&materials_defined))?;
+    validate_lines(path, &text, (with_materials && loaded.is_ok()).then_some(&materials_defined))?;
     let (models, materials) = loaded.map_err(|e| mesh_error(path, reader.line(&text), e.to_string()))?;
     let materials = materials.map_err(|e| mesh_error(path, 0, format!("material library: {e}")))?;
-    build(path, &models, &materials)
+    build(path, &models, &materials, with_materials)
 }
 
-fn build(path: &Path, models: &[tobj::Model], materials: &[tobj::Material]) -> Result<ObjMesh> {
+fn build(path: &Path, models: &[tobj::Model], materials: &[tobj::Material], with_materials: bool) -> Result<ObjMesh> {
     let mut object_ids: BTreeMap<&str, u32> = BTreeMap::new();
     let mut objects = Vec::new();
     let mut triangles = Vec::new();
@@ -144,9 +159,11 @@ fn build(path: &Path, models: &[tobj::Model], materials: &[tobj::Material]) -> R
         if m.indices.is_empty() {
             continue;
         }
-        let material = m
-            .material_id
-            .ok_or_else(|| SceneError::MissingMaterial { path: path.to_owned(), object: model.name.clone() })?;
+        let material = match m.material_id {
+            _ if !with_materials => 0,
+            Some(id) => id,
+            None => return Err(SceneError::MissingMaterial { path: path.to_owned(), object: model.name.clone() }),
+        };
         let object = *object_ids.entry(model.name.as_str()).or_insert_with(|| {
             objects.push(model.name.clone());
             (objects.len() - 1) as u32

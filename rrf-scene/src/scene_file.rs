@@ -11,6 +11,7 @@ use serde::Deserialize;
 use crate::bsdf::{Bsdf, BurleyGgx};
 use crate::camera::PinholeCamera;
 use crate::error::{Result, SceneError, invalid};
+use crate::mitsuba::{self, ReconstructionFilter};
 use crate::obj::{load_obj, relative_to};
 use crate::scene::{Material, Scene};
 
@@ -62,6 +63,10 @@ pub struct SceneFile {
     pub camera_region: Region,
     /// The scene file's path.
     pub path: PathBuf,
+    /// The film's reconstruction filter of a Mitsuba scene file (`None`
+    /// for a JSON scene file). Renders here choose their own
+    /// [`crate::PixelFilter`]; this records what the Mitsuba file asked for.
+    pub rfilter: Option<ReconstructionFilter>,
 }
 
 #[derive(Deserialize)]
@@ -79,9 +84,9 @@ struct RawFile {
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RawLight {
-    position: [f32; 3],
-    intensity: [f32; 3],
+pub(crate) struct RawLight {
+    pub(crate) position: [f32; 3],
+    pub(crate) intensity: [f32; 3],
 }
 
 #[derive(Deserialize)]
@@ -97,9 +102,9 @@ struct RawCamera {
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RawRegion {
-    min: [f32; 3],
-    max: [f32; 3],
+pub(crate) struct RawRegion {
+    pub(crate) min: [f32; 3],
+    pub(crate) max: [f32; 3],
 }
 
 /// Scene-file material entries override the MTL material of the same name.
@@ -120,7 +125,9 @@ enum RawMaterial {
 
 impl SceneFile {
     /// Reads a scene file and the OBJ/MTL files it names (paths relative to
-    /// the scene file).
+    /// the scene file). A path ending in `.xml` is a Mitsuba 3 scene file,
+    /// read by [`crate::mitsuba::load`] (with its sidecar `NAME.rrf.json`);
+    /// any other is the JSON scene file below.
     ///
     /// The format (DESIGN §4), every key but `materials` required and
     /// unknown keys rejected:
@@ -145,6 +152,9 @@ impl SceneFile {
     /// of range.
     pub fn load(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
+        if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("xml")) {
+            return mitsuba::load(path);
+        }
         let text = fs::read_to_string(path).map_err(|source| SceneError::Io { path: path.to_owned(), source })?;
         let raw: RawFile = serde_json::from_str(&text).map_err(|e| SceneError::Json {
             path: path.to_owned(),
@@ -197,6 +207,6 @@ impl SceneFile {
         let camera_region = region("camera_region", &raw.camera_region)?;
         let mut scene = Scene::new(mesh.triangles, materials, mesh.objects, lights)?;
         scene.add_degenerate(mesh.degenerate);
-        Ok(Self { scene, camera, light_region, camera_region, path: path.to_owned() })
+        Ok(Self { scene, camera, light_region, camera_region, path: path.to_owned(), rfilter: None })
     }
 }
