@@ -98,6 +98,9 @@ pub const SPHERE_SEGMENTS: (usize, usize) = (32, 64);
 /// 0.05 % of the unit disk's π).
 pub const DISK_SEGMENTS: usize = 128;
 
+/// The shape types read.
+const SHAPES: [&str; 5] = ["obj", "rectangle", "cube", "sphere", "disk"];
+
 /// How deep `include`s may nest (a cycle stops here with an error).
 const MAX_INCLUDE_DEPTH: usize = 16;
 
@@ -722,6 +725,9 @@ impl Builder {
         let index = self.shapes;
         self.shapes += 1;
         let t = e.plugin_type()?.to_owned();
+        if !SHAPES.contains(&t.as_str()) {
+            return Err(e.err(format!("unsupported shape type \"{t}\" (supported: {})", SHAPES.join(", "))));
+        }
         let mut to_world = DMat4::IDENTITY;
         let mut filename = None;
         let mut face_normals = false;
@@ -791,7 +797,7 @@ impl Builder {
                     })
                     .collect();
             }
-            "rectangle" => local = quad(DVec3::Z),
+            "rectangle" => local = rectangle(),
             "cube" => {
                 local = [DVec3::X, DVec3::Y, DVec3::Z, -DVec3::X, -DVec3::Y, -DVec3::Z]
                     .into_iter()
@@ -842,7 +848,8 @@ impl Builder {
             }
         };
         let linear = DMat3::from_mat4(to_world);
-        if !(linear.determinant().abs() > 0.0) {
+        let det = linear.determinant();
+        if det == 0.0 || !det.is_finite() {
             return Err(e.err("to_world is singular"));
         }
         let normal_matrix = linear.inverse().transpose();
@@ -861,8 +868,14 @@ impl Builder {
     }
 }
 
-/// The square `[-1, 1]²` of the plane through `n` (a unit axis) facing
-/// `n`: two triangles wound counter-clockwise about `n`.
+/// The `rectangle` shape: the square `[-1, 1]²` of the plane `z = 0`
+/// facing `+z`.
+fn rectangle() -> Vec<LocalTriangle> {
+    quad(DVec3::Z).into_iter().map(|(p, n)| (p.map(|v| v - DVec3::Z), n)).collect()
+}
+
+/// The face of the cube `[-1, 1]³` whose outward normal is `n` (a unit
+/// axis): two triangles wound counter-clockwise about `n`.
 fn quad(n: DVec3) -> Vec<LocalTriangle> {
     let a = n.abs().max_position();
     let (mut u, mut v) = (DVec3::ZERO, DVec3::ZERO);
@@ -907,4 +920,58 @@ fn disk() -> Vec<LocalTriangle> {
         DVec3::new(phi.cos(), phi.sin(), 0.0)
     };
     (0..DISK_SEGMENTS).map(|k| ([DVec3::ZERO, p(k), p(k + 1)], None)).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn camel_case_names_are_upgraded() {
+        assert_eq!(camel_to_snake("toWorld"), "to_world");
+        assert_eq!(camel_to_snake("fovAxis"), "fov_axis");
+        assert_eq!(camel_to_snake("faceNormals"), "face_normals");
+        assert_eq!(camel_to_snake("sampleCount"), "sample_count");
+        assert_eq!(camel_to_snake("radius"), "radius");
+    }
+
+    #[test]
+    fn parameters_are_substituted() {
+        let params: HashMap<String, String> = [("a".into(), "1".into()), ("ab".into(), "2".into())].into();
+        assert_eq!(
+            substitute("$a, $ab;$a_", &params),
+            Err("undefined parameter $a_ (no <default name=\"a_\">)".into())
+        );
+        assert_eq!(substitute("$a, $ab, $", &params).unwrap(), "1, 2, $");
+        assert!(substitute("x$b", &params).unwrap_err().contains("$b"));
+    }
+
+    #[test]
+    fn fov_axes_follow_mitsuba() {
+        let t = |deg: f64| (deg.to_radians() / 2.0).tan();
+        let fy = |fov, axis, w, h| t(fov_y_deg(fov, axis, w, h).unwrap());
+        // x: tan(fy/2) = tan(fx/2) · h/w; y as is.
+        assert!((fy(60.0, "x", 640, 480) - t(60.0) * 0.75).abs() < 1e-12);
+        assert!((fy(60.0, "y", 640, 480) - t(60.0)).abs() < 1e-12);
+        // smaller/larger: the smaller side is y for a wide image, x for a tall one.
+        assert!((fy(60.0, "smaller", 640, 480) - t(60.0)).abs() < 1e-12);
+        assert!((fy(60.0, "larger", 640, 480) - t(60.0) * 0.75).abs() < 1e-12);
+        assert!((fy(60.0, "smaller", 480, 640) - t(60.0) * 640.0 / 480.0).abs() < 1e-12);
+        assert!((fy(60.0, "larger", 480, 640) - t(60.0)).abs() < 1e-12);
+        // diagonal: 3-4-5 image, the half-diagonal's tangent scaled by 3/5.
+        assert!((fy(60.0, "diagonal", 400, 300) - t(60.0) * 0.6).abs() < 1e-12);
+        assert_eq!(fov_y_deg(60.0, "z", 4, 3), None);
+    }
+
+    #[test]
+    fn tessellations_are_close_to_the_exact_areas() {
+        let area =
+            |t: &[LocalTriangle]| t.iter().map(|(p, _)| 0.5 * (p[1] - p[0]).cross(p[2] - p[0]).length()).sum::<f64>();
+        let s = area(&sphere());
+        assert!((s / (4.0 * std::f64::consts::PI) - 1.0).abs() < 0.003, "{s}");
+        let d = area(&disk());
+        assert!((d / std::f64::consts::PI - 1.0).abs() < 0.0005, "{d}");
+        assert!((area(&rectangle()) - 4.0).abs() < 1e-12);
+        assert!(rectangle().iter().all(|(p, _)| p.iter().all(|v| v.z == 0.0)));
+    }
 }
