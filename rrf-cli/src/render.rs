@@ -31,7 +31,7 @@ pub enum FilterArg {
 
 #[derive(clap::Args)]
 pub struct RenderArgs {
-    /// Scene file (JSON, DESIGN §4).
+    /// Scene file: JSON (DESIGN §4), or Mitsuba 3 XML (`.xml`) with the RRF regions in a `NAME.rrf.json` sidecar.
     #[arg(long)]
     scene: PathBuf,
     /// Model file (from `rrf train`): render direct light plus the RRF's

@@ -71,7 +71,7 @@ const PER_PIXEL_ONLY: [&str; 5] = ["per_pixel", "lights", "light", "width", "hei
 #[derive(clap::Args)]
 #[command(group(clap::ArgGroup::new("light_source").args(["lights", "light"]).multiple(false)))]
 pub struct ExtractArgs {
-    /// Scene file (JSON, DESIGN §4): its camera_region and light_region bound the configurations;
+    /// Scene file (JSON, DESIGN §4, or Mitsuba 3 XML with a NAME.rrf.json sidecar): its camera_region and light_region bound the configurations;
     /// with --per-pixel, its camera and its light_region (for --lights) are used.
     #[arg(long)]
     scene: PathBuf,

@@ -225,3 +225,38 @@ fn help_documents_the_exit_statuses() {
         assert!(help.contains(line), "{line:?} not in {help}");
     }
 }
+
+#[test]
+fn mitsuba_scenes_render_and_their_errors_name_the_line() {
+    // The breakfast room (53 objects, 269 538 triangles) at 40×30: the smoke test of scene import.
+    let room = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../scenes/breakfast-room/scene.xml");
+    let path = out("room.pfm");
+    let o = rrf()
+        .args(["render", "--scene"])
+        .arg(&room)
+        .args(["--light", "1.0,3.5,2.0", "--intensity", "50,50,50", "--mode", "indirect", "--spp", "2"])
+        .args(["--width", "40", "--height", "30", "--out"])
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let img = rrf::rrf_scene::Image::read_pfm(&path).unwrap();
+    assert_eq!((img.width(), img.height()), (40, 30));
+    assert!(img.pixels().iter().any(|p| p.max_element() > 0.0), "the room receives indirect light");
+    // An unknown plugin: exit code 2, one line naming the file, the line and the element.
+    let bad = out("bad.xml");
+    std::fs::write(&bad, "<scene version=\"3.0.0\">\n  <shape type=\"ply\" id=\"teapot\"/>\n</scene>\n").unwrap();
+    std::fs::write(
+        out("bad.rrf.json"),
+        r#"{"light_region":{"min":[0,0,0],"max":[1,1,1]},"camera_region":{"min":[0,0,0],"max":[1,1,1]}}"#,
+    )
+    .unwrap();
+    let o = rrf().args(["render", "--scene"]).arg(&bad).args(["--out"]).arg(out("bad.pfm")).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("bad.xml") && err.contains("line 2") && err.contains("ply") && err.contains("teapot"),
+        "{err}"
+    );
+    assert!(!out("bad.pfm").exists());
+}
