@@ -181,6 +181,8 @@ pub struct TrainArgs {
     ///                      (the stop column of --report), only those that occur
     ///   few_samples_leaves leaves with fewer than 8 samples per weight
     ///                      (rrf_train::mlp::SAMPLES_PER_WEIGHT: they may over-fit)
+    ///   constant_objects   [{object: id, samples}]: objects with fewer samples than a network has
+    ///                      weights, given one leaf predicting the mean of their targets
     ///   model              the --out path
     ///   report             the --report path, or null
     ///
@@ -207,8 +209,15 @@ struct TrainJson {
     objects: Vec<ObjectJson>,
     stop_reasons: BTreeMap<&'static str, usize>,
     few_samples_leaves: usize,
+    constant_objects: Vec<ConstantJson>,
     model: String,
     report: Option<String>,
+}
+
+#[derive(Serialize)]
+struct ConstantJson {
+    object: u32,
+    samples: usize,
 }
 
 #[derive(Serialize)]
@@ -389,8 +398,9 @@ pub fn run(a: &TrainArgs) -> CliResult<Stdout> {
         let worst = |f: fn(&LeafRow) -> f64| leaves.iter().map(|l| f(l)).fold(0.0, f64::max);
         object_rows.push(ObjectJson {
             object: id,
-            samples: leaves.iter().map(|l| l.samples).sum(),
-            leaves: leaves.len(),
+            samples: leaves.iter().map(|l| l.samples).sum::<usize>()
+                + report.constant_objects.iter().filter(|(o, _)| *o == id).map(|(_, n)| n).sum::<usize>(),
+            leaves: rrf.tree().leaf_count(),
             converged_leaves: leaves.iter().filter(|l| l.stop.converged()).count(),
             depth: rrf.tree().depth(),
             weights: rrf.n_params(),
@@ -416,6 +426,11 @@ pub fn run(a: &TrainArgs) -> CliResult<Stdout> {
             objects: object_rows,
             stop_reasons: stops,
             few_samples_leaves: few,
+            constant_objects: report
+                .constant_objects
+                .iter()
+                .map(|&(object, samples)| ConstantJson { object, samples })
+                .collect(),
             model: path_string(&a.out),
             report: a.report.as_deref().map(path_string),
         });
@@ -424,6 +439,13 @@ pub fn run(a: &TrainArgs) -> CliResult<Stdout> {
     let mut out = Stdout::default();
     out.line(report.summary());
     for o in &object_rows {
+        if report.constant_objects.iter().any(|(id, _)| *id == o.object) {
+            out.line(format_args!(
+                "object {}: too few samples for a network ({}): one leaf predicting their mean; relative_l2_error: {:.4}",
+                o.object, o.samples, o.relative_l2_error
+            ));
+            continue;
+        }
         out.line(format_args!(
             "object {}: {} leaves ({} below {}), depth {}, {} weights, {} samples; worst leaf: train {:.4}, \
              validation {:.4}; relative_l2_error: {:.4}",

@@ -209,6 +209,16 @@ impl DemoReport {
             ),
             ("objects / leaves", format!("{} / {}", t.objects, t.leaf_count())),
             (
+                "objects too small for a network (each one leaf predicting the mean of its targets)",
+                if t.constant_objects.is_empty() {
+                    "none".to_owned()
+                } else {
+                    let list: Vec<String> =
+                        t.constant_objects.iter().map(|(o, n)| format!("{o} ({n} samples)")).collect();
+                    list.join(", ")
+                },
+            ),
+            (
                 "leaves below the error threshold",
                 format!(
                     "{} of {} (threshold {:.0} % on the errors less their targets' noise floor; {} leaves at the \

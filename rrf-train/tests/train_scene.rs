@@ -198,14 +198,62 @@ fn bad_input_is_an_error() {
         Err(TrainError::InvalidParameter { parameter: "dataset", .. })
     ));
     let few = dataset(100, 1);
-    let e = train(&few, &TrainConfig::default()).unwrap_err();
-    assert!(matches!(e, TrainError::Build { object: 0, .. }), "{e}");
-    assert!(e.to_string().contains("object 0"), "{e}");
     let bad = TrainConfig { samples_per_weight: 0, ..TrainConfig::default() };
     assert!(matches!(train(&few, &bad), Err(TrainError::InvalidParameter { parameter: "samples_per_weight", .. })));
     let mut bad = small(&[2], 100, 8, 5, 0);
     bad.build.split_dims = vec![40];
     assert!(train(&dataset(2_000, 3), &bad).unwrap_err().to_string().contains("split_dims"));
+}
+
+/// An object with fewer samples than a network has weights gets one leaf
+/// predicting the mean of its targets, listed in the report, and the other
+/// objects train as before.
+#[test]
+fn objects_too_small_for_a_network_get_their_mean() {
+    let alone = dataset(2_000, 5);
+    // The same samples as object 0 of a dataset with an object column.
+    let mut data = Dataset::new(Layout::new(3).unwrap(), true);
+    for i in 0..alone.len() {
+        data.push(&alone.sample(i).unwrap()).unwrap();
+    }
+    let mut g = Gen::new(9);
+    let mut sum = Vec3::ZERO;
+    for k in 0..7 {
+        let s = Sample {
+            object: 3,
+            x_p: g.v3(),
+            v: g.v3(),
+            l: g.v3(),
+            n: g.v3(),
+            a: vec![g.unit(), g.unit(), g.unit()],
+            rgb: Vec3::new(0.1 * k as f32, 0.5, 2.0 + k as f32),
+            var: None,
+        };
+        sum += s.rgb;
+        data.push(&s).unwrap();
+    }
+    let config = small(&[4], 400, 1, 20, 2);
+    let (model, report) = train(&data, &config).unwrap();
+    assert_eq!(report.constant_objects, vec![(3, 7)]);
+    assert!(report.summary().contains("3 (7 samples)"), "{}", report.summary());
+    assert!(report.leaves.iter().all(|l| l.object == 0));
+    let mean = sum / 7.0;
+    for p in [Vec3::ZERO, Vec3::splat(0.7), Vec3::new(-0.3, 0.9, 0.1)] {
+        let rgb = model.eval(3, p, Vec3::Y, p, Vec3::X, &[0.2, 0.4, 0.6]).unwrap();
+        assert!((rgb - mean).abs().max_element() < 1e-5 * mean.abs().max_element(), "{rgb} against {mean}");
+    }
+    // Object 0's model is the one it gets alone.
+    let (model_alone, _) = train(&alone, &config).unwrap();
+    let s = alone.sample(17).unwrap();
+    assert_eq!(
+        model.eval(0, s.x_p, s.v, s.l, s.n, &s.a).unwrap(),
+        model_alone.eval(0, s.x_p, s.v, s.l, s.n, &s.a).unwrap()
+    );
+    // Even a single sample trains.
+    let mut one = Dataset::new(Layout::new(3).unwrap(), false);
+    one.push(&alone.sample(0).unwrap()).unwrap();
+    let (_, r) = train(&one, &TrainConfig::default()).unwrap();
+    assert_eq!(r.constant_objects, vec![(0, 1)]);
 }
 
 /// A spent time budget keeps the fits made so far as leaves.

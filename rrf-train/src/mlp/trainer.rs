@@ -259,6 +259,19 @@ impl MlpTrainer {
         self.ensemble
     }
 
+    /// The number of weights of the network [`MlpTrainer::train`] would fit
+    /// to `dataset` (its constant and ignored input columns left out), the
+    /// fewest samples it trains on; 0 when the columns cannot be read
+    /// (training then reports why).
+    #[must_use]
+    pub fn weights_for(&self, dataset: &Dataset) -> usize {
+        let columns = dataset.input_columns();
+        MinMax::fit_inputs(&columns)
+            .ok()
+            .and_then(|fitted| without_ignored(fitted, &self.ignored_inputs).ok())
+            .map_or(0, |(mask, _)| Mlp::parameter_count(mask.len(), &self.hidden, 3))
+    }
+
     /// The raw input columns left out of every network's input.
     #[must_use]
     pub fn ignored_inputs(&self) -> &[usize] {

@@ -9,8 +9,9 @@ mod report;
 use std::borrow::Cow;
 use std::time::Instant;
 
+use rrf_core::model::{InputMask, Leaf, MinMax, Mlp, YMIN};
 use rrf_core::{Rrf, SceneRrf, data::Dataset};
-use rrf_kdtree::BuildConfig;
+use rrf_kdtree::{Aabb, BuildConfig, KdTree};
 
 pub use config::{TrainConfig, ViewInput};
 pub use report::{LeafRow, TrainReport};
@@ -18,6 +19,25 @@ pub use report::{LeafRow, TrainReport};
 use crate::TrainError;
 use crate::mlp::{TrainWarning, light_ids};
 use fitter::LeafFitter;
+
+/// The fallback model of an object with fewer samples than a leaf network
+/// has weights: a leaf that predicts the mean of its targets everywhere
+/// (a network whose weights are zero and whose output biases give the mean).
+fn constant_leaf(data: &Dataset) -> Result<Leaf, TrainError> {
+    let targets: Vec<&[f32]> = (0..3).filter_map(|c| data.target(c)).collect();
+    let output = MinMax::fit(&targets)?;
+    let mut params = vec![0.0f32; Mlp::parameter_count(1, &[1], 3)];
+    let n = params.len();
+    for (c, t) in targets.iter().enumerate() {
+        let mean = t.iter().map(|&x| f64::from(x)).sum::<f64>() / t.len().max(1) as f64;
+        // The output layer's bias in normalised units: the mapping the leaf reverses.
+        params[n - 3 + c] = output.apply(c, mean as f32).unwrap_or(YMIN);
+    }
+    let mlp = Mlp::from_parameters(1, &[1], 3, &params)?;
+    // One input column, whose weight is zero: the prediction does not depend on it.
+    let input = MinMax::new(vec![0.0], vec![1.0])?;
+    Ok(Leaf::new(InputMask::new(data.layout().dim(), vec![0])?, input, output, mlp)?)
+}
 
 /// Seed of an object's tree, so that objects do not share random streams.
 fn object_seed(seed: u64, object: u32) -> u64 {
@@ -116,10 +136,20 @@ pub fn train_scene(
     let mut leaves = Vec::new();
     let mut stats = Vec::new();
     let mut nodes_fitted = 0;
+    let mut constants = Vec::new();
     for (object, indices) in dataset.indices_by_object() {
         let data =
             if indices.len() == dataset.len() { Cow::Borrowed(dataset) } else { Cow::Owned(dataset.subset(&indices)?) };
         let columns = data.input_columns();
+        if data.len() < trainer.weights_for(&data) {
+            // Too few samples for any network: the object's mean, listed in the report.
+            let bounds = Aabb::enclosing_columns(&columns)
+                .map_err(|source| TrainError::Build { object, source: Box::new(source.into()) })?;
+            let tree = KdTree::single(bounds, constant_leaf(&data)?);
+            constants.push((object, data.len()));
+            objects.push((object, Rrf::new(layout, tree)?));
+            continue;
+        }
         let (lights, _) = light_ids(&data);
         let fitter = LeafFitter {
             data: &data,
@@ -184,6 +214,7 @@ pub fn train_scene(
         wall_seconds: start.elapsed().as_secs_f64(),
         error_threshold: config.build.error_threshold,
         ignored_view: trainer.ignored_inputs().contains(&rrf_core::Layout::VIEW),
+        constant_objects: constants,
     };
     Ok((scene, report))
 }

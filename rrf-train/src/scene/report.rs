@@ -116,6 +116,10 @@ pub struct TrainReport {
     pub error_threshold: f64,
     /// Whether the networks left the view direction out.
     pub ignored_view: bool,
+    /// Objects with fewer samples than a leaf network has weights, as
+    /// `(object, samples)`: each got one leaf predicting the mean of its
+    /// targets instead of a network (they have no row in `leaves`).
+    pub constant_objects: Vec<(u32, usize)>,
 }
 
 impl TrainReport {
@@ -141,9 +145,15 @@ impl TrainReport {
     /// A one-line summary.
     #[must_use]
     pub fn summary(&self) -> String {
+        let constants = if self.constant_objects.is_empty() {
+            String::new()
+        } else {
+            let list: Vec<String> = self.constant_objects.iter().map(|(o, n)| format!("{o} ({n} samples)")).collect();
+            format!("; objects too small for a network, given the mean of their targets: {}", list.join(", "))
+        };
         format!(
             "{} samples, {} objects, {} leaves ({} below {:.0} %, {} at the noise floor, {} cut short by the time budget), \
-             {} weights, {} bytes, {} nodes fitted in {:.1} s",
+             {} weights, {} bytes, {} nodes fitted in {:.1} s{}",
             self.samples,
             self.objects,
             self.leaf_count(),
@@ -154,7 +164,8 @@ impl TrainReport {
             self.weights,
             self.model_bytes,
             self.nodes_fitted,
-            self.wall_seconds
+            self.wall_seconds,
+            constants
         )
     }
 
