@@ -6,6 +6,7 @@
 //! cargo run --release --example cornell_box                      # default preset, a few minutes
 //! cargo run --release --example cornell_box -- --preset quality  # better numbers, much longer
 //! cargo run --release --example cornell_box -- --preset tiny     # seconds, for a smoke test
+//! cargo run --release --example cornell_box -- --preset room    # the breakfast room, about 10 minutes
 //!     [--scene scenes/cornell/scene.json] [--out out/cornell_box] [--seed 1] [--design plain|cd]
 //! ```
 //!
@@ -59,7 +60,7 @@ impl Progress for Bars {
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let mut preset = "default".to_owned();
-    let mut scene = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/cornell/scene.json"));
+    let mut scene = None;
     let mut out = PathBuf::from("out/cornell_box");
     let mut seed = None;
     let mut design = None;
@@ -77,7 +78,7 @@ fn main() -> ExitCode {
         };
         match a.as_str() {
             "--preset" => preset = value,
-            "--scene" => scene = PathBuf::from(value),
+            "--scene" => scene = Some(PathBuf::from(value)),
             "--out" => out = PathBuf::from(value),
             "--seed" => match value.parse::<u64>() {
                 Ok(s) => seed = Some(s),
@@ -96,7 +97,7 @@ fn main() -> ExitCode {
             },
             "-h" | "--help" => {
                 println!(
-                    "cornell_box [--preset default|quality|tiny] [--scene SCENE.json] [--out DIR] [--seed N] [--design plain|cd]"
+                    "cornell_box [--preset default|quality|tiny|room] [--scene SCENE.json] [--out DIR] [--seed N] [--design plain|cd]"
                 );
                 println!("  --seed N: seed of the design, extraction, training and references (default 1)");
                 println!(
@@ -110,8 +111,11 @@ fn main() -> ExitCode {
             }
         }
     }
+    // The room preset is made for the breakfast room; every other preset for the Cornell box.
+    let default_scene = if preset == "room" { "/scenes/breakfast-room/scene.xml" } else { "/scenes/cornell/scene.json" };
+    let scene = scene.unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(&default_scene[1..]));
     let Some(mut config) = DemoConfig::preset(&preset, &scene) else {
-        eprintln!("error: unknown preset '{preset}' (default, quality or tiny)");
+        eprintln!("error: unknown preset '{preset}' (default, quality, tiny or room)");
         return ExitCode::from(2);
     };
     if let Some(s) = seed {

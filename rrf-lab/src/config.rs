@@ -93,6 +93,27 @@ impl DemoConfig {
         c
     }
 
+    /// A first end-to-end run on the breakfast room
+    /// (`scenes/breakfast-room/scene.xml`, 53 objects, 269 538 triangles):
+    /// 4096 configurations × 32 directions × 128 paths, 160×120 renders
+    /// through the file's camera, references of 1024 paths, three held-out
+    /// lights of intensity 50 above and around the table (none in the
+    /// design: a continuous draw hits a point with probability zero).
+    #[must_use]
+    pub fn room(scene: impl Into<PathBuf>) -> Self {
+        let mut c = Self::default_preset(scene);
+        c.name = "room".into();
+        c.configs = 4096;
+        c.dirs = 32;
+        c.extract_spp = 128;
+        c.size = (160, 120);
+        c.reference_spp = 1024;
+        c.curve_max_spp = 256;
+        c.lights = vec![Vec3::new(1.0, 3.5, 2.0), Vec3::new(-2.5, 4.5, 0.0), Vec3::new(2.0, 2.0, 4.5)];
+        c.intensity = Vec3::splat(50.0);
+        c
+    }
+
     /// A run of a few seconds, for the integration test.
     #[must_use]
     pub fn tiny(scene: impl Into<PathBuf>) -> Self {
@@ -111,7 +132,7 @@ impl DemoConfig {
         c
     }
 
-    /// The configuration `name` (`default`, `quality` or `tiny`), `None`
+    /// The configuration `name` (`default`, `quality`, `tiny` or `room`), `None`
     /// for another name.
     #[must_use]
     pub fn preset(name: &str, scene: impl Into<PathBuf>) -> Option<Self> {
@@ -119,6 +140,7 @@ impl DemoConfig {
             "default" => Some(Self::default_preset(scene)),
             "quality" => Some(Self::quality(scene)),
             "tiny" => Some(Self::tiny(scene)),
+            "room" => Some(Self::room(scene)),
             _ => None,
         }
     }
@@ -140,5 +162,7 @@ mod tests {
         assert_eq!(t.train.leaf.solver().max_iterations(), 30);
         assert_eq!(DemoConfig::preset("quality", "s.json"), Some(q));
         assert!(DemoConfig::preset("fast", "s.json").is_none());
+        let r = DemoConfig::preset("room", "scene.xml").unwrap();
+        assert_eq!((r.size, r.lights.len(), r.intensity), ((160, 120), 3, Vec3::splat(50.0)));
     }
 }
