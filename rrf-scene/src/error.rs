@@ -77,6 +77,18 @@ pub enum SceneError {
         reason: String,
     },
 
+    /// A PLY file is not PLY, is malformed, or uses what `rrf-scene` does
+    /// not read; `reason` names the element and the place in it (the
+    /// vertex or face number, the line for ASCII files), e.g. `element
+    /// vertex: 1200 declared, file ends after 1000`.
+    #[error("{}: {reason}", path.display())]
+    Ply {
+        /// The PLY file.
+        path: PathBuf,
+        /// What is wrong, and where.
+        reason: String,
+    },
+
     /// A material name is used but not defined: a `usemtl` that the MTL file
     /// does not define (`line` > 0 in the OBJ file), a scene-file material
     /// entry that names no MTL material, or an object without any material.
@@ -114,7 +126,7 @@ pub enum SceneError {
     /// The mesh has no usable (non-degenerate) triangle.
     #[error("{}: the mesh has no non-degenerate triangle", path.display())]
     EmptyMesh {
-        /// The OBJ file.
+        /// The OBJ or PLY file.
         path: PathBuf,
     },
 

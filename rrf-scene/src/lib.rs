@@ -87,6 +87,7 @@ pub mod microfacet;
 pub mod mitsuba;
 mod obj;
 mod pixels;
+mod ply;
 mod ray;
 mod render;
 pub mod rng;

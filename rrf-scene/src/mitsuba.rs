@@ -20,9 +20,16 @@
 //! - `transform` with `lookat`, `matrix` (16 numbers, row-major),
 //!   `translate`, `rotate`, `scale`, each child applied after the earlier
 //!   ones;
-//! - shapes `obj`, `rectangle`, `cube`, `sphere`, `disk` (the last two
-//!   tessellated, see [`SPHERE_SEGMENTS`], [`DISK_SEGMENTS`]), with
-//!   `to_world`, `flip_normals`, and for `obj` `face_normals`;
+//! - shapes `obj`, `ply`, `rectangle`, `cube`, `sphere`, `disk` (the last
+//!   two tessellated, see [`SPHERE_SEGMENTS`], [`DISK_SEGMENTS`]), with
+//!   `to_world`, `flip_normals`, and for `obj` and `ply` `filename` and
+//!   `face_normals`. A `ply` file is ASCII or binary (either endianness)
+//!   with `element vertex` (`x y z`, optional `nx ny nz`) and `element
+//!   face` (`vertex_indices`, polygons fan-triangulated); without normals
+//!   (and `face_normals` false) it gets smooth vertex normals, the
+//!   angle-weighted mean of the normals of the faces around each vertex,
+//!   as Mitsuba computes them. An `obj` file without normals is an error
+//!   unless `face_normals` is true;
 //! - `bsdf type="twosided"` around a `diffuse` (`reflectance` as `rgb`,
 //!   constant `spectrum` or `float`; default 0.5);
 //! - `emitter type="point"` (`position` or `to_world`, `intensity`);
@@ -53,7 +60,8 @@
 //! (a mirrored image) or with shear or non-uniform scale is an error.
 //!
 //! # Objects and materials
-//! Each shape is one RRF object, named by its `id`, else (for `obj`) its
+//! Each shape is one RRF object, named by its `id`, else (for `obj` and
+//! `ply`) its
 //! file's stem, else `TYPE#INDEX` with `INDEX` the shape's position
 //! among all the scene's shapes, 0-based (`rectangle#52`); a name already
 //! taken gets `#1`, `#2`, … appended. Materials are the bsdfs that shapes
@@ -76,6 +84,7 @@ use crate::camera::PinholeCamera;
 use crate::error::{Result, SceneError};
 use crate::mesh::Triangle;
 use crate::obj::{load_obj_geometry, relative_to};
+use crate::ply::load_ply_geometry;
 use crate::scene::{Material, Scene};
 use crate::scene_file::{RawLight, RawRegion, Region, SceneFile};
 
@@ -99,7 +108,7 @@ pub const SPHERE_SEGMENTS: (usize, usize) = (32, 64);
 pub const DISK_SEGMENTS: usize = 128;
 
 /// The shape types read.
-const SHAPES: [&str; 5] = ["obj", "rectangle", "cube", "sphere", "disk"];
+const SHAPES: [&str; 6] = ["obj", "ply", "rectangle", "cube", "sphere", "disk"];
 
 /// How deep `include`s may nest (a cycle stops here with an error).
 const MAX_INCLUDE_DEPTH: usize = 16;
@@ -745,8 +754,8 @@ impl Builder {
             match (c.tag.as_str(), c.param_name(), t.as_str()) {
                 ("transform", "to_world", _) => to_world = transform(c)?,
                 ("boolean", "flip_normals", _) => flip = boolean(c)?,
-                ("string", "filename", "obj") => filename = Some(string_value(c)?.to_owned()),
-                ("boolean", "face_normals", "obj") => face_normals = boolean(c)?,
+                ("string", "filename", "obj" | "ply") => filename = Some(string_value(c)?.to_owned()),
+                ("boolean", "face_normals", "obj" | "ply") => face_normals = boolean(c)?,
                 // Texture coordinates: no textures here.
                 ("boolean", "flip_tex_coords", "obj") => {
                     boolean(c)?;
@@ -776,10 +785,11 @@ impl Builder {
         let local: Vec<LocalTriangle>;
         let mut stem = None;
         match t.as_str() {
-            "obj" => {
+            "obj" | "ply" => {
                 let name = filename.ok_or_else(|| e.err("missing <string name=\"filename\">"))?;
                 let obj_path = relative_to(&e.file, Path::new(&name));
-                let mesh = load_obj_geometry(&obj_path).map_err(|err| e.err(err))?;
+                let mesh = if t == "obj" { load_obj_geometry(&obj_path) } else { load_ply_geometry(&obj_path) }
+                    .map_err(|err| e.err(err))?;
                 if !face_normals && mesh.triangles.iter().all(|t| t.normals.is_none()) {
                     return Err(e.err(format!(
                         "{} has no vertex normals and face_normals is false: Mitsuba would compute smooth vertex normals, which rrf-scene does not; set face_normals to true",
@@ -816,9 +826,7 @@ impl Builder {
             }
             "disk" => local = disk(),
             _ => {
-                return Err(
-                    e.err(format!("unsupported shape type \"{t}\" (supported: obj, rectangle, cube, sphere, disk)"))
-                );
+                return Err(e.err(format!("unsupported shape type \"{t}\" (supported: {})", SHAPES.join(", "))));
             }
         }
         let base = e.attr("id").map(str::to_owned).or(stem).unwrap_or_else(|| format!("{t}#{index}"));

@@ -330,9 +330,10 @@ fn defaults_includes_and_old_versions() {
     assert_eq!(f.scene.objects(), ["c20", "rectangle#1"].map(String::from), "the includer's default wins");
     assert_eq!(f.scene.params(1), &[0.3, 0.3, 0.3]);
     // An error in the included file names that file and its line.
-    fs::write(dir.join("sub/parts.xml"), "<scene version=\"3.0.0\">\n\n  <shape type=\"ply\"/>\n</scene>").unwrap();
+    fs::write(dir.join("sub/parts.xml"), "<scene version=\"3.0.0\">\n\n  <shape type=\"serialized\"/>\n</scene>")
+        .unwrap();
     let e = SceneFile::load(dir.join("s.xml")).unwrap_err().to_string();
-    assert!(e.contains("parts.xml: line 3") && e.contains("ply"), "{e}");
+    assert!(e.contains("parts.xml: line 3") && e.contains("serialized"), "{e}");
 
     // Version 0.5: camelCase parameter names.
     let old = r#"<scene version="0.5.0">
@@ -357,8 +358,11 @@ fn errors_name_the_line_and_the_element() {
     let p = write_raw("version", "<scene>\n</scene>");
     xml_err(&p, 1, &["<scene>", "version"]);
     // Lines: 1 scene, 2-6 sensor, 7 white, 8 the body.
-    let p = write("ply", r#"<shape type="ply" id="p"><string name="filename" value="x.ply"/></shape>"#);
-    xml_err(&p, 8, &["<shape type=\"ply\" id=\"p\">", "unsupported shape type"]);
+    let p = write(
+        "serialized",
+        r#"<shape type="serialized" id="p"><string name="filename" value="x.serialized"/></shape>"#,
+    );
+    xml_err(&p, 8, &["<shape type=\"serialized\" id=\"p\">", "unsupported shape type", "ply"]);
     let p = write("rough", r#"<bsdf type="roughplastic" id="rp"/>"#);
     xml_err(&p, 8, &["<bsdf type=\"roughplastic\" id=\"rp\">", "unsupported bsdf type"]);
     let p = write("onesided", r#"<bsdf type="diffuse" id="x"/>"#);

@@ -1,0 +1,269 @@
+//! Loading PLY meshes (Mitsuba's `ply` shape) with `ply-rs-bw`, with errors
+//! that name the file, the element and the place in it.
+//!
+//! What is read: ASCII and binary (little and big endian) files with an
+//! `element vertex` of `x y z` (float or double) and optionally
+//! `nx ny nz`, and an `element face` with a `vertex_indices` (or
+//! `vertex_index`) list of integer indices: triangles as they are,
+//! polygons of more vertices as fans around their first vertex. Other
+//! properties of these elements (texture coordinates, colours) are not
+//! used: `rrf-scene` has no textures. Any other element, a face of fewer
+//! than 3 vertices, an index out of range, a NaN or infinite coordinate, a
+//! header that declares more elements than the file holds (or fewer: data
+//! after the last element) are errors ([`SceneError::Ply`]).
+//!
+//! Without `nx ny nz` the vertex normals are computed as Mitsuba 3 does for
+//! a PLY file without normals: each vertex's normal is the mean of the unit
+//! normals of the triangles around it, weighted by the triangle's angle at
+//! the vertex.
+
+use std::fs;
+use std::io::{BufRead, Cursor, ErrorKind};
+use std::path::Path;
+
+use glam::{DVec3, Vec3};
+use ply_rs_bw::parser::{Parser, Reader};
+use ply_rs_bw::ply::{DefaultElement, ElementDef, Encoding, Header, Property};
+
+use crate::error::{Result, SceneError};
+use crate::mesh::Triangle;
+use crate::obj::ObjMesh;
+
+fn ply_error(path: &Path, reason: impl Into<String>) -> SceneError {
+    SceneError::Ply { path: path.to_owned(), reason: reason.into() }
+}
+
+/// Loads a PLY file as one object (`objects` holds its file stem) with
+/// every triangle of material 0, as [`crate::obj::load_obj_geometry`] does
+/// for OBJ files; degenerate triangles are counted and skipped.
+///
+/// # Errors
+/// [`SceneError::Io`] for a file that cannot be read; [`SceneError::Ply`]
+/// for everything listed in the module docs; [`SceneError::EmptyMesh`] when
+/// no non-degenerate triangle is left.
+pub(crate) fn load_ply_geometry(path: &Path) -> Result<ObjMesh> {
+    let bytes = fs::read(path).map_err(|source| SceneError::Io { path: path.to_owned(), source })?;
+    let parser = Parser::<DefaultElement>::new();
+    let mut reader = Reader::new(Cursor::new(bytes.as_slice()));
+    let header = parser.read_header(&mut reader).map_err(|e| {
+        let what = if bytes.starts_with(b"ply") { "malformed PLY header" } else { "not a PLY file" };
+        ply_error(path, format!("{what}: {e}"))
+    })?;
+    let mut cursor = reader.into_inner();
+    let mut vertices = None;
+    let mut faces = None;
+    for (name, def) in &header.elements {
+        let slot = match name.as_str() {
+            "vertex" => &mut vertices,
+            "face" => &mut faces,
+            _ => {
+                return Err(ply_error(
+                    path,
+                    format!("element {name}: unsupported (rrf-scene reads the elements vertex and face)"),
+                ));
+            }
+        };
+        *slot = Some((def, read_element(path, &parser, &header, &mut cursor, def)?));
+    }
+    let rest = &bytes[(cursor.position() as usize).min(bytes.len())..];
+    let trailing = match header.encoding {
+        Encoding::Ascii => rest.iter().any(|b| !b.is_ascii_whitespace()),
+        Encoding::BinaryLittleEndian | Encoding::BinaryBigEndian => !rest.is_empty(),
+    };
+    if trailing {
+        return Err(ply_error(
+            path,
+            format!(
+                "{} bytes after the last element: the header declares fewer elements than the file holds",
+                rest.len()
+            ),
+        ));
+    }
+    let (vdef, vertices) = vertices.ok_or_else(|| ply_error(path, "no element vertex"))?;
+    let (fdef, faces) = faces.ok_or_else(|| ply_error(path, "no element face (a point cloud is not a surface)"))?;
+    let (positions, normals) = read_vertices(path, vdef, &vertices)?;
+    let indices = read_faces(path, fdef, &faces, positions.len())?;
+    let normals = match normals {
+        Some(n) => n,
+        None => smooth_normals(&positions, &indices),
+    };
+    let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let mut triangles = Vec::with_capacity(indices.len());
+    let mut degenerate = 0;
+    for f in &indices {
+        let n = f.map(|i| normals[i as usize].normalize_or_zero().as_vec3());
+        let tri = Triangle {
+            positions: f.map(|i| positions[i as usize].as_vec3()),
+            normals: n.iter().all(|v| *v != Vec3::ZERO).then_some(n),
+            material: 0,
+            object: 0,
+        };
+        if tri.is_degenerate() {
+            degenerate += 1;
+        } else {
+            triangles.push(tri);
+        }
+    }
+    if triangles.is_empty() {
+        return Err(SceneError::EmptyMesh { path: path.to_owned() });
+    }
+    Ok(ObjMesh { triangles, objects: vec![stem], materials: Vec::new(), degenerate })
+}
+
+/// Reads the `def.count` entries of one element, so that a file that ends
+/// early names the element and how many it holds.
+fn read_element(
+    path: &Path,
+    parser: &Parser<DefaultElement>,
+    header: &Header,
+    cursor: &mut Cursor<&[u8]>,
+    def: &ElementDef,
+) -> Result<Vec<DefaultElement>> {
+    let short =
+        |read: usize| ply_error(path, format!("element {}: {} declared, file ends after {read}", def.name, def.count));
+    // At most what the file could hold (one byte per entry), so that a
+    // lying count does not reserve memory.
+    let mut out = Vec::with_capacity(def.count.min(cursor.get_ref().len()));
+    let mut line = String::new();
+    for i in 0..def.count {
+        let entry = match header.encoding {
+            Encoding::Ascii => {
+                let start = cursor.position() as usize;
+                line.clear();
+                match cursor.read_line(&mut line) {
+                    Ok(0) => return Err(short(i)),
+                    Ok(_) => {}
+                    Err(e) => return Err(ply_error(path, format!("element {} {i}: {e}", def.name))),
+                }
+                parser.read_ascii_element(&line, def).map_err(|e| {
+                    let line_no = 1 + cursor.get_ref()[..start].iter().filter(|&&b| b == b'\n').count();
+                    ply_error(path, format!("line {line_no}: element {} {i}: {e}", def.name))
+                })?
+            }
+            Encoding::BinaryLittleEndian => parser.read_little_endian_element(cursor, def).map_err(|e| {
+                if e.kind() == ErrorKind::UnexpectedEof {
+                    short(i)
+                } else {
+                    ply_error(path, format!("element {} {i}: {e}", def.name))
+                }
+            })?,
+            Encoding::BinaryBigEndian => parser.read_big_endian_element(cursor, def).map_err(|e| {
+                if e.kind() == ErrorKind::UnexpectedEof {
+                    short(i)
+                } else {
+                    ply_error(path, format!("element {} {i}: {e}", def.name))
+                }
+            })?,
+        };
+        out.push(entry);
+    }
+    Ok(out)
+}
+
+/// Positions and (when the element has `nx ny nz`) normals.
+type Vertices = (Vec<DVec3>, Option<Vec<DVec3>>);
+
+fn read_vertices(path: &Path, def: &ElementDef, vertices: &[DefaultElement]) -> Result<Vertices> {
+    let has = |k: &str| def.properties.contains_key(k);
+    for k in ["x", "y", "z"] {
+        if !has(k) {
+            return Err(ply_error(path, format!("element vertex: no property {k}")));
+        }
+    }
+    let with_normals = match ["nx", "ny", "nz"].map(has) {
+        [true, true, true] => true,
+        [false, false, false] => false,
+        _ => return Err(ply_error(path, "element vertex: nx, ny, nz must be given all three or none")),
+    };
+    let get = |i: usize, v: &DefaultElement, k: &str| -> Result<f64> {
+        let x = match v.get(k) {
+            Some(Property::Float(x)) => f64::from(*x),
+            Some(Property::Double(x)) => *x,
+            Some(p) => {
+                return Err(ply_error(
+                    path,
+                    format!("element vertex: property {k} is {p:?}-typed; it must be float or double"),
+                ));
+            }
+            None => return Err(ply_error(path, format!("vertex {i}: no value for {k}"))),
+        };
+        if x.is_finite() { Ok(x) } else { Err(ply_error(path, format!("vertex {i}: {k} = {x} is not finite"))) }
+    };
+    let mut positions = Vec::with_capacity(vertices.len());
+    let mut normals = Vec::with_capacity(if with_normals { vertices.len() } else { 0 });
+    for (i, v) in vertices.iter().enumerate() {
+        positions.push(DVec3::new(get(i, v, "x")?, get(i, v, "y")?, get(i, v, "z")?));
+        if with_normals {
+            normals.push(DVec3::new(get(i, v, "nx")?, get(i, v, "ny")?, get(i, v, "nz")?));
+        }
+    }
+    Ok((positions, with_normals.then_some(normals)))
+}
+
+/// The faces as triangles of vertex indices (fans for polygons).
+fn read_faces(path: &Path, def: &ElementDef, faces: &[DefaultElement], vertex_count: usize) -> Result<Vec<[u32; 3]>> {
+    let key = ["vertex_indices", "vertex_index"]
+        .into_iter()
+        .find(|k| def.properties.contains_key(*k))
+        .ok_or_else(|| ply_error(path, "element face: no property vertex_indices (or vertex_index)"))?;
+    let mut out = Vec::with_capacity(faces.len());
+    for (i, f) in faces.iter().enumerate() {
+        let list = match f.get(key) {
+            Some(p @ (Property::ListFloat(_) | Property::ListDouble(_))) => {
+                return Err(ply_error(path, format!("element face: {key} is {p:?}: indices must be integers")));
+            }
+            Some(p) => p.to_u32_list().ok_or_else(|| {
+                ply_error(path, format!("face {i}: {key} must be a list of non-negative integers, found {p:?}"))
+            })?,
+            None => return Err(ply_error(path, format!("face {i}: no {key}"))),
+        };
+        if list.len() < 3 {
+            return Err(ply_error(path, format!("face {i}: {} vertices, a face needs at least 3", list.len())));
+        }
+        if let Some(bad) = list.iter().find(|&&k| k as usize >= vertex_count) {
+            return Err(ply_error(
+                path,
+                format!("face {i}: vertex index {bad} out of range ({vertex_count} vertices)"),
+            ));
+        }
+        out.extend((1..list.len() - 1).map(|k| [list[0], list[k], list[k + 1]]));
+    }
+    Ok(out)
+}
+
+/// Smooth vertex normals: at each vertex the sum of the unit normals of the
+/// triangles around it, each weighted by the triangle's angle at the vertex
+/// (not normalised; a vertex of no triangle, or of degenerate ones only,
+/// gets zero).
+fn smooth_normals(positions: &[DVec3], triangles: &[[u32; 3]]) -> Vec<DVec3> {
+    let mut normals = vec![DVec3::ZERO; positions.len()];
+    for t in triangles {
+        let p = t.map(|i| positions[i as usize]);
+        let n = (p[1] - p[0]).cross(p[2] - p[0]).normalize_or_zero();
+        if n == DVec3::ZERO {
+            continue;
+        }
+        for j in 0..3 {
+            let (a, b) = (p[(j + 1) % 3] - p[j], p[(j + 2) % 3] - p[j]);
+            normals[t[j] as usize] += n * a.angle_between(b);
+        }
+    }
+    normals
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn smooth_normals_weight_by_angle() {
+        // A vertex shared by a right-angled triangle in z = 0 (angle 90° at
+        // the vertex, normal +z) and a 45° one in x = 0 (normal +x).
+        let p = [DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::new(0.0, 1.0, 1.0)];
+        let n = smooth_normals(&p, &[[0, 1, 2], [0, 2, 3]]);
+        let expected = DVec3::Z * std::f64::consts::FRAC_PI_2 + DVec3::X * std::f64::consts::FRAC_PI_4;
+        assert!((n[0] - expected).length() < 1e-12, "{}", n[0]);
+        // Vertex 1 lies on the first triangle only.
+        assert!((n[1].normalize() - DVec3::Z).length() < 1e-12);
+    }
+}
