@@ -112,7 +112,8 @@ fn main() -> ExitCode {
         }
     }
     // The room preset is made for the breakfast room; every other preset for the Cornell box.
-    let default_scene = if preset == "room" { "/scenes/breakfast-room/scene.xml" } else { "/scenes/cornell/scene.json" };
+    let default_scene =
+        if preset == "room" { "/scenes/breakfast-room/scene.xml" } else { "/scenes/cornell/scene.json" };
     let scene = scene.unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(&default_scene[1..]));
     let Some(mut config) = DemoConfig::preset(&preset, &scene) else {
         eprintln!("error: unknown preset '{preset}' (default, quality, tiny or room)");

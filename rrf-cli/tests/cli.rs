@@ -245,7 +245,8 @@ fn mitsuba_scenes_render_and_their_errors_name_the_line() {
     assert!(img.pixels().iter().any(|p| p.max_element() > 0.0), "the room receives indirect light");
     // An unknown plugin: exit code 2, one line naming the file, the line and the element.
     let bad = out("bad.xml");
-    std::fs::write(&bad, "<scene version=\"3.0.0\">\n  <shape type=\"ply\" id=\"teapot\"/>\n</scene>\n").unwrap();
+    std::fs::write(&bad, "<scene version=\"3.0.0\">\n  <shape type=\"serialized\" id=\"teapot\"/>\n</scene>\n")
+        .unwrap();
     std::fs::write(
         out("bad.rrf.json"),
         r#"{"light_region":{"min":[0,0,0],"max":[1,1,1]},"camera_region":{"min":[0,0,0],"max":[1,1,1]}}"#,
@@ -255,7 +256,7 @@ fn mitsuba_scenes_render_and_their_errors_name_the_line() {
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
-        err.contains("bad.xml") && err.contains("line 2") && err.contains("ply") && err.contains("teapot"),
+        err.contains("bad.xml") && err.contains("line 2") && err.contains("serialized") && err.contains("teapot"),
         "{err}"
     );
     assert!(!out("bad.pfm").exists());

@@ -197,7 +197,11 @@ fn bad_input_is_an_error() {
         train(&empty, &TrainConfig::default()),
         Err(TrainError::InvalidParameter { parameter: "dataset", .. })
     ));
+    // One object too small for a network is an error (there is nothing to fall back beside).
     let few = dataset(100, 1);
+    let e = train(&few, &TrainConfig::default()).unwrap_err();
+    assert!(matches!(e, TrainError::Build { object: 0, .. }), "{e}");
+    assert!(e.to_string().contains("object 0"), "{e}");
     let bad = TrainConfig { samples_per_weight: 0, ..TrainConfig::default() };
     assert!(matches!(train(&few, &bad), Err(TrainError::InvalidParameter { parameter: "samples_per_weight", .. })));
     let mut bad = small(&[2], 100, 8, 5, 0);
@@ -249,11 +253,15 @@ fn objects_too_small_for_a_network_get_their_mean() {
         model.eval(0, s.x_p, s.v, s.l, s.n, &s.a).unwrap(),
         model_alone.eval(0, s.x_p, s.v, s.l, s.n, &s.a).unwrap()
     );
-    // Even a single sample trains.
-    let mut one = Dataset::new(Layout::new(3).unwrap(), false);
-    one.push(&alone.sample(0).unwrap()).unwrap();
-    let (_, r) = train(&one, &TrainConfig::default()).unwrap();
-    assert_eq!(r.constant_objects, vec![(0, 1)]);
+    // A single sample beside a trainable object is enough for its mean.
+    let mut one = data.clone();
+    let mut s = alone.sample(0).unwrap();
+    s.object = 9;
+    one.push(&s).unwrap();
+    let (model, r) = train(&one, &config).unwrap();
+    assert_eq!(r.constant_objects, vec![(3, 7), (9, 1)]);
+    let rgb = model.eval(9, s.x_p, s.v, s.l, s.n, &s.a).unwrap();
+    assert!((rgb - s.rgb).abs().max_element() < 1e-5 * s.rgb.abs().max_element().max(1e-3), "{rgb} against {}", s.rgb);
 }
 
 /// A spent time budget keeps the fits made so far as leaves.

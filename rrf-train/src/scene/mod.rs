@@ -137,12 +137,23 @@ pub fn train_scene(
     let mut stats = Vec::new();
     let mut nodes_fitted = 0;
     let mut constants = Vec::new();
-    for (object, indices) in dataset.indices_by_object() {
-        let data =
-            if indices.len() == dataset.len() { Cow::Borrowed(dataset) } else { Cow::Owned(dataset.subset(&indices)?) };
+    let subset = |indices: &[usize]| -> Result<Cow<'_, Dataset>, TrainError> {
+        Ok(if indices.len() == dataset.len() { Cow::Borrowed(dataset) } else { Cow::Owned(dataset.subset(indices)?) })
+    };
+    // One subset at a time (a second copy of the data at most); where no object can have a
+    // network, the request cannot be met and the trainer's error says why.
+    let by_object = dataset.indices_by_object();
+    let mut small = Vec::with_capacity(by_object.len());
+    for (_, indices) in &by_object {
+        let data = subset(indices)?;
+        small.push(data.len() < trainer.weights_for(&data));
+    }
+    let fallback = small.iter().any(|s| !s);
+    for ((object, indices), small) in by_object.into_iter().zip(small) {
+        let data = subset(&indices)?;
         let columns = data.input_columns();
-        if data.len() < trainer.weights_for(&data) {
-            // Too few samples for any network: the object's mean, listed in the report.
+        if small && fallback {
+            // Too few samples for a network in a scene whose other objects have them: the mean.
             let bounds = Aabb::enclosing_columns(&columns)
                 .map_err(|source| TrainError::Build { object, source: Box::new(source.into()) })?;
             let tree = KdTree::single(bounds, constant_leaf(&data)?);

@@ -118,7 +118,9 @@ pub struct TrainReport {
     pub ignored_view: bool,
     /// Objects with fewer samples than a leaf network has weights, as
     /// `(object, samples)`: each got one leaf predicting the mean of its
-    /// targets instead of a network (they have no row in `leaves`).
+    /// targets instead of a network (they have no row in `leaves`). Only
+    /// where another object has enough for a network: when none has, the
+    /// training fails with [`crate::TrainError::TooFewSamples`].
     pub constant_objects: Vec<(u32, usize)>,
 }
 
