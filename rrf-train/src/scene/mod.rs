@@ -144,7 +144,7 @@ pub fn train_scene(
     // network, the request cannot be met and the trainer's error says why.
     let by_object = dataset.indices_by_object();
     let mut small = Vec::with_capacity(by_object.len());
-    for (_, indices) in &by_object {
+    for indices in by_object.values() {
         let data = subset(indices)?;
         small.push(data.len() < trainer.weights_for(&data));
     }
