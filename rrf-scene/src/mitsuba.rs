@@ -86,16 +86,8 @@ use crate::mesh::Triangle;
 use crate::obj::{load_obj_geometry, relative_to};
 use crate::ply::load_ply_geometry;
 use crate::scene::{Material, Scene};
+pub use crate::scene_file::ReconstructionFilter;
 use crate::scene_file::{RawLight, RawRegion, Region, SceneFile};
-
-/// The reconstruction filter (`rfilter`) of a Mitsuba film.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum ReconstructionFilter {
-    /// `box`: each sample counts in its own pixel only.
-    Box,
-    /// `gaussian`: Mitsuba 3's default when the film names none.
-    Gaussian,
-}
 
 /// Rings (from pole to pole) and segments (around the axis) of the UV
 /// sphere a `sphere` shape is tessellated into: its area is within 0.3 % of

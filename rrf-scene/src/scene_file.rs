@@ -11,7 +11,6 @@ use serde::Deserialize;
 use crate::bsdf::{Bsdf, BurleyGgx};
 use crate::camera::PinholeCamera;
 use crate::error::{Result, SceneError, invalid};
-use crate::mitsuba::{self, ReconstructionFilter};
 use crate::obj::{load_obj, relative_to};
 use crate::scene::{Material, Scene};
 
@@ -48,6 +47,15 @@ impl Region {
     pub fn lerp(&self, u: Vec3) -> Vec3 {
         self.min + (self.max - self.min) * u
     }
+}
+
+/// The reconstruction filter (`rfilter`) of a Mitsuba film.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ReconstructionFilter {
+    /// `box`: each sample counts in its own pixel only.
+    Box,
+    /// `gaussian`: Mitsuba 3's default when the film names none.
+    Gaussian,
 }
 
 /// A loaded scene file: the scene, its camera and its training regions.
@@ -124,37 +132,8 @@ enum RawMaterial {
 }
 
 impl SceneFile {
-    /// Reads a scene file and the OBJ/MTL files it names (paths relative to
-    /// the scene file). A path ending in `.xml` is a Mitsuba 3 scene file,
-    /// read by [`crate::mitsuba::load`] (with its sidecar `NAME.rrf.json`);
-    /// any other is the JSON scene file below.
-    ///
-    /// The format (DESIGN §4), every key but `materials` required and
-    /// unknown keys rejected:
-    /// ```json
-    /// { "obj": "cornell.obj",
-    ///   "lights": [ { "position": [0.2, 0.55, 0.1], "intensity": [10, 10, 10] } ],
-    ///   "camera": { "eye": [0, 0, 3.9], "target": [0, 0, 0], "up": [0, 1, 0],
-    ///               "fov_y_deg": 39.3077, "width": 96, "height": 96 },
-    ///   "light_region":  { "min": [-0.8, -0.8, -0.8], "max": [0.8, 0.8, 0.8] },
-    ///   "camera_region": { "min": [-0.8, -0.8, 0.0], "max": [0.8, 0.8, 0.8] },
-    ///   "materials": { "white": { "type": "burley_ggx", "specular": [0.04, 0.04, 0.04],
-    ///                             "roughness": 0.3 } } }
-    /// ```
-    /// Each MTL material is `lambert` with albedo `Kd` unless `materials`
-    /// says otherwise; a `materials` entry's `albedo` defaults to `Kd`.
-    ///
-    /// # Errors
-    /// [`SceneError::Io`], [`SceneError::Json`] (with line and column),
-    /// the OBJ errors of [`crate::load_obj`], [`SceneError::UnknownMaterial`]
-    /// for a `materials` entry no MTL file defines, and
-    /// [`SceneError::InvalidParameter`] naming the JSON path of a value out
-    /// of range.
-    pub fn load(path: impl AsRef<Path>) -> Result<Self> {
-        let path = path.as_ref();
-        if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("xml")) {
-            return mitsuba::load(path);
-        }
+    /// The JSON scene file of [`SceneFile::load`].
+    pub(crate) fn load_json(path: &Path) -> Result<Self> {
         let text = fs::read_to_string(path).map_err(|source| SceneError::Io { path: path.to_owned(), source })?;
         let raw: RawFile = serde_json::from_str(&text).map_err(|e| SceneError::Json {
             path: path.to_owned(),
