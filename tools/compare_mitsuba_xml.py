@@ -34,28 +34,10 @@ from pathlib import Path
 
 import numpy as np
 
+# The image helpers of the Cornell-box comparison, beside this script.
+from compare_mitsuba import noise_of_mean, read_pfm, rel_l2
+
 ROOT = Path(__file__).resolve().parent.parent
-
-
-def read_pfm(path):
-    """A PFM image as (H, W, 3), top row first."""
-    with open(path, "rb") as f:
-        assert f.readline().strip() == b"PF"
-        w, h = map(int, f.readline().split())
-        scale = float(f.readline())
-        data = np.fromfile(f, "<f4" if scale < 0 else ">f4").reshape(h, w, 3)
-    return data[::-1].copy()
-
-
-def rel_l2(a, b):
-    """DESIGN §3: sqrt(sum ||a - b||^2) / sqrt(sum ||b||^2)."""
-    return float(np.sqrt(((a - b) ** 2).sum() / (b ** 2).sum()))
-
-
-def noise_of_mean(a, b):
-    """Relative noise of (a + b) / 2 from two independent renders."""
-    m = 0.5 * (a + b)
-    return float(np.sqrt(((a - b) ** 2).sum()) / (2 * np.sqrt((m ** 2).sum())))
 
 
 def wrapper(scene, light, intensity, max_depth):

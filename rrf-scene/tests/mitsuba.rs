@@ -2,32 +2,18 @@
 //! breakfast room, transforms, parameters, includes, and the errors of
 //! what is not supported.
 
+mod common;
+
 use std::fs;
 use std::path::{Path, PathBuf};
 
+use common::{SENSOR, SIDECAR, temp_dir};
 use glam::{Vec2, Vec3};
 use rrf_scene::{Bsdf, ReconstructionFilter, SceneError, SceneFile, Triangle};
 
 fn scenes() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../scenes")
 }
-
-/// A fresh directory for one test's files.
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("rrf-mitsuba-test-{}-{name}", std::process::id()));
-    let _ = fs::remove_dir_all(&dir);
-    fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-const SIDECAR: &str = r#"{ "light_region": { "min": [0, 0, 0], "max": [1, 1, 1] },
-  "camera_region": { "min": [0, 0, 1], "max": [1, 1, 2] } }"#;
-
-const SENSOR: &str = r#"<sensor type="perspective">
-    <float name="fov" value="40"/>
-    <transform name="to_world"><lookat origin="0, 0, 5" target="0, 0, 0" up="0, 1, 0"/></transform>
-    <film type="hdrfilm"><integer name="width" value="8"/><integer name="height" value="6"/></film>
-  </sensor>"#;
 
 const WHITE: &str = r#"<bsdf type="twosided" id="white"><bsdf type="diffuse"><rgb name="reflectance" value="0.8 0.7 0.6"/></bsdf></bsdf>"#;
 
@@ -38,7 +24,7 @@ fn write(name: &str, body: &str) -> PathBuf {
 }
 
 fn write_raw(name: &str, xml: &str) -> PathBuf {
-    let dir = temp_dir(name);
+    let dir = temp_dir("mitsuba", name);
     fs::write(dir.join("s.xml"), xml).unwrap();
     fs::write(dir.join("s.rrf.json"), SIDECAR).unwrap();
     dir.join("s.xml")
@@ -263,7 +249,7 @@ fn built_in_shapes() {
 
 #[test]
 fn obj_shapes_face_normals_and_lights() {
-    let dir = temp_dir("obj");
+    let dir = temp_dir("mitsuba", "obj");
     fs::write(dir.join("m.obj"), "mtllib none.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvn 1 0 1\nusemtl x\nf 1//1 2//1 3//1\n")
         .unwrap();
     let xml = format!(
@@ -299,7 +285,7 @@ fn obj_shapes_face_normals_and_lights() {
 
 #[test]
 fn defaults_includes_and_old_versions() {
-    let dir = temp_dir("include");
+    let dir = temp_dir("mitsuba", "include");
     fs::write(
         dir.join("s.xml"),
         format!(

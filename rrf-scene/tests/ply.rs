@@ -2,29 +2,15 @@
 //! and big endian) against the built-in `rectangle` and `cube` under the
 //! same `to_world`, normals, and the errors of bad files.
 
+mod common;
+
 use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+use common::{SENSOR, SIDECAR, temp_dir};
 use glam::Vec3;
 use rrf_scene::{SceneError, SceneFile, Triangle};
-
-/// A fresh directory for one test's files.
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("rrf-ply-test-{}-{name}", std::process::id()));
-    let _ = fs::remove_dir_all(&dir);
-    fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-const SIDECAR: &str = r#"{ "light_region": { "min": [0, 0, 0], "max": [1, 1, 1] },
-  "camera_region": { "min": [0, 0, 1], "max": [1, 1, 2] } }"#;
-
-const SENSOR: &str = r#"<sensor type="perspective">
-    <float name="fov" value="40"/>
-    <transform name="to_world"><lookat origin="0, 0, 5" target="0, 0, 0" up="0, 1, 0"/></transform>
-    <film type="hdrfilm"><integer name="width" value="8"/><integer name="height" value="6"/></film>
-  </sensor>"#;
 
 const WHITE: &str = r#"<bsdf type="twosided" id="white"><bsdf type="diffuse"/></bsdf>"#;
 
@@ -138,7 +124,7 @@ const TO_WORLD: &str =
 
 #[test]
 fn an_ascii_quad_is_the_rectangle() {
-    let dir = temp_dir("quad");
+    let dir = temp_dir("ply", "quad");
     let ascii = "ply\nformat ascii 1.0\ncomment the square [-1, 1]^2 of z = 0\nelement vertex 4\nproperty float x\n\
                  property float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n\
                  -1 -1 0\n1 -1 0\n1 1 0\n-1 1 0\n4 0 1 2 3\n";
@@ -179,7 +165,7 @@ fn an_ascii_quad_is_the_rectangle() {
 
 #[test]
 fn binary_cubes_are_the_cube() {
-    let dir = temp_dir("cube");
+    let dir = temp_dir("ply", "cube");
     fs::write(dir.join("le.ply"), binary_cube(false)).unwrap();
     fs::write(dir.join("be.ply"), binary_cube(true)).unwrap();
     fs::write(dir.join("smooth.ply"), ascii_cube()).unwrap();
@@ -244,7 +230,7 @@ fn ply_err(dir: &Path, file: &str, words: &[&str]) {
 
 #[test]
 fn bad_ply_files_are_errors_that_name_the_file_and_the_place() {
-    let dir = temp_dir("errors");
+    let dir = temp_dir("ply", "errors");
     ply_err(&dir, "gone.ply", &["gone.ply"]);
 
     // The header declares 1200 vertices: the 4 real ones, one read from the

@@ -96,3 +96,22 @@ pub fn mean_and_error(xs: &[f64]) -> (f64, f64) {
 pub fn cornell_path() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../scenes/cornell/scene.json")
 }
+
+/// A fresh directory for one test's files (`tag` names the test file, `name` the test).
+pub fn temp_dir(tag: &str, name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("rrf-{tag}-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// The sidecar `NAME.rrf.json` of the small Mitsuba scenes of the tests.
+pub const SIDECAR: &str = r#"{ "light_region": { "min": [0, 0, 0], "max": [1, 1, 1] },
+  "camera_region": { "min": [0, 0, 1], "max": [1, 1, 2] } }"#;
+
+/// The camera of the small Mitsuba scenes of the tests: 8×6, looking down −z from z = 5.
+pub const SENSOR: &str = r#"<sensor type="perspective">
+    <float name="fov" value="40"/>
+    <transform name="to_world"><lookat origin="0, 0, 5" target="0, 0, 0" up="0, 1, 0"/></transform>
+    <film type="hdrfilm"><integer name="width" value="8"/><integer name="height" value="6"/></film>
+  </sensor>"#;

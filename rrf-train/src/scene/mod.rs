@@ -143,10 +143,17 @@ pub fn train_scene(
     // One subset at a time (a second copy of the data at most); where no object can have a
     // network, the request cannot be met and the trainer's error says why.
     let by_object = dataset.indices_by_object();
+    // A network reading every input has the most weights: objects with more samples are never
+    // small, and only the others need their subset looked at twice.
+    let most = Mlp::parameter_count(layout.dim(), trainer.hidden(), 3);
     let mut small = Vec::with_capacity(by_object.len());
     for indices in by_object.values() {
-        let data = subset(indices)?;
-        small.push(data.len() < trainer.weights_for(&data));
+        small.push(
+            indices.len() < most && {
+                let data = subset(indices)?;
+                data.len() < trainer.weights_for(&data)
+            },
+        );
     }
     let fallback = small.iter().any(|s| !s);
     for ((object, indices), small) in by_object.into_iter().zip(small) {
