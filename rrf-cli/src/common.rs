@@ -200,9 +200,14 @@ pub fn load_model(path: &Path) -> CliResult<SceneRrf> {
     SceneRrf::load(path).or_input()
 }
 
-/// Loads a scene file and warns about skipped degenerate triangles.
-pub fn load_scene(path: &Path) -> CliResult<SceneFile> {
-    let file = SceneFile::load(path).or_input()?;
+/// Loads a scene file (with `approximate`, unsupported Mitsuba BSDFs
+/// replaced by diffuse ones) and lists on stderr every replacement and the
+/// skipped degenerate triangles.
+pub fn load_scene(path: &Path, approximate: bool) -> CliResult<SceneFile> {
+    let file = SceneFile::load_with(path, approximate).or_input()?;
+    for s in &file.substitutions {
+        eprintln!("approximate: {s}");
+    }
     let skipped = file.scene.degenerate_triangles();
     if skipped > 0 {
         eprintln!("warning: {}: {skipped} degenerate triangles skipped", path.display());

@@ -34,6 +34,10 @@ pub struct RenderArgs {
     /// Scene file: JSON (DESIGN §4), or Mitsuba 3 XML (`.xml`) with the RRF regions in a `NAME.rrf.json` sidecar.
     #[arg(long)]
     scene: PathBuf,
+    /// Mitsuba scenes: replace each BSDF outside the supported subset by a two-sided diffuse of its
+    /// nearest colour (listed on stderr) instead of failing.
+    #[arg(long)]
+    approximate: bool,
     /// Model file (from `rrf train`): render direct light plus the RRF's
     /// indirect light through pixel centres instead of path tracing
     /// (`--mode full` or `--mode indirect`; `--spp`, `--seed`, `--filter` and
@@ -124,7 +128,7 @@ pub fn run(a: &RenderArgs) -> CliResult<Stdout> {
 }
 
 fn run_path_traced(a: &RenderArgs) -> CliResult<Stdout> {
-    let mut file = load_scene(&a.scene)?;
+    let mut file = load_scene(&a.scene, a.approximate)?;
     let camera = setup(a, &mut file)?;
     let mode = match a.mode {
         ModeArg::Full => Mode::Full,
@@ -172,7 +176,7 @@ fn run_model(a: &RenderArgs, model_path: &Path) -> CliResult<Stdout> {
         }
     };
     let model = load_model(model_path)?;
-    let mut file = load_scene(&a.scene)?;
+    let mut file = load_scene(&a.scene, a.approximate)?;
     check_layout(&a.scene, file.scene.layout(), model_path, model.layout())?;
     let camera = setup(a, &mut file)?;
     let pool = a.trace.threads.pool()?;

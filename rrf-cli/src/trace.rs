@@ -75,6 +75,10 @@ pub struct ExtractArgs {
     /// with --per-pixel, its camera and its light_region (for --lights) are used.
     #[arg(long)]
     scene: PathBuf,
+    /// Mitsuba scenes: replace each BSDF outside the supported subset by a two-sided diffuse of its
+    /// nearest colour (listed on stderr) instead of failing.
+    #[arg(long)]
+    approximate: bool,
     /// Camera/light configurations, drawn with a Latin hypercube (at least 1; spherical-camera mode).
     #[arg(long, value_parser = parse_at_least_one, required_unless_present_any = PER_PIXEL_ONLY, conflicts_with = "per_pixel")]
     configs: Option<usize>,
@@ -145,7 +149,7 @@ pub fn run_extract(a: &ExtractArgs) -> CliResult<Stdout> {
     }
     check_output("--out", &a.out)?;
     let format = sample_format(&a.out)?;
-    let file = load_scene(&a.scene)?;
+    let file = load_scene(&a.scene, a.approximate)?;
     let tracer = a.trace.tracer(true)?;
     let pool = a.trace.threads.pool()?;
     let (configs, dirs) = match (a.per_pixel, a.configs, a.dirs) {

@@ -261,3 +261,68 @@ fn mitsuba_scenes_render_and_their_errors_name_the_line() {
     );
     assert!(!out("bad.pfm").exists());
 }
+
+#[test]
+fn textured_scenes_render_and_approximate_lists_what_it_replaced() {
+    // The textured Cornell box (a PNG checker on the floor) renders.
+    let tex = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../scenes/cornell-textured/scene.xml");
+    let o = rrf()
+        .args(["render", "--scene"])
+        .arg(&tex)
+        .args(["--mode", "full", "--spp", "2", "--width", "24", "--height", "24", "--out"])
+        .arg(out("tex.pfm"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // A missing texture file: exit code 2, the file and the element's line, no output.
+    let dir = out("approx");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let sensor = r#"<sensor type="perspective"><float name="fov" value="40"/><film type="hdrfilm"><integer name="width" value="8"/><integer name="height" value="6"/></film></sensor>"#;
+    let side = r#"{"light_region":{"min":[0,0,2],"max":[1,1,3]},"camera_region":{"min":[0,0,0],"max":[1,1,1]}}"#;
+    let scene = |name: &str, body: &str| {
+        std::fs::write(
+            dir.join(format!("{name}.xml")),
+            format!("<scene version=\"3.0.0\">\n{sensor}\n{body}\n</scene>\n"),
+        )
+        .unwrap();
+        std::fs::write(dir.join(format!("{name}.rrf.json")), side).unwrap();
+        dir.join(format!("{name}.xml"))
+    };
+    let missing = scene(
+        "missing",
+        r#"<shape type="rectangle"><bsdf type="diffuse"><texture type="bitmap" name="reflectance"><string name="filename" value="wood.jpg"/></texture></bsdf></shape>"#,
+    );
+    let o = rrf().args(["render", "--scene"]).arg(&missing).arg("--out").arg(dir.join("m.pfm")).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("missing.xml") && err.contains("line 3") && err.contains("wood.jpg"), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(!dir.join("m.pfm").exists());
+    // An unsupported BSDF fails, and --approximate replaces it and says so.
+    let rough = scene(
+        "rough",
+        r#"<shape type="rectangle" id="table"><transform name="to_world"><translate z="-3"/></transform><bsdf type="roughplastic" id="varnish"><rgb name="diffuse_reflectance" value="0.3, 0.2, 0.1"/></bsdf></shape>"#,
+    );
+    let args = ["--light", "0,0,2", "--spp", "1", "--out"];
+    let o = rrf().args(["render", "--scene"]).arg(&rough).args(args).arg(dir.join("r.pfm")).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--approximate"));
+    let o = rrf()
+        .args(["render", "--approximate", "--scene"])
+        .arg(&rough)
+        .args(args)
+        .arg(dir.join("r.pfm"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("approximate: ")
+            && err.contains("rough.xml:3")
+            && err.contains("roughplastic")
+            && err.contains("(0.3000, 0.2000, 0.1000)"),
+        "{err}"
+    );
+    assert!(dir.join("r.pfm").exists());
+}

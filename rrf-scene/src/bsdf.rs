@@ -221,6 +221,17 @@ impl Bsdf {
         }
     }
 
+    /// The same BRDF with diffuse albedo `albedo` (a texture's value at a
+    /// point; the caller checks its range).
+    #[inline]
+    #[must_use]
+    pub fn with_albedo(self, albedo: Vec3) -> Self {
+        match self {
+            Self::Lambert(_) => Self::Lambert(Lambert { albedo }),
+            Self::BurleyGgx(b) => Self::BurleyGgx(BurleyGgx { albedo, ..b }),
+        }
+    }
+
     /// Number of RRF material parameters of this kind of BRDF.
     #[must_use]
     pub fn n_params(&self) -> usize {

@@ -15,11 +15,13 @@ use crate::scene::Scene;
 ///
 /// This is the direct term a renderer adds to the RRF's indirect term, and
 /// the next-event estimate of the path tracer: the same BRDF code. A light
-/// on the other side of the surface than `wo` contributes nothing.
+/// below the shading normal (which faces `wo`) contributes nothing; so does
+/// any light at the back of a one-sided material.
 #[must_use]
 pub fn direct_light(scene: &Scene, sp: &SurfacePoint, wo: Vec3, lights: &[PointLight]) -> Vec3 {
+    let Some(bsdf) = scene.bsdf_at(sp) else { return Vec3::ZERO };
     let frame = Frame::from_normal(sp.ns);
-    direct_in_frame(scene, sp, &frame, frame.to_local(wo), scene.bsdf(sp.material), lights)
+    direct_in_frame(scene, sp, &frame, frame.to_local(wo), &bsdf, lights)
 }
 
 /// [`direct_light`] with `sp`'s shading frame, the viewer direction in it
@@ -70,9 +72,8 @@ pub(crate) fn direct_from(
         return None;
     }
     let wi = d / dist2.sqrt();
-    if wi.dot(sp.ng) <= 0.0 {
-        return None;
-    }
+    // The side is the shading frame's (the BRDF is 0 below it), as in
+    // Mitsuba 3, which makes no test against the geometric normal.
     let wi_local = frame.to_local(wi);
     let f = bsdf.eval(wo_local, wi_local);
     if f == Vec3::ZERO || !scene.unoccluded(sp, light.position) {

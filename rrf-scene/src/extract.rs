@@ -333,7 +333,7 @@ pub fn extract<D: Distribution<Vec3> + Sync + ?Sized>(
                     v,
                     l: c.light,
                     n: sp.ns,
-                    a: scene.params(sp.material).to_vec(),
+                    a: scene.params_at(&sp).unwrap_or_default(),
                     rgb: estimate.mean().as_vec3(),
                     var: estimate.variance_of_mean().map(|v| v.as_vec3()),
                 }

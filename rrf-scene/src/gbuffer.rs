@@ -20,6 +20,10 @@ pub struct GBuffer {
     height: u32,
     points: Vec<Option<SurfacePoint>>,
     view: Vec<Vec3>,
+    /// The material parameters `a` of every pixel (`n_p` each, zeros where
+    /// it sees nothing), taken at the point (textures) when traced.
+    params: Vec<f32>,
+    n_p: usize,
 }
 
 /// What the RRF reads at a pixel that sees geometry (DESIGN §1:
@@ -34,7 +38,7 @@ pub struct PixelInputs<'a> {
     pub v: Vec3,
     /// Shading normal, on the viewer's side.
     pub n: Vec3,
-    /// The material's parameters.
+    /// The material's parameters at the point ([`Scene::params_at`]).
     pub a: &'a [f32],
 }
 
@@ -51,7 +55,14 @@ impl GBuffer {
                 (scene.intersect(&ray), -ray.dir.normalize())
             })
             .unzip();
-        Self { width: w, height: h, points, view }
+        let n_p = scene.layout().n_p();
+        let params = points
+            .par_iter()
+            .flat_map_iter(|sp: &Option<SurfacePoint>| {
+                sp.as_ref().and_then(|sp| scene.params_at(sp)).unwrap_or_else(|| vec![0.0; n_p])
+            })
+            .collect();
+        Self { width: w, height: h, points, view, params, n_p }
     }
 
     /// Width in pixels.
@@ -106,9 +117,12 @@ impl GBuffer {
     /// where a G-buffer becomes RRF inputs, for the CPU and the GPU renders
     /// alike.
     #[must_use]
-    pub fn inputs<'a>(&self, scene: &'a Scene, p: usize) -> Option<PixelInputs<'a>> {
+    pub fn inputs(&self, scene: &Scene, p: usize) -> Option<PixelInputs<'_>> {
         let sp = self.points.get(p)?.as_ref()?;
-        let a = scene.try_params(sp.material)?;
+        if scene.try_params(sp.material)?.len() != self.n_p {
+            return None;
+        }
+        let a = self.params.get(p * self.n_p..(p + 1) * self.n_p)?;
         Some(PixelInputs { object: sp.object, x_p: sp.p, v: *self.view.get(p)?, n: sp.ns, a })
     }
 

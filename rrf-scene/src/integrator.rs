@@ -207,7 +207,9 @@ impl PathTracer {
         loop {
             let frame = Frame::from_normal(sp.ns);
             let wo_local = frame.to_local(wo);
-            let bsdf = scene.bsdf(sp.material);
+            // The back of a one-sided material reflects nothing.
+            let Some(bsdf) = scene.bsdf_at(&sp) else { break };
+            let bsdf = &bsdf;
             if (!first || mode != Mode::Indirect) && depth < self.max_depth {
                 sum += beta
                     * match reached {
@@ -234,11 +236,9 @@ impl PathTracer {
             let u_lobe: f32 = rng.random();
             let u = Vec2::new(rng.random(), rng.random());
             let Some(s) = bsdf.sample(wo_local, u_lobe, u) else { break };
+            // A sample below the geometric surface (shading normals) goes on
+            // through it, as in Mitsuba 3.
             let wi = frame.to_world(s.wi);
-            // Shading normals can send a sample below the geometric surface.
-            if wi.dot(sp.ng) <= 0.0 {
-                break;
-            }
             beta *= s.weight;
             if depth >= self.rr_depth {
                 let q = beta.max_element().min(1.0);
@@ -277,11 +277,11 @@ fn weighted_direct(
     // offset ray origin), as the light connection from `from` measures it.
     let back = from - sp.p;
     let dist2 = back.length_squared();
-    let p_brdf = pdf * (back.dot(sp.ng) / dist2.sqrt()).max(0.0) / dist2;
+    let p_brdf = pdf * (back.dot(sp.ng) / dist2.sqrt()).abs() / dist2;
     let mut sum = Vec3::ZERO;
     for light in lights {
         if let Some(d) = direct_from(scene, sp, frame, wo_local, bsdf, light) {
-            let p_light = d.wi.dot(sp.ng) / (4.0 * PI * d.dist2);
+            let p_light = d.wi.dot(sp.ng).abs() / (4.0 * PI * d.dist2);
             sum += d.radiance * power_weight(p_brdf, p_light);
         }
     }
@@ -301,17 +301,16 @@ fn connection(scene: &Scene, sp: &SurfacePoint, frame: &Frame, wo_local: Vec3, b
         return Vec3::ZERO;
     }
     let w = d / dist2.sqrt();
-    // Leaving `sp` on its side, arriving on the lit side of `v`.
-    let cos_v = -w.dot(v.sp.ng);
-    if w.dot(sp.ng) <= 0.0 || cos_v <= 0.0 {
-        return Vec3::ZERO;
-    }
+    // Which sides count is the BRDFs' business (their shading frames), as
+    // for the paths this connection stands for.
+    let cos_v = w.dot(v.sp.ng).abs();
     let w_local = frame.to_local(w);
     let f = bsdf.eval(wo_local, w_local);
     if f == Vec3::ZERO {
         return Vec3::ZERO;
     }
-    let f_v = scene.bsdf(v.sp.material).eval(v.frame.to_local(-w), v.wl_local);
+    let Some(bsdf_v) = scene.bsdf_at(&v.sp) else { return Vec3::ZERO };
+    let f_v = bsdf_v.eval(v.frame.to_local(-w), v.wl_local);
     if f_v == Vec3::ZERO || !scene.unoccluded(sp, v.sp.p) {
         return Vec3::ZERO;
     }

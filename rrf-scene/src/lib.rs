@@ -94,6 +94,7 @@ mod render;
 pub mod rng;
 mod scene;
 mod scene_file;
+mod texture;
 pub mod warp;
 
 pub use bsdf::{BURLEY_GGX_PARAMS, Bsdf, BsdfSample, BurleyGgx, LAMBERT_PARAMS, Lambert, MIN_ROUGHNESS};
@@ -115,5 +116,6 @@ pub use pixels::{PixelReport, PixelSettings, extract_pixels, lhs_light_positions
 pub use ray::{Ray, ShearedRay, TriangleHit};
 pub use render::{PixelFilter, RenderSettings, edge_pixels, render};
 pub use scene::{Material, Scene};
-pub use scene_file::ReconstructionFilter;
+pub use scene_file::{ReconstructionFilter, Substitution};
 pub use scene_file::{Region, SceneFile};
+pub use texture::{Texture, TextureFilter, WrapMode, srgb_to_linear};

@@ -35,9 +35,20 @@ impl SceneFile {
     /// [`crate::SceneError::InvalidParameter`] naming the JSON path of a value out
     /// of range; for a `.xml` file, the errors of [`crate::mitsuba::load`].
     pub fn load(path: impl AsRef<Path>) -> Result<Self> {
+        Self::load_with(path, false)
+    }
+
+    /// [`SceneFile::load`]; for a Mitsuba file with `approximate` true, a
+    /// BSDF outside the supported subset becomes a diffuse one, listed in
+    /// [`SceneFile::substitutions`] ([`crate::mitsuba::load_with`]). JSON
+    /// scene files ignore `approximate`.
+    ///
+    /// # Errors
+    /// As [`SceneFile::load`].
+    pub fn load_with(path: impl AsRef<Path>, approximate: bool) -> Result<Self> {
         let path = path.as_ref();
         if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("xml")) {
-            mitsuba::load(path)
+            mitsuba::load_with(path, approximate)
         } else {
             Self::load_json(path)
         }

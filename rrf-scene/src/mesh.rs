@@ -1,6 +1,6 @@
 //! Triangle meshes and the surface points rays find on them.
 
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 
 use crate::bvh::Hit;
 
@@ -13,6 +13,10 @@ pub struct Triangle {
     pub positions: [Vec3; 3],
     /// Unit shading normals at the vertices, if the mesh has them.
     pub normals: Option<[Vec3; 3]>,
+    /// Texture coordinates at the vertices, if the mesh has them, in
+    /// Mitsuba 3's convention: `(0, 0)` is the top left of an image (an OBJ
+    /// file's `vt` has its `v` flipped on loading).
+    pub uvs: Option<[Vec2; 3]>,
     /// Material index into the scene's materials.
     pub material: u32,
     /// RRF object id.
@@ -52,11 +56,22 @@ pub struct SurfacePoint {
     pub p: Vec3,
     /// Unit geometric normal, on the side the ray came from.
     pub ng: Vec3,
-    /// Unit shading normal, on the same side as `ng` (DESIGN §3: the normal
-    /// facing the viewer).
+    /// Unit shading normal, on the side the ray came from (DESIGN §3: the
+    /// normal facing the viewer). As in Mitsuba 3, the side is decided by
+    /// the shading normal itself, not by `ng`: at grazing views of a
+    /// smooth mesh the two can face opposite sides.
     pub ns: Vec3,
     /// Whether the ray hit the triangle's front face (see [`Triangle`]).
     pub front_face: bool,
+    /// Whether the ray came from the side the interpolated shading normal
+    /// points to (the side a one-sided material reflects on; Mitsuba 3's
+    /// `cos_theta(si.wi) > 0`). The same as `front_face` for a triangle
+    /// without vertex normals.
+    pub shading_front: bool,
+    /// Texture coordinates ([`Triangle::uvs`] interpolated; the
+    /// barycentric `(b1, b2)` for a triangle without them, as Mitsuba's
+    /// meshes give).
+    pub uv: Vec2,
     /// Material index.
     pub material: u32,
     /// RRF object id.
@@ -73,25 +88,35 @@ impl SurfacePoint {
         let (b0, b1, b2) = (hit.at.b0, hit.at.b1, hit.at.b2);
         // Barycentric interpolation is more accurate than origin + t·dir.
         let p = b0 * p0 + b1 * p1 + b2 * p2;
-        let mut ng = tri.cross().normalize();
-        let front_face = ng.dot(dir) < 0.0;
-        if !front_face {
-            ng = -ng;
-        }
-        let ns = match tri.normals {
-            Some([n0, n1, n2]) => {
-                let n = (b0 * n0 + b1 * n1 + b2 * n2).normalize_or_zero();
-                if n == Vec3::ZERO {
-                    ng
-                } else if n.dot(ng) < 0.0 {
-                    -n
-                } else {
-                    n
-                }
-            }
-            None => ng,
+        let raw_ng = tri.cross().normalize();
+        let front_face = raw_ng.dot(dir) < 0.0;
+        let ng = if front_face { raw_ng } else { -raw_ng };
+        let raw_ns = match tri.normals {
+            Some([n0, n1, n2]) => match (b0 * n0 + b1 * n1 + b2 * n2).normalize_or_zero() {
+                Vec3::ZERO => raw_ng,
+                n => n,
+            },
+            None => raw_ng,
         };
-        Self { p, ng, ns, front_face, material: tri.material, object: tri.object, triangle: hit.triangle }
+        // Mitsuba 3's `twosided` flips the shading frame by the viewer's side
+        // of the shading normal; so does this, for every material.
+        let shading_front = raw_ns.dot(dir) < 0.0;
+        let ns = if shading_front { raw_ns } else { -raw_ns };
+        let uv = match tri.uvs {
+            Some([t0, t1, t2]) => b0 * t0 + b1 * t1 + b2 * t2,
+            None => Vec2::new(b1, b2),
+        };
+        Self {
+            p,
+            ng,
+            ns,
+            front_face,
+            shading_front,
+            uv,
+            material: tri.material,
+            object: tri.object,
+            triangle: hit.triangle,
+        }
     }
 
     /// The origin for a ray leaving the surface toward `dir`: the point moved
@@ -110,3 +135,44 @@ impl SurfacePoint {
 /// Relative offset of spawned rays (the order of Mitsuba 3's
 /// `RayEpsilon`, about 1e-4 relative to the coordinates).
 pub const RAY_EPSILON: f32 = 1e-4;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ray::TriangleHit;
+
+    fn at_centre(tri: &Triangle, dir: Vec3) -> SurfacePoint {
+        let at = TriangleHit { t: 1.0, b0: 1.0 / 3.0, b1: 1.0 / 3.0, b2: 1.0 / 3.0 };
+        SurfacePoint::new(tri, &Hit { triangle: 0, at }, dir)
+    }
+
+    #[test]
+    fn the_shading_normal_faces_the_viewer_by_its_own_side_as_in_mitsuba() {
+        // A triangle in z = 0 facing +z whose vertex normals lean 60° toward
+        // +x: a ray of direction (1, 0, −0.2) sees the front face but the
+        // back of the shading normal.
+        let n = Vec3::new(3.0f32.sqrt() / 2.0, 0.0, 0.5);
+        let tri = Triangle {
+            positions: [Vec3::ZERO, Vec3::X, Vec3::Y],
+            normals: Some([n; 3]),
+            uvs: Some([Vec2::ZERO, Vec2::X, Vec2::Y]),
+            material: 0,
+            object: 0,
+        };
+        let dir = Vec3::new(1.0, 0.0, -0.2).normalize();
+        let sp = at_centre(&tri, dir);
+        assert!(sp.front_face && !sp.shading_front);
+        assert_eq!(sp.ng, Vec3::Z);
+        assert!((sp.ns + n).length() < 1e-6, "flipped toward the viewer: {}", sp.ns);
+        assert!(sp.ns.dot(-dir) > 0.0);
+        assert!((sp.uv - Vec2::splat(1.0 / 3.0)).length() < 1e-6);
+        // Head-on, both agree.
+        let sp = at_centre(&tri, -Vec3::Z);
+        assert!(sp.front_face && sp.shading_front && (sp.ns - n).length() < 1e-6);
+        // Without vertex normals the two sides are the geometric one.
+        let flat = Triangle { normals: None, uvs: None, ..tri };
+        let sp = at_centre(&flat, Vec3::Z);
+        assert!(!sp.front_face && !sp.shading_front && sp.ns == -Vec3::Z && sp.ng == -Vec3::Z);
+        assert_eq!(sp.uv, Vec2::splat(1.0 / 3.0), "the barycentric (b1, b2)");
+    }
+}

@@ -23,24 +23,40 @@
 //! - shapes `obj`, `ply`, `rectangle`, `cube`, `sphere`, `disk` (the last
 //!   two tessellated, see [`SPHERE_SEGMENTS`], [`DISK_SEGMENTS`]), with
 //!   `to_world`, `flip_normals`, and for `obj` and `ply` `filename` and
-//!   `face_normals`. A `ply` file is ASCII or binary (either endianness)
-//!   with `element vertex` (`x y z`, optional `nx ny nz`) and `element
-//!   face` (`vertex_indices`, polygons fan-triangulated); without normals
-//!   (and `face_normals` false) it gets smooth vertex normals, the
-//!   angle-weighted mean of the normals of the faces around each vertex,
-//!   as Mitsuba computes them. An `obj` file without normals is an error
-//!   unless `face_normals` is true;
-//! - `bsdf type="twosided"` around a `diffuse` (`reflectance` as `rgb`,
-//!   constant `spectrum` or `float`; default 0.5);
+//!   `face_normals` (for `obj` also `flip_tex_coords`, default true as in
+//!   Mitsuba). A `ply` file is ASCII or binary (either endianness)
+//!   with `element vertex` (`x y z`, optional `nx ny nz` and `u v`) and
+//!   `element face` (`vertex_indices`, polygons fan-triangulated); a mesh
+//!   without normals (and `face_normals` false) gets smooth vertex normals,
+//!   the angle-weighted mean of the normals of the faces around each
+//!   vertex, as Mitsuba computes them. `rectangle` has Mitsuba's texture
+//!   coordinates; `cube`, `sphere` and `disk` have none (a texture on them
+//!   is an error);
+//! - `bsdf type="diffuse"` (`reflectance` as `rgb`, constant `spectrum`,
+//!   `float`, a `texture type="bitmap"` or a `ref` to a top-level one;
+//!   default 0.5), one-sided as in Mitsuba (black seen from behind its
+//!   shading normal), and `twosided` around it; a shape without a bsdf gets
+//!   Mitsuba's default, a one-sided diffuse of 0.5;
+//! - `texture type="bitmap"` (top level with an `id`, or inline):
+//!   `filename` (PNG, JPEG or OpenEXR), `filter_type` (bilinear, nearest),
+//!   `wrap_mode` (repeat, mirror, clamp), `raw`, `to_uv`; see
+//!   [`crate::Texture`] for the lookup. Every texel must lie in `[0, 1]`;
 //! - `emitter type="point"` (`position` or `to_world`, `intensity`);
 //! - `integrator` elements are ignored (a renderer setting: `rrf-scene`
 //!   has its own path tracer).
 //!
 //! Everything else is an error ([`SceneError::Xml`]) that names the file,
 //! the element, its `id` if any and its line; nothing is dropped silently.
-//! In particular a one-sided `diffuse` (and a shape without a bsdf, whose
-//! Mitsuba default is a one-sided diffuse) is an error: Mitsuba renders its
-//! back face black, and `rrf-scene`'s materials are two-sided.
+//! With [`load_with`]`(path, true)` (the CLI's `--approximate`) a BSDF
+//! outside the subset becomes a two-sided diffuse of its nearest colour
+//! instead, each replacement listed in [`SceneFile::substitutions`].
+//!
+//! # Shading normals
+//! As in Mitsuba 3, the side of a surface a ray sees is decided by the
+//! shading normal ([`crate::SurfacePoint`]): `twosided` flips the shading
+//! frame toward the viewer, BRDFs are evaluated in it, and no test
+//! against the geometric normal is made, for light or for sampled
+//! directions.
 //!
 //! The settings an RRF needs that Mitsuba files do not carry come from a
 //! sidecar file beside the scene, `NAME.rrf.json` for `NAME.xml`:
@@ -74,8 +90,9 @@ use std::fs;
 use std::io;
 use std::path::Path;
 use std::rc::Rc;
+use std::sync::Arc;
 
-use glam::{DMat3, DMat4, DVec3, Vec3};
+use glam::{DMat3, DMat4, DVec3, Vec2, Vec3};
 use rrf_core::PointLight;
 use serde::Deserialize;
 
@@ -86,8 +103,9 @@ use crate::mesh::Triangle;
 use crate::obj::{load_obj_geometry, relative_to};
 use crate::ply::load_ply_geometry;
 use crate::scene::{Material, Scene};
-pub use crate::scene_file::ReconstructionFilter;
 use crate::scene_file::{RawLight, RawRegion, Region, SceneFile};
+pub use crate::scene_file::{ReconstructionFilter, Substitution};
+use crate::texture::{Texture, TextureFilter, WrapMode};
 
 /// Rings (from pole to pole) and segments (around the axis) of the UV
 /// sphere a `sphere` shape is tessellated into: its area is within 0.3 % of
@@ -443,10 +461,11 @@ fn transform(e: &Elem) -> Result<DMat4> {
 
 // ------------------------------------------------------------------ build
 
-/// A bsdf: its albedo, name, and material index once a shape uses it.
+/// A bsdf: what it is, its name, and its material index once a shape uses
+/// it.
 struct BsdfDef {
     name: String,
-    albedo: Vec3,
+    spec: BsdfSpec,
     used: Option<u32>,
 }
 
@@ -454,6 +473,9 @@ struct BsdfDef {
 struct Builder {
     defs: Vec<BsdfDef>,
     by_id: HashMap<String, usize>,
+    textures: HashMap<String, Arc<Texture>>,
+    approximate: bool,
+    substitutions: Vec<Substitution>,
     materials: Vec<Material>,
     triangles: Vec<Triangle>,
     objects: Vec<String>,
@@ -461,6 +483,17 @@ struct Builder {
     lights: Vec<PointLight>,
     camera: Option<(PinholeCamera, ReconstructionFilter)>,
     shapes: usize,
+}
+
+impl Builder {
+    fn bsdf(&mut self, e: &Elem) -> Result<BsdfSpec> {
+        let mut cx = BsdfContext {
+            textures: &self.textures,
+            approximate: self.approximate,
+            substitutions: &mut self.substitutions,
+        };
+        bsdf(e, &mut cx)
+    }
 }
 
 #[derive(Deserialize)]
@@ -483,9 +516,22 @@ struct Sidecar {
 /// not exist, [`SceneError::Json`] when it is malformed;
 /// [`SceneError::InvalidParameter`] for an invalid region.
 pub fn load(path: &Path) -> Result<SceneFile> {
+    load_with(path, false)
+}
+
+/// [`load`], with `approximate` true replacing each BSDF outside the
+/// subset by a two-sided `diffuse` of its nearest colour (the first of
+/// its `reflectance`, `diffuse_reflectance`, `base_color`,
+/// `specular_reflectance`, `color` parameters, or of its nested BSDFs',
+/// else 0.5) instead of failing; [`SceneFile::substitutions`] lists every
+/// replacement.
+///
+/// # Errors
+/// As [`load`], but for the BSDFs replaced.
+pub fn load_with(path: &Path, approximate: bool) -> Result<SceneFile> {
     let mut params = HashMap::new();
     let elems = read_file(path, &mut params, 0)?;
-    let mut b = Builder::default();
+    let mut b = Builder { approximate, ..Builder::default() };
     for e in &elems {
         match e.tag.as_str() {
             "sensor" => {
@@ -494,15 +540,22 @@ pub fn load(path: &Path) -> Result<SceneFile> {
                 }
                 b.camera = Some(sensor(e)?);
             }
+            "texture" => {
+                let id = e.required("id")?;
+                let t = Arc::new(bitmap(e)?);
+                if b.textures.insert(id.to_owned(), t).is_some() {
+                    return Err(e.err(format!("id \"{id}\" is defined twice")));
+                }
+            }
             "bsdf" => {
-                let albedo = bsdf(e)?;
+                let spec = b.bsdf(e)?;
                 let name = e.attr("id").map_or_else(|| format!("bsdf#{}", b.defs.len()), str::to_owned);
                 if let Some(id) = e.attr("id")
                     && b.by_id.insert(id.to_owned(), b.defs.len()).is_some()
                 {
                     return Err(e.err(format!("id \"{id}\" is defined twice")));
                 }
-                b.defs.push(BsdfDef { name, albedo, used: None });
+                b.defs.push(BsdfDef { name, spec, used: None });
             }
             "shape" => b.shape(e)?,
             "emitter" => b.lights.push(emitter(e)?),
@@ -537,12 +590,54 @@ pub fn load(path: &Path) -> Result<SceneFile> {
     }
     let mut scene = Scene::new(b.triangles, b.materials, b.objects, b.lights)?;
     scene.add_degenerate(b.degenerate);
-    Ok(SceneFile { scene, camera, light_region, camera_region, path: path.to_owned(), rfilter: Some(rfilter) })
+    Ok(SceneFile {
+        scene,
+        camera,
+        light_region,
+        camera_region,
+        path: path.to_owned(),
+        rfilter: Some(rfilter),
+        substitutions: b.substitutions,
+    })
 }
 
-/// The albedo of a top-level or inline `bsdf`: a `twosided` around a
-/// `diffuse`.
-fn bsdf(e: &Elem) -> Result<Vec3> {
+/// A diffuse reflectance: constant, or a `bitmap` texture.
+#[derive(Clone)]
+enum Reflectance {
+    Constant(Vec3),
+    Bitmap(Arc<Texture>),
+}
+
+/// What a `bsdf` element becomes: a Lambertian reflectance, one- or
+/// two-sided.
+#[derive(Clone)]
+struct BsdfSpec {
+    reflectance: Reflectance,
+    two_sided: bool,
+}
+
+/// The BSDF plugins read exactly (the rest are errors, or with
+/// `approximate` diffuse substitutes).
+const BSDFS: &str = "diffuse, twosided around diffuse";
+
+/// The parameters whose colour `approximate` takes for a BSDF it replaces,
+/// in order of preference.
+const COLOUR_PARAMS: [&str; 5] = ["reflectance", "diffuse_reflectance", "base_color", "specular_reflectance", "color"];
+
+/// What reading the BSDFs needs besides the element: the textures declared
+/// at the top level (by id), and whether to substitute unsupported BSDFs.
+struct BsdfContext<'a> {
+    textures: &'a HashMap<String, Arc<Texture>>,
+    approximate: bool,
+    substitutions: &'a mut Vec<Substitution>,
+}
+
+/// A top-level or inline `bsdf`: `diffuse` (one-sided, as in Mitsuba) or a
+/// `twosided` around a `diffuse`.
+fn bsdf(e: &Elem, cx: &mut BsdfContext<'_>) -> Result<BsdfSpec> {
+    if e.tag != "bsdf" {
+        return Err(e.err("expected a <bsdf>"));
+    }
     match e.plugin_type()? {
         "twosided" => {
             let inner: Vec<&Elem> = e.children.iter().collect();
@@ -555,33 +650,128 @@ fn bsdf(e: &Elem) -> Result<Vec3> {
             if inner.tag != "bsdf" {
                 return Err(inner.unsupported(e));
             }
-            match inner.plugin_type()? {
-                "diffuse" => diffuse(inner),
-                "twosided" => Err(inner.err("a twosided inside a twosided")),
-                t => Err(inner.err(format!("unsupported bsdf type \"{t}\" (supported: twosided around diffuse)"))),
+            if inner.plugin_type()? == "twosided" {
+                return Err(inner.err("a twosided inside a twosided"));
             }
+            Ok(BsdfSpec { two_sided: true, ..bsdf(inner, cx)? })
         }
-        "diffuse" => {
-            let id = e.attr("id").map_or_else(String::new, |i| format!(" (id \"{i}\")"));
-            Err(e.err(format!(
-                "one-sided diffuse{id}: Mitsuba renders its back faces black, rrf-scene's materials are two-sided; wrap it in <bsdf type=\"twosided\">"
-            )))
+        "diffuse" => Ok(BsdfSpec { reflectance: diffuse(e, cx)?, two_sided: false }),
+        t if cx.approximate => {
+            let albedo = nearest_colour(e).clamp(DVec3::ZERO, DVec3::ONE).as_vec3();
+            cx.substitutions.push(Substitution {
+                file: e.file.to_path_buf(),
+                line: e.line,
+                element: e.describe(),
+                plugin: t.to_owned(),
+                albedo,
+            });
+            Ok(BsdfSpec { reflectance: Reflectance::Constant(albedo), two_sided: true })
         }
-        t => Err(e.err(format!("unsupported bsdf type \"{t}\" (supported: twosided around diffuse)"))),
+        t => Err(e.err(format!(
+            "unsupported bsdf type \"{t}\" (supported: {BSDFS}; --approximate replaces it by a diffuse one)"
+        ))),
     }
 }
 
-fn diffuse(e: &Elem) -> Result<Vec3> {
-    let mut albedo = DVec3::splat(0.5);
+/// The colour of an unsupported BSDF for its diffuse substitute: the first
+/// of [`COLOUR_PARAMS`] it has (a texture's mean for a `bitmap` that can be
+/// read), else that of its first nested BSDF that has one, else Mitsuba's
+/// default diffuse reflectance 0.5.
+fn nearest_colour(e: &Elem) -> DVec3 {
+    fn find(e: &Elem) -> Option<DVec3> {
+        for name in COLOUR_PARAMS {
+            for c in e.children.iter().filter(|c| c.param_name() == name) {
+                if let Ok(v) = color(c) {
+                    return Some(v);
+                }
+                if c.tag == "texture"
+                    && let Ok(t) = bitmap(c)
+                {
+                    return Some(t.mean().as_dvec3());
+                }
+            }
+        }
+        e.children.iter().filter(|c| c.tag == "bsdf").find_map(find)
+    }
+    find(e).unwrap_or(DVec3::splat(0.5))
+}
+
+fn diffuse(e: &Elem, cx: &BsdfContext<'_>) -> Result<Reflectance> {
+    let mut reflectance = Reflectance::Constant(Vec3::splat(0.5));
     for c in &e.children {
-        match c.param_name() {
-            "reflectance" => albedo = color(c)?,
+        match (c.tag.as_str(), c.param_name()) {
+            ("texture", "reflectance") => reflectance = Reflectance::Bitmap(Arc::new(bitmap(c)?)),
+            ("ref", "reflectance") => {
+                let id = c.required("id")?;
+                let t = cx.textures.get(id).ok_or_else(|| {
+                    c.err(format!("no texture with id \"{id}\" (a <texture id=\"{id}\"> must come before it)"))
+                })?;
+                reflectance = Reflectance::Bitmap(Arc::clone(t));
+            }
+            (_, "reflectance") => {
+                let albedo = color(c)?.as_vec3();
+                Bsdf::lambert("reflectance", albedo).map_err(|err| c.err(err))?;
+                reflectance = Reflectance::Constant(albedo);
+            }
             _ => return Err(c.unsupported(e)),
         }
     }
-    let albedo = albedo.as_vec3();
-    Bsdf::lambert("reflectance", albedo).map_err(|err| e.err(err))?;
-    Ok(albedo)
+    Ok(reflectance)
+}
+
+/// A `texture type="bitmap"` (`filename`, `filter_type`, `wrap_mode`,
+/// `raw`, `to_uv`), read as a reflectance: every texel in `[0, 1]`.
+fn bitmap(e: &Elem) -> Result<Texture> {
+    let t = e.plugin_type()?;
+    if t != "bitmap" {
+        return Err(e.err(format!("unsupported texture type \"{t}\" (supported: bitmap)")));
+    }
+    let mut filename = None;
+    let mut filter = TextureFilter::Bilinear;
+    let mut wrap = WrapMode::Repeat;
+    let mut raw = false;
+    let mut to_uv = None;
+    for c in &e.children {
+        match (c.tag.as_str(), c.param_name()) {
+            ("string", "filename") => filename = Some(string_value(c)?.to_owned()),
+            ("string", "filter_type") => {
+                filter = match string_value(c)? {
+                    "bilinear" => TextureFilter::Bilinear,
+                    "nearest" => TextureFilter::Nearest,
+                    f => return Err(c.err(format!("filter_type \"{f}\" must be bilinear or nearest"))),
+                };
+            }
+            ("string", "wrap_mode") => {
+                let w = string_value(c)?;
+                wrap = WrapMode::from_name(w)
+                    .ok_or_else(|| c.err(format!("wrap_mode \"{w}\" must be repeat, mirror or clamp")))?;
+            }
+            ("boolean", "raw") => raw = boolean(c)?,
+            ("transform", "to_uv") => {
+                let m = transform(c)?;
+                let (x, y, w) = (m.x_axis, m.y_axis, m.w_axis);
+                to_uv = Some([[x.x, y.x, w.x].map(|v| v as f32), [x.y, y.y, w.y].map(|v| v as f32)]);
+            }
+            _ => return Err(c.unsupported(e)),
+        }
+    }
+    let name = filename.ok_or_else(|| e.err("missing <string name=\"filename\">"))?;
+    let path = relative_to(&e.file, Path::new(&name));
+    let mut texture = Texture::load(&path, raw, wrap, filter).map_err(|err| e.err(err))?;
+    if let Some(k) = texture.texels().iter().position(|t| t.min_element() < 0.0 || t.max_element() > 1.0) {
+        let w = texture.width() as usize;
+        return Err(e.err(format!(
+            "{}: texel ({}, {}) = {:?} is not a reflectance (each channel must lie in [0, 1])",
+            path.display(),
+            k % w,
+            k / w,
+            texture.texels()[k].to_array()
+        )));
+    }
+    if let Some(m) = to_uv {
+        texture = texture.with_to_uv(m);
+    }
+    Ok(texture)
 }
 
 fn sensor(e: &Elem) -> Result<(PinholeCamera, ReconstructionFilter)> {
@@ -718,8 +908,9 @@ fn emitter(e: &Elem) -> Result<PointLight> {
     Ok(PointLight { position: position.unwrap_or(DVec3::ZERO).as_vec3(), intensity: intensity.as_vec3() })
 }
 
-/// Local geometry: positions and optional vertex normals per triangle.
-type LocalTriangle = ([DVec3; 3], Option<[DVec3; 3]>);
+/// Local geometry: positions, optional vertex normals and optional texture
+/// coordinates per triangle.
+type LocalTriangle = ([DVec3; 3], Option<[DVec3; 3]>, Option<[Vec2; 3]>);
 
 impl Builder {
     fn shape(&mut self, e: &Elem) -> Result<()> {
@@ -733,6 +924,7 @@ impl Builder {
         let mut filename = None;
         let mut face_normals = false;
         let mut flip = false;
+        let mut flip_tex_coords = true;
         let mut center = None;
         let mut radius = None;
         let mut material: Option<(usize, bool)> = None;
@@ -748,10 +940,7 @@ impl Builder {
                 ("boolean", "flip_normals", _) => flip = boolean(c)?,
                 ("string", "filename", "obj" | "ply") => filename = Some(string_value(c)?.to_owned()),
                 ("boolean", "face_normals", "obj" | "ply") => face_normals = boolean(c)?,
-                // Texture coordinates: no textures here.
-                ("boolean", "flip_tex_coords", "obj") => {
-                    boolean(c)?;
-                }
+                ("boolean", "flip_tex_coords", "obj") => flip_tex_coords = boolean(c)?,
                 ("point", "center", "sphere") => center = Some(vector(c, 0.0, false)?),
                 ("float", "radius", "sphere") => radius = Some(float_value(c)?),
                 ("ref", _, _) => {
@@ -762,8 +951,8 @@ impl Builder {
                     set_material(&mut material, k, false)?;
                 }
                 ("bsdf", _, _) => {
-                    let albedo = bsdf(c)?;
-                    self.defs.push(BsdfDef { name: String::new(), albedo, used: None });
+                    let spec = self.bsdf(c)?;
+                    self.defs.push(BsdfDef { name: String::new(), spec, used: None });
                     set_material(&mut material, self.defs.len() - 1, true)?;
                 }
                 ("emitter", _, _) => {
@@ -782,12 +971,6 @@ impl Builder {
                 let obj_path = relative_to(&e.file, Path::new(&name));
                 let mesh = if t == "obj" { load_obj_geometry(&obj_path) } else { load_ply_geometry(&obj_path) }
                     .map_err(|err| e.err(err))?;
-                if !face_normals && mesh.triangles.iter().all(|t| t.normals.is_none()) {
-                    return Err(e.err(format!(
-                        "{} has no vertex normals and face_normals is false: Mitsuba would compute smooth vertex normals, which rrf-scene does not; set face_normals to true",
-                        obj_path.display()
-                    )));
-                }
                 self.degenerate += mesh.degenerate;
                 stem = Path::new(&name).file_stem().map(|s| s.to_string_lossy().into_owned());
                 local = mesh
@@ -795,7 +978,10 @@ impl Builder {
                     .iter()
                     .map(|t| {
                         let n = if face_normals { None } else { t.normals.map(|n| n.map(|v| v.as_dvec3())) };
-                        (t.positions.map(|p| p.as_dvec3()), n)
+                        // The OBJ reader flips v as Mitsuba does by default.
+                        let uv =
+                            t.uvs.map(|uv| if flip_tex_coords { uv } else { uv.map(|c| Vec2::new(c.x, 1.0 - c.y)) });
+                        (t.positions.map(|p| p.as_dvec3()), n, uv)
                     })
                     .collect();
             }
@@ -828,11 +1014,23 @@ impl Builder {
             name = format!("{base}#{k}");
             k += 1;
         }
-        let Some((def, inline)) = material else {
-            return Err(e.err(
-                "no bsdf: Mitsuba's default is a one-sided diffuse (black from the back), rrf-scene's materials are two-sided; give it a <bsdf type=\"twosided\">",
-            ));
+        // Mitsuba's default: a one-sided diffuse of reflectance 0.5.
+        let (def, inline) = match material {
+            Some(m) => m,
+            None => {
+                let spec = BsdfSpec { reflectance: Reflectance::Constant(Vec3::splat(0.5)), two_sided: false };
+                self.defs.push(BsdfDef { name: String::new(), spec, used: None });
+                (self.defs.len() - 1, true)
+            }
         };
+        if matches!(self.defs[def].spec.reflectance, Reflectance::Bitmap(_))
+            && local.iter().any(|(_, _, uv)| uv.is_none())
+        {
+            return Err(e.err(match t.as_str() {
+                "obj" | "ply" => "a textured bsdf on a mesh without texture coordinates".to_owned(),
+                _ => format!("textures on a {t} are not supported (rrf-scene gives texture coordinates to obj, ply and rectangle shapes)"),
+            }));
+        }
         if inline {
             self.defs[def].name.clone_from(&name);
         }
@@ -840,8 +1038,16 @@ impl Builder {
             Some(m) => m,
             None => {
                 let d = &self.defs[def];
-                let bsdf = Bsdf::lambert(&d.name, d.albedo).map_err(|err| e.err(err))?;
-                self.materials.push(Material { name: d.name.clone(), bsdf });
+                let (albedo, texture) = match &d.spec.reflectance {
+                    Reflectance::Constant(a) => (*a, None),
+                    Reflectance::Bitmap(t) => (t.mean(), Some(Arc::clone(t))),
+                };
+                let bsdf = Bsdf::lambert(&d.name, albedo).map_err(|err| e.err(err))?;
+                let mut m = Material::new(d.name.clone(), bsdf).with_two_sided(d.spec.two_sided);
+                if let Some(t) = texture {
+                    m = m.with_albedo_texture(t);
+                }
+                self.materials.push(m);
                 let m = (self.materials.len() - 1) as u32;
                 self.defs[def].used = Some(m);
                 m
@@ -855,23 +1061,25 @@ impl Builder {
         let normal_matrix = linear.inverse().transpose();
         let object = self.objects.len() as u32;
         self.objects.push(name);
-        for (mut p, mut n) in local {
+        for (mut p, mut n, mut uvs) in local {
             if flip {
                 p.swap(1, 2);
                 n = n.map(|[a, b, c]| [-a, -c, -b]);
+                uvs = uvs.map(|[a, b, c]| [a, c, b]);
             }
             let positions = p.map(|v| to_world.transform_point3(v).as_vec3());
             let normals = n.map(|n| n.map(|v| (normal_matrix * v).normalize_or_zero().as_vec3()));
-            self.triangles.push(Triangle { positions, normals, material, object });
+            self.triangles.push(Triangle { positions, normals, uvs, material, object });
         }
         Ok(())
     }
 }
 
 /// The `rectangle` shape: the square `[-1, 1]²` of the plane `z = 0`
-/// facing `+z`.
+/// facing `+z`, with Mitsuba's texture coordinates `((x + 1)/2, (y + 1)/2)`.
 fn rectangle() -> Vec<LocalTriangle> {
-    quad(DVec3::Z).into_iter().map(|(p, n)| (p.map(|v| v - DVec3::Z), n)).collect()
+    let uv = |v: DVec3| Vec2::new(((v.x + 1.0) * 0.5) as f32, ((v.y + 1.0) * 0.5) as f32);
+    quad(DVec3::Z).into_iter().map(|(p, n, _)| (p.map(|v| v - DVec3::Z), n, Some(p.map(uv)))).collect()
 }
 
 /// The face of the cube `[-1, 1]³` whose outward normal is `n` (a unit
@@ -885,7 +1093,7 @@ fn quad(n: DVec3) -> Vec<LocalTriangle> {
         std::mem::swap(&mut u, &mut v);
     }
     let c = [n - u - v, n + u - v, n + u + v, n - u + v];
-    vec![([c[0], c[1], c[2]], None), ([c[0], c[2], c[3]], None)]
+    vec![([c[0], c[1], c[2]], None, None), ([c[0], c[2], c[3]], None, None)]
 }
 
 /// The unit sphere as a UV sphere ([`SPHERE_SEGMENTS`]), wound outward,
@@ -902,10 +1110,10 @@ fn sphere() -> Vec<LocalTriangle> {
         for j in 0..segments {
             let (a, b, c, d) = (v(i, j), v(i + 1, j), v(i + 1, j + 1), v(i, j + 1));
             if i + 1 < rings {
-                out.push(([a, b, c], Some([a, b, c])));
+                out.push(([a, b, c], Some([a, b, c]), None));
             }
             if i > 0 {
-                out.push(([a, c, d], Some([a, c, d])));
+                out.push(([a, c, d], Some([a, c, d]), None));
             }
         }
     }
@@ -919,7 +1127,7 @@ fn disk() -> Vec<LocalTriangle> {
         let phi = std::f64::consts::TAU * k as f64 / DISK_SEGMENTS as f64;
         DVec3::new(phi.cos(), phi.sin(), 0.0)
     };
-    (0..DISK_SEGMENTS).map(|k| ([DVec3::ZERO, p(k), p(k + 1)], None)).collect()
+    (0..DISK_SEGMENTS).map(|k| ([DVec3::ZERO, p(k), p(k + 1)], None, None)).collect()
 }
 
 #[cfg(test)]
@@ -965,13 +1173,14 @@ mod tests {
 
     #[test]
     fn tessellations_are_close_to_the_exact_areas() {
-        let area =
-            |t: &[LocalTriangle]| t.iter().map(|(p, _)| 0.5 * (p[1] - p[0]).cross(p[2] - p[0]).length()).sum::<f64>();
+        let area = |t: &[LocalTriangle]| {
+            t.iter().map(|(p, _, _)| 0.5 * (p[1] - p[0]).cross(p[2] - p[0]).length()).sum::<f64>()
+        };
         let s = area(&sphere());
         assert!((s / (4.0 * std::f64::consts::PI) - 1.0).abs() < 0.003, "{s}");
         let d = area(&disk());
         assert!((d / std::f64::consts::PI - 1.0).abs() < 0.0005, "{d}");
         assert!((area(&rectangle()) - 4.0).abs() < 1e-12);
-        assert!(rectangle().iter().all(|(p, _)| p.iter().all(|v| v.z == 0.0)));
+        assert!(rectangle().iter().all(|(p, _, _)| p.iter().all(|v| v.z == 0.0)));
     }
 }

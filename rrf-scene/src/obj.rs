@@ -7,10 +7,11 @@ use std::fs;
 use std::io::{self, BufRead};
 use std::path::{Path, PathBuf};
 
-use glam::Vec3;
+use glam::{DVec3, Vec2, Vec3};
 
 use crate::error::{Result, SceneError};
 use crate::mesh::Triangle;
+use crate::ply::smooth_normals;
 
 /// A material as the MTL file defines it.
 #[derive(Debug, Clone, PartialEq)]
@@ -171,16 +172,35 @@ fn build(path: &Path, models: &[tobj::Model], materials: &[tobj::Material], with
         let pos = |i: u32| {
             Vec3::new(m.positions[3 * i as usize], m.positions[3 * i as usize + 1], m.positions[3 * i as usize + 2])
         };
-        let has_normals = m.normals.len() == m.positions.len();
-        let nor = |i: u32| {
-            Vec3::new(m.normals[3 * i as usize], m.normals[3 * i as usize + 1], m.normals[3 * i as usize + 2])
-                .normalize_or_zero()
+        let has_normals = m.normals.len() == m.positions.len() && !m.normals.is_empty();
+        // Mitsuba 3 gives a mesh without normals smooth vertex normals (as
+        // for PLY files); the project's JSON scenes keep face normals.
+        let smooth = (!has_normals && !with_materials).then(|| {
+            let p: Vec<DVec3> = m.positions.chunks_exact(3).map(|c| Vec3::from_slice(c).as_dvec3()).collect();
+            let t: Vec<[u32; 3]> = m.indices.chunks_exact(3).map(|f| [f[0], f[1], f[2]]).collect();
+            smooth_normals(&p, &t)
+        });
+        let nor = |i: u32| match &smooth {
+            Some(n) => n[i as usize].normalize_or_zero().as_vec3(),
+            None => Vec3::new(m.normals[3 * i as usize], m.normals[3 * i as usize + 1], m.normals[3 * i as usize + 2])
+                .normalize_or_zero(),
         };
+        let has_uvs = m.texcoords.len() / 2 == m.positions.len() / 3 && !m.texcoords.is_empty();
+        // OBJ's `vt` puts v = 0 at the bottom of an image; Mitsuba 3 (whose
+        // `flip_tex_coords` is true by default) and these coordinates at the top.
+        let uv = |i: u32| Vec2::new(m.texcoords[2 * i as usize], 1.0 - m.texcoords[2 * i as usize + 1]);
         for f in m.indices.chunks_exact(3) {
-            let normals =
-                has_normals.then(|| [nor(f[0]), nor(f[1]), nor(f[2])]).filter(|n| n.iter().all(|v| *v != Vec3::ZERO));
-            let tri =
-                Triangle { positions: [pos(f[0]), pos(f[1]), pos(f[2])], normals, material: material as u32, object };
+            let uvs = has_uvs.then(|| [uv(f[0]), uv(f[1]), uv(f[2])]);
+            let normals = (has_normals || smooth.is_some())
+                .then(|| [nor(f[0]), nor(f[1]), nor(f[2])])
+                .filter(|n| n.iter().all(|v| *v != Vec3::ZERO));
+            let tri = Triangle {
+                positions: [pos(f[0]), pos(f[1]), pos(f[2])],
+                normals,
+                uvs,
+                material: material as u32,
+                object,
+            };
             if tri.is_degenerate() {
                 degenerate += 1;
             } else {

@@ -3,11 +3,12 @@
 //!
 //! What is read: ASCII and binary (little and big endian) files with an
 //! `element vertex` of `x y z` (float or double) and optionally
-//! `nx ny nz`, and an `element face` with a `vertex_indices` (or
+//! `nx ny nz` and texture coordinates (`u v`, `s t`, `texture_u
+//! texture_v` or `texture_s texture_t`, as Mitsuba 3 reads them, not
+//! flipped), and an `element face` with a `vertex_indices` (or
 //! `vertex_index`) list of integer indices: triangles as they are,
 //! polygons of more vertices as fans around their first vertex. Other
-//! properties of these elements (texture coordinates, colours) are not
-//! used: `rrf-scene` has no textures. Any other element, a face of fewer
+//! properties (colours) are not used. Any other element, a face of fewer
 //! than 3 vertices, an index out of range, a NaN or infinite coordinate, a
 //! header that declares more elements than the file holds (or fewer: data
 //! after the last element) are errors ([`SceneError::Ply`]).
@@ -21,7 +22,7 @@ use std::fs;
 use std::io::{BufRead, Cursor, ErrorKind};
 use std::path::Path;
 
-use glam::{DVec3, Vec3};
+use glam::{DVec3, Vec2, Vec3};
 use ply_rs_bw::parser::{Parser, Reader};
 use ply_rs_bw::ply::{DefaultElement, ElementDef, Encoding, Header, Property};
 
@@ -81,7 +82,7 @@ pub(crate) fn load_ply_geometry(path: &Path) -> Result<ObjMesh> {
     }
     let (vdef, vertices) = vertices.ok_or_else(|| ply_error(path, "no element vertex"))?;
     let (fdef, faces) = faces.ok_or_else(|| ply_error(path, "no element face (a point cloud is not a surface)"))?;
-    let (positions, normals) = read_vertices(path, vdef, &vertices)?;
+    let Vertices { positions, normals, uvs } = read_vertices(path, vdef, &vertices)?;
     let indices = read_faces(path, fdef, &faces, positions.len())?;
     let normals = match normals {
         Some(n) => n,
@@ -95,6 +96,7 @@ pub(crate) fn load_ply_geometry(path: &Path) -> Result<ObjMesh> {
         let tri = Triangle {
             positions: f.map(|i| positions[i as usize].as_vec3()),
             normals: n.iter().all(|v| *v != Vec3::ZERO).then_some(n),
+            uvs: uvs.as_ref().map(|uv| f.map(|i| uv[i as usize])),
             material: 0,
             object: 0,
         };
@@ -160,8 +162,16 @@ fn read_element(
     Ok(out)
 }
 
-/// Positions and (when the element has `nx ny nz`) normals.
-type Vertices = (Vec<DVec3>, Option<Vec<DVec3>>);
+/// Positions, normals (when the element has `nx ny nz`) and texture
+/// coordinates (when it has them).
+struct Vertices {
+    positions: Vec<DVec3>,
+    normals: Option<Vec<DVec3>>,
+    uvs: Option<Vec<Vec2>>,
+}
+
+/// The property pairs Mitsuba 3 reads as texture coordinates.
+const UV_NAMES: [[&str; 2]; 4] = [["u", "v"], ["s", "t"], ["texture_u", "texture_v"], ["texture_s", "texture_t"]];
 
 fn read_vertices(path: &Path, def: &ElementDef, vertices: &[DefaultElement]) -> Result<Vertices> {
     let has = |k: &str| def.properties.contains_key(k);
@@ -189,15 +199,20 @@ fn read_vertices(path: &Path, def: &ElementDef, vertices: &[DefaultElement]) -> 
         };
         if x.is_finite() { Ok(x) } else { Err(ply_error(path, format!("vertex {i}: {k} = {x} is not finite"))) }
     };
+    let uv_names = UV_NAMES.into_iter().find(|[a, b]| has(a) && has(b));
     let mut positions = Vec::with_capacity(vertices.len());
     let mut normals = Vec::with_capacity(if with_normals { vertices.len() } else { 0 });
+    let mut uvs = Vec::with_capacity(if uv_names.is_some() { vertices.len() } else { 0 });
     for (i, v) in vertices.iter().enumerate() {
         positions.push(DVec3::new(get(i, v, "x")?, get(i, v, "y")?, get(i, v, "z")?));
         if with_normals {
             normals.push(DVec3::new(get(i, v, "nx")?, get(i, v, "ny")?, get(i, v, "nz")?));
         }
+        if let Some([a, b]) = uv_names {
+            uvs.push(Vec2::new(get(i, v, a)? as f32, get(i, v, b)? as f32));
+        }
     }
-    Ok((positions, with_normals.then_some(normals)))
+    Ok(Vertices { positions, normals: with_normals.then_some(normals), uvs: uv_names.map(|_| uvs) })
 }
 
 /// The faces as triangles of vertex indices (fans for polygons).
@@ -235,7 +250,7 @@ fn read_faces(path: &Path, def: &ElementDef, faces: &[DefaultElement], vertex_co
 /// triangles around it, each weighted by the triangle's angle at the vertex
 /// (not normalised; a vertex of no triangle, or of degenerate ones only,
 /// gets zero).
-fn smooth_normals(positions: &[DVec3], triangles: &[[u32; 3]]) -> Vec<DVec3> {
+pub(crate) fn smooth_normals(positions: &[DVec3], triangles: &[[u32; 3]]) -> Vec<DVec3> {
     let mut normals = vec![DVec3::ZERO; positions.len()];
     for t in triangles {
         let p = t.map(|i| positions[i as usize]);

@@ -1,5 +1,7 @@
 //! Scenes: triangles, materials, point lights and ray queries.
 
+use std::sync::Arc;
+
 use glam::Vec3;
 use rrf_core::{Layout, PointLight, model::MaterialParam};
 
@@ -8,6 +10,7 @@ use crate::bvh::{Bounds, Bvh};
 use crate::error::{Result, invalid};
 use crate::mesh::{SurfacePoint, Triangle};
 use crate::ray::Ray;
+use crate::texture::Texture;
 
 /// A named material.
 #[derive(Debug, Clone, PartialEq)]
@@ -16,6 +19,33 @@ pub struct Material {
     pub name: String,
     /// Its BRDF.
     pub bsdf: Bsdf,
+    /// A texture that gives the diffuse albedo at each point (the BRDF's own
+    /// albedo is then not used): Mitsuba's `bitmap` reflectance.
+    pub albedo_texture: Option<Arc<Texture>>,
+    /// Whether both sides reflect. A one-sided material (Mitsuba's BSDFs
+    /// unless wrapped in `twosided`) is black seen from behind its shading
+    /// normal ([`SurfacePoint::shading_front`]).
+    pub two_sided: bool,
+}
+
+impl Material {
+    /// A two-sided material without texture.
+    #[must_use]
+    pub fn new(name: impl Into<String>, bsdf: Bsdf) -> Self {
+        Self { name: name.into(), bsdf, albedo_texture: None, two_sided: true }
+    }
+
+    /// The material with its diffuse albedo taken from `texture`.
+    #[must_use]
+    pub fn with_albedo_texture(self, texture: Arc<Texture>) -> Self {
+        Self { albedo_texture: Some(texture), ..self }
+    }
+
+    /// The material, one-sided (`two_sided = false`) or two-sided.
+    #[must_use]
+    pub fn with_two_sided(self, two_sided: bool) -> Self {
+        Self { two_sided, ..self }
+    }
 }
 
 /// Geometry, materials and point lights, ready for ray queries.
@@ -119,7 +149,39 @@ impl Scene {
         &self.materials[id as usize].bsdf
     }
 
-    /// The RRF parameter vector `a` of material `id`, `layout().n_p()` long.
+    /// The BRDF at surface point `sp`: its material's, with the albedo from
+    /// the material's texture at `sp.uv` if it has one; `None` where the
+    /// point reflects nothing (the back of a one-sided material).
+    #[inline]
+    #[must_use]
+    pub fn bsdf_at(&self, sp: &SurfacePoint) -> Option<Bsdf> {
+        let m = &self.materials[sp.material as usize];
+        if !m.two_sided && !sp.shading_front {
+            return None;
+        }
+        Some(match &m.albedo_texture {
+            Some(t) => m.bsdf.with_albedo(t.eval(sp.uv)),
+            None => m.bsdf,
+        })
+    }
+
+    /// The RRF parameter vector `a` at surface point `sp`,
+    /// `layout().n_p()` long: [`Scene::params`] of its material, with the
+    /// albedo from the material's texture at `sp.uv` if it has one (the
+    /// value [`Scene::bsdf_at`] reflects with). `None` for a material id
+    /// this scene does not have.
+    #[must_use]
+    pub fn params_at(&self, sp: &SurfacePoint) -> Option<Vec<f32>> {
+        let mut a = self.try_params(sp.material)?.to_vec();
+        if let Some(t) = &self.materials[sp.material as usize].albedo_texture {
+            a[..3].copy_from_slice(&t.eval(sp.uv).to_array());
+        }
+        Some(a)
+    }
+
+    /// The RRF parameter vector `a` of material `id`, `layout().n_p()` long
+    /// (for a textured material, with the BRDF's own albedo; see
+    /// [`Scene::params_at`]).
     #[inline]
     #[must_use]
     pub fn params(&self, id: u32) -> &[f32] {

@@ -75,6 +75,39 @@ pub struct SceneFile {
     /// for a JSON scene file). Renders here choose their own
     /// [`crate::PixelFilter`]; this records what the Mitsuba file asked for.
     pub rfilter: Option<ReconstructionFilter>,
+    /// The BSDFs of a Mitsuba scene file read with `approximate`
+    /// ([`crate::mitsuba::load_with`]) that were replaced by a diffuse one;
+    /// empty otherwise.
+    pub substitutions: Vec<Substitution>,
+}
+
+/// A BSDF outside the supported subset replaced by a two-sided diffuse one
+/// (`--approximate`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Substitution {
+    /// The scene file (or included file) of the element.
+    pub file: PathBuf,
+    /// Its line.
+    pub line: usize,
+    /// The element, as `<bsdf type=".." id="..">`.
+    pub element: String,
+    /// The plugin replaced (`roughplastic`, …).
+    pub plugin: String,
+    /// The diffuse albedo it was given.
+    pub albedo: Vec3,
+}
+
+impl std::fmt::Display for Substitution {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let [r, g, b] = self.albedo.to_array();
+        write!(
+            f,
+            "{}:{}: {} replaced by a two-sided diffuse of reflectance ({r:.4}, {g:.4}, {b:.4})",
+            self.file.display(),
+            self.line,
+            self.element
+        )
+    }
 }
 
 #[derive(Deserialize)]
@@ -165,7 +198,7 @@ impl SceneFile {
                     Bsdf::BurleyGgx(BurleyGgx::new(&m.name, albedo(*a)?, Vec3::from_array(*specular), *roughness)?)
                 }
             };
-            materials.push(Material { name: m.name.clone(), bsdf });
+            materials.push(Material::new(m.name.clone(), bsdf));
         }
         let lights = raw
             .lights
@@ -186,6 +219,14 @@ impl SceneFile {
         let camera_region = region("camera_region", &raw.camera_region)?;
         let mut scene = Scene::new(mesh.triangles, materials, mesh.objects, lights)?;
         scene.add_degenerate(mesh.degenerate);
-        Ok(Self { scene, camera, light_region, camera_region, path: path.to_owned(), rfilter: None })
+        Ok(Self {
+            scene,
+            camera,
+            light_region,
+            camera_region,
+            path: path.to_owned(),
+            rfilter: None,
+            substitutions: Vec::new(),
+        })
     }
 }

@@ -123,7 +123,7 @@ fn full_is_direct_plus_indirect_for_the_same_paths() {
 fn connections_keep_the_expected_value_on_glossy_surfaces() {
     let glossy = BurleyGgx::new("glossy", Vec3::splat(0.5), Vec3::splat(0.3), 0.35).unwrap();
     let light = PointLight { position: Vec3::new(0.4, 0.1, -0.2), intensity: Vec3::ONE };
-    let scene = closed_cube_of(vec![Material { name: "glossy".into(), bsdf: Bsdf::BurleyGgx(glossy) }], light);
+    let scene = closed_cube_of(vec![Material::new("glossy", Bsdf::BurleyGgx(glossy))], light);
     let estimate = |sp: &SurfacePoint, wo: Vec3, tracer: &PathTracer, seed: u64| -> Vec<f64> {
         (0..40_000u64)
             .map(|k| {

@@ -351,10 +351,6 @@ fn errors_name_the_line_and_the_element() {
     xml_err(&p, 8, &["<shape type=\"serialized\" id=\"p\">", "unsupported shape type", "ply"]);
     let p = write("rough", r#"<bsdf type="roughplastic" id="rp"/>"#);
     xml_err(&p, 8, &["<bsdf type=\"roughplastic\" id=\"rp\">", "unsupported bsdf type"]);
-    let p = write("onesided", r#"<bsdf type="diffuse" id="x"/>"#);
-    xml_err(&p, 8, &["one-sided diffuse", "id \"x\"", "twosided"]);
-    let p = write("nobsdf", r#"<shape type="cube" id="box"/>"#);
-    xml_err(&p, 8, &["<shape type=\"cube\" id=\"box\">", "no bsdf", "one-sided"]);
     let p = write("ref", "<shape type=\"cube\">\n  <ref id=\"nope\"/></shape>");
     xml_err(&p, 9, &["<ref id=\"nope\">", "no bsdf with id \"nope\""]);
     let p = write(
@@ -370,16 +366,18 @@ fn errors_name_the_line_and_the_element() {
     let p = write("undefined", r#"<shape type="cube" id="$nothing"><ref id="white"/></shape>"#);
     xml_err(&p, 8, &["<shape>", "$nothing"]);
     let p = write("texture", r#"<texture type="bitmap" id="t"/>"#);
-    xml_err(&p, 8, &["<texture type=\"bitmap\" id=\"t\">", "unsupported"]);
+    xml_err(&p, 8, &["<texture type=\"bitmap\" id=\"t\">", "missing <string name=\"filename\">"]);
+    let p = write("checker", r#"<texture type="checkerboard" id="t"/>"#);
+    xml_err(&p, 8, &["<texture type=\"checkerboard\" id=\"t\">", "unsupported texture type", "bitmap"]);
     let p = write("area", r#"<emitter type="area" id="sun"/>"#);
     xml_err(&p, 8, &["<emitter type=\"area\" id=\"sun\">", "point"]);
     let p = write("param", r#"<shape type="cube"><float name="radius" value="2"/><ref id="white"/></shape>"#);
     xml_err(&p, 8, &["<float name=\"radius\">", "unsupported in <shape type=\"cube\">"]);
     let p = write(
         "texref",
-        r#"<bsdf type="twosided" id="tx"><bsdf type="diffuse"><texture name="reflectance" type="bitmap"/></bsdf></bsdf>"#,
+        r#"<bsdf type="twosided" id="tx"><bsdf type="diffuse"><texture name="reflectance" type="bitmap"><string name="filename" value="gone.png"/></texture></bsdf></bsdf>"#,
     );
-    xml_err(&p, 8, &["<texture type=\"bitmap\" name=\"reflectance\">", "textures are not supported"]);
+    xml_err(&p, 8, &["<texture type=\"bitmap\" name=\"reflectance\">", "gone.png"]);
 
     // The sidecar: missing, or with an unknown key.
     let p = write("sidecar", r#"<shape type="cube"><ref id="white"/></shape>"#);

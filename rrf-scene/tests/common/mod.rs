@@ -22,7 +22,7 @@ impl Distribution<Vec3> for Uniform {
 }
 
 fn material(albedo: f32) -> Vec<Material> {
-    vec![Material { name: "grey".into(), bsdf: Bsdf::lambert("grey", Vec3::splat(albedo)).unwrap() }]
+    vec![Material::new("grey", Bsdf::lambert("grey", Vec3::splat(albedo)).unwrap())]
 }
 
 /// The closed cube `[-1, 1]³` with faces toward the inside, one Lambertian
@@ -54,9 +54,9 @@ pub fn closed_cube_of(materials: Vec<Material>, light: PointLight) -> Scene {
                     n[axis] = -sign;
                     n
                 });
-                let tri = Triangle { positions: t, normals: None, material: 0, object: 0 };
+                let tri = Triangle { positions: t, normals: None, uvs: None, material: 0, object: 0 };
                 let t = if tri.cross().dot(inward) > 0.0 { t } else { [t[0], t[2], t[1]] };
-                tris.push(Triangle { positions: t, normals: None, material: 0, object: 0 });
+                tris.push(Triangle { positions: t, normals: None, uvs: None, material: 0, object: 0 });
             }
         }
     }
@@ -77,7 +77,7 @@ pub fn closed_sphere(r: f32, n: usize, albedo: f32, light: PointLight) -> Scene 
             let (a, b, c, d) = (point(i, j), point(i + 1, j), point(i + 1, j + 1), point(i, j + 1));
             for t in [[a, b, c], [a, c, d]] {
                 let normals = Some(t.map(|p| -p.normalize()));
-                tris.push(Triangle { positions: t, normals, material: 0, object: 0 });
+                tris.push(Triangle { positions: t, normals, uvs: None, material: 0, object: 0 });
             }
         }
     }
