@@ -103,7 +103,7 @@ impl DemoConfig {
     pub fn room(scene: impl Into<PathBuf>) -> Self {
         let mut c = Self::default_preset(scene);
         c.name = "room".into();
-        c.configs = 4096;
+        c.configs = 16384;
         c.dirs = 32;
         c.extract_spp = 128;
         c.size = (160, 120);

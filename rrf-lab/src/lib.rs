@@ -47,5 +47,5 @@ mod run;
 pub use config::DemoConfig;
 pub use error::LabError;
 pub use progress::{Progress, Quiet};
-pub use report::{CurvePoint, DemoReport, HeldOut, time_to_error};
+pub use report::{CurvePoint, DemoReport, HeldOut, OBJECT_SHARE, ObjectShare, time_to_error};
 pub use run::run;

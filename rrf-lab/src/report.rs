@@ -39,7 +39,26 @@ pub struct HeldOut {
     pub box_reference_noise: f64,
     /// Covered pixels whose object had no model.
     pub missing_pixels: usize,
+    /// The indirect error over each object of [`DemoReport::objects`]'s
+    /// pixels alone, in that order.
+    pub object_errors: Vec<f64>,
 }
+
+/// An object that covers at least [`OBJECT_SHARE`] of the held-out
+/// images' measured pixels: the report gives its error on its own.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ObjectShare {
+    /// Object id.
+    pub id: u32,
+    /// Its name in the scene.
+    pub name: String,
+    /// Measured pixels (covered, not on an edge) that see it.
+    pub pixels: usize,
+}
+
+/// The share of the measured pixels above which an object's own error is
+/// reported (the issue's 1 %).
+pub const OBJECT_SHARE: f64 = 0.01;
 
 /// One point of the path tracer's error-against-time curve.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -100,6 +119,11 @@ pub struct DemoReport {
     pub train_and_references_seconds: f64,
     /// Seconds of the two error-against-time curves.
     pub curve_seconds: f64,
+    /// The objects that cover at least [`OBJECT_SHARE`] of the measured
+    /// pixels, most pixels first.
+    pub objects: Vec<ObjectShare>,
+    /// All measured pixels.
+    pub measured_pixels: usize,
 }
 
 /// The smaller of two equal-error speed-ups `a` and `b`; one that is
@@ -355,6 +379,7 @@ impl DemoReport {
             100.0 * self.mean_indirect_error(),
             100.0 * self.max_indirect_error()
         );
+        self.object_table(&mut s);
         let _ = writeln!(s, "## Error against run time\n");
         let _ = writeln!(s, "![error against time](error_vs_time.svg)\n");
         let _ = writeln!(
@@ -405,6 +430,45 @@ impl DemoReport {
              training seconds."
         );
         s
+    }
+
+    /// "Where the error sits": each object of [`DemoReport::objects`], its
+    /// share of the pixels, its leaves and its error in every held-out
+    /// configuration.
+    fn object_table(&self, s: &mut String) {
+        if self.objects.is_empty() {
+            return;
+        }
+        let _ = writeln!(s, "### Where the error sits\n");
+        let _ = writeln!(
+            s,
+            "Objects that cover at least {:.0} % of the {} measured pixels, with each one's indirect error over its own pixels:\n",
+            100.0 * OBJECT_SHARE,
+            self.measured_pixels
+        );
+        let names: Vec<&str> = self.held_out.iter().map(|h| h.name.as_str()).collect();
+        let _ = writeln!(s, "| object | pixels | leaves | {} |", names.join(" | "));
+        let _ = writeln!(s, "| --- | --- | --- |{}", " --- |".repeat(names.len()));
+        for (k, o) in self.objects.iter().enumerate() {
+            let leaves = self.train.leaves.iter().filter(|l| l.object == o.id).count();
+            let constant = self.train.constant_objects.iter().any(|(c, _)| *c == o.id);
+            let errors: Vec<String> = self
+                .held_out
+                .iter()
+                .map(|h| h.object_errors.get(k).map_or("–".into(), |e| format!("{:.1} %", 100.0 * e)))
+                .collect();
+            let _ = writeln!(
+                s,
+                "| {} ({}) | {:.1} % | {}{} | {} |",
+                o.name,
+                o.id,
+                100.0 * o.pixels as f64 / self.measured_pixels.max(1) as f64,
+                leaves,
+                if constant { " (its mean)" } else { "" },
+                errors.join(" | ")
+            );
+        }
+        let _ = writeln!(s);
     }
 
     /// Writes `report.md` atomically.

@@ -13,6 +13,7 @@ use rrf::rrf_scene::{
 use rrf::{PointLight, RrfMode, SceneRrf, TrainReport, render_rrf, train_scene};
 
 use crate::plot;
+use crate::report::{OBJECT_SHARE, ObjectShare};
 use crate::{CurvePoint, DemoConfig, DemoReport, HeldOut, LabError, Progress};
 
 fn write_image(dir: &Path, name: &str, image: &Image, exposure: f32) -> Result<(), LabError> {
@@ -155,9 +156,11 @@ pub fn run(config: &DemoConfig, out: &Path, progress: &dyn Progress) -> Result<D
     // through the other surface (`rrf_scene::edge_pixels`), so the
     // pixel-centre reference is wrong there, not the RRF.
     let edges = edge_pixels(&file.scene, &camera, 1e-3);
-    let covered = GBuffer::trace(&file.scene, &camera).coverage();
+    let gbuffer = GBuffer::trace(&file.scene, &camera);
+    let covered = gbuffer.coverage();
     let mask: Vec<bool> = covered.iter().zip(&edges).map(|(&c, &e)| c && !e).collect();
     let edge_count = edges.iter().filter(|&&e| e).count();
+    let (objects, object_masks) = object_shares(&file.scene, &gbuffer, &mask);
     let mut configurations: Vec<(String, Vec<PointLight>)> = config
         .lights
         .iter()
@@ -218,6 +221,10 @@ pub fn run(config: &DemoConfig, out: &Path, progress: &dyn Progress) -> Result<D
         let indirect_error = relative_l2(&frame_ind.image, &r.indirect, Some(&mask))?;
         let box_error = relative_l2(&frame_ind.image, &r.box_indirect, Some(&mask))?;
         let full_error = relative_l2(&frame_full.image, &ref_full, Some(&mask))?;
+        let object_errors = object_masks
+            .iter()
+            .map(|m| relative_l2(&frame_ind.image, &r.indirect, Some(m)))
+            .collect::<Result<Vec<_>, _>>()?;
         // One exposure per pair, from the reference, so that the two PNGs
         // of a pair compare directly.
         let (full_exposure, ind_exposure) = (exposure(&ref_full, &mask), exposure(&r.indirect, &mask));
@@ -248,6 +255,7 @@ pub fn run(config: &DemoConfig, out: &Path, progress: &dyn Progress) -> Result<D
             box_indirect_error: box_error,
             box_reference_noise: r.box_noise,
             missing_pixels: frame_full.missing,
+            object_errors,
         });
         progress.advance(1);
     }
@@ -267,11 +275,34 @@ pub fn run(config: &DemoConfig, out: &Path, progress: &dyn Progress) -> Result<D
         references_seconds,
         train_and_references_seconds,
         curve_seconds,
+        objects,
+        measured_pixels: mask.iter().filter(|&&m| m).count(),
     };
     plot::error_against_time(&report, &out.join("error_vs_time.svg"))?;
     plot::training_trace(&report.train, &out.join("training_trace.svg"))?;
     report.write_markdown(&out.join("report.md"))?;
     Ok(report)
+}
+
+/// The objects that cover at least [`OBJECT_SHARE`] of the measured
+/// pixels (`mask`), most first, and each one's pixel mask.
+fn object_shares(scene: &Scene, gbuffer: &GBuffer, mask: &[bool]) -> (Vec<ObjectShare>, Vec<Vec<bool>>) {
+    let ids: Vec<Option<u32>> =
+        gbuffer.points().iter().zip(mask).map(|(p, &m)| p.as_ref().filter(|_| m).map(|sp| sp.object)).collect();
+    let measured = ids.iter().flatten().count();
+    let mut counts = vec![0usize; scene.objects().len()];
+    for id in ids.iter().flatten() {
+        counts[*id as usize] += 1;
+    }
+    let mut shares: Vec<ObjectShare> = counts
+        .iter()
+        .enumerate()
+        .filter(|&(_, &n)| n > 0 && n as f64 >= OBJECT_SHARE * measured as f64)
+        .map(|(id, &pixels)| ObjectShare { id: id as u32, name: scene.objects()[id].clone(), pixels })
+        .collect();
+    shares.sort_by(|a, b| b.pixels.cmp(&a.pixels).then(a.id.cmp(&b.id)));
+    let masks = shares.iter().map(|o| ids.iter().map(|id| *id == Some(o.id)).collect()).collect();
+    (shares, masks)
 }
 
 /// `tracer`'s indirect error against render time as spp doubles, paths

@@ -27,6 +27,20 @@ fn the_whole_pipeline_runs_and_writes_its_report() {
         assert_eq!(h.missing_pixels, 0);
         assert!(h.rrf_seconds > 0.0 && h.reference_seconds > 0.0);
     }
+    // Where the error sits: the box's large objects (walls, floor, ceiling,
+    // blocks) each cover at least 1 % of the pixels, together nearly all.
+    assert!(report.objects.len() >= 5, "{:?}", report.objects);
+    let object_pixels: usize = report.objects.iter().map(|o| o.pixels).sum();
+    assert!(object_pixels <= report.measured_pixels && object_pixels * 10 >= report.measured_pixels * 9);
+    assert!(report.objects.windows(2).all(|w| w[0].pixels >= w[1].pixels), "most pixels first");
+    for h in &report.held_out {
+        assert_eq!(h.object_errors.len(), report.objects.len());
+        // The image's error is a mean of its objects' (weighted by their
+        // references' energy), so it lies between the smallest and largest.
+        let min = h.object_errors.iter().copied().fold(f64::INFINITY, f64::min);
+        let max = h.object_errors.iter().copied().fold(0.0, f64::max);
+        assert!(min.is_finite() && min <= h.indirect_error && h.indirect_error <= max * 1.05, "{h:?}");
+    }
     // The path tracer's error falls as its sample count doubles.
     for c in [&report.curve, &report.curve_connected] {
         assert!(c.len() >= 4 && c.first().unwrap().error > 2.0 * c.last().unwrap().error, "{c:?}");
@@ -56,9 +70,16 @@ fn the_whole_pipeline_runs_and_writes_its_report() {
         assert!(meta.len() > 0, "{name} is empty");
     }
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
-    for needle in
-        ["training samples", "extraction time", "training time", "weights", "model file", "indirect error", "speed-up"]
-    {
+    for needle in [
+        "training samples",
+        "extraction time",
+        "training time",
+        "weights",
+        "model file",
+        "indirect error",
+        "speed-up",
+        "Where the error sits",
+    ] {
         assert!(md.contains(needle), "report.md lacks '{needle}'");
     }
     let svg = std::fs::read_to_string(out.join("error_vs_time.svg")).unwrap();

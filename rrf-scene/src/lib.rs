@@ -6,7 +6,9 @@
 //! - scene files ([`SceneFile::load`]: JSON + OBJ/MTL, DESIGN §4, or a
 //!   Mitsuba 3 XML subset, [`mitsuba`]), point
 //!   lights ([`rrf_core::PointLight`]), materials ([`Bsdf`]: [`Lambert`],
-//!   [`BurleyGgx`]);
+//!   [`BurleyGgx`]; one- or two-sided, [`Material`]) and image textures of
+//!   their albedo ([`Texture`]: PNG, JPEG, EXR), looked up at each point
+//!   ([`Scene::bsdf_at`], [`Scene::params_at`]) in extraction and renders;
 //! - ray casting with a SAH [`Bvh`] and the watertight ray–triangle test;
 //! - cameras ([`PinholeCamera`], DESIGN §3, and [`SphericalCamera`]);
 //! - direct shading ([`direct_light`]), the term a renderer adds to an RRF's
@@ -47,9 +49,11 @@
 //!
 //! # Conventions
 //! DESIGN §3: right-handed, `v` from the surface toward the viewer, the
-//! shading normal `n` on the viewer's side, point lights of radiant
+//! shading normal `n` on the viewer's side (decided by the shading normal
+//! itself, as Mitsuba 3 does, [`SurfacePoint`]), point lights of radiant
 //! intensity `I` (irradiance `I cos θ / d²`), Lambert BRDF `albedo / π`.
-//! Materials are two-sided. Path depth counts segments as Mitsuba 3 does.
+//! Materials are two-sided unless a Mitsuba file says otherwise. Path depth
+//! counts segments as Mitsuba 3 does.
 //!
 //! # Validation
 //! - Analytic (`tests/analytic.rs`): a point-light white furnace (closed
@@ -65,7 +69,10 @@
 //! - Against Mitsuba 3 (`tools/compare_mitsuba.py`, the Cornell box of
 //!   `scenes/cornell`): the indirect images agree within their noise,
 //!   1.2 % relative L2 at 16384 spp (`docs/experiments.md` has the
-//!   numbers and the speed comparison).
+//!   numbers and the speed comparison); `tools/compare_mitsuba_xml.py`
+//!   does the same from one Mitsuba XML file (the breakfast room, the
+//!   textured Cornell box) and `tools/check_bitmap_mitsuba.py` checks the
+//!   texture lookups. Textures and one-sided materials: `tests/textures.rs`.
 //!
 //! # Cargo features
 //! None. Rendering and extraction are parallel with rayon; results depend
