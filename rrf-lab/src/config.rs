@@ -93,9 +93,9 @@ impl DemoConfig {
         c
     }
 
-    /// A first end-to-end run on the breakfast room
-    /// (`scenes/breakfast-room/scene.xml`, 53 objects, 269 538 triangles):
-    /// 4096 configurations × 32 directions × 128 paths, 160×120 renders
+    /// The breakfast room (`scenes/breakfast-room/scene.xml`, 53 objects,
+    /// 269 538 triangles): 16384 configurations × 32 directions × 128 paths
+    /// (4096 in the first run, `docs/experiments.md`), 160×120 renders
     /// through the file's camera, references of 1024 paths, three held-out
     /// lights of intensity 50 above and around the table (none in the
     /// design: a continuous draw hits a point with probability zero).
