@@ -40,8 +40,8 @@ from compare_mitsuba import noise_of_mean, read_pfm, rel_l2
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def wrapper(scene, light, intensity, max_depth):
-    """A scene that includes `scene` and adds the point light and the integrator."""
+def wrapper(scene, light, intensity, max_depth, rr_depth=5):
+    """A scene that includes `scene` and adds the point light and the `path` integrator."""
     return f"""<scene version="3.0.0">
     <include filename="{scene}"/>
     <emitter type="point">
@@ -50,10 +50,23 @@ def wrapper(scene, light, intensity, max_depth):
     </emitter>
     <integrator type="path">
         <integer name="max_depth" value="{max_depth}"/>
-        <integer name="rr_depth" value="5"/>
+        <integer name="rr_depth" value="{rr_depth}"/>
     </integrator>
 </scene>
 """
+
+
+def film_sensor(mi, scene, width, height):
+    """The scene's camera at width x height with a box filter (the field of view along x kept)."""
+    original = scene.sensors()[0]
+    x_fov = float(np.ravel(mi.traverse(original)["x_fov"])[0])
+    return mi.load_dict({
+        "type": "perspective",
+        "fov": x_fov,
+        "fov_axis": "x",
+        "to_world": original.world_transform(),
+        "film": {"type": "hdrfilm", "width": width, "height": height, "rfilter": {"type": "box"}},
+    })
 
 
 def mitsuba_indirect(args, seed, work):
@@ -71,15 +84,7 @@ def mitsuba_indirect(args, seed, work):
         path = work / f"wrapper_{depth}.xml"
         path.write_text(wrapper(Path(args.scene).resolve(), light, intensity, depth))
         scenes.append(mi.load_file(str(path)))
-    original = scenes[0].sensors()[0]
-    x_fov = float(np.ravel(mi.traverse(original)["x_fov"])[0])
-    sensor = mi.load_dict({
-        "type": "perspective",
-        "fov": x_fov,
-        "fov_axis": "x",
-        "to_world": original.world_transform(),
-        "film": {"type": "hdrfilm", "width": args.width, "height": args.height, "rfilter": {"type": "box"}},
-    })
+    sensor = film_sensor(mi, scenes[0], args.width, args.height)
     acc, n_pass = None, max(1, args.spp // args.pass_spp)
     for k in range(n_pass):
         s = seed * 1_000_003 + k

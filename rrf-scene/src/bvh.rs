@@ -167,6 +167,12 @@ impl Bvh {
         self.ids.len()
     }
 
+    /// Number of nodes (interior and leaves).
+    #[must_use]
+    pub fn node_count(&self) -> usize {
+        self.nodes.len()
+    }
+
     /// Whether there are no triangles.
     #[must_use]
     pub fn is_empty(&self) -> bool {
