@@ -60,11 +60,15 @@ def film_sensor(mi, scene, width, height):
     """The scene's camera at width x height with a box filter (the field of view along x kept)."""
     original = scene.sensors()[0]
     x_fov = float(np.ravel(mi.traverse(original)["x_fov"])[0])
+    to_world = original.world_transform()
+    if not mi.variant().startswith("scalar"):
+        # A JIT variant's transform is an array of one; load_dict wants a scalar one.
+        to_world = mi.ScalarTransform4f(np.array(to_world.matrix).reshape(4, 4))
     return mi.load_dict({
         "type": "perspective",
         "fov": x_fov,
         "fov_axis": "x",
-        "to_world": original.world_transform(),
+        "to_world": to_world,
         "film": {"type": "hdrfilm", "width": width, "height": height, "rfilter": {"type": "box"}},
     })
 

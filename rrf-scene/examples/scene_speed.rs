@@ -4,7 +4,7 @@
 //! ```text
 //! cargo run --release -p rrf-scene --example scene_speed -- [--scene FILE] [--threads 1,2]
 //!     [--light X,Y,Z] [--intensity R,G,B] [--width W] [--height H] [--spp N]
-//!     [--max-depth D] [--rr-depth R] [--builds K] [--render-reps K] [--json FILE]
+//!     [--max-depth D] [--rr-depth R] [--builds K] [--render-reps K] [--json FILE] [--image FILE] [--hits FILE]
 //! ```
 //!
 //! Prints the CPU and the instruction sets it has (and those this build
@@ -19,7 +19,12 @@
 //! the time of a full path-traced render (`rrf_scene::render`, box filter)
 //! at `--width`×`--height`, `--spp` and `--max-depth` on each thread count
 //! (`--render-reps` times; defaults: 160×120, 64 spp, max_depth 32,
-//! rr_depth 5, the light (1, 3.5, 2) of intensity 50).
+//! rr_depth 5, the light (1, 3.5, 2) of intensity 50). `--image` writes
+//! the render (PFM or EXR). Each ray set's line ends with a hash of its
+//! closest hits (triangle and `t` bits), to check that a change to the BVH
+//! finds the same hits; `--hits` writes them (per ray of the three sets in
+//! turn, the triangle as a little-endian u32, `u32::MAX` for none, then `t`
+//! as an f32) for a closer look at any difference.
 //!
 //! `tools/scene_speed_mitsuba.py` runs this with `--json` and Mitsuba 3 on
 //! the same file; README.md ("Speed on the breakfast room against Mitsuba
@@ -53,6 +58,8 @@ struct Args {
     rr_depth: u32,
     builds: usize,
     render_reps: usize,
+    image: Option<PathBuf>,
+    hits: Option<PathBuf>,
     json: Option<PathBuf>,
 }
 
@@ -81,6 +88,8 @@ fn parse_args() -> Result<Args, String> {
         rr_depth: 5,
         builds: 5,
         render_reps: 1,
+        image: None,
+        hits: None,
         json: None,
     };
     let mut it = std::env::args().skip(1);
@@ -100,6 +109,8 @@ fn parse_args() -> Result<Args, String> {
             "--builds" => a.builds = num(value()?)?.max(1) as usize,
             "--render-reps" => a.render_reps = num(value()?)?.max(1) as usize,
             "--json" => a.json = Some(PathBuf::from(value()?)),
+            "--image" => a.image = Some(PathBuf::from(value()?)),
+            "--hits" => a.hits = Some(PathBuf::from(value()?)),
             "--help" | "-h" => return Err("see the module documentation at the top of scene_speed.rs".into()),
             _ => return Err(format!("unknown option {flag}")),
         }
@@ -114,7 +125,11 @@ fn parse_args() -> Result<Args, String> {
 fn cpu_name() -> String {
     std::fs::read_to_string("/proc/cpuinfo")
         .ok()
-        .and_then(|s| s.lines().find(|l| l.starts_with("model name")).map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string()))
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
+        })
         .unwrap_or_else(|| std::env::consts::ARCH.to_string())
 }
 
@@ -223,6 +238,18 @@ fn trace(bvh: &Bvh, set: &RaySet, any: bool) -> (usize, f64) {
     (hits, seconds)
 }
 
+/// FNV-1a over the closest hits' triangles and `t` bits, in ray order.
+fn hit_hash(bvh: &Bvh, set: &RaySet) -> u64 {
+    let mut h = 0xcbf2_9ce4_8422_2325u64;
+    for (ray, t_max) in &set.rays {
+        let (tri, t) = bvh.intersect(ray, *t_max).map_or((u32::MAX, 0), |hit| (hit.triangle, hit.at.t.to_bits()));
+        for x in [tri, t] {
+            h = (h ^ u64::from(x)).wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+    h
+}
+
 fn pool(threads: usize) -> Result<rayon::ThreadPool, String> {
     rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| e.to_string())
 }
@@ -268,8 +295,22 @@ fn main() -> Result<(), String> {
     println!("BVH: {} nodes over {} triangles", bvh.node_count(), bvh.len());
 
     let sets = ray_sets(&file, a.light)?;
-    println!("\n| rays | query | hits | {} |", a.threads.iter().map(|t| format!("{t} thread(s), M rays/s")).collect::<Vec<_>>().join(" | "));
-    println!("| --- | --- | ---: |{}", " ---: |".repeat(a.threads.len()));
+    println!(
+        "\n| rays | query | hits | {} | hash of the closest hits |",
+        a.threads.iter().map(|t| format!("{t} thread(s), M rays/s")).collect::<Vec<_>>().join(" | ")
+    );
+    println!("| --- | --- | ---: |{} --- |", " ---: |".repeat(a.threads.len()));
+    if let Some(path) = &a.hits {
+        let mut bytes = Vec::new();
+        for set in &sets {
+            for (ray, t_max) in &set.rays {
+                let (tri, t) = bvh.intersect(ray, *t_max).map_or((u32::MAX, 0.0), |h| (h.triangle, h.at.t));
+                bytes.extend(tri.to_le_bytes());
+                bytes.extend(t.to_le_bytes());
+            }
+        }
+        std::fs::write(path, bytes).map_err(|e| format!("{}: {e}", path.display()))?;
+    }
     let mut json_rays = Vec::new();
     for set in &sets {
         for any in [false, true] {
@@ -283,7 +324,8 @@ fn main() -> Result<(), String> {
                 cells.push(format!("{mrays:.2}"));
                 json_rays.push(json!({"rays": set.name, "query": query, "threads": threads, "count": set.rays.len(), "hits": h, "mrays_per_s": mrays}));
             }
-            println!("| {} | {query} | {hits} / {} | {} |", set.name, set.rays.len(), cells.join(" | "));
+            let hash = if any { String::new() } else { format!("{:016x}", hit_hash(&bvh, set)) };
+            println!("| {} | {query} | {hits} / {} | {} | {hash} |", set.name, set.rays.len(), cells.join(" | "));
         }
     }
 
@@ -307,6 +349,9 @@ fn main() -> Result<(), String> {
             seconds.push(t.elapsed().as_secs_f64());
             let px = image.pixels();
             mean = px.iter().map(|c| f64::from(c.element_sum()) / 3.0).sum::<f64>() / px.len() as f64;
+            if let Some(path) = &a.image {
+                image.write(path).map_err(|e| format!("{}: {e}", path.display()))?;
+            }
         }
         let best = seconds.iter().copied().fold(f64::INFINITY, f64::min);
         println!(

@@ -10,13 +10,22 @@
 //! layout and traversal after pbrt-v4 §7.3 (depth-first flattened nodes,
 //! near child first).
 
-use glam::{Vec3, Vec3A};
+use glam::{Vec3, Vec4};
 
 use crate::ray::{Ray, ShearedRay, TriangleHit};
 
 const BINS: usize = 12;
 const MAX_LEAF: usize = 2;
-const STACK: usize = 64;
+/// Binary levels after which a node becomes a leaf (unless it holds more
+/// than a leaf can count: then 16 more levels at most).
+const MAX_DEPTH: usize = 64;
+/// Traversal stack on the thread's stack: enough for 4-wide trees of depth
+/// 21 (deeper ones, which only pathological inputs build, get one on the
+/// heap).
+const SMALL_STACK: usize = 64;
+/// Subtrees of at least this many triangles build their two halves in
+/// parallel.
+const PARALLEL: usize = 4096;
 
 /// An axis-aligned box.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -61,38 +70,22 @@ impl Bounds {
     }
 }
 
-/// A node's box in SIMD form for traversal.
+/// Four children's boxes, one coordinate per vector (lane `k` is child
+/// `k`), so that one ray meets all four in a few SIMD instructions, and
+/// what each child is.
 #[derive(Debug, Clone, Copy)]
-struct Slab {
-    min: Vec3A,
-    max: Vec3A,
-}
-
-impl Slab {
-    /// Slab test: whether the ray enters the box before `t_max`.
-    #[inline]
-    fn hit(&self, o: Vec3A, inv_dir: Vec3A, t_max: f32) -> bool {
-        let t0 = (self.min - o) * inv_dir;
-        let t1 = (self.max - o) * inv_dir;
-        // min/max written so that a NaN from 0·∞ (ray in a slab plane)
-        // never rejects the box.
-        let near = t0.min(t1).max_element().max(0.0);
-        let far = t0.max(t1).min_element().min(t_max);
-        // Robust slab test: widen far by 2γ(3) (Ize, "Robust BVH Ray
-        // Traversal", JCGT 2(2), 2013).
-        near <= far * (1.0 + 2.0 * 3.0 * f32::EPSILON)
-    }
-}
-
-#[derive(Debug, Clone, Copy)]
+#[repr(C, align(64))]
 struct Node {
-    bounds: Slab,
-    /// Leaf: first triangle; interior: index of the second child (the first
-    /// follows the node).
-    offset: u32,
-    /// Number of triangles, 0 for an interior node.
-    count: u16,
-    axis: u8,
+    /// Lower corners: x, y and z of the four children.
+    lo: [Vec4; 3],
+    /// Upper corners.
+    hi: [Vec4; 3],
+    /// An interior child's node index, or a leaf child's first triangle.
+    child: [u32; 4],
+    /// A leaf child's number of triangles, 0 for an interior child.
+    count: [u16; 4],
+    /// Bit `k` set when child `k` exists.
+    mask: u32,
 }
 
 /// The closest hit found by [`Bvh::intersect`].
@@ -104,18 +97,52 @@ pub struct Hit {
     pub at: TriangleHit,
 }
 
-/// A BVH that owns a copy of the triangles in traversal order.
+/// A 4-wide BVH that owns a copy of the triangles in traversal order.
+///
+/// Built as a binary SAH tree (subtrees of 4096 triangles or more in
+/// parallel on the current rayon pool; the result does not depend on the
+/// thread count)
+/// and collapsed into nodes of up to four children, opening the child of
+/// largest surface area first (the collapse of Wald, Benthin and Boulos,
+/// "Getting Rid of Packets", IEEE RT 2008). Traversal tests a node's four
+/// boxes at once and visits the children nearest first.
 #[derive(Debug, Clone)]
 pub struct Bvh {
     nodes: Vec<Node>,
     triangles: Vec<[Vec3; 3]>,
     ids: Vec<u32>,
+    bounds: Bounds,
+    /// Levels of 4-wide nodes (1 for the root alone).
+    depth: usize,
 }
 
 struct Item {
     bounds: Bounds,
     centre: Vec3,
     id: u32,
+}
+
+/// The binary tree the builder makes, over a contiguous range of the items.
+enum Tree {
+    Leaf { bounds: Bounds, start: u32, count: u16 },
+    Node { bounds: Bounds, kids: Box<(Tree, Tree)> },
+}
+
+impl Tree {
+    fn bounds(&self) -> &Bounds {
+        match self {
+            Tree::Leaf { bounds, .. } | Tree::Node { bounds, .. } => bounds,
+        }
+    }
+}
+
+/// A child waiting on the traversal stack: what [`Node::child`] and
+/// [`Node::count`] say of it, and where the ray enters its box.
+#[derive(Debug, Clone, Copy, Default)]
+struct Entry {
+    child: u32,
+    count: u16,
+    near: f32,
 }
 
 impl Bvh {
@@ -130,35 +157,18 @@ impl Bvh {
                 Item { bounds, centre: bounds.centre(), id: i as u32 }
             })
             .collect();
-        let mut bvh = Self { nodes: Vec::with_capacity(2 * items.len()), triangles: Vec::new(), ids: Vec::new() };
-        if !items.is_empty() {
-            bvh.build_node(&mut items, 0);
+        let mut bvh =
+            Self { nodes: Vec::new(), triangles: Vec::new(), ids: Vec::new(), bounds: Bounds::EMPTY, depth: 0 };
+        if items.is_empty() {
+            return bvh;
         }
+        let tree = build_tree(&mut items, 0, 0);
+        bvh.bounds = *tree.bounds();
+        bvh.nodes.reserve(items.len() / 2);
+        bvh.depth = collapse(&tree, &mut bvh.nodes).1;
+        bvh.ids = items.iter().map(|it| it.id).collect();
         bvh.triangles = bvh.ids.iter().map(|&i| triangles[i as usize]).collect();
         bvh
-    }
-
-    fn build_node(&mut self, items: &mut [Item], depth: usize) -> usize {
-        let index = self.nodes.len();
-        let bounds = items.iter().fold(Bounds::EMPTY, |b, it| b.union(it.bounds));
-        let slab = Slab { min: bounds.min.into(), max: bounds.max.into() };
-        self.nodes.push(Node { bounds: slab, offset: 0, count: 0, axis: 0 });
-        let split = if items.len() <= MAX_LEAF || depth + 1 >= STACK { None } else { sah_split(items, &bounds) };
-        match split {
-            None => {
-                self.nodes[index].offset = self.ids.len() as u32;
-                self.nodes[index].count = items.len() as u16;
-                self.ids.extend(items.iter().map(|it| it.id));
-            }
-            Some((axis, mid)) => {
-                let (left, right) = items.split_at_mut(mid);
-                self.build_node(left, depth + 1);
-                let second = self.build_node(right, depth + 1);
-                self.nodes[index].offset = second as u32;
-                self.nodes[index].axis = axis as u8;
-            }
-        }
-        index
     }
 
     /// Number of triangles.
@@ -167,7 +177,7 @@ impl Bvh {
         self.ids.len()
     }
 
-    /// Number of nodes (interior and leaves).
+    /// Number of (4-wide) nodes.
     #[must_use]
     pub fn node_count(&self) -> usize {
         self.nodes.len()
@@ -182,7 +192,7 @@ impl Bvh {
     /// The box around everything.
     #[must_use]
     pub fn bounds(&self) -> Bounds {
-        self.nodes.first().map_or(Bounds::EMPTY, |n| Bounds { min: n.bounds.min.into(), max: n.bounds.max.into() })
+        self.bounds
     }
 
     /// The closest hit with `0 < t < t_max`.
@@ -190,7 +200,7 @@ impl Bvh {
     pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<Hit> {
         let mut best: Option<Hit> = None;
         let mut t_max = t_max;
-        self.traverse(ray, |sheared, slot| {
+        self.traverse(ray, t_max, |sheared, slot| {
             if let Some(at) = sheared.intersect(&self.triangles[slot], t_max) {
                 t_max = at.t;
                 best = Some(Hit { triangle: self.ids[slot], at });
@@ -204,64 +214,197 @@ impl Bvh {
     #[must_use]
     pub fn occluded(&self, ray: &Ray, t_max: f32) -> bool {
         let mut hit = false;
-        self.traverse(ray, |sheared, slot| {
+        self.traverse(ray, t_max, |sheared, slot| {
             hit = sheared.intersect(&self.triangles[slot], t_max).is_some();
             (t_max, hit)
         });
         hit
     }
 
-    /// Visits the triangles of every leaf the ray reaches, near child first.
-    /// `visit(ray, slot)` returns the current `t_max` and whether to stop.
+    /// Visits the triangles of every leaf whose box the ray enters before
+    /// `t_max`, nearest box first. `visit(ray, slot)` returns the current
+    /// `t_max` and whether to stop.
     #[inline]
-    fn traverse(&self, ray: &Ray, mut visit: impl FnMut(&ShearedRay, usize) -> (f32, bool)) {
+    fn traverse(&self, ray: &Ray, t_max: f32, visit: impl FnMut(&ShearedRay, usize) -> (f32, bool)) {
         if self.nodes.is_empty() {
             return;
         }
+        // A 4-wide level pops one entry and pushes at most three.
+        let need = 3 * self.depth + 1;
+        if need <= SMALL_STACK {
+            self.traverse_with(&mut [Entry::default(); SMALL_STACK], ray, t_max, visit);
+        } else {
+            self.traverse_with(&mut vec![Entry::default(); need], ray, t_max, visit);
+        }
+    }
+
+    #[inline]
+    fn traverse_with(
+        &self,
+        stack: &mut [Entry],
+        ray: &Ray,
+        t_max: f32,
+        mut visit: impl FnMut(&ShearedRay, usize) -> (f32, bool),
+    ) {
         let sheared = ShearedRay::new(ray);
-        let inv_dir = Vec3A::from(ray.dir.recip());
-        let origin = Vec3A::from(ray.origin);
-        let negative = [inv_dir.x < 0.0, inv_dir.y < 0.0, inv_dir.z < 0.0];
-        let mut t_max = f32::INFINITY;
-        let mut stack = [0u32; STACK];
+        let inv = ray.dir.recip();
+        let o = [Vec4::splat(ray.origin.x), Vec4::splat(ray.origin.y), Vec4::splat(ray.origin.z)];
+        let inv = [Vec4::splat(inv.x), Vec4::splat(inv.y), Vec4::splat(inv.z)];
+        let mut t_max = t_max;
         let mut top = 0usize;
-        let mut current = 0usize;
+        let mut current = Entry::default();
         loop {
-            let node = &self.nodes[current];
-            if node.bounds.hit(origin, inv_dir, t_max) {
-                if node.count > 0 {
-                    let start = node.offset as usize;
-                    for slot in start..start + usize::from(node.count) {
-                        let (t, stop) = visit(&sheared, slot);
-                        if stop {
-                            return;
-                        }
-                        t_max = t;
+            if current.count > 0 {
+                let start = current.child as usize;
+                for slot in start..start + usize::from(current.count) {
+                    let (t, stop) = visit(&sheared, slot);
+                    if stop {
+                        return;
                     }
-                } else {
-                    let (near, far) = if negative[usize::from(node.axis)] {
-                        (node.offset as usize, current + 1)
-                    } else {
-                        (current + 1, node.offset as usize)
-                    };
-                    stack[top] = far as u32;
-                    top += 1;
-                    current = near;
+                    t_max = t;
+                }
+            } else {
+                let node = &self.nodes[current.child as usize];
+                // The slab test of each box: min/max written so that a NaN
+                // from 0·∞ (a ray in a slab plane) never rejects the box.
+                let t0 = |a: usize| (node.lo[a] - o[a]) * inv[a];
+                let t1 = |a: usize| (node.hi[a] - o[a]) * inv[a];
+                let (x0, x1, y0, y1, z0, z1) = (t0(0), t1(0), t0(1), t1(1), t0(2), t1(2));
+                let near = x0.min(x1).max(y0.min(y1)).max(z0.min(z1)).max(Vec4::ZERO);
+                let far = x0.max(x1).min(y0.max(y1)).min(z0.max(z1)).min(Vec4::splat(t_max));
+                // Robust slab test: widen far by 2γ(3) (Ize, "Robust BVH
+                // Ray Traversal", JCGT 2(2), 2013).
+                let mut hits = near.cmple(far * WIDEN).bitmask() & node.mask;
+                if hits != 0 {
+                    let nears = near.to_array();
+                    let entry = |k: usize| Entry { child: node.child[k], count: node.count[k], near: nears[k] };
+                    let k = hits.trailing_zeros() as usize;
+                    hits &= hits - 1;
+                    if hits == 0 {
+                        // One child: go on with it.
+                        current = entry(k);
+                        continue;
+                    }
+                    // Several: sorted by entry distance, nearest first.
+                    let mut sorted = [entry(k); 4];
+                    let mut n = 1;
+                    while hits != 0 {
+                        let e = entry(hits.trailing_zeros() as usize);
+                        hits &= hits - 1;
+                        let mut j = n;
+                        while j > 0 && sorted[j - 1].near > e.near {
+                            sorted[j] = sorted[j - 1];
+                            j -= 1;
+                        }
+                        sorted[j] = e;
+                        n += 1;
+                    }
+                    // The others go on the stack, farthest at the bottom.
+                    for e in sorted[1..n].iter().rev() {
+                        stack[top] = *e;
+                        top += 1;
+                    }
+                    current = sorted[0];
                     continue;
                 }
             }
-            if top == 0 {
-                return;
+            // The next entry that the ray may still reach before t_max.
+            loop {
+                if top == 0 {
+                    return;
+                }
+                top -= 1;
+                if stack[top].near <= t_max * WIDEN {
+                    current = stack[top];
+                    break;
+                }
             }
-            top -= 1;
-            current = stack[top] as usize;
         }
     }
 }
 
-/// The best binned-SAH split of `items` (reordered in place), as the axis and
-/// the number of items on the left; `None` when a leaf is cheaper.
-fn sah_split(items: &mut [Item], bounds: &Bounds) -> Option<(usize, usize)> {
+/// `1 + 2γ(3)`, the robust slab test's widening of the exit distance.
+const WIDEN: f32 = 1.0 + 2.0 * 3.0 * f32::EPSILON;
+
+/// The binary SAH tree over `items` (reordered in place), whose first item
+/// is item `start` of the whole list, at `depth`.
+fn build_tree(items: &mut [Item], start: usize, depth: usize) -> Tree {
+    let bounds = items.iter().fold(Bounds::EMPTY, |b, it| b.union(it.bounds));
+    let n = items.len();
+    let split = if n <= MAX_LEAF {
+        None
+    } else if depth + 1 >= MAX_DEPTH {
+        // Deep enough: a leaf, unless too large for one (then halves, which
+        // reach a leaf within 16 more levels for any u32 count).
+        (n > usize::from(u16::MAX)).then_some(n / 2)
+    } else {
+        sah_split(items, &bounds)
+    };
+    let Some(mid) = split else {
+        return Tree::Leaf { bounds, start: start as u32, count: n as u16 };
+    };
+    let (left, right) = items.split_at_mut(mid);
+    let (a, b) = if n >= PARALLEL {
+        rayon::join(|| build_tree(left, start, depth + 1), || build_tree(right, start + mid, depth + 1))
+    } else {
+        (build_tree(left, start, depth + 1), build_tree(right, start + mid, depth + 1))
+    };
+    Tree::Node { bounds, kids: Box::new((a, b)) }
+}
+
+/// Appends the 4-wide node for `tree` and those below it, depth first;
+/// returns its index and the number of levels from it down.
+fn collapse(tree: &Tree, nodes: &mut Vec<Node>) -> (u32, usize) {
+    let index = nodes.len();
+    let empty = Vec4::ZERO;
+    nodes.push(Node { lo: [empty; 3], hi: [empty; 3], child: [0; 4], count: [0; 4], mask: 0 });
+    let mut kids: [&Tree; 4] = [tree; 4];
+    let mut n = 1;
+    if let Tree::Node { kids: k, .. } = tree {
+        (kids[0], kids[1], n) = (&k.0, &k.1, 2);
+    }
+    // Open the interior child of largest area until there are four.
+    while n < 4 {
+        let widest = (0..n)
+            .filter(|&i| matches!(kids[i], Tree::Node { .. }))
+            .max_by(|&i, &j| kids[i].bounds().area().total_cmp(&kids[j].bounds().area()));
+        let Some(i) = widest else { break };
+        let Tree::Node { kids: k, .. } = kids[i] else { unreachable!("filtered to interior children") };
+        kids[i] = &k.0;
+        kids[n] = &k.1;
+        n += 1;
+    }
+    let mut node = nodes[index];
+    let mut depth = 1;
+    let (mut lo, mut hi) = ([[0.0f32; 4]; 3], [[0.0f32; 4]; 3]);
+    for (k, kid) in kids.iter().enumerate().take(n) {
+        let b = kid.bounds();
+        for a in 0..3 {
+            lo[a][k] = b.min[a];
+            hi[a][k] = b.max[a];
+        }
+        match kid {
+            Tree::Leaf { start, count, .. } => {
+                node.child[k] = *start;
+                node.count[k] = *count;
+            }
+            Tree::Node { .. } => {
+                let (child, below) = collapse(kid, nodes);
+                node.child[k] = child;
+                depth = depth.max(below + 1);
+            }
+        }
+        node.mask |= 1 << k;
+    }
+    node.lo = lo.map(Vec4::from_array);
+    node.hi = hi.map(Vec4::from_array);
+    nodes[index] = node;
+    (index as u32, depth)
+}
+
+/// The best binned-SAH split of `items` (reordered in place), as the number
+/// of items on the left; `None` when a leaf is cheaper.
+fn sah_split(items: &mut [Item], bounds: &Bounds) -> Option<usize> {
     let cb = items.iter().fold(Bounds::EMPTY, |b, it| b.with_point(it.centre));
     let extent = cb.max - cb.min;
     let axis = if extent.x > extent.y && extent.x > extent.z {
@@ -273,7 +416,7 @@ fn sah_split(items: &mut [Item], bounds: &Bounds) -> Option<(usize, usize)> {
     };
     if extent[axis] <= 0.0 {
         // All centroids coincide: split in the middle of the list.
-        return (items.len() > MAX_LEAF).then_some((axis, items.len() / 2));
+        return (items.len() > MAX_LEAF).then_some(items.len() / 2);
     }
     let bin_of = |c: Vec3| (((c[axis] - cb.min[axis]) / extent[axis] * BINS as f32) as usize).min(BINS - 1);
     let mut counts = [0usize; BINS];
@@ -303,7 +446,7 @@ fn sah_split(items: &mut [Item], bounds: &Bounds) -> Option<(usize, usize)> {
     // Traversal costs about an eighth of a triangle test per box; a small
     // node whose best split does not pay for itself stays a leaf.
     if !best.0.is_finite() {
-        return Some((axis, items.len() / 2));
+        return Some(items.len() / 2);
     }
     let split_cost = 0.125 + best.0 / bounds.area().max(f32::MIN_POSITIVE);
     if split_cost >= items.len() as f32 && items.len() <= 4 * MAX_LEAF {
@@ -316,7 +459,7 @@ fn sah_split(items: &mut [Item], bounds: &Bounds) -> Option<(usize, usize)> {
             mid += 1;
         }
     }
-    Some((axis, mid))
+    Some(mid)
 }
 
 #[cfg(test)]

@@ -47,13 +47,15 @@ pub struct TriangleHit {
 #[derive(Debug, Clone, Copy)]
 pub struct ShearedRay {
     origin: Vec3,
-    /// Rows of the permute-and-shear map: `x' = q·ax`, `y' = q·ay`,
-    /// `z' = q·az` for `q = p − origin`. Written as dot products with
-    /// 0/1 entries, which are exact, so the result equals the permuted
-    /// form bit for bit, without branches on the permutation.
-    ax: Vec3,
-    ay: Vec3,
-    az: Vec3,
+    /// The permutation: `z'` is axis `kz` (the direction's largest
+    /// component), `x'` and `y'` the next two in cyclic order.
+    kx: usize,
+    ky: usize,
+    kz: usize,
+    /// The shear: `x' = q[kx] + sx·q[kz]`, `y' = q[ky] + sy·q[kz]`,
+    /// `z' = q[kz]` for `q = p − origin`.
+    sx: f32,
+    sy: f32,
     sz: f32,
 }
 
@@ -73,10 +75,7 @@ impl ShearedRay {
         let kx = (kz + 1) % 3;
         let ky = (kx + 1) % 3;
         let d = ray.dir;
-        let unit = |k: usize| Vec3::AXES[k];
-        let ax = unit(kx) + unit(kz) * (-d[kx] / d[kz]);
-        let ay = unit(ky) + unit(kz) * (-d[ky] / d[kz]);
-        Self { origin: ray.origin, ax, ay, az: unit(kz), sz: 1.0 / d[kz] }
+        Self { origin: ray.origin, kx, ky, kz, sx: -d[kx] / d[kz], sy: -d[ky] / d[kz], sz: 1.0 / d[kz] }
     }
 
     /// The watertight ray–triangle test: a hit with `0 < t < t_max`, never
@@ -86,9 +85,10 @@ impl ShearedRay {
     #[inline]
     #[must_use]
     pub fn intersect(&self, p: &[Vec3; 3], t_max: f32) -> Option<TriangleHit> {
-        let tr = |q: Vec3| {
-            let q = q - self.origin;
-            Vec3::new(q.dot(self.ax), q.dot(self.ay), q.dot(self.az))
+        let tr = |p: Vec3| {
+            let q = (p - self.origin).to_array();
+            let z = q[self.kz];
+            Vec3::new(q[self.kx] + self.sx * z, q[self.ky] + self.sy * z, z)
         };
         let (p0, p1, p2) = (tr(p[0]), tr(p[1]), tr(p[2]));
         let mut e0 = p1.x * p2.y - p1.y * p2.x;
