@@ -13,7 +13,8 @@
 //! median of `--builds` BVH builds over the scene's triangles, the
 //! closest-hit ([`Bvh::intersect`]) and any-hit ([`Bvh::occluded`])
 //! throughput in million rays per second on one thread and on each
-//! `--threads` count for three ray sets (camera rays through jittered pixel
+//! `--threads` count (one thread: its CPU time, so that a busy machine
+//! disturbs the numbers less; more threads: wall time) for three ray sets (camera rays through jittered pixel
 //! positions of a 640×480 image; cosine-distributed diffuse-bounce rays from
 //! the points those hit; shadow rays from those points to the light), and
 //! the time of a full path-traced render (`rrf_scene::render`, box filter)
@@ -166,6 +167,9 @@ fn median(mut v: Vec<f64>) -> f64 {
 
 /// Seconds of one call of `f`: the best of 3 rounds of enough calls to last
 /// 0.3 s (one call at least), after one warm-up call.
+/// On a pool of one thread the clock is that thread's CPU time (Linux
+/// schedstat), so that time the machine gives to other processes does not
+/// count; otherwise wall time.
 fn time_best(mut f: impl FnMut()) -> f64 {
     f();
     let t = Instant::now();
@@ -176,13 +180,47 @@ fn time_best(mut f: impl FnMut()) -> f64 {
     }
     (0..3)
         .map(|_| {
-            let t = Instant::now();
+            let t = Clock::start();
             for _ in 0..calls {
                 f();
             }
-            t.elapsed().as_secs_f64() / f64::from(calls)
+            t.seconds() / f64::from(calls)
         })
         .fold(f64::INFINITY, f64::min)
+}
+
+/// A stopwatch: the calling thread's CPU time when it is alone in its rayon
+/// pool and Linux reports it, else wall time.
+enum Clock {
+    Cpu(f64),
+    Wall(Instant),
+}
+
+impl Clock {
+    fn start() -> Self {
+        match thread_cpu_seconds() {
+            Some(s) if rayon::current_num_threads() == 1 => Clock::Cpu(s),
+            _ => Clock::Wall(Instant::now()),
+        }
+    }
+
+    fn seconds(&self) -> f64 {
+        match self {
+            Clock::Cpu(s) => thread_cpu_seconds().map_or(f64::NAN, |now| now - s),
+            Clock::Wall(t) => t.elapsed().as_secs_f64(),
+        }
+    }
+}
+
+/// Seconds this thread has run on a CPU (`/proc/thread-self/schedstat`).
+fn thread_cpu_seconds() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    Some(s.split_whitespace().next()?.parse::<f64>().ok()? * 1e-9)
+}
+
+/// What [`Clock`] measures on a pool of `threads`.
+fn clock_name(threads: usize) -> &'static str {
+    if threads == 1 && thread_cpu_seconds().is_some() { "thread CPU time" } else { "wall time" }
 }
 
 /// A set of rays with their `t_max`.
@@ -280,25 +318,26 @@ fn main() -> Result<(), String> {
         let p = pool(threads)?;
         let times: Vec<f64> = (0..a.builds)
             .map(|_| {
-                let t = Instant::now();
-                let b = p.install(|| Bvh::build(&positions));
-                let s = t.elapsed().as_secs_f64();
+                let (b, s) = p.install(|| {
+                    let t = Clock::start();
+                    let b = Bvh::build(&positions);
+                    (b, t.seconds())
+                });
                 bvh = Some(b);
                 s
             })
             .collect();
         let m = median(times);
-        println!("BVH build, {threads} thread(s): median of {} builds {:.1} ms", a.builds, m * 1e3);
-        json_builds.push(json!({"threads": threads, "seconds": m}));
+        let clock = clock_name(threads);
+        println!("BVH build, {threads} thread(s): median of {} builds {:.1} ms ({clock})", a.builds, m * 1e3);
+        json_builds.push(json!({"threads": threads, "seconds": m, "clock": clock}));
     }
     let bvh = bvh.ok_or("no BVH was built")?;
     println!("BVH: {} nodes over {} triangles", bvh.node_count(), bvh.len());
 
     let sets = ray_sets(&file, a.light)?;
-    println!(
-        "\n| rays | query | hits | {} | hash of the closest hits |",
-        a.threads.iter().map(|t| format!("{t} thread(s), M rays/s")).collect::<Vec<_>>().join(" | ")
-    );
+    let head: Vec<String> = a.threads.iter().map(|&t| format!("{t} thread(s), M rays/s ({})", clock_name(t))).collect();
+    println!("\n| rays | query | hits | {} | hash of the closest hits |", head.join(" | "));
     println!("| --- | --- | ---: |{} --- |", " ---: |".repeat(a.threads.len()));
     if let Some(path) = &a.hits {
         let mut bytes = Vec::new();
@@ -322,7 +361,7 @@ fn main() -> Result<(), String> {
                 hits = h;
                 let mrays = set.rays.len() as f64 / s / 1e6;
                 cells.push(format!("{mrays:.2}"));
-                json_rays.push(json!({"rays": set.name, "query": query, "threads": threads, "count": set.rays.len(), "hits": h, "mrays_per_s": mrays}));
+                json_rays.push(json!({"rays": set.name, "query": query, "threads": threads, "count": set.rays.len(), "hits": h, "mrays_per_s": mrays, "clock": clock_name(threads)}));
             }
             let hash = if any { String::new() } else { format!("{:016x}", hit_hash(&bvh, set)) };
             println!("| {} | {query} | {hits} / {} | {} | {hash} |", set.name, set.rays.len(), cells.join(" | "));
@@ -342,11 +381,17 @@ fn main() -> Result<(), String> {
     for &threads in &a.threads {
         let p = pool(threads)?;
         let mut seconds = Vec::new();
+        let mut clocked = Vec::new();
         let mut mean = 0.0;
         for _ in 0..a.render_reps {
             let t = Instant::now();
-            let image = p.install(|| render(&file.scene, &camera, &settings, &|_| {})).map_err(|e| e.to_string())?;
+            let (image, cpu) = p.install(|| {
+                let c = Clock::start();
+                (render(&file.scene, &camera, &settings, &|_| {}), c.seconds())
+            });
+            let image = image.map_err(|e| e.to_string())?;
             seconds.push(t.elapsed().as_secs_f64());
+            clocked.push(cpu);
             let px = image.pixels();
             mean = px.iter().map(|c| f64::from(c.element_sum()) / 3.0).sum::<f64>() / px.len() as f64;
             if let Some(path) = &a.image {
@@ -354,12 +399,17 @@ fn main() -> Result<(), String> {
             }
         }
         let best = seconds.iter().copied().fold(f64::INFINITY, f64::min);
+        let best_clocked = clocked.iter().copied().fold(f64::INFINITY, f64::min);
+        let clock = clock_name(threads);
         println!(
-            "  {threads} thread(s): best of {} {best:.3} s, {:.3} M samples/s (image mean {mean:.5})",
+            "  {threads} thread(s): best of {} {best:.3} s wall, {:.3} M samples/s ({best_clocked:.3} s {clock}, {:.3} M samples/s; image mean {mean:.5})",
             a.render_reps,
-            samples / best / 1e6
+            samples / best / 1e6,
+            samples / best_clocked / 1e6
         );
-        json_render.push(json!({"threads": threads, "seconds": seconds, "mean": mean}));
+        json_render.push(
+            json!({"threads": threads, "seconds": seconds, "clocked_seconds": clocked, "clock": clock, "mean": mean}),
+        );
     }
 
     if let Some(path) = &a.json {

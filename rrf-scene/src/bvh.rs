@@ -14,7 +14,7 @@ use glam::{Vec3, Vec4};
 
 use crate::ray::{Ray, ShearedRay, TriangleHit};
 
-const BINS: usize = 12;
+const BINS: usize = 16;
 const MAX_LEAF: usize = 2;
 /// Binary levels after which a node becomes a leaf (unless it holds more
 /// than a leaf can count: then 16 more levels at most).
@@ -402,45 +402,52 @@ fn collapse(tree: &Tree, nodes: &mut Vec<Node>) -> (u32, usize) {
     (index as u32, depth)
 }
 
-/// The best binned-SAH split of `items` (reordered in place), as the number
-/// of items on the left; `None` when a leaf is cheaper.
+/// The best binned-SAH split of `items` (reordered in place) over the three
+/// axes, as the number of items on the left; `None` when a leaf is cheaper.
 fn sah_split(items: &mut [Item], bounds: &Bounds) -> Option<usize> {
     let cb = items.iter().fold(Bounds::EMPTY, |b, it| b.with_point(it.centre));
     let extent = cb.max - cb.min;
-    let axis = if extent.x > extent.y && extent.x > extent.z {
-        0
-    } else if extent.y > extent.z {
-        1
-    } else {
-        2
-    };
-    if extent[axis] <= 0.0 {
+    if extent.max_element() <= 0.0 {
         // All centroids coincide: split in the middle of the list.
         return (items.len() > MAX_LEAF).then_some(items.len() / 2);
     }
-    let bin_of = |c: Vec3| (((c[axis] - cb.min[axis]) / extent[axis] * BINS as f32) as usize).min(BINS - 1);
-    let mut counts = [0usize; BINS];
-    let mut boxes = [Bounds::EMPTY; BINS];
+    let bin_of =
+        |c: Vec3, axis: usize| (((c[axis] - cb.min[axis]) / extent[axis] * BINS as f32) as usize).min(BINS - 1);
+    let mut counts = [[0usize; BINS]; 3];
+    let mut boxes = [[Bounds::EMPTY; BINS]; 3];
     for it in items.iter() {
-        let b = bin_of(it.centre);
-        counts[b] += 1;
-        boxes[b] = boxes[b].union(it.bounds);
-    }
-    // Cost of splitting after bin k: left area · left count + right area · right count.
-    let mut best = (f32::INFINITY, 0usize);
-    let mut left_box = Bounds::EMPTY;
-    let mut left_n = 0;
-    for k in 0..BINS - 1 {
-        left_box = left_box.union(boxes[k]);
-        left_n += counts[k];
-        let (right_box, right_n) =
-            (k + 1..BINS).fold((Bounds::EMPTY, 0), |(b, n), j| (b.union(boxes[j]), n + counts[j]));
-        if left_n == 0 || right_n == 0 {
-            continue;
+        for axis in 0..3 {
+            if extent[axis] > 0.0 {
+                let b = bin_of(it.centre, axis);
+                counts[axis][b] += 1;
+                boxes[axis][b] = boxes[axis][b].union(it.bounds);
+            }
         }
-        let cost = left_box.area() * left_n as f32 + right_box.area() * right_n as f32;
-        if cost < best.0 {
-            best = (cost, k);
+    }
+    // Cost of splitting after bin k: left area · left count + right area ·
+    // right count, from a sweep from each end.
+    let mut best = (f32::INFINITY, 0usize, 0usize);
+    for axis in (0..3).filter(|&a| extent[a] > 0.0) {
+        let (counts, boxes) = (&counts[axis], &boxes[axis]);
+        let mut right = [(0.0f32, 0usize); BINS];
+        let (mut right_box, mut right_n) = (Bounds::EMPTY, 0);
+        for k in (1..BINS).rev() {
+            right_box = right_box.union(boxes[k]);
+            right_n += counts[k];
+            right[k] = (right_box.area(), right_n);
+        }
+        let (mut left_box, mut left_n) = (Bounds::EMPTY, 0);
+        for k in 0..BINS - 1 {
+            left_box = left_box.union(boxes[k]);
+            left_n += counts[k];
+            let (right_area, right_n) = right[k + 1];
+            if left_n == 0 || right_n == 0 {
+                continue;
+            }
+            let cost = left_box.area() * left_n as f32 + right_area * right_n as f32;
+            if cost < best.0 {
+                best = (cost, axis, k);
+            }
         }
     }
     // Traversal costs about an eighth of a triangle test per box; a small
@@ -452,9 +459,10 @@ fn sah_split(items: &mut [Item], bounds: &Bounds) -> Option<usize> {
     if split_cost >= items.len() as f32 && items.len() <= 4 * MAX_LEAF {
         return None;
     }
+    let (_, axis, last) = best;
     let mut mid = 0;
     for i in 0..items.len() {
-        if bin_of(items[i].centre) <= best.1 {
+        if bin_of(items[i].centre, axis) <= last {
             items.swap(i, mid);
             mid += 1;
         }
