@@ -18,13 +18,20 @@ min(max throughput, 1), so Mitsuba's paths are a little shorter on average (this
 rrf is timed by rrf-scene's `scene_speed` example (it also reports the BVH build alone and ray
 throughput); each Mitsuba variant and thread count runs in a fresh Python process. Each render
 is repeated --reps times (after one untimed warm-up render for `llvm_ad_rgb`, whose first render
-compiles its kernel; that first time is reported too); the table gives the best, the median in
-brackets. The image means are printed as a check that the renderers render the same thing.
+compiles its kernel; that first time is reported too); the table gives the best and, in the next
+row, the median. The image means are printed as a check that the renderers render the same thing.
 Not needed by `cargo test`.
+
+`llvm_ad_rgb` needs a libLLVM that Dr.Jit 1.5 can use: with Debian 12's LLVM 15 its kernels fail to
+compile ("Cannot select: fminimum"); LLVM 19 works, e.g. unpacked without installing:
+    (cd .. && apt-get download libllvm19 && dpkg -x libllvm19_*.deb llvm19)
+and passed with --libllvm ../llvm19/usr/lib/x86_64-linux-gnu/libLLVM.so.19.1 (or DRJIT_LIBLLVM_PATH).
+A variant that cannot run is reported as such in the table.
 
 Run from the repository root (Mitsuba in a venv outside it, see tools/compare_mitsuba_xml.py):
     cargo build --release -p rrf-scene --example scene_speed
-    ../venv-scene/bin/python tools/scene_speed_mitsuba.py --out out/scene-speed
+    ../venv-scene/bin/python tools/scene_speed_mitsuba.py --out out/scene-speed \\
+        --libllvm ../llvm19/usr/lib/x86_64-linux-gnu/libLLVM.so.19.1
 Writes report.md and results.json under --out.
 """
 
@@ -84,9 +91,13 @@ def run_mitsuba(args, variant, threads):
            "--scene", args.scene, "--light", args.light, "--intensity", args.intensity,
            "--width", str(args.width), "--height", str(args.height), "--spp", str(args.spp),
            "--max-depth", str(args.max_depth), "--rr-depth", str(args.rr_depth), "--reps", str(args.reps)]
-    res = subprocess.run(cmd, capture_output=True, text=True)
-    if res.returncode != 0:
-        tail = (res.stderr.strip().splitlines() or ["(no output)"])[-1]
+    env = dict(os.environ)
+    if args.libllvm:
+        env["DRJIT_LIBLLVM_PATH"] = args.libllvm
+    res = subprocess.run(cmd, capture_output=True, text=True, env=env)
+    if res.returncode != 0 or not res.stdout.strip():
+        err = [line for line in res.stderr.splitlines() if line.strip() and not line.strip().startswith("0x")]
+        tail = " / ".join(err[-2:]) or f"exit status {res.returncode}"
         return {"variant": variant, "threads": threads, "error": tail}
     return json.loads(res.stdout.strip().splitlines()[-1])
 
@@ -120,6 +131,8 @@ def main():
     p.add_argument("--reps", type=int, default=3, help="timed renders per renderer and thread count")
     p.add_argument("--variants", default=",".join(VARIANTS))
     p.add_argument("--rrf", default=str(ROOT / "target" / "release" / "examples" / "scene_speed"))
+    p.add_argument("--libllvm", default=os.environ.get("DRJIT_LIBLLVM_PATH"),
+                   help="libLLVM (15 or newer, one whose code generator Dr.Jit's kernels suit) for llvm_ad_rgb")
     p.add_argument("--out", default=str(ROOT / "out" / "scene-speed"))
     p.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     p.add_argument("--variant", help=argparse.SUPPRESS)
@@ -167,6 +180,7 @@ def main():
         lines.append(f"| {name} | {t} | {ours:.3f} s | " + " | ".join(cells) + " | " + " | ".join(ratios) + " |")
 
     builds = {b["threads"]: b["seconds"] for b in rrf["bvh_build"]}
+    clocks = {b["threads"]: b.get("clock", "wall time") for b in rrf["bvh_build"]}
     renders = {r["threads"]: r for r in rrf["render"]["runs"]}
     for t in thread_counts:
         ms = [mitsuba[(v, t)] for v in variants]
@@ -174,7 +188,7 @@ def main():
         if t == max(thread_counts):
             row("scene load (parse + acceleration structure)", t, rrf["load_seconds"],
                 [m.get("load_seconds") for m in ms])
-        lines.append(f"| rrf BVH build alone (median of builds) | {t} | {builds[t]:.3f} s |"
+        lines.append(f"| rrf BVH build alone (median of builds, {clocks[t]}) | {t} | {builds[t]:.3f} s |"
                      + " |" * (2 * len(variants)))
         ours, ours_med = best_median(renders[t]["seconds"])
         theirs = [best_median(m["render_seconds"]) if "render_seconds" in m else (None, None) for m in ms]
