@@ -18,8 +18,9 @@ min(max throughput, 1), so Mitsuba's paths are a little shorter on average (this
 rrf is timed by rrf-scene's `scene_speed` example (it also reports the BVH build alone and ray
 throughput); each Mitsuba variant and thread count runs in a fresh Python process. Each render
 is repeated --reps times (after one untimed warm-up render for `llvm_ad_rgb`, whose first render
-compiles its kernel; that first time is reported too); the table gives the best and, in the next
-row, the median. The image means are printed as a check that the renderers render the same thing.
+compiles its kernel; that first time is reported too); the table gives the best wall time, in the next
+row the median, then the best CPU seconds of the process (all threads, user and system: on a machine
+shared with other jobs, wall time also counts the time the others take, CPU time much less). The image means are printed as a check that the renderers render the same thing.
 Not needed by `cargo test`.
 
 `llvm_ad_rgb` needs a libLLVM that Dr.Jit 1.5 can use: with Debian 12's LLVM 15 its kernels fail to
@@ -66,23 +67,25 @@ def worker(args):
     with tempfile.TemporaryDirectory() as work:
         path = Path(work) / "wrapper.xml"
         path.write_text(wrapper(scene_path, parse3(args.light), parse3(args.intensity), args.max_depth, args.rr_depth))
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         scene = mi.load_file(str(path))
-        load = time.perf_counter() - t0
+        load, load_cpu = time.perf_counter() - t0, time.process_time() - c0
     sensor = film_sensor(mi, scene, args.width, args.height)
     first = None
     if args.variant.startswith("llvm") or args.variant.startswith("cuda"):
         t0 = time.perf_counter()
         np.array(mi.render(scene, sensor=sensor, spp=args.spp, seed=1000))
         first = time.perf_counter() - t0
-    times, mean = [], None
+    times, cpu, mean = [], [], None
     for rep in range(args.reps):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         img = np.array(mi.render(scene, sensor=sensor, spp=args.spp, seed=rep + 1))
         times.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
         mean = float(img[:, :, :3].mean())
     print(json.dumps({"variant": args.variant, "threads": args.worker_threads, "load_seconds": load,
-                      "first_render_seconds": first, "render_seconds": times, "mean": mean,
+                      "load_cpu_seconds": load_cpu,
+                      "first_render_seconds": first, "render_seconds": times, "render_cpu_seconds": cpu, "mean": mean,
                       "version": mi.__version__}))
 
 
@@ -196,6 +199,9 @@ def main():
         lines.append(f"| (median) | {t} | {ours_med:.3f} s | "
                      + " | ".join(f"{m:.3f} s" if m is not None else "n/a" for _, m in theirs) + " | "
                      + " | ".join(f"{m / ours_med:.2f}" if m is not None else "n/a" for _, m in theirs) + " |")
+        ours_cpu = min(renders[t].get("process_cpu_seconds") or [float("nan")])
+        theirs_cpu = [min(m["render_cpu_seconds"]) if "render_cpu_seconds" in m else None for m in ms]
+        row("render, CPU seconds of all threads (best)", t, ours_cpu, theirs_cpu)
         lines.append(f"| M samples/s | {t} | {samples / ours / 1e6:.3f} | "
                      + " | ".join(f"{samples / b / 1e6:.3f}" if b is not None else "n/a" for b, _ in theirs)
                      + " |" + " |" * len(variants))

@@ -20,7 +20,9 @@
 //! the time of a full path-traced render (`rrf_scene::render`, box filter)
 //! at `--width`×`--height`, `--spp` and `--max-depth` on each thread count
 //! (`--render-reps` times; defaults: 160×120, 64 spp, max_depth 32,
-//! rr_depth 5, the light (1, 3.5, 2) of intensity 50). `--image` writes
+//! rr_depth 5, the light (1, 3.5, 2) of intensity 50), in wall time and in
+//! CPU seconds of the process (all threads: what a machine shared with
+//! other jobs distorts least). `--image` writes
 //! the render (PFM or EXR). Each ray set's line ends with a hash of its
 //! closest hits (triangle and `t` bits), to check that a change to the BVH
 //! finds the same hits; `--hits` writes them (per ray of the three sets in
@@ -218,6 +220,17 @@ fn thread_cpu_seconds() -> Option<f64> {
     Some(s.split_whitespace().next()?.parse::<f64>().ok()? * 1e-9)
 }
 
+/// CPU seconds of the whole process, all threads, user and system
+/// (`/proc/self/stat`, in the kernel's clock ticks of 1/100 s).
+fn process_cpu_seconds() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // The fields after the command name (which may hold spaces) in parentheses.
+    let rest = &s[s.rfind(')')? + 1..];
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let (utime, stime) = (f.get(11)?.parse::<f64>().ok()?, f.get(12)?.parse::<f64>().ok()?);
+    Some((utime + stime) / 100.0)
+}
+
 /// What [`Clock`] measures on a pool of `threads`.
 fn clock_name(threads: usize) -> &'static str {
     if threads == 1 && thread_cpu_seconds().is_some() { "thread CPU time" } else { "wall time" }
@@ -382,9 +395,11 @@ fn main() -> Result<(), String> {
         let p = pool(threads)?;
         let mut seconds = Vec::new();
         let mut clocked = Vec::new();
+        let mut process_seconds = Vec::new();
         let mut mean = 0.0;
         for _ in 0..a.render_reps {
             let t = Instant::now();
+            let process = process_cpu_seconds();
             let (image, cpu) = p.install(|| {
                 let c = Clock::start();
                 (render(&file.scene, &camera, &settings, &|_| {}), c.seconds())
@@ -392,6 +407,9 @@ fn main() -> Result<(), String> {
             let image = image.map_err(|e| e.to_string())?;
             seconds.push(t.elapsed().as_secs_f64());
             clocked.push(cpu);
+            if let (Some(before), Some(after)) = (process, process_cpu_seconds()) {
+                process_seconds.push(after - before);
+            }
             let px = image.pixels();
             mean = px.iter().map(|c| f64::from(c.element_sum()) / 3.0).sum::<f64>() / px.len() as f64;
             if let Some(path) = &a.image {
@@ -408,7 +426,7 @@ fn main() -> Result<(), String> {
             samples / best_clocked / 1e6
         );
         json_render.push(
-            json!({"threads": threads, "seconds": seconds, "clocked_seconds": clocked, "clock": clock, "mean": mean}),
+            json!({"threads": threads, "seconds": seconds, "clocked_seconds": clocked, "clock": clock, "process_cpu_seconds": process_seconds, "mean": mean}),
         );
     }
 
