@@ -5,10 +5,13 @@
 //! queries return every candidate whose box the ray crosses (allocating a
 //! vector per query) with no closest-hit cut-off, and work in nalgebra
 //! types; a path tracer needs an allocation-free closest-hit and any-hit
-//! traversal in glam types. Build after Wald, "On fast Construction of
-//! SAH-based Bounding Volume Hierarchies", IEEE RT 2007 (binned SAH);
-//! layout and traversal after pbrt-v4 §7.3 (depth-first flattened nodes,
-//! near child first).
+//! traversal in glam types (`obvhs`, measured in `docs/experiments.md`,
+//! has slower closest hits on the breakfast room). Build after Wald, "On
+//! fast Construction of SAH-based Bounding Volume Hierarchies", IEEE RT
+//! 2007 (binned SAH, here over all three axes), the binary tree then
+//! collapsed into 4-wide nodes (Wald, Benthin and Boulos, "Getting Rid of
+//! Packets", IEEE RT 2008) stored depth first; traversal tests a node's
+//! four boxes at once and visits them nearest first.
 
 use glam::{Vec3, Vec4};
 
