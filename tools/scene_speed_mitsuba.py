@@ -164,7 +164,7 @@ def main():
         f"rrf BVH {rrf['bvh_nodes']} nodes.",
         f"Full light, {args.width}x{args.height}, {args.spp} spp ({samples} samples), box filter, max_depth "
         f"{args.max_depth}, rr_depth {args.rr_depth}, point light {args.light} of intensity {args.intensity}. "
-        f"Renders: best of {args.reps} (median in brackets); speed-up = Mitsuba time / rrf time.",
+        f"Renders: best of {args.reps}, the median in the next row, then CPU seconds of the process; speed-up = Mitsuba time / rrf time.",
         "",
     ]
     for variant in variants:
