@@ -1,6 +1,6 @@
 //! Triangle meshes and the surface points rays find on them.
 
-use glam::{Vec2, Vec3};
+use glam::{DVec3, Vec2, Vec3};
 
 use crate::bvh::Hit;
 
@@ -136,9 +136,42 @@ impl SurfacePoint {
 /// `RayEpsilon`, about 1e-4 relative to the coordinates).
 pub const RAY_EPSILON: f32 = 1e-4;
 
+/// Smooth vertex normals: at each vertex the sum of the unit normals of the
+/// triangles around it, each weighted by the triangle's angle at the vertex
+/// (not normalised; a vertex of no triangle, or of degenerate ones only,
+/// gets zero).
+pub(crate) fn smooth_normals(positions: &[DVec3], triangles: &[[u32; 3]]) -> Vec<DVec3> {
+    let mut normals = vec![DVec3::ZERO; positions.len()];
+    for t in triangles {
+        let p = t.map(|i| positions[i as usize]);
+        let n = (p[1] - p[0]).cross(p[2] - p[0]).normalize_or_zero();
+        if n == DVec3::ZERO {
+            continue;
+        }
+        for j in 0..3 {
+            let (a, b) = (p[(j + 1) % 3] - p[j], p[(j + 2) % 3] - p[j]);
+            normals[t[j] as usize] += n * a.angle_between(b);
+        }
+    }
+    normals
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn smooth_normals_weight_by_angle() {
+        // A vertex shared by a right-angled triangle in z = 0 (angle 90° at
+        // the vertex, normal +z) and a 45° one in x = 0 (normal +x).
+        let p = [DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::new(0.0, 1.0, 1.0)];
+        let n = smooth_normals(&p, &[[0, 1, 2], [0, 2, 3]]);
+        let expected = DVec3::Z * std::f64::consts::FRAC_PI_2 + DVec3::X * std::f64::consts::FRAC_PI_4;
+        assert!((n[0] - expected).length() < 1e-12, "{}", n[0]);
+        // Vertex 1 lies on the first triangle only.
+        assert!((n[1].normalize() - DVec3::Z).length() < 1e-12);
+    }
+
     use crate::ray::TriangleHit;
 
     fn at_centre(tri: &Triangle, dir: Vec3) -> SurfacePoint {

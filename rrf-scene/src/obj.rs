@@ -10,8 +10,7 @@ use std::path::{Path, PathBuf};
 use glam::{DVec3, Vec2, Vec3};
 
 use crate::error::{Result, SceneError};
-use crate::mesh::Triangle;
-use crate::ply::smooth_normals;
+use crate::mesh::{Triangle, smooth_normals};
 
 /// A material as the MTL file defines it.
 #[derive(Debug, Clone, PartialEq)]
