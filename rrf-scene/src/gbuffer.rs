@@ -56,12 +56,13 @@ impl GBuffer {
             })
             .unzip();
         let n_p = scene.layout().n_p();
-        let params = points
-            .par_iter()
-            .flat_map_iter(|sp: &Option<SurfacePoint>| {
-                sp.as_ref().and_then(|sp| scene.params_at(sp)).unwrap_or_else(|| vec![0.0; n_p])
-            })
-            .collect();
+        // Filled in place: a frame's G-buffer allocates nothing per pixel.
+        let mut params = vec![0.0; points.len() * n_p];
+        params.par_chunks_mut(n_p.max(1)).zip(&points).for_each(|(out, sp)| {
+            if let Some(sp) = sp {
+                scene.write_params_at(sp, out);
+            }
+        });
         Self { width: w, height: h, points, view, params, n_p }
     }
 

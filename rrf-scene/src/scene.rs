@@ -172,11 +172,24 @@ impl Scene {
     /// this scene does not have.
     #[must_use]
     pub fn params_at(&self, sp: &SurfacePoint) -> Option<Vec<f32>> {
-        let mut a = self.try_params(sp.material)?.to_vec();
-        if let Some(t) = &self.materials[sp.material as usize].albedo_texture {
-            a[..3].copy_from_slice(&t.eval(sp.uv).to_array());
+        let mut a = vec![0.0; self.layout.n_p()];
+        self.write_params_at(sp, &mut a).then_some(a)
+    }
+
+    /// [`Scene::params_at`] written into `out` (`layout().n_p()` long)
+    /// without allocating; `false`, `out` untouched, for a material id this
+    /// scene does not have or an `out` of another length.
+    #[inline]
+    pub fn write_params_at(&self, sp: &SurfacePoint, out: &mut [f32]) -> bool {
+        let Some(a) = self.try_params(sp.material) else { return false };
+        if a.len() != out.len() {
+            return false;
         }
-        Some(a)
+        out.copy_from_slice(a);
+        if let Some(t) = &self.materials[sp.material as usize].albedo_texture {
+            out[..3].copy_from_slice(&t.eval(sp.uv).to_array());
+        }
+        true
     }
 
     /// The RRF parameter vector `a` of material `id`, `layout().n_p()` long
