@@ -170,6 +170,15 @@ impl Elem {
         self.required("type")
     }
 
+    /// The plugin type, which must be `supported` (an error naming the
+    /// element and the supported type otherwise).
+    fn expect_type(&self, kind: &str, supported: &str) -> Result<()> {
+        match self.plugin_type()? {
+            t if t == supported => Ok(()),
+            t => Err(self.err(format!("unsupported {kind} type \"{t}\" (supported: {supported})"))),
+        }
+    }
+
     fn param_name(&self) -> &str {
         self.attr("name").unwrap_or("")
     }
@@ -722,10 +731,7 @@ fn diffuse(e: &Elem, cx: &BsdfContext<'_>) -> Result<Reflectance> {
 /// A `texture type="bitmap"` (`filename`, `filter_type`, `wrap_mode`,
 /// `raw`, `to_uv`), read as a reflectance: every texel in `[0, 1]`.
 fn bitmap(e: &Elem) -> Result<Texture> {
-    let t = e.plugin_type()?;
-    if t != "bitmap" {
-        return Err(e.err(format!("unsupported texture type \"{t}\" (supported: bitmap)")));
-    }
+    e.expect_type("texture", "bitmap")?;
     let mut filename = None;
     let mut filter = TextureFilter::Bilinear;
     let mut wrap = WrapMode::Repeat;
@@ -775,10 +781,7 @@ fn bitmap(e: &Elem) -> Result<Texture> {
 }
 
 fn sensor(e: &Elem) -> Result<(PinholeCamera, ReconstructionFilter)> {
-    let t = e.plugin_type()?;
-    if t != "perspective" {
-        return Err(e.err(format!("unsupported sensor type \"{t}\" (supported: perspective)")));
-    }
+    e.expect_type("sensor", "perspective")?;
     let mut fov = None;
     let mut axis = "x".to_owned();
     let mut to_world = DMat4::IDENTITY;
@@ -880,10 +883,7 @@ pub fn fov_y_deg(fov_deg: f64, axis: &str, width: u32, height: u32) -> Option<f6
 }
 
 fn emitter(e: &Elem) -> Result<PointLight> {
-    let t = e.plugin_type()?;
-    if t != "point" {
-        return Err(e.err(format!("unsupported emitter type \"{t}\" (supported: point)")));
-    }
+    e.expect_type("emitter", "point")?;
     let mut position = None;
     let mut intensity = DVec3::ONE;
     for c in &e.children {
