@@ -35,11 +35,16 @@ fn the_whole_pipeline_runs_and_writes_its_report() {
     assert!(report.objects.windows(2).all(|w| w[0].pixels >= w[1].pixels), "most pixels first");
     for h in &report.held_out {
         assert_eq!(h.object_errors.len(), report.objects.len());
-        // The image's error is a mean of its objects' (weighted by their
-        // references' energy), so it lies between the smallest and largest.
+        // Where the listed objects hold every measured pixel, the image's
+        // error is a mean of theirs (weighted by their references' energy),
+        // so it lies between the smallest and the largest.
         let min = h.object_errors.iter().copied().fold(f64::INFINITY, f64::min);
         let max = h.object_errors.iter().copied().fold(0.0, f64::max);
-        assert!(min.is_finite() && min <= h.indirect_error && h.indirect_error <= max * 1.05, "{h:?}");
+        assert!(min.is_finite() && max.is_finite(), "{h:?}");
+        if object_pixels == report.measured_pixels {
+            let tol = 1e-9 * h.indirect_error;
+            assert!(min <= h.indirect_error + tol && h.indirect_error <= max + tol, "{h:?}");
+        }
     }
     // The path tracer's error falls as its sample count doubles.
     for c in [&report.curve, &report.curve_connected] {

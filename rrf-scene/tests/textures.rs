@@ -173,8 +173,14 @@ fn texture_errors_name_the_element_and_the_place() {
         assert!(e.to_string().contains(words), "{words:?} not in {e}");
     }
     // A texture on a shape without texture coordinates.
-    let p = write("cube", &format!(r#"<shape type="cube"><bsdf type="diffuse"><texture name="reflectance" type="bitmap"><string name="filename" value="{}"/></texture></bsdf></shape>"#, dir.join("hot.exr").display()).replace("hot.exr", "t.exr"));
     write_exr_texture(&dir);
+    let p = write(
+        "cube",
+        &format!(
+            r#"<shape type="cube"><bsdf type="diffuse"><texture name="reflectance" type="bitmap"><string name="filename" value="{}"/></texture></bsdf></shape>"#,
+            dir.join("t.exr").display()
+        ),
+    );
     let e = SceneFile::load(&p).unwrap_err();
     assert!(e.to_string().contains("textures on a cube are not supported"), "{e}");
 }
