@@ -96,17 +96,25 @@ fn tile<V: F32x16, M: Madd, const T: usize, const A: u8>(d: &Dense, j0: usize, x
     }
 }
 
-/// One layer in tiles of 10, 4, 3, 2 and 1 outputs. Tiles of 10 cover the
-/// default 20-10 hidden layers with one load of each input per 10
-/// multiply-adds (faster than tiles of 4: `docs/experiments.md`), and the
-/// output layer's tile of 3 keeps its three sums in flight together.
+/// One layer in tiles of [`F32x16::TILE`] (10 or 5), 4, 3, 2 and 1 outputs.
+/// Tiles of 10 or 5 cover the default 20-10 hidden layers with one load of
+/// each input per 10 or 5 multiply-adds; 5 where 10 accumulators of 16 lanes
+/// would not fit the registers (AVX2: 16 × 256 bits), and the output layer's
+/// tile of 3 keeps its three sums in flight together (`docs/experiments.md`).
 #[inline(always)]
 fn layer<V: F32x16, M: Madd, const A: u8>(d: &Dense, x: &[[f32; W]], y: &mut [[f32; W]]) {
     let n_out = d.n_out();
     let mut j = 0;
-    while j + 10 <= n_out {
-        tile::<V, M, 10, A>(d, j, x, y);
-        j += 10;
+    if V::TILE >= 10 {
+        while j + 10 <= n_out {
+            tile::<V, M, 10, A>(d, j, x, y);
+            j += 10;
+        }
+    } else {
+        while j + 5 <= n_out {
+            tile::<V, M, 5, A>(d, j, x, y);
+            j += 5;
+        }
     }
     while j + 4 <= n_out {
         tile::<V, M, 4, A>(d, j, x, y);

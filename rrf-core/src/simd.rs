@@ -28,6 +28,10 @@ pub(crate) const W: usize = 16;
 /// functions compiled with that instruction set enabled, on a CPU that has
 /// it; [`crate::kernel`] guarantees this by runtime detection.
 pub(crate) trait F32x16: Copy {
+    /// Outputs per layer tile (10 or 5): their accumulators, an input and a
+    /// broadcast weight must fit the 16 lanes' registers (10 in AVX-512's
+    /// 32, 5 in AVX2's 16; 5 also measured faster on SSE2 and portable).
+    const TILE: usize;
     fn splat(x: f32) -> Self;
     fn load(x: &[f32; W]) -> Self;
     fn store(self, out: &mut [f32; W]);
@@ -71,6 +75,7 @@ impl Portable {
 }
 
 impl F32x16 for Portable {
+    const TILE: usize = 5;
     #[inline(always)]
     fn splat(x: f32) -> Self {
         Portable([x; W])
@@ -171,9 +176,10 @@ pub(crate) mod x86 {
     // The registers are named fields, not arrays built with closures, so
     // that every operation inlines into straight-line code in registers.
     macro_rules! lanes_impl {
-        ($t:ident, $step:literal, [$($i:tt),+], $loadu:ident, $storeu:ident, $set1:ident, $add:ident, $sub:ident,
-         $mul:ident, $div:ident, $fma:expr, $max:ident, $min:ident) => {
+        ($t:ident, $tile:literal, $step:literal, [$($i:tt),+], $loadu:ident, $storeu:ident, $set1:ident, $add:ident, $sub:ident,
+         $mul:ident, $div:ident, $fma:expr, $max:ident, $min:ident $(, { $($extra:tt)* })?) => {
             impl F32x16 for $t {
+                const TILE: usize = $tile;
                 #[inline(always)]
                 fn splat(x: f32) -> Self {
                     // SAFETY: the instruction set is enabled in every caller (module docs).
@@ -227,12 +233,14 @@ pub(crate) mod x86 {
                     // SAFETY: as above.
                     unsafe { $t($($min(self.$i, c.$i)),+) }
                 }
+                $($($extra)*)?
             }
         };
     }
 
     lanes_impl!(
         Sse2,
+        5,
         4,
         [0, 1, 2, 3],
         _mm_loadu_ps,
@@ -262,6 +270,7 @@ pub(crate) mod x86 {
 
     lanes_impl!(
         Avx2,
+        5,
         8,
         [0, 1],
         _mm256_loadu_ps,
@@ -273,10 +282,67 @@ pub(crate) mod x86 {
         _mm256_div_ps,
         _mm256_fmadd_ps,
         _mm256_max_ps,
-        _mm256_min_ps
+        _mm256_min_ps,
+        {
+            #[inline(always)]
+            fn store_rgb(r: Self, g: Self, b: Self, out: &mut [Vec3; W]) {
+                // Three permutes and two blends per 8 floats instead of 48
+                // scalar moves (as the AVX-512 `store_rgb`).
+                // SAFETY: AVX2 is enabled in every caller; `out` is 16 `Vec3`s
+                // = 48 contiguous f32 (checked above), written by six unaligned
+                // 8-float stores.
+                unsafe {
+                    let dst = out.as_mut_ptr().cast::<f32>();
+                    for (h, (r, g, b)) in [(r.0, g.0, b.0), (r.1, g.1, b.1)].into_iter().enumerate() {
+                        macro_rules! vector {
+                            ($v:literal) => {{
+                                let (ir, ig, ib) = &RGB8[$v];
+                                let pr = _mm256_permutevar8x32_ps(r, _mm256_loadu_si256(ir.as_ptr().cast()));
+                                let pg = _mm256_permutevar8x32_ps(g, _mm256_loadu_si256(ig.as_ptr().cast()));
+                                let pb = _mm256_permutevar8x32_ps(b, _mm256_loadu_si256(ib.as_ptr().cast()));
+                                let x = _mm256_blend_ps::<{ rgb8_mask($v, 1) }>(pr, pg);
+                                let x = _mm256_blend_ps::<{ rgb8_mask($v, 2) }>(x, pb);
+                                _mm256_storeu_ps(dst.add(24 * h + 8 * $v), x);
+                            }};
+                        }
+                        vector!(0);
+                        vector!(1);
+                        vector!(2);
+                    }
+                }
+            }
+        }
     );
 
+    /// Output vector `v` (of three per 8 samples) of the AVX2 `store_rgb`:
+    /// element `e` is channel `(8v + e) % 3` of sample `(8v + e) / 3`; the
+    /// permute indices that bring that sample to `e` in each channel.
+    const fn rgb8_indices(v: usize) -> ([i32; 8], [i32; 8], [i32; 8]) {
+        let mut idx = [[0i32; 8]; 3];
+        let mut e = 0;
+        while e < 8 {
+            let p = 8 * v + e;
+            idx[p % 3][e] = (p / 3) as i32;
+            e += 1;
+        }
+        (idx[0], idx[1], idx[2])
+    }
+    const RGB8: [([i32; 8], [i32; 8], [i32; 8]); 3] = [rgb8_indices(0), rgb8_indices(1), rgb8_indices(2)];
+
+    /// The elements of output vector `v` that hold channel `c`, as a blend mask.
+    const fn rgb8_mask(v: usize, c: usize) -> i32 {
+        let (mut mask, mut e) = (0, 0);
+        while e < 8 {
+            if (8 * v + e) % 3 == c {
+                mask |= 1 << e;
+            }
+            e += 1;
+        }
+        mask
+    }
+
     impl F32x16 for Avx512 {
+        const TILE: usize = 10;
         #[inline(always)]
         fn splat(x: f32) -> Self {
             // SAFETY: AVX-512F is enabled in every caller (module docs).
