@@ -21,7 +21,7 @@ use crate::arith::{Arithmetic, Fused, Madd, Separate, hardware_fma};
 use crate::isa::Isa;
 use crate::leaf::Leaf;
 use crate::minmax::{YMAX, YMIN};
-use crate::mlp::{Dense, Mlp};
+use crate::mlp::{Dense, Mlp, Tile};
 use crate::simd::{F32x16, Portable, W};
 use crate::tanh::{self as consts, Tanh};
 
@@ -76,17 +76,17 @@ fn activate<V: F32x16, M: Madd, const A: u8>(v: V, out: &mut [f32; W]) {
     }
 }
 
-/// `T` outputs `j0..j0+T` of a layer for one block: `T` accumulators stay
-/// in registers while the inputs stream past.
+/// The `T` outputs of tile `t` of a layer for one block: `T` accumulators
+/// stay in registers while the inputs the tile reads stream past.
 #[inline(always)]
-fn tile<V: F32x16, M: Madd, const T: usize, const A: u8>(d: &Dense, j0: usize, x: &[[f32; W]], y: &mut [[f32; W]]) {
-    let n_out = d.n_out();
-    let wt = d.weights_by_input();
+fn tile<V: F32x16, M: Madd, const T: usize, const A: u8>(d: &Dense, t: &Tile, x: &[[f32; W]], y: &mut [[f32; W]]) {
+    let (n_out, j0) = (d.n_out(), usize::from(t.first));
+    let (k0, k1) = (usize::from(t.inputs[0]), usize::from(t.inputs[1]));
     let bias = d.bias();
     let mut acc: [V; T] = std::array::from_fn(|u| V::splat(bias[j0 + u]));
-    for (k, xk) in x.iter().enumerate() {
+    for (xk, col) in x[k0..k1].iter().zip(d.weights_by_input()[k0 * n_out..k1 * n_out].chunks_exact(n_out)) {
         let xv = V::load(xk);
-        let w = &wt[k * n_out + j0..k * n_out + j0 + T];
+        let w = &col[j0..j0 + T];
         for u in 0..T {
             acc[u] = M::v(V::splat(w[u]), xv, acc[u]);
         }
@@ -96,40 +96,25 @@ fn tile<V: F32x16, M: Madd, const T: usize, const A: u8>(d: &Dense, j0: usize, x
     }
 }
 
-/// One layer in tiles of [`F32x16::TILE`] (10 or 5), 4, 3, 2 and 1 outputs.
-/// Tiles of 10 or 5 cover the default 20-10 hidden layers with one load of
-/// each input per 10 or 5 multiply-adds; 5 where 10 accumulators of 16 lanes
-/// would not fit the registers (AVX2: 16 × 256 bits), and the output layer's
-/// tile of 3 keeps its three sums in flight together (`docs/experiments.md`).
+/// One layer in the tiles [`Dense::tiles`] makes for the lane type: of
+/// [`F32x16::TILE`] (10 or 5), then 4, 3, 2 and 1 outputs. Tiles of 10 or 5
+/// cover the default 20-10 hidden layers with one load of each input per 10
+/// or 5 multiply-adds; 5 where 10 accumulators of 16 lanes would not fit
+/// the registers (AVX2: 16 × 256 bits), and the output layer's tile of 3
+/// keeps its three sums in flight together (`docs/experiments.md`). Each
+/// tile reads only the inputs its rows of weights do not skip (the zero
+/// blocks of an averaged ensemble).
 #[inline(always)]
 fn layer<V: F32x16, M: Madd, const A: u8>(d: &Dense, x: &[[f32; W]], y: &mut [[f32; W]]) {
-    let n_out = d.n_out();
-    let mut j = 0;
-    if V::TILE >= 10 {
-        while j + 10 <= n_out {
-            tile::<V, M, 10, A>(d, j, x, y);
-            j += 10;
+    for t in d.tiles(V::TILE) {
+        match t.width {
+            10 if V::TILE >= 10 => tile::<V, M, 10, A>(d, t, x, y),
+            5 => tile::<V, M, 5, A>(d, t, x, y),
+            4 => tile::<V, M, 4, A>(d, t, x, y),
+            3 => tile::<V, M, 3, A>(d, t, x, y),
+            2 => tile::<V, M, 2, A>(d, t, x, y),
+            _ => tile::<V, M, 1, A>(d, t, x, y),
         }
-    } else {
-        while j + 5 <= n_out {
-            tile::<V, M, 5, A>(d, j, x, y);
-            j += 5;
-        }
-    }
-    while j + 4 <= n_out {
-        tile::<V, M, 4, A>(d, j, x, y);
-        j += 4;
-    }
-    if j + 3 <= n_out {
-        tile::<V, M, 3, A>(d, j, x, y);
-        j += 3;
-    }
-    if j + 2 <= n_out {
-        tile::<V, M, 2, A>(d, j, x, y);
-        j += 2;
-    }
-    if j < n_out {
-        tile::<V, M, 1, A>(d, j, x, y);
     }
 }
 

@@ -28,6 +28,62 @@ pub struct Dense {
     /// `weights_by_input[k * n_out + j] = W[j][k]`.
     weights_by_input: Vec<f32>,
     bias: Vec<f32>,
+    /// The outputs in the groups of the batch kernel: tiles of 10, then 4,
+    /// 3, 2, 1 (AVX-512) ...
+    tiles_10: Vec<Tile>,
+    /// ... or of 5, then 4, 3, 2, 1 (the other lane types) ...
+    tiles_5: Vec<Tile>,
+    /// ... and the scalar path's groups of 8, 4 and 1.
+    groups: Vec<Tile>,
+}
+
+/// Consecutive outputs `first..first + width` of a layer that an evaluator
+/// computes together, and the inputs `inputs[0]..inputs[1]` they read: the
+/// smallest range outside which their rows of `W` are zero.
+///
+/// Adding only these products skips the zero blocks of an averaged
+/// ensemble (block-diagonal hidden layers) and gives the result of adding
+/// every product: a skipped product is `±0·x` with `x` finite, which
+/// changes a sum at most in the sign of a zero; `tanh` keeps a zero a zero
+/// of the same sign, products with it are zeros again, and the output
+/// layer's de-normalisation `(y − YMIN)/gain + xoffset` maps `+0` and `−0`
+/// to the same value.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Tile {
+    pub(crate) first: u16,
+    pub(crate) width: u8,
+    pub(crate) inputs: [u16; 2],
+}
+
+/// The inputs `[first, end)` outside which row `j` of `W` (stored
+/// input-major) is zero; `[0, 0]` for a zero row.
+fn row_span(weights_by_input: &[f32], n_in: usize, n_out: usize, j: usize) -> [u16; 2] {
+    let nonzero = |k: &usize| weights_by_input[k * n_out + j] != 0.0;
+    match ((0..n_in).find(nonzero), (0..n_in).rev().find(nonzero)) {
+        (Some(first), Some(last)) => [first as u16, last as u16 + 1],
+        _ => [0, 0],
+    }
+}
+
+/// Greedy tiling of `n_out` outputs in `widths` (largest first, each used
+/// while it fits), with each tile's input range from `spans`.
+fn tiling(n_out: usize, widths: &[usize], spans: &[[u16; 2]]) -> Vec<Tile> {
+    let mut tiles = Vec::new();
+    let mut j = 0;
+    for &w in widths {
+        while j + w <= n_out {
+            let rows = &spans[j..j + w];
+            let lo = rows.iter().filter(|s| s[0] < s[1]).map(|s| s[0]).min();
+            let hi = rows.iter().map(|s| s[1]).max();
+            let inputs = match (lo, hi) {
+                (Some(lo), Some(hi)) => [lo, hi],
+                _ => [0, 0],
+            };
+            tiles.push(Tile { first: j as u16, width: w as u8, inputs });
+            j += w;
+        }
+    }
+    tiles
 }
 
 impl Dense {
@@ -65,7 +121,16 @@ impl Dense {
         check_len(|| format!("biases of a {n_in} → {n_out} layer"), n_out, bias.len())?;
         check_finite(&weights_by_input, "layer weights")?;
         check_finite(&bias, "layer biases")?;
-        Ok(Self { n_in: n_in as u16, n_out: n_out as u16, weights_by_input, bias })
+        let spans: Vec<[u16; 2]> = (0..n_out).map(|j| row_span(&weights_by_input, n_in, n_out, j)).collect();
+        Ok(Self {
+            n_in: n_in as u16,
+            n_out: n_out as u16,
+            weights_by_input,
+            bias,
+            tiles_10: tiling(n_out, &[10, 4, 3, 2, 1], &spans),
+            tiles_5: tiling(n_out, &[5, 4, 3, 2, 1], &spans),
+            groups: tiling(n_out, &[8, 4, 1], &spans),
+        })
     }
 
     /// Number of inputs.
@@ -124,25 +189,32 @@ impl Dense {
         &self.weights_by_input
     }
 
+    /// The inputs `[first, end)` that output `j` reads (`j < n_out()`): the
+    /// smallest range outside which its row of `W` is zero (see [`Tile`]).
+    #[cfg(feature = "wgsl")]
+    pub(crate) fn row_inputs(&self, j: usize) -> [u16; 2] {
+        row_span(&self.weights_by_input, self.n_in(), self.n_out(), j)
+    }
+
+    /// The batch kernel's tiles of this layer, of at most `widest` (10 or 5)
+    /// outputs.
+    #[inline]
+    pub(crate) fn tiles(&self, widest: usize) -> &[Tile] {
+        if widest >= 10 { &self.tiles_10 } else { &self.tiles_5 }
+    }
+
     /// One sample: `y = act(W x + b)`, `y.len() == n_out`; `act` is `None`
     /// for the linear output layer. Each sum starts at the bias and adds the
     /// products in input order (as the batch kernel does); outputs are done
     /// in groups of 8, 4 and 1 whose sums stay in registers.
     #[inline(always)]
     fn forward_one<M: Madd>(&self, x: &[f32], y: &mut [f32], act: Option<Tanh>) {
-        let n_out = self.n_out();
-        let mut j = 0;
-        while j + 8 <= n_out {
-            self.outputs::<M, 8>(j, x, y);
-            j += 8;
-        }
-        if j + 4 <= n_out {
-            self.outputs::<M, 4>(j, x, y);
-            j += 4;
-        }
-        while j < n_out {
-            self.outputs::<M, 1>(j, x, y);
-            j += 1;
+        for t in &self.groups {
+            match t.width {
+                8 => self.outputs::<M, 8>(t, x, y),
+                4 => self.outputs::<M, 4>(t, x, y),
+                _ => self.outputs::<M, 1>(t, x, y),
+            }
         }
         if let Some(t) = act {
             for acc in y {
@@ -151,13 +223,15 @@ impl Dense {
         }
     }
 
-    /// Outputs `j0..j0 + G` of [`Dense::forward_one`] before the activation.
+    /// The outputs of group `t` (of width `G`) of [`Dense::forward_one`]
+    /// before the activation.
     #[inline(always)]
-    fn outputs<M: Madd, const G: usize>(&self, j0: usize, x: &[f32], y: &mut [f32]) {
-        let n_out = self.n_out();
+    fn outputs<M: Madd, const G: usize>(&self, t: &Tile, x: &[f32], y: &mut [f32]) {
+        let (n_out, j0) = (self.n_out(), usize::from(t.first));
+        let (k0, k1) = (usize::from(t.inputs[0]), usize::from(t.inputs[1]));
         let mut acc = [0.0; G];
         acc.copy_from_slice(&self.bias[j0..j0 + G]);
-        for (col, &xk) in self.weights_by_input.chunks_exact(n_out).zip(x) {
+        for (col, &xk) in self.weights_by_input[k0 * n_out..k1 * n_out].chunks_exact(n_out).zip(&x[k0..k1]) {
             let w = &col[j0..j0 + G];
             for u in 0..G {
                 acc[u] = M::s(w[u], xk, acc[u]);
@@ -457,6 +531,42 @@ mod tests {
         assert!(matches!(Mlp::from_f64_parameters(4, &[3, 2], 3, &near), Err(CoreError::NonFinite { index: 5, .. })));
         near[5] = f64::NAN;
         assert!(Mlp::from_f64_parameters(4, &[3, 2], 3, &near).is_err());
+    }
+
+    #[test]
+    fn tiles_read_only_the_inputs_of_their_blocks() {
+        // Two 20-10 networks averaged: a 40 → 20 layer, block-diagonal.
+        let mut w = vec![0.0f32; 20 * 40];
+        for j in 0..20 {
+            for k in 0..40 {
+                if (j < 10) == (k < 20) {
+                    w[j * 40 + k] = 0.25 + (j * 40 + k) as f32;
+                }
+            }
+        }
+        w[3 * 40 + 2] = 0.0; // a zero inside a block is still read
+        for j in 15..20 {
+            w[j * 40 + 39] = if j == 19 { -0.0 } else { 0.0 }; // the last input unread by the last five rows
+        }
+        let d = Dense::new(40, 20, w, vec![0.0; 20]).unwrap();
+        let spans = |tiles: &[Tile]| -> Vec<(u16, u8, [u16; 2])> {
+            tiles.iter().map(|t| (t.first, t.width, t.inputs)).collect()
+        };
+        assert_eq!(spans(d.tiles(10)), [(0, 10, [0, 20]), (10, 10, [20, 40])]);
+        assert_eq!(spans(d.tiles(5)), [(0, 5, [0, 20]), (5, 5, [0, 20]), (10, 5, [20, 40]), (15, 5, [20, 39])]);
+        assert_eq!(spans(&d.groups), [(0, 8, [0, 20]), (8, 8, [0, 40]), (16, 4, [20, 39])]);
+        // A zero row reads nothing; widths that do not divide the layer
+        // end in the smaller tiles, as the loops of the evaluators did.
+        let mut w = vec![1.0f32; 7 * 3];
+        w[3..6].fill(0.0);
+        let d = Dense::new(3, 7, w, vec![0.0; 7]).unwrap();
+        assert_eq!(spans(d.tiles(5)), [(0, 5, [0, 3]), (5, 2, [0, 3])]);
+        assert_eq!(spans(&d.groups), [(0, 4, [0, 3]), (4, 1, [0, 3]), (5, 1, [0, 3]), (6, 1, [0, 3])]);
+        let d = Dense::new(3, 1, vec![0.0; 3], vec![0.5]).unwrap();
+        assert_eq!(spans(d.tiles(10)), [(0, 1, [0, 0])]);
+        let mut y = [0.0];
+        Mlp::new(vec![d]).unwrap().forward(EvalOptions::default(), &[1.0, 2.0, 3.0], &mut y).unwrap();
+        assert_eq!(y, [0.5]);
     }
 
     #[test]

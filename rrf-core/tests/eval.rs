@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{Gen, random_rrf};
+use common::{Gen, dense_eval, random_ensemble, random_rrf};
 use proptest::prelude::*;
 use rrf_core::glam::Vec3;
 use rrf_core::{Arithmetic, EvalOptions, Isa, Layout, PointLight, Rrf, Tanh};
@@ -279,6 +279,56 @@ fn arithmetic_defaults_to_native_and_is_not_saved() {
     let (_, loaded) = loaded.objects().next().unwrap();
     assert_eq!(loaded.options(), EvalOptions::default());
     assert_eq!(*loaded, rrf);
+}
+
+/// Averaged ensembles (block-diagonal hidden layers): the evaluators skip
+/// the zero blocks and give, on every instruction set, both `tanh`s and
+/// both arithmetics, the bits of adding every product.
+#[test]
+fn ensembles_skip_their_zero_blocks_with_the_bits_of_the_dense_sums() {
+    use rrf_core::model::{InputMask, Leaf, MinMax};
+    for seed in 0..40u64 {
+        let mut g = Gen::new(seed);
+        let layout = Layout::new(3).unwrap();
+        let dim = layout.dim();
+        let mlp = random_ensemble(&mut g, dim);
+        let leaf = Leaf::new(
+            InputMask::all(layout),
+            MinMax::from_ranges(&vec![-1.5; dim], &vec![1.5; dim]).unwrap(),
+            MinMax::from_ranges(&[0.0; 3], &[1.0; 3]).unwrap(),
+            mlp,
+        )
+        .unwrap();
+        let bounds = rrf_core::rrf_kdtree::Aabb::new(vec![-2.0; dim], vec![2.0; dim]).unwrap();
+        let rrf = Rrf::single(layout, bounds, leaf.clone()).unwrap();
+        let rows: Vec<Vec<f32>> = (0..300)
+            .map(|i| {
+                let mut r = raw_vec(&mut g, dim);
+                if i % 50 == 7 {
+                    r.fill(0.0); // inputs at the range's centre: many zero products
+                }
+                r
+            })
+            .collect();
+        let columns: Vec<Vec<f32>> = (0..dim).map(|k| rows.iter().map(|r| r[k]).collect()).collect();
+        let refs: Vec<&[f32]> = columns.iter().map(Vec::as_slice).collect();
+        for tanh in [Tanh::Fast, Tanh::Exact] {
+            for arithmetic in [Arithmetic::Fused, Arithmetic::Separate] {
+                let options = EvalOptions { tanh, arithmetic, ..EvalOptions::default() };
+                let want: Vec<[u32; 3]> = rows.iter().map(|r| bits(dense_eval(&leaf, options, r))).collect();
+                for (row, w) in rows.iter().zip(&want) {
+                    let (x, v, l, n, a) = split(row);
+                    assert_eq!(bits(rrf.clone().with_options(options).eval(x, v, l, n, a)), *w, "seed {seed}");
+                }
+                for isa in Isa::available() {
+                    let mut out = vec![Vec3::NAN; rows.len()];
+                    rrf.clone().with_options(EvalOptions { isa, ..options }).eval_batch(&refs, &mut out).unwrap();
+                    let got: Vec<[u32; 3]> = out.into_iter().map(bits).collect();
+                    assert_eq!(got, want, "seed {seed}, {isa:?}, {tanh:?}, {arithmetic:?}");
+                }
+            }
+        }
+    }
 }
 
 #[cfg(feature = "rayon")]

@@ -8,7 +8,7 @@ pub mod golden;
 
 use rrf_core::glam::Vec3;
 use rrf_core::{
-    Layout, Rrf, SceneRrf,
+    EvalOptions, Layout, Rrf, SceneRrf,
     data::{Dataset, Sample},
     model::{InputMask, Leaf, LeafStats, MaterialParam, MinMax, Mlp},
     rrf_kdtree::{Aabb, KdTree, Partition},
@@ -50,11 +50,83 @@ pub fn random_leaf(g: &mut Gen, layout: Layout) -> Leaf {
     let olo: Vec<f32> = (0..3).map(|_| g.range(-0.1, 0.5)).collect();
     let ohi: Vec<f32> = olo.iter().map(|&l| l + g.range(0.01, 2.0)).collect();
     let output = MinMax::from_ranges(&olo, &ohi).unwrap();
-    let hidden: Vec<usize> = (0..1 + g.below(3)).map(|_| 1 + g.below(24)).collect();
-    let n = Mlp::parameter_count(kept.len(), &hidden, 3);
-    let params: Vec<f32> = (0..n).map(|_| g.range(-2.0, 2.0)).collect();
-    let mlp = Mlp::from_parameters(kept.len(), &hidden, 3, &params).unwrap();
+    let mlp = if g.unit() < 0.3 {
+        random_ensemble(g, kept.len())
+    } else {
+        let hidden: Vec<usize> = (0..1 + g.below(3)).map(|_| 1 + g.below(24)).collect();
+        let n = Mlp::parameter_count(kept.len(), &hidden, 3);
+        let params: Vec<f32> = (0..n).map(|_| g.range(-2.0, 2.0)).collect();
+        Mlp::from_parameters(kept.len(), &hidden, 3, &params).unwrap()
+    };
     Leaf::new(InputMask::new(layout.dim(), kept).unwrap(), input, output, mlp).unwrap()
+}
+
+/// The network of 2 or 3 averaged members, as training merges an ensemble:
+/// hidden layers side by side, each member's units reading only its own
+/// units below (block-diagonal weights, exact zeros elsewhere), some rows
+/// and biases zero or −0 so that sums of zeros occur.
+pub fn random_ensemble(g: &mut Gen, n_in: usize) -> Mlp {
+    let k = 2 + g.below(2);
+    let member: Vec<usize> = (0..1 + g.below(2)).map(|_| 1 + g.below(12)).collect();
+    let hidden: Vec<usize> = member.iter().map(|&h| h * k).collect();
+    let mut widths = vec![n_in];
+    widths.extend(&hidden);
+    widths.push(3);
+    let mut params = Vec::new();
+    for l in 0..widths.len() - 1 {
+        let (w_in, w_out) = (widths[l], widths[l + 1]);
+        let last = l + 2 == widths.len();
+        // Member of an input and of an output (the first layer's inputs and
+        // the last layer's outputs are shared by all).
+        let of_in = |i: usize| if l == 0 { None } else { Some(i / (w_in / k)) };
+        let of_out = |j: usize| if last { None } else { Some(j / (w_out / k)) };
+        for j in 0..w_out {
+            let zero_row = g.unit() < 0.1;
+            for i in 0..w_in {
+                let shared = of_in(i).is_none() || of_out(j).is_none() || of_in(i) == of_out(j);
+                let w = if shared && !zero_row {
+                    g.range(-2.0, 2.0)
+                } else if g.unit() < 0.5 {
+                    -0.0
+                } else {
+                    0.0
+                };
+                params.push(w);
+            }
+        }
+        for _ in 0..w_out {
+            params.push(if g.unit() < 0.2 { -0.0 } else { g.range(-1.0, 1.0) });
+        }
+    }
+    Mlp::from_parameters(n_in, &hidden, 3, &params).unwrap()
+}
+
+/// `leaf.eval_raw(options, raw)` transcribed with every product of every
+/// layer added, zero weights included, in input order (the evaluators
+/// before they skipped an ensemble's zero blocks).
+pub fn dense_eval(leaf: &Leaf, options: EvalOptions, raw: &[f32]) -> Vec3 {
+    let (input, output) = (leaf.input_normalisation(), leaf.output_normalisation());
+    // `max` then `min`, not `clamp`: a NaN input reads as −1, as in the evaluators.
+    #[allow(clippy::manual_clamp)]
+    let mut act: Vec<f32> =
+        leaf.mask().kept().enumerate().map(|(i, k)| input.apply(i, raw[k]).unwrap().max(-1.0).min(1.0)).collect();
+    let layers = leaf.mlp().layers();
+    for (l, d) in layers.iter().enumerate() {
+        act = (0..d.n_out())
+            .map(|j| {
+                let mut acc = d.bias()[j];
+                for (k, &x) in act.iter().enumerate() {
+                    acc = options.arithmetic.mul_add(d.weight(j, k).unwrap(), x, acc);
+                }
+                if l + 1 < layers.len() { options.tanh.apply(acc, options.arithmetic) } else { acc }
+            })
+            .collect();
+    }
+    Vec3::new(
+        output.reverse(0, act[0]).unwrap(),
+        output.reverse(1, act[1]).unwrap(),
+        output.reverse(2, act[2]).unwrap(),
+    )
 }
 
 fn random_partition(g: &mut Gen, layout: Layout, depth: usize) -> Partition<Leaf> {
