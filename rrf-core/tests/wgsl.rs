@@ -160,11 +160,13 @@ fn buffer_eval(w: &[u32], object: u32, raw: &[f32]) -> Vec3 {
     let mut layer = out_norm + 6;
     for l in 0..n_layers {
         let (width_in, width_out) = (w[layer] as usize, w[layer + 1] as usize);
-        let (bias, weights) = (layer + 2, layer + 2 + width_out);
+        let (bias, spans) = (layer + 2, layer + 2 + width_out);
+        let weights = spans + width_out;
         let next: Vec<f32> = (0..width_out)
             .map(|j| {
                 let mut acc = f(bias + j);
-                for (k, &x) in act.iter().enumerate().take(width_in) {
+                let (first, end) = ((w[spans + j] & 0xffff) as usize, ((w[spans + j] >> 16) as usize).min(width_in));
+                for (k, &x) in act.iter().enumerate().take(end).skip(first) {
                     acc = Arithmetic::native().mul_add(f(weights + j * width_in + k), x, acc);
                 }
                 if l + 1 < n_layers { fast_tanh(acc, Arithmetic::native()) } else { acc }

@@ -9,7 +9,7 @@ use crate::{CoreError, Result, SceneRrf};
 /// `"RRFG"` read as a little-endian `u32`: the first word of every buffer.
 pub const BUFFER_MAGIC: u32 = u32::from_le_bytes(*b"RRFG");
 /// Version of the buffer layout; bumped on any change.
-pub const BUFFER_VERSION: u32 = 1;
+pub const BUFFER_VERSION: u32 = 2;
 /// Words of the header.
 pub(crate) const HEADER_WORDS: usize = 8;
 /// Words per node in the node table.
@@ -68,6 +68,10 @@ fn push_leaf(words: &mut Vec<u32>, leaf: &Leaf) -> Result<u32> {
     for layer in layers {
         words.extend_from_slice(&[layer.n_in() as u32, layer.n_out() as u32]);
         words.extend(layer.bias().iter().map(|b| b.to_bits()));
+        words.extend((0..layer.n_out()).map(|j| {
+            let [first, end] = layer.row_inputs(j);
+            u32::from(first) | (u32::from(end) << 16)
+        }));
         words.extend(layer.weights_row_major().iter().map(|w| w.to_bits()));
     }
     pad_to_vec4(words);
@@ -165,7 +169,7 @@ mod tests {
             let (i, o) = (words[cursor], words[cursor + 1]);
             shapes.push((i, o));
             norm.push(f(cursor + 2)); // first bias
-            cursor += 2 + o as usize + (i * o) as usize;
+            cursor += 2 + 2 * o as usize + (i * o) as usize;
         }
         (mask, norm, shapes)
     }
@@ -212,10 +216,13 @@ mod tests {
         assert_eq!(norm[12], a.mlp().layers()[0].bias()[0]);
         let (mask, _, shapes) = read_leaf(w, node(3)[1] as usize);
         assert_eq!((mask, shapes), (vec![1, 2], vec![(2, 6), (6, 3)]));
-        // The first weight of the first layer follows its biases, row-major.
+        // The biases are followed by each row's input span, first | end << 16
+        // (row 0's first weight is sin(0) = 0, so it reads inputs 1..3; the
+        // other rows all 3), then the weights, row-major.
         let at = node(0)[1] as usize + 4 + 3 * 3 + 6;
-        assert_eq!(f32::from_bits(w[at + 2 + 5]), a.mlp().layers()[0].weights_row_major()[0]);
-        assert_eq!(f32::from_bits(w[at + 2 + 5 + 1]), a.mlp().layers()[0].weight(0, 1).unwrap());
+        assert_eq!(w[at + 2 + 5..at + 2 + 10], [1 | 3 << 16, 3 << 16, 3 << 16, 3 << 16, 3 << 16]);
+        assert_eq!(f32::from_bits(w[at + 2 + 10]), a.mlp().layers()[0].weights_row_major()[0]);
+        assert_eq!(f32::from_bits(w[at + 2 + 10 + 1]), a.mlp().layers()[0].weight(0, 1).unwrap());
     }
 
     #[test]

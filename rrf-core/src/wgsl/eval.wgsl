@@ -75,7 +75,9 @@ fn rrf_normalise(x: f32, gain: f32, xoffset: f32) -> f32 {
 
 // The network of the leaf record at `leaf` on a raw input vector. Hidden
 // layers are tanh, the output layer is linear; each sum starts at the bias
-// and adds the products in input order, as rrf-core's `Dense` does.
+// and adds the products in input order over the row's input span, as
+// rrf-core's `Dense` does (the weights outside it are zero: skipping them
+// gives the same result).
 // Activations live in one private array: the current layer's inputs at
 // `src`, its outputs at `dst`, the two halves swapping after each layer.
 fn rrf_eval_leaf(leaf: u32, raw: ptr<function, array<f32, RRF_DIM>>) -> vec3<f32> {
@@ -96,12 +98,15 @@ fn rrf_eval_leaf(leaf: u32, raw: ptr<function, array<f32, RRF_DIM>>) -> vec3<f32
         let width_in = rrf_model[layer];
         let width_out = rrf_model[layer + 1u];
         let bias = layer + 2u;
-        let weights = bias + width_out;
+        let spans = bias + width_out;
+        let weights = spans + width_out;
         let hidden = l + 1u < n_layers;
         for (var j = 0u; j < width_out; j++) {
             var acc = rrf_f32(bias + j);
             let row = weights + j * width_in;
-            for (var k = 0u; k < width_in; k++) {
+            let span = rrf_model[spans + j];
+            let end = min(span >> 16u, width_in);
+            for (var k = span & 0xffffu; k < end; k++) {
                 acc = acc + rrf_f32(row + k) * act[src + k];
             }
             act[dst + j] = select(acc, rrf_tanh(acc), hidden);

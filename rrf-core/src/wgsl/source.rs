@@ -46,7 +46,10 @@ const LAYOUT_COMMENT: &str = "\
 //           n_in raw input indices (the columns the network reads);
 //           n_in pairs gain, xoffset of the input normalisation (f32);
 //           3 output gains, 3 output xoffsets (f32);
-//           per layer: n_in, n_out, n_out biases, n_out × n_in weights
+//           per layer: n_in, n_out, n_out biases, n_out input spans
+//           (first | end << 16: the inputs outside which the row's weights
+//           are zero, so an averaged ensemble's zero blocks are skipped),
+//           n_out × n_in weights
 //           row-major (f32); zero padding to a 16-byte boundary.
 ";
 
