@@ -40,36 +40,122 @@ fn leaf(layout: Layout, g: &mut Gen) -> Leaf {
     let dim = layout.dim();
     let n = Mlp::parameter_count(dim, &HIDDEN, 3);
     let params: Vec<f32> = (0..n).map(|_| g.sym()).collect();
+    with_network(layout, Mlp::from_parameters(dim, &HIDDEN, 3, &params).unwrap())
+}
+
+fn with_network(layout: Layout, mlp: Mlp) -> Leaf {
+    let dim = layout.dim();
     Leaf::new(
         InputMask::all(layout),
         MinMax::from_ranges(&vec![-1.0; dim], &vec![1.0; dim]).unwrap(),
         MinMax::from_ranges(&[0.0; 3], &[0.5; 3]).unwrap(),
-        Mlp::from_parameters(dim, &HIDDEN, 3, &params).unwrap(),
+        mlp,
     )
     .unwrap()
 }
 
-/// 2^depth leaves: midpoint splits of x_p over [-1, 1]^3, cycling x, y, z.
-fn partition(layout: Layout, g: &mut Gen, depth: usize, level: usize, lo: [f32; 3], hi: [f32; 3]) -> Partition<Leaf> {
+/// Two random 20-10 networks averaged as training stores an ensemble (the
+/// default model): one 40 → 20 → 3 network whose middle layer is
+/// block-diagonal (each member's 10 units read only its own 20), and the
+/// output layer each member's weights halved.
+fn ensemble_leaf(layout: Layout, g: &mut Gen) -> Leaf {
+    let dim = layout.dim();
+    let (h1, h2) = (2 * HIDDEN[0], 2 * HIDDEN[1]);
+    let mut params: Vec<f32> = (0..h1 * dim + h1).map(|_| g.sym()).collect();
+    for j in 0..h2 {
+        params.extend((0..h1).map(|k| if (j < HIDDEN[1]) == (k < HIDDEN[0]) { g.sym() } else { 0.0 }));
+    }
+    params.extend((0..h2).map(|_| g.sym()));
+    params.extend((0..3 * h2 + 3).map(|_| 0.5 * g.sym()));
+    with_network(layout, Mlp::from_parameters(dim, &[h1, h2], 3, &params).unwrap())
+}
+
+/// The frame and batch rates of averaged ensembles: 1 leaf and 64 leaves
+/// (midpoint splits of x_p as [`model`]) of [`ensemble_leaf`] networks.
+fn ensembles(quick: bool, random: &[Vec<f32>], coherent: &[Vec<f32>], w: usize, h: usize) {
+    let layout = Layout::new(3).unwrap();
+    let dim = layout.dim();
+    let mut g = Gen::new(11);
+    let single = ensemble_leaf(layout, &mut g);
+    let dense = single.mlp().layers().iter().map(|d| d.n_in() * d.n_out()).sum::<usize>();
+    let zeros = single.mlp().layers()[1].n_in() * single.mlp().layers()[1].n_out() / 2;
+    println!(
+        "\nAveraged ensembles (2 x 20-10 stored as one 15 -> 40 -> 20 -> 3 network, block-diagonal middle \
+         layer): {dense} multiply-adds per sample as a dense network, {} without the zero blocks",
+        dense - zeros
+    );
+    let bounds = Aabb::new(vec![-1.0; dim], vec![1.0; dim]).unwrap();
+    let one = Rrf::single(layout, bounds.clone(), single).unwrap();
+    let mut leaves = Vec::new();
+    for _ in 0..64 {
+        leaves.push(ensemble_leaf(layout, &mut g));
+    }
+    let mut it = leaves.into_iter();
+    let p = split_leaves(&mut it, 6, 0, [-1.0; 3], [1.0; 3]);
+    let many = Rrf::new(layout, KdTree::from_partition(bounds, p).unwrap()).unwrap();
+    let rr = refs(random);
+    let mut out = vec![Vec3::ZERO; random[0].len()];
+    let t = time(quick, || one.eval_batch(&rr, &mut out).unwrap());
+    println!("  eval_batch, 1 leaf, random inputs, 1 thread: {:.2} M samples/s", out.len() as f64 / t / 1e6);
+    let mut light_cols = coherent.to_vec();
+    for c in &mut light_cols[Layout::LIGHT..Layout::LIGHT + 3] {
+        c.clear();
+    }
+    let lr = refs(&light_cols);
+    let light = [PointLight { position: Vec3::new(-0.2, 0.55, 0.1), intensity: Vec3::splat(10.0) }];
+    let mut frame = vec![Vec3::ZERO; w * h];
+    for (name, rrf) in [("1 leaf", &one), ("64 leaf", &many)] {
+        let t1 = time(quick, || rrf.eval_lights_batch(&lr, &light, &mut frame).unwrap());
+        let p2 = pool(2);
+        let half = w * h / 2;
+        let (lo, hi) = frame.split_at_mut(half);
+        let lo_cols: Vec<&[f32]> = lr.iter().map(|c| if c.is_empty() { *c } else { &c[..half] }).collect();
+        let hi_cols: Vec<&[f32]> = lr.iter().map(|c| if c.is_empty() { *c } else { &c[half..] }).collect();
+        let t2 = time(quick, || {
+            p2.install(|| {
+                rayon::join(
+                    || rrf.eval_lights_batch(&lo_cols, &light, lo).unwrap(),
+                    || rrf.eval_lights_batch(&hi_cols, &light, hi).unwrap(),
+                )
+            });
+        });
+        println!(
+            "  {w}x{h} frame, {name} ensemble model, 1 light: {:>6.1} ms (1 thread), {:>6.1} ms (2 threads)",
+            t1 * 1e3,
+            t2 * 1e3
+        );
+    }
+}
+
+/// Midpoint splits of x_p over the box, cycling x, y, z, down to `depth`,
+/// with the leaves taken in order from `leaves`.
+fn split_leaves(
+    leaves: &mut impl Iterator<Item = Leaf>,
+    depth: usize,
+    level: usize,
+    lo: [f32; 3],
+    hi: [f32; 3],
+) -> Partition<Leaf> {
     if level == depth {
-        return Partition::Leaf(leaf(layout, g));
+        return Partition::Leaf(leaves.next().unwrap());
     }
     let d = level % 3;
     let mid = 0.5 * (lo[d] + hi[d]);
     let (mut h, mut l) = (hi, lo);
     h[d] = mid;
     l[d] = mid;
-    let below = partition(layout, g, depth, level + 1, lo, h);
-    let above = partition(layout, g, depth, level + 1, l, hi);
+    let below = split_leaves(leaves, depth, level + 1, lo, h);
+    let above = split_leaves(leaves, depth, level + 1, l, hi);
     Partition::split(d, mid, below, above)
 }
 
+/// 2^depth leaves: midpoint splits of x_p over [-1, 1]^3 ([`split_leaves`]).
 fn model(leaves: usize) -> Rrf {
     let layout = Layout::new(3).unwrap();
     let dim = layout.dim();
     let mut g = Gen::new(7);
     let depth = leaves.trailing_zeros() as usize;
-    let p = partition(layout, &mut g, depth, 0, [-1.0; 3], [1.0; 3]);
+    let p = split_leaves(&mut std::iter::from_fn(|| Some(leaf(layout, &mut g))), depth, 0, [-1.0; 3], [1.0; 3]);
     Rrf::new(layout, KdTree::from_partition(Aabb::new(vec![-1.0; dim], vec![1.0; dim]).unwrap(), p).unwrap()).unwrap()
 }
 
@@ -268,6 +354,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (w, h) = (1920, 1080);
     let random = random_inputs(n, dim);
     let coherent = coherent_inputs(w, h, dim);
+    if std::env::args().any(|a| a == "--ensembles") {
+        ensembles(quick, &random, &coherent, w, h);
+        return Ok(());
+    }
     let models = [(1usize, model(1)), (64, model(64))];
     println!(
         "RRF evaluation speed, 15 → 20 → 10 → 3 ({macs} multiply-adds per sample), best ISA {:?}, arithmetic {:?}",
