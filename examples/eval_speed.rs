@@ -70,6 +70,66 @@ fn ensemble_leaf(layout: Layout, g: &mut Gen) -> Leaf {
     with_network(layout, Mlp::from_parameters(dim, &[h1, h2], 3, &params).unwrap())
 }
 
+/// Writes `out/eval_speed/leaf.json`: the 1-leaf model's network and
+/// normalisation, and `rates` (what was measured), for
+/// `tools/eval_speed_peers.py`. Returns the folder.
+fn write_leaf_json(rrf: &Rrf, rates: serde_json::Value) -> std::io::Result<std::path::PathBuf> {
+    let dir = std::path::PathBuf::from("out/eval_speed");
+    std::fs::create_dir_all(&dir)?;
+    let leaf = &rrf.tree().payloads()[0];
+    let layers: Vec<serde_json::Value> = leaf
+        .mlp()
+        .layers()
+        .iter()
+        .map(|d| serde_json::json!({ "n_in": d.n_in(), "n_out": d.n_out(), "weights_row_major": d.weights_row_major(), "bias": d.bias() }))
+        .collect();
+    let mut doc = serde_json::json!({
+        "input_gain": leaf.input_normalisation().gain(),
+        "input_xoffset": leaf.input_normalisation().xoffset(),
+        "output_gain": leaf.output_normalisation().gain(),
+        "output_xoffset": leaf.output_normalisation().xoffset(),
+        "layers": layers,
+    });
+    if let (Some(d), serde_json::Value::Object(r)) = (doc.as_object_mut(), rates) {
+        d.extend(r);
+    }
+    std::fs::write(dir.join("leaf.json"), doc.to_string())?;
+    Ok(dir)
+}
+
+/// `--rates`: the 1-leaf model's batch rate at 65 536 random samples and
+/// on batches of 4096 (inputs in cache), and the gemm crate's sgemm rate,
+/// the fastest call of each over alternating rounds, printed as one JSON
+/// line (for `tools/eval_speed_peers.py`, which alternates it with ONNX
+/// Runtime and numpy); also writes `leaf.json`.
+fn rates(random: &[Vec<f32>]) -> Result<(), Box<dyn std::error::Error>> {
+    let rrf = model(1);
+    let n = random[0].len();
+    let r = refs(random);
+    let tile: Vec<&[f32]> = r.iter().map(|c| &c[..4096]).collect();
+    let mut out = vec![Vec3::ZERO; n];
+    let big = 1024;
+    let a = vec![0.5f32; big * big];
+    let mut c = vec![0.0f32; big * big];
+    let (mut t_gemm, mut t_batch, mut t_tile) = (f64::INFINITY, f64::INFINITY, f64::INFINITY);
+    for _ in 0..5 {
+        t_gemm = t_gemm.min(best_call(5, || sgemm(big, big, big, &a, &a, &mut c)));
+        t_batch = t_batch.min(best_call(40, || rrf.eval_batch(&r, &mut out).unwrap()));
+        t_tile = t_tile.min(best_call(400, || rrf.eval_batch(&tile, &mut out[..4096]).unwrap()));
+    }
+    let doc = serde_json::json!({
+        "isa": format!("{:?}", Isa::best()),
+        "arithmetic": format!("{:?}", Arithmetic::native()),
+        "macs_per_sample": macs_per_sample(rrf.layout().dim()),
+        "batch_65536_samples_per_second": n as f64 / t_batch,
+        "batch_4096_samples_per_second": 4096.0 / t_tile,
+        "gemm_crate_sgemm_macs_per_second": (big * big * big) as f64 / t_gemm,
+    });
+    write_leaf_json(&rrf, doc.clone())?;
+    println!("{doc}");
+    Ok(())
+}
+
 /// The frame and batch rates of averaged ensembles: 1 leaf and 64 leaves
 /// (midpoint splits of x_p as [`model`]) of [`ensemble_leaf`] networks.
 fn ensembles(quick: bool, random: &[Vec<f32>], coherent: &[Vec<f32>], w: usize, h: usize) {
@@ -354,6 +414,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (w, h) = (1920, 1080);
     let random = random_inputs(n, dim);
     let coherent = coherent_inputs(w, h, dim);
+    if std::env::args().any(|a| a == "--rates") {
+        return rates(&random);
+    }
     if std::env::args().any(|a| a == "--ensembles") {
         ensembles(quick, &random, &coherent, w, h);
         return Ok(());
@@ -565,27 +628,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!("  batch / layer-by-layer gemm: {:.1}x", batch_1leaf / gemm_1leaf);
 
     // Weights and inputs for tools/eval_speed_peers.py.
-    let dir = std::path::Path::new("out/eval_speed");
-    std::fs::create_dir_all(dir)?;
-    let leaf = &models[0].1.tree().payloads()[0];
-    let layers: Vec<serde_json::Value> = leaf
-        .mlp()
-        .layers()
-        .iter()
-        .map(|d| serde_json::json!({ "n_in": d.n_in(), "n_out": d.n_out(), "weights_row_major": d.weights_row_major(), "bias": d.bias() }))
-        .collect();
-    let doc = serde_json::json!({
-        "input_gain": leaf.input_normalisation().gain(),
-        "input_xoffset": leaf.input_normalisation().xoffset(),
-        "output_gain": leaf.output_normalisation().gain(),
-        "output_xoffset": leaf.output_normalisation().xoffset(),
-        "layers": layers,
+    let rates = serde_json::json!({
         "rrf_batch_samples_per_second": batch_1leaf,
         "rrf_scalar_samples_per_second": scalar_1leaf,
         "gemm_samples_per_second": gemm_1leaf,
         "sgemm_macs_per_second": sgemm_rate,
     });
-    std::fs::write(dir.join("leaf.json"), serde_json::to_string(&doc)?)?;
+    let dir = write_leaf_json(&models[0].1, rates)?;
     println!("\nwrote {}", dir.join("leaf.json").display());
     Ok(())
 }

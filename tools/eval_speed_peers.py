@@ -1,14 +1,19 @@
 #!/usr/bin/env python3
-"""Evaluate the RRF leaf network of `examples/eval_speed.rs` with ONNX Runtime
-and with numpy (OpenBLAS) layer by layer, batch 4096, one thread, and compare
-with the numbers the Rust example measured in the same session.
+"""The RRF leaf network of `examples/eval_speed.rs` (15 -> 20 -> 10 -> 3, the
+1-leaf model) evaluated by ONNX Runtime and by numpy (OpenBLAS) layer by
+layer, one thread, at batches of 65 536 and 4096, against rrf's
+`eval_batch` and the single-thread sgemm rate of numpy and of the `gemm`
+crate, all measured in the same run: the script alternates rounds of ONNX
+Runtime and numpy with runs of `eval_speed --rates` (the Rust side, which
+prints its own rates and writes the network to `out/eval_speed/leaf.json`),
+and keeps the fastest of each.
 
 How to run (from the repository root):
 
     python3 -m venv ../venv-eval
     ../venv-eval/bin/pip install numpy onnx onnxruntime
-    cargo run --release --example eval_speed            # writes out/eval_speed/leaf.json
-    OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 ../venv-eval/bin/python tools/eval_speed_peers.py
+    cargo build --release --example eval_speed
+    ../venv-eval/bin/python tools/eval_speed_peers.py [--rounds 3] [--rust target/release/examples/eval_speed]
 
 The network is the same: per-column min-max normalisation clamped to [-1, 1],
 15 -> 20 -> 10 -> 3 with tanh hidden layers, linear output, de-normalisation.
@@ -16,6 +21,9 @@ The script checks that ONNX Runtime and numpy agree with each other before
 timing them. Not needed by `cargo test`.
 """
 
+import argparse
+import platform
+import subprocess
 import json
 import os
 import sys
@@ -29,7 +37,7 @@ import onnx  # noqa: E402
 from onnx import TensorProto, helper, numpy_helper  # noqa: E402
 import onnxruntime as ort  # noqa: E402
 
-BATCH = 4096
+BATCHES = (65536, 4096)
 
 
 def load(path):
@@ -43,7 +51,10 @@ def load(path):
     return doc, layers
 
 
-def build_onnx(doc, layers):
+def build_onnx(doc, layers, normalise=True):
+    """The leaf as an ONNX graph. With `normalise=False`, the network alone
+    (Gemm and Tanh, no input clamp or output de-normalisation): less than
+    rrf computes, so ONNX Runtime's time for it is a lower bound."""
     gain = np.array(doc["input_gain"], dtype=np.float32)
     off = np.array(doc["input_xoffset"], dtype=np.float32)
     ogain = np.array(doc["output_gain"], dtype=np.float32)
@@ -56,13 +67,16 @@ def build_onnx(doc, layers):
         numpy_helper.from_array(1.0 / ogain, "inv_ogain"),
         numpy_helper.from_array(ooff, "ooff"),
     ]
-    nodes = [
-        helper.make_node("Sub", ["x", "off"], ["x0"]),
-        helper.make_node("Mul", ["x0", "gain"], ["x1"]),
-        helper.make_node("Add", ["x1", "lo"], ["x2"]),
-        helper.make_node("Clip", ["x2", "lo", "hi"], ["h0"]),
-    ]
-    prev = "h0"
+    nodes = []
+    prev = "x"
+    if normalise:
+        nodes = [
+            helper.make_node("Sub", ["x", "off"], ["x0"]),
+            helper.make_node("Mul", ["x0", "gain"], ["x1"]),
+            helper.make_node("Add", ["x1", "lo"], ["x2"]),
+            helper.make_node("Clip", ["x2", "lo", "hi"], ["h0"]),
+        ]
+        prev = "h0"
     for i, (w, b) in enumerate(layers):
         inits.append(numpy_helper.from_array(w, f"w{i}"))
         inits.append(numpy_helper.from_array(b, f"b{i}"))
@@ -73,9 +87,14 @@ def build_onnx(doc, layers):
             prev = f"h{i + 1}"
         else:
             prev = out
-    nodes.append(helper.make_node("Sub", [prev, "lo"], ["y0"]))
-    nodes.append(helper.make_node("Mul", ["y0", "inv_ogain"], ["y1"]))
-    nodes.append(helper.make_node("Add", ["y1", "ooff"], ["y"]))
+    if normalise:
+        nodes.append(helper.make_node("Sub", [prev, "lo"], ["y0"]))
+        nodes.append(helper.make_node("Mul", ["y0", "inv_ogain"], ["y1"]))
+        nodes.append(helper.make_node("Add", ["y1", "ooff"], ["y"]))
+    else:
+        nodes.append(helper.make_node("Identity", [prev], ["y"]))
+    if not normalise:
+        inits = inits[6:]
     dim = layers[0][0].shape[1]
     graph = helper.make_graph(
         nodes,
@@ -118,32 +137,77 @@ def best_time(f, seconds=0.5):
     return best
 
 
+def cpu_name():
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def rust_rates(binary):
+    out = subprocess.run([binary, "--rates"], check=True, capture_output=True, text=True).stdout
+    return json.loads(out.strip().splitlines()[-1])
+
+
 def main():
-    path = sys.argv[1] if len(sys.argv) > 1 else "out/eval_speed/leaf.json"
-    doc, layers = load(path)
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--rust", default="target/release/examples/eval_speed")
+    ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--json", default="out/eval_speed/leaf.json")
+    args = ap.parse_args()
+
+    rust = [rust_rates(args.rust)]  # also writes the network to leaf.json
+    doc, layers = load(args.json)
     dim = layers[0][0].shape[1]
+    macs = sum(w.size for w, _ in layers)
     rng = np.random.default_rng(1)
-    x = rng.uniform(-1.0, 1.0, size=(BATCH, dim)).astype(np.float32)
+    xs = {b: rng.uniform(-1.0, 1.0, size=(b, dim)).astype(np.float32) for b in BATCHES}
 
     opts = ort.SessionOptions()
     opts.intra_op_num_threads = 1
     opts.inter_op_num_threads = 1
     opts.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_ALL
     sess = ort.InferenceSession(build_onnx(doc, layers), opts, providers=["CPUExecutionProvider"])
-    y_ort = sess.run(["y"], {"x": x})[0]
-    y_np = numpy_eval(doc, layers, x)
-    diff = float(np.max(np.abs(y_ort - y_np)) / max(1e-30, float(np.max(np.abs(y_np)))))
-    assert diff < 1e-4, f"ONNX Runtime and numpy disagree: {diff}"
+    bare = ort.InferenceSession(build_onnx(doc, layers, normalise=False), opts, providers=["CPUExecutionProvider"])
+    for x in xs.values():
+        y_ort = sess.run(["y"], {"x": x})[0]
+        y_np = numpy_eval(doc, layers, x)
+        diff = float(np.max(np.abs(y_ort - y_np)) / max(1e-30, float(np.max(np.abs(y_np)))))
+        assert diff < 1e-4, f"ONNX Runtime and numpy disagree: {diff}"
 
-    t_ort = best_time(lambda: sess.run(["y"], {"x": x}))
-    t_np = best_time(lambda: numpy_eval(doc, layers, x))
-    ours = doc.get("rrf_batch_samples_per_second", float("nan"))
-    print(f"batch {BATCH}, 1 thread, 15-20-10-3 (onnxruntime {ort.__version__}, numpy {np.__version__})")
-    print(f"{'evaluator':<34} {'Msamples/s':>11}")
-    print(f"{'ONNX Runtime (CPU EP)':<34} {BATCH / t_ort / 1e6:>11.2f}")
-    print(f"{'numpy/OpenBLAS layer by layer':<34} {BATCH / t_np / 1e6:>11.2f}")
-    print(f"{'rrf eval_batch (from leaf.json)':<34} {ours / 1e6:>11.2f}")
-    print(f"rrf / ONNX Runtime: {ours * t_ort / BATCH:.2f}x   rrf / numpy: {ours * t_np / BATCH:.2f}x")
+    big = np.full((1024, 1024), 0.5, dtype=np.float32)
+    t_ort = {b: float("inf") for b in BATCHES}
+    t_np = {b: float("inf") for b in BATCHES}
+    t_bare = {b: float("inf") for b in BATCHES}
+    t_sgemm = float("inf")
+    for r in range(args.rounds):
+        for b, x in xs.items():
+            t_ort[b] = min(t_ort[b], best_time(lambda: sess.run(["y"], {"x": x})))
+            t_bare[b] = min(t_bare[b], best_time(lambda: bare.run(["y"], {"x": x})))
+            t_np[b] = min(t_np[b], best_time(lambda: numpy_eval(doc, layers, x)))
+        t_sgemm = min(t_sgemm, best_time(lambda: big @ big))
+        if r > 0:
+            rust.append(rust_rates(args.rust))
+    best = lambda key: max(r[key] for r in rust)  # noqa: E731
+    np_sgemm = 1024**3 / t_sgemm
+    crate_sgemm = best("gemm_crate_sgemm_macs_per_second")
+    sgemm = max(np_sgemm, crate_sgemm)
+    print(f"CPU: {cpu_name()}; rrf kernel ISA {rust[0]['isa']}, arithmetic {rust[0]['arithmetic']}")
+    print(f"1 thread, {dim}-{'-'.join(str(w.shape[0]) for w, _ in layers)} ({macs} multiply-adds per sample), "
+          f"fastest of {args.rounds} alternating rounds (onnxruntime {ort.__version__}, numpy {np.__version__})")
+    print(f"sgemm 1024^3: numpy/OpenBLAS {np_sgemm / 1e9:.1f} GMAC/s, gemm crate {crate_sgemm / 1e9:.1f} GMAC/s")
+    print(f"{'batch':>6} {'evaluator':<32} {'Msamples/s':>11} {'GMAC/s':>8} {'% of sgemm':>11}")
+    for b in BATCHES:
+        ours = best(f"batch_{b}_samples_per_second")
+        for name, rate in [("ONNX Runtime (CPU EP)", b / t_ort[b]), ("ONNX Runtime, network alone", b / t_bare[b]),
+                           ("numpy/OpenBLAS layer by layer", b / t_np[b]), ("rrf eval_batch", ours)]:
+            print(f"{b:>6} {name:<32} {rate / 1e6:>11.2f} {rate * macs / 1e9:>8.2f} {100 * rate * macs / sgemm:>10.1f}%")
+        print(f"{b:>6} rrf / ONNX Runtime: {ours * t_ort[b] / b:.2f}x (network alone: {ours * t_bare[b] / b:.2f}x)   "
+              f"rrf / numpy: {ours * t_np[b] / b:.2f}x")
 
 
 if __name__ == "__main__":
