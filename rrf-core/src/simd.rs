@@ -411,3 +411,192 @@ pub(crate) mod x86 {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    //! Each lane type against the scalar operation it stands for, on edge
+    //! values: every instruction set compiled for this target (on x86-64
+    //! SSE2, and AVX2 and AVX-512 where detected) and the portable lanes.
+
+    use std::hint::black_box;
+
+    use super::*;
+
+    const EPS: f32 = f32::EPSILON;
+
+    /// NaN, ±inf, ±0, subnormals, the extremes, and values whose fused and
+    /// separate multiply-adds differ.
+    fn edges() -> Vec<f32> {
+        let mut v = vec![
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            1.0 + EPS,
+            1.0 - EPS,
+            -(1.0 + EPS),
+            0.1,
+            -7.5,
+            3.0,
+            1e20,
+            -1e-20,
+            f32::MIN_POSITIVE,
+            f32::MIN_POSITIVE / 3.0,
+            -f32::MIN_POSITIVE / 7.0,
+            f32::from_bits(1),
+            -f32::from_bits(1),
+            f32::MAX,
+            f32::MIN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+            -f32::NAN,
+            2.0f32.powi(-46),
+        ];
+        // And random bit patterns (every class: normal, subnormal, NaN).
+        let mut s = 0x9E37_79B9_7F4A_7C15u64;
+        for _ in 0..40 {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            v.push(f32::from_bits((s >> 32) as u32));
+        }
+        v
+    }
+
+    /// The same value, or both NaN (NaN payloads are not part of IEEE
+    /// arithmetic's result).
+    fn same(got: f32, want: f32) -> bool {
+        got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan())
+    }
+
+    fn lanes<V: F32x16>(x: &[f32]) -> V {
+        V::load(&std::array::from_fn(|l| x[l % x.len()]))
+    }
+
+    fn out<V: F32x16>(v: V) -> [f32; W] {
+        let mut o = [0.0; W];
+        v.store(&mut o);
+        o
+    }
+
+    /// Checks `got` lane by lane against `want` on the lanes' inputs.
+    fn check<const N: usize>(op: &str, inputs: [&[f32; W]; N], got: [f32; W], want: impl Fn([f32; N]) -> f32) {
+        for l in 0..W {
+            let args = inputs.map(|x| x[l]);
+            let w = want(args.map(black_box));
+            assert!(
+                same(got[l], w),
+                "{op}{args:?}: lanes {} ({:#x}), scalar {w} ({:#x})",
+                got[l],
+                got[l].to_bits(),
+                w.to_bits()
+            );
+        }
+    }
+
+    /// Every operation of `V` against the scalar code on all pairs and, for
+    /// the multiply-add, all triples of [`edges`].
+    #[inline(always)]
+    fn operations_are_the_scalar_ones<V: F32x16>() {
+        let e = edges();
+        // Lanes of `a` run through the edges, `b` and `c` are held per block.
+        let blocks: Vec<[f32; W]> = e.chunks(W).map(|c| std::array::from_fn(|l| c[l % c.len()])).collect();
+        for a in &blocks {
+            let va = V::load(a);
+            assert_eq!(out(va).map(f32::to_bits), a.map(f32::to_bits), "load/store");
+            for &y in &e {
+                assert_eq!(out(V::splat(y)).map(f32::to_bits), [y.to_bits(); W], "splat");
+                let b = [y; W];
+                let vb = V::splat(y);
+                check("add", [a, &b], out(va.add(vb)), |[x, y]| x + y);
+                check("sub", [a, &b], out(va.sub(vb)), |[x, y]| x - y);
+                check("mul", [a, &b], out(va.mul(vb)), |[x, y]| x * y);
+                check("div", [a, &b], out(va.div(vb)), |[x, y]| x / y);
+                // Also with the operands swapped, lanes varying in `b`.
+                check("add'", [&b, a], out(vb.add(va)), |[x, y]| x + y);
+                check("sub'", [&b, a], out(vb.sub(va)), |[x, y]| x - y);
+                check("div'", [&b, a], out(vb.div(va)), |[x, y]| x / y);
+                // `max_c`/`min_c` take a constant: never NaN, and in the
+                // kernel never zero (its constants are ±1 and ±the tanh
+                // clamp), so the sign of a zero result is not asked for.
+                if !y.is_nan() && y != 0.0 {
+                    check("max_c", [a, &b], out(va.max_c(vb)), |[x, c]| x.max(c));
+                    check("min_c", [a, &b], out(va.min_c(vb)), |[x, c]| x.min(c));
+                }
+                for &z in &e {
+                    let c = [z; W];
+                    let vc = V::splat(z);
+                    check("fma", [a, &b, &c], out(va.fma(vb, vc)), |[x, y, z]| x.mul_add(y, z));
+                    check("fma'", [&b, a, &c], out(vb.fma(va, vc)), |[x, y, z]| x.mul_add(y, z));
+                    check("fma''", [&b, &c, a], out(vb.fma(vc, va)), |[x, y, z]| x.mul_add(y, z));
+                    check("mul+add", [a, &b, &c], out(va.mul(vb).add(vc)), |[x, y, z]| x * y + z);
+                }
+            }
+            // NaN lanes in `x` of `max_c`/`min_c` give the constant.
+            let nan = [f32::NAN; W];
+            assert_eq!(out(V::load(&nan).max_c(V::splat(-1.0))), [-1.0; W], "max_c(NaN, -1)");
+            assert_eq!(out(V::load(&nan).min_c(V::splat(1.0))), [1.0; W], "min_c(NaN, 1)");
+        }
+        // (1 + 2⁻²³)(1 − 2⁻²³) − 1 = −2⁻⁴⁶ exactly when fused; the product
+        // alone rounds to 1, so separately it is 0.
+        let (a, b, c) = (V::splat(1.0 + EPS), V::splat(1.0 - EPS), V::splat(-1.0));
+        assert_eq!(out(a.fma(b, c)), [-(2.0f32.powi(-46)); W], "fused");
+        assert_eq!(out(a.mul(b).add(c)), [0.0; W], "separate");
+        // A subnormal product survives the fused multiply-add exactly.
+        let tiny = f32::MIN_POSITIVE;
+        assert_eq!(out(V::splat(tiny).fma(V::splat(0.5), V::splat(0.0))), [tiny / 2.0; W], "subnormal");
+    }
+
+    /// `store_rgb` interleaves the three channels (every override agrees
+    /// with the trait's default).
+    #[inline(always)]
+    fn store_rgb_interleaves<V: F32x16>() {
+        let ch = |k: f32| -> [f32; W] { std::array::from_fn(|l| k * 100.0 + l as f32) };
+        let (r, g, b) = (ch(1.0), ch(2.0), ch(3.0));
+        let mut got = [Vec3::NAN; W];
+        V::store_rgb(lanes::<V>(&r), lanes::<V>(&g), lanes::<V>(&b), &mut got);
+        for (l, v) in got.iter().enumerate() {
+            assert_eq!(*v, Vec3::new(r[l], g[l], b[l]), "sample {l}");
+        }
+        let mut want = [Vec3::NAN; W];
+        Portable::store_rgb(lanes(&r), lanes(&g), lanes(&b), &mut want);
+        assert_eq!(got, want);
+    }
+
+    fn all<V: F32x16>() {
+        operations_are_the_scalar_ones::<V>();
+        store_rgb_interleaves::<V>();
+    }
+
+    #[test]
+    fn portable_lanes_are_the_scalar_operations() {
+        all::<Portable>();
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn x86_lanes_are_the_scalar_operations() {
+        all::<x86::Sse2>();
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+            // SAFETY: AVX2 and FMA3 were detected.
+            unsafe { on_avx2() }
+        }
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: AVX-512F was detected.
+            unsafe { on_avx512() }
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn on_avx2() {
+        all::<x86::Avx2>();
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    fn on_avx512() {
+        all::<x86::Avx512>();
+    }
+}
