@@ -10,17 +10,21 @@ pub enum Isa {
     Avx2,
     /// x86-64 SSE2 (every x86-64 CPU): four 128-bit registers.
     Sse2,
+    /// AArch64 Advanced SIMD (NEON, every AArch64 CPU): four 128-bit
+    /// registers.
+    Neon,
     /// Plain arrays, whatever the compiler makes of them (every target).
     Portable,
 }
 
 impl Isa {
-    /// The fastest instruction set available on this CPU: AVX-512, then
-    /// AVX2, then SSE2 (`cargo run --release --example eval_speed` measures
-    /// each).
+    /// The fastest instruction set available on this CPU: on x86-64
+    /// AVX-512, then AVX2, then SSE2 (`cargo run --release --example
+    /// eval_speed` measures each); on AArch64 NEON; elsewhere the portable
+    /// lanes.
     #[must_use]
     pub fn best() -> Isa {
-        [Isa::Avx512, Isa::Avx2, Isa::Sse2].into_iter().find(|i| i.is_available()).unwrap_or(Isa::Portable)
+        [Isa::Neon, Isa::Avx512, Isa::Avx2, Isa::Sse2].into_iter().find(|i| i.is_available()).unwrap_or(Isa::Portable)
     }
 
     /// Whether this CPU can run the instruction set.
@@ -34,7 +38,8 @@ impl Isa {
             Isa::Avx2 => std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma"),
             #[cfg(target_arch = "x86_64")]
             Isa::Avx512 => std::arch::is_x86_feature_detected!("avx512f"),
-            #[cfg(not(target_arch = "x86_64"))]
+            #[cfg(target_arch = "aarch64")]
+            Isa::Neon => true,
             _ => false,
         }
     }
@@ -42,6 +47,6 @@ impl Isa {
     /// All instruction sets this CPU can run, fastest first.
     #[must_use]
     pub fn available() -> Vec<Isa> {
-        [Isa::Avx512, Isa::Avx2, Isa::Sse2, Isa::Portable].into_iter().filter(|i| i.is_available()).collect()
+        [Isa::Neon, Isa::Avx512, Isa::Avx2, Isa::Sse2, Isa::Portable].into_iter().filter(|i| i.is_available()).collect()
     }
 }

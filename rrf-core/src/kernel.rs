@@ -305,6 +305,10 @@ fn dispatch_in<J: Job, M: Madd>(isa: Isa, job: J) {
         Isa::Sse2 if fused_in_hardware => unsafe { on_sse2_fma(job) },
         #[cfg(target_arch = "x86_64")]
         Isa::Sse2 => job.call::<crate::simd::x86::Sse2, M>(),
+        // NEON and its fused multiply-add are baseline on AArch64: no
+        // detection, no target feature to enable.
+        #[cfg(target_arch = "aarch64")]
+        Isa::Neon => job.call::<crate::simd::arm::Neon, M>(),
         #[cfg(target_arch = "x86_64")]
         // SAFETY: as above.
         _ if fused_in_hardware => unsafe { on_portable_fma(job) },

@@ -1,6 +1,7 @@
 //! Sixteen f32 lanes as one value, for the batch kernel, with an
 //! implementation per instruction set: AVX-512 (one `__m512`), AVX2 (two
-//! `__m256`), SSE2 (four `__m128`, the x86-64 baseline) and portable arrays.
+//! `__m256`), SSE2 (four `__m128`, the x86-64 baseline), NEON (four
+//! `float32x4_t`, AArch64) and portable arrays.
 //!
 //! Every operation is the IEEE operation of the scalar code, lane by lane,
 //! so a kernel written once over [`F32x16`] gives the same bits on every
@@ -412,11 +413,126 @@ pub(crate) mod x86 {
     }
 }
 
+#[cfg(target_arch = "aarch64")]
+pub(crate) mod arm {
+    //! The AArch64 implementation: Advanced SIMD (NEON), part of every
+    //! AArch64 CPU, so it needs no runtime detection. `vfmaq_f32` is the
+    //! fused multiply-add (one rounding), and `vmaxnmq_f32`/`vminnmq_f32`
+    //! are IEEE 754 maxNum/minNum, which return the non-NaN operand: the
+    //! scalar `f32::max`/`f32::min`, which compile to the same `fmaxnm`/
+    //! `fminnm` on AArch64.
+
+    use std::arch::aarch64::*;
+
+    use glam::Vec3;
+
+    use super::{F32x16, W};
+
+    // `store_rgb` writes `Vec3`s as floats: glam's `Vec3` is `#[repr(C)]`
+    // `{ x, y, z }` of `f32` (on AArch64 too; only `Vec3A` is a SIMD type).
+    const _: () = assert!(std::mem::size_of::<Vec3>() == 12 && std::mem::align_of::<Vec3>() == 4);
+
+    /// Four 128-bit NEON registers (every AArch64 CPU).
+    #[derive(Clone, Copy)]
+    pub(crate) struct Neon(float32x4_t, float32x4_t, float32x4_t, float32x4_t);
+
+    impl Neon {
+        /// `f` on each of the four registers.
+        #[inline(always)]
+        fn map2(self, o: Self, f: impl Fn(float32x4_t, float32x4_t) -> float32x4_t) -> Self {
+            Neon(f(self.0, o.0), f(self.1, o.1), f(self.2, o.2), f(self.3, o.3))
+        }
+    }
+
+    impl F32x16 for Neon {
+        // Five accumulators of four registers, an input (four) and a
+        // broadcast weight take 25 of the 32 NEON registers; ten
+        // accumulators' 40 would not. (Chosen by that count, not measured:
+        // there was no AArch64 machine.)
+        const TILE: usize = 5;
+        #[inline(always)]
+        fn splat(x: f32) -> Self {
+            // SAFETY: NEON is a baseline feature of every AArch64 target
+            // (module docs); this and the arithmetic below touch no memory.
+            let v = unsafe { vdupq_n_f32(x) };
+            Neon(v, v, v, v)
+        }
+        #[inline(always)]
+        fn load(x: &[f32; W]) -> Self {
+            let p = x.as_ptr();
+            // SAFETY: NEON as in `splat`; each pointer covers 4 of the
+            // array's 16 floats, and `vld1q_f32` needs only f32 alignment.
+            unsafe { Neon(vld1q_f32(p), vld1q_f32(p.add(4)), vld1q_f32(p.add(8)), vld1q_f32(p.add(12))) }
+        }
+        #[inline(always)]
+        fn store(self, out: &mut [f32; W]) {
+            let p = out.as_mut_ptr();
+            // SAFETY: as in `load`.
+            unsafe {
+                vst1q_f32(p, self.0);
+                vst1q_f32(p.add(4), self.1);
+                vst1q_f32(p.add(8), self.2);
+                vst1q_f32(p.add(12), self.3);
+            }
+        }
+        #[inline(always)]
+        fn add(self, o: Self) -> Self {
+            // SAFETY: as in `splat`.
+            self.map2(o, |a, b| unsafe { vaddq_f32(a, b) })
+        }
+        #[inline(always)]
+        fn sub(self, o: Self) -> Self {
+            // SAFETY: as in `splat`.
+            self.map2(o, |a, b| unsafe { vsubq_f32(a, b) })
+        }
+        #[inline(always)]
+        fn mul(self, o: Self) -> Self {
+            // SAFETY: as in `splat`.
+            self.map2(o, |a, b| unsafe { vmulq_f32(a, b) })
+        }
+        #[inline(always)]
+        fn div(self, o: Self) -> Self {
+            // SAFETY: as in `splat`.
+            self.map2(o, |a, b| unsafe { vdivq_f32(a, b) })
+        }
+        #[inline(always)]
+        fn fma(self, b: Self, c: Self) -> Self {
+            // `vfmaq_f32(c, a, b)` = c + a·b, rounded once.
+            // SAFETY: as in `splat`.
+            let f = |a, b, c| unsafe { vfmaq_f32(c, a, b) };
+            Neon(f(self.0, b.0, c.0), f(self.1, b.1, c.1), f(self.2, b.2, c.2), f(self.3, b.3, c.3))
+        }
+        #[inline(always)]
+        fn max_c(self, c: Self) -> Self {
+            // SAFETY: as in `splat`.
+            self.map2(c, |a, b| unsafe { vmaxnmq_f32(a, b) })
+        }
+        #[inline(always)]
+        fn min_c(self, c: Self) -> Self {
+            // SAFETY: as in `splat`.
+            self.map2(c, |a, b| unsafe { vminnmq_f32(a, b) })
+        }
+        #[inline(always)]
+        fn store_rgb(r: Self, g: Self, b: Self, out: &mut [Vec3; W]) {
+            // One interleaving store per 4 samples instead of 48 scalar moves.
+            let dst = out.as_mut_ptr().cast::<f32>();
+            let quads = [(r.0, g.0, b.0), (r.1, g.1, b.1), (r.2, g.2, b.2), (r.3, g.3, b.3)];
+            for (q, (r, g, b)) in quads.into_iter().enumerate() {
+                // SAFETY: NEON as in `splat`; `out` is 16 `Vec3`s = 48
+                // contiguous f32 (checked above), and quad `q` writes the 12
+                // floats of samples 4q..4q+4.
+                unsafe { vst3q_f32(dst.add(12 * q), float32x4x3_t(r, g, b)) }
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     //! Each lane type against the scalar operation it stands for, on edge
-    //! values: every instruction set compiled for this target (on x86-64
-    //! SSE2, and AVX2 and AVX-512 where detected) and the portable lanes.
+    //! values: every instruction set compiled for this target (NEON on
+    //! AArch64; SSE2, and AVX2 and AVX-512 where detected, on x86-64) and
+    //! the portable lanes.
 
     use std::hint::black_box;
 
@@ -572,6 +688,12 @@ mod tests {
     #[test]
     fn portable_lanes_are_the_scalar_operations() {
         all::<Portable>();
+    }
+
+    #[cfg(target_arch = "aarch64")]
+    #[test]
+    fn neon_lanes_are_the_scalar_operations() {
+        all::<arm::Neon>();
     }
 
     #[cfg(target_arch = "x86_64")]

@@ -177,6 +177,23 @@ proptest! {
     }
 }
 
+/// The bit-identity tests above run on every instruction set in
+/// `Isa::available()`: on AArch64 that is NEON (the best) and the portable
+/// lanes, on x86-64 SSE2 and what the CPU adds.
+#[test]
+#[allow(clippy::print_stderr)] // reports which instruction sets the tests above ran on
+fn the_instruction_sets_of_the_target_are_available() {
+    let available = Isa::available();
+    eprintln!("instruction sets tested: {available:?}");
+    assert_eq!(available.first(), Some(&Isa::best()));
+    assert_eq!(available.last(), Some(&Isa::Portable));
+    assert!(available.iter().all(|i| i.is_available()));
+    #[cfg(target_arch = "aarch64")]
+    assert_eq!(available, [Isa::Neon, Isa::Portable]);
+    #[cfg(target_arch = "x86_64")]
+    assert!(available.contains(&Isa::Sse2) && !Isa::Neon.is_available());
+}
+
 #[test]
 fn nan_input_reads_as_the_low_end_of_the_range() {
     let rrf = random_rrf(7, 3, 0);
