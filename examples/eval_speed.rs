@@ -157,34 +157,48 @@ fn ensembles(quick: bool, random: &[Vec<f32>], coherent: &[Vec<f32>], w: usize, 
     let mut out = vec![Vec3::ZERO; random[0].len()];
     let t = time(quick, || one.eval_batch(&rr, &mut out).unwrap());
     println!("  eval_batch, 1 leaf, random inputs, 1 thread: {:.2} M samples/s", out.len() as f64 / t / 1e6);
-    let mut light_cols = coherent.to_vec();
-    for c in &mut light_cols[Layout::LIGHT..Layout::LIGHT + 3] {
-        c.clear();
-    }
+    let light_cols = without_light_columns(coherent);
     let lr = refs(&light_cols);
     let light = [PointLight { position: Vec3::new(-0.2, 0.55, 0.1), intensity: Vec3::splat(10.0) }];
     let mut frame = vec![Vec3::ZERO; w * h];
     for (name, rrf) in [("1 leaf", &one), ("64 leaf", &many)] {
-        let t1 = time(quick, || rrf.eval_lights_batch(&lr, &light, &mut frame).unwrap());
-        let p2 = pool(2);
-        let half = w * h / 2;
-        let (lo, hi) = frame.split_at_mut(half);
-        let lo_cols: Vec<&[f32]> = lr.iter().map(|c| if c.is_empty() { *c } else { &c[..half] }).collect();
-        let hi_cols: Vec<&[f32]> = lr.iter().map(|c| if c.is_empty() { *c } else { &c[half..] }).collect();
-        let t2 = time(quick, || {
-            p2.install(|| {
-                rayon::join(
-                    || rrf.eval_lights_batch(&lo_cols, &light, lo).unwrap(),
-                    || rrf.eval_lights_batch(&hi_cols, &light, hi).unwrap(),
-                )
-            });
-        });
+        let (t1, t2) = frame_times(quick, rrf, &lr, &light, &mut frame);
         println!(
             "  {w}x{h} frame, {name} ensemble model, 1 light: {:>6.1} ms (1 thread), {:>6.1} ms (2 threads)",
             t1 * 1e3,
             t2 * 1e3
         );
     }
+}
+
+/// The G-buffer columns with the three light-position columns emptied, as
+/// `eval_lights_batch` takes them.
+fn without_light_columns(columns: &[Vec<f32>]) -> Vec<Vec<f32>> {
+    let mut c = columns.to_vec();
+    for col in &mut c[Layout::LIGHT..Layout::LIGHT + 3] {
+        col.clear();
+    }
+    c
+}
+
+/// Seconds per `eval_lights_batch` of the whole frame on 1 thread, and on
+/// 2 threads each taking half of the pixels.
+fn frame_times(quick: bool, rrf: &Rrf, cols: &[&[f32]], lights: &[PointLight], out: &mut [Vec3]) -> (f64, f64) {
+    let t1 = time(quick, || rrf.eval_lights_batch(cols, lights, out).unwrap());
+    let half = out.len() / 2;
+    let p2 = pool(2);
+    let (lo, hi) = out.split_at_mut(half);
+    let lo_cols: Vec<&[f32]> = cols.iter().map(|c| if c.is_empty() { *c } else { &c[..half] }).collect();
+    let hi_cols: Vec<&[f32]> = cols.iter().map(|c| if c.is_empty() { *c } else { &c[half..] }).collect();
+    let t2 = time(quick, || {
+        p2.install(|| {
+            rayon::join(
+                || rrf.eval_lights_batch(&lo_cols, lights, lo).unwrap(),
+                || rrf.eval_lights_batch(&hi_cols, lights, hi).unwrap(),
+            )
+        });
+    });
+    (t1, t2)
 }
 
 /// Midpoint splits of x_p over the box, cycling x, y, z, down to `depth`,
@@ -544,31 +558,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
     // A 1920×1080 frame with 1 and 4 lights, 1 and 2 threads.
     println!("\n1920×1080 frame (coherent G-buffer), eval_lights_batch:");
-    let mut light_cols = coherent.clone();
-    for c in &mut light_cols[Layout::LIGHT..Layout::LIGHT + 3] {
-        c.clear();
-    }
+    let light_cols = without_light_columns(&coherent);
     let lr = refs(&light_cols);
     let lights: Vec<PointLight> = (0..4)
         .map(|k| PointLight { position: Vec3::new(-0.6 + 0.4 * k as f32, 0.55, 0.1), intensity: Vec3::splat(10.0) })
         .collect();
     for (leaves, rrf) in &models {
         for count in [1usize, 4] {
-            let ls = &lights[..count];
-            let t1 = time(quick, || rrf.eval_lights_batch(&lr, ls, &mut out).unwrap());
-            let half = w * h / 2;
-            let p2 = pool(2);
-            let (lo, hi) = out.split_at_mut(half);
-            let lo_cols: Vec<&[f32]> = lr.iter().map(|c| if c.is_empty() { *c } else { &c[..half] }).collect();
-            let hi_cols: Vec<&[f32]> = lr.iter().map(|c| if c.is_empty() { *c } else { &c[half..] }).collect();
-            let t2 = time(quick, || {
-                p2.install(|| {
-                    rayon::join(
-                        || rrf.eval_lights_batch(&lo_cols, ls, lo).unwrap(),
-                        || rrf.eval_lights_batch(&hi_cols, ls, hi).unwrap(),
-                    )
-                });
-            });
+            let (t1, t2) = frame_times(quick, rrf, &lr, &lights[..count], &mut out);
             println!(
                 "  {leaves:>2} leaf model, {count} light(s): {:>6.1} ms (1 thread), {:>6.1} ms (2 threads)",
                 t1 * 1e3,
