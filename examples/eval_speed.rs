@@ -97,6 +97,34 @@ fn write_leaf_json(rrf: &Rrf, rates: serde_json::Value) -> std::io::Result<std::
     Ok(dir)
 }
 
+/// Side of the square sgemm whose rate the kernel is compared with.
+const SGEMM_SIDE: usize = 1024;
+
+/// The fastest call of each, over `rounds` alternating rounds: the gemm
+/// crate's sgemm of side [`SGEMM_SIDE`], `rrf.eval_batch` on all of
+/// `columns` and on their first 4096 samples, and `other.eval_batch` on all
+/// of them (infinite without `other`). On a shared machine contention comes
+/// in bursts that an average absorbs unevenly, while the fastest call of
+/// each is what the code can do.
+fn fastest_calls(rounds: usize, rrf: &Rrf, other: Option<&Rrf>, columns: &[&[f32]]) -> [f64; 4] {
+    let n = columns[0].len();
+    let tile: Vec<&[f32]> = columns.iter().map(|c| &c[..4096]).collect();
+    let mut out = vec![Vec3::ZERO; n];
+    let big = SGEMM_SIDE;
+    let a = vec![0.5f32; big * big];
+    let mut c = vec![0.0f32; big * big];
+    let mut t = [f64::INFINITY; 4];
+    for _ in 0..rounds {
+        t[0] = t[0].min(best_call(5, || sgemm(big, big, big, &a, &a, &mut c)));
+        t[1] = t[1].min(best_call(40, || rrf.eval_batch(columns, &mut out).unwrap()));
+        t[2] = t[2].min(best_call(400, || rrf.eval_batch(&tile, &mut out[..4096]).unwrap()));
+        if let Some(o) = other {
+            t[3] = t[3].min(best_call(40, || o.eval_batch(columns, &mut out).unwrap()));
+        }
+    }
+    t
+}
+
 /// `--rates`: the 1-leaf model's batch rate at 65 536 random samples and
 /// on batches of 4096 (inputs in cache), and the gemm crate's sgemm rate,
 /// the fastest call of each over alternating rounds, printed as one JSON
@@ -106,24 +134,14 @@ fn rates(random: &[Vec<f32>]) -> Result<(), Box<dyn std::error::Error>> {
     let rrf = model(1);
     let n = random[0].len();
     let r = refs(random);
-    let tile: Vec<&[f32]> = r.iter().map(|c| &c[..4096]).collect();
-    let mut out = vec![Vec3::ZERO; n];
-    let big = 1024;
-    let a = vec![0.5f32; big * big];
-    let mut c = vec![0.0f32; big * big];
-    let (mut t_gemm, mut t_batch, mut t_tile) = (f64::INFINITY, f64::INFINITY, f64::INFINITY);
-    for _ in 0..5 {
-        t_gemm = t_gemm.min(best_call(5, || sgemm(big, big, big, &a, &a, &mut c)));
-        t_batch = t_batch.min(best_call(40, || rrf.eval_batch(&r, &mut out).unwrap()));
-        t_tile = t_tile.min(best_call(400, || rrf.eval_batch(&tile, &mut out[..4096]).unwrap()));
-    }
+    let [t_gemm, t_batch, t_tile, _] = fastest_calls(5, &rrf, None, &r);
     let doc = serde_json::json!({
         "isa": format!("{:?}", Isa::best()),
         "arithmetic": format!("{:?}", Arithmetic::native()),
         "macs_per_sample": macs_per_sample(rrf.layout().dim()),
         "batch_65536_samples_per_second": n as f64 / t_batch,
         "batch_4096_samples_per_second": 4096.0 / t_tile,
-        "gemm_crate_sgemm_macs_per_second": (big * big * big) as f64 / t_gemm,
+        "gemm_crate_sgemm_macs_per_second": SGEMM_SIDE.pow(3) as f64 / t_gemm,
     });
     write_leaf_json(&rrf, doc.clone())?;
     println!("{doc}");
@@ -444,7 +462,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!("CPU instruction sets available: {:?}\n", Isa::available());
 
     // (d) sgemm throughput of the GEMM library.
-    let big = 1024;
+    let big = SGEMM_SIDE;
     let a = vec![0.5f32; big * big];
     let mut c = vec![0.0f32; big * big];
     let t_big = time(quick, || sgemm(big, big, big, &a, &a, &mut c));
@@ -575,27 +593,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
 
     // The targets, measured again as the fastest single call of many, with
-    // sgemm and the batch evaluator alternated over several rounds: on a
-    // shared machine contention comes in bursts that a 0.2 s average absorbs
-    // unevenly, while the fastest call of each is what the code can do.
+    // sgemm and the batch evaluator alternated over several rounds.
     let rrf1 = &models[0].1;
     let arithmetic = match Arithmetic::native() {
         Arithmetic::Fused => Arithmetic::Separate,
         Arithmetic::Separate => Arithmetic::Fused,
     };
     let other = rrf1.clone().with_options(EvalOptions { arithmetic, ..rrf1.options() });
-    let r = refs(&random);
-    let tile: Vec<&[f32]> = r.iter().map(|c| &c[..4096]).collect();
-    let (mut t_gemm, mut t_batch, mut t_tile, mut t_other) =
-        (f64::INFINITY, f64::INFINITY, f64::INFINITY, f64::INFINITY);
     let rounds = if quick { 2 } else { 5 };
-    for _ in 0..rounds {
-        t_gemm = t_gemm.min(best_call(5, || sgemm(big, big, big, &a, &a, &mut c)));
-        t_batch = t_batch.min(best_call(40, || rrf1.eval_batch(&r, &mut out[..n]).unwrap()));
-        t_tile = t_tile.min(best_call(400, || rrf1.eval_batch(&tile, &mut out[..4096]).unwrap()));
-        t_other = t_other.min(best_call(40, || other.eval_batch(&r, &mut out[..n]).unwrap()));
-    }
-    let gemm_best = (big * big * big) as f64 / t_gemm;
+    let [t_gemm, t_batch, t_tile, t_other] = fastest_calls(rounds, rrf1, Some(&other), &refs(&random));
+    let gemm_best = SGEMM_SIDE.pow(3) as f64 / t_gemm;
     let pct = |samples: f64, t: f64| 100.0 * samples / t * macs / gemm_best;
     println!("\nTargets (issue 8), 1 leaf, random inputs, 1 thread:");
     println!(
