@@ -59,17 +59,18 @@ def build_onnx(doc, layers, normalise=True):
     off = np.array(doc["input_xoffset"], dtype=np.float32)
     ogain = np.array(doc["output_gain"], dtype=np.float32)
     ooff = np.array(doc["output_xoffset"], dtype=np.float32)
-    inits = [
-        numpy_helper.from_array(gain, "gain"),
-        numpy_helper.from_array(off, "off"),
-        numpy_helper.from_array(np.array([-1.0], dtype=np.float32), "lo"),
-        numpy_helper.from_array(np.array([1.0], dtype=np.float32), "hi"),
-        numpy_helper.from_array(1.0 / ogain, "inv_ogain"),
-        numpy_helper.from_array(ooff, "ooff"),
-    ]
+    inits = []
     nodes = []
     prev = "x"
     if normalise:
+        inits = [
+            numpy_helper.from_array(gain, "gain"),
+            numpy_helper.from_array(off, "off"),
+            numpy_helper.from_array(np.array([-1.0], dtype=np.float32), "lo"),
+            numpy_helper.from_array(np.array([1.0], dtype=np.float32), "hi"),
+            numpy_helper.from_array(1.0 / ogain, "inv_ogain"),
+            numpy_helper.from_array(ooff, "ooff"),
+        ]
         nodes = [
             helper.make_node("Sub", ["x", "off"], ["x0"]),
             helper.make_node("Mul", ["x0", "gain"], ["x1"]),
@@ -93,8 +94,6 @@ def build_onnx(doc, layers, normalise=True):
         nodes.append(helper.make_node("Add", ["y1", "ooff"], ["y"]))
     else:
         nodes.append(helper.make_node("Identity", [prev], ["y"]))
-    if not normalise:
-        inits = inits[6:]
     dim = layers[0][0].shape[1]
     graph = helper.make_graph(
         nodes,
