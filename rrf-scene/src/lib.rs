@@ -101,6 +101,7 @@ mod render;
 pub mod rng;
 mod scene;
 mod scene_file;
+mod targeted;
 mod texture;
 pub mod warp;
 
@@ -125,4 +126,5 @@ pub use render::{PixelFilter, RenderSettings, edge_pixels, render};
 pub use scene::{Material, Scene};
 pub use scene_file::{ReconstructionFilter, Substitution};
 pub use scene_file::{Region, SceneFile};
+pub use targeted::{TargetedReport, extract_where};
 pub use texture::{Texture, TextureFilter, WrapMode, srgb_to_linear};

@@ -14,7 +14,7 @@ use rrf_core::{PointLight, data::Dataset};
 use rrf_scene::rng::stream;
 use rrf_scene::{
     ConfigDesign, Configuration, ExtractSettings, InsideTest, PathTracer, SceneFile, SphereMethod,
-    designed_configurations, extract, extract_scene, is_inside, lhs_configurations, replace_inside,
+    designed_configurations, extract, extract_scene, extract_where, is_inside, lhs_configurations, replace_inside,
 };
 
 /// Inside the Cornell box's large and small blocks.
@@ -185,4 +185,48 @@ fn the_optimised_design_is_a_latin_hypercube_of_lower_centred_discrepancy() {
     let settings = ExtractSettings { dirs: 4, spp: 1, seed: 2, ..Default::default() };
     let run = |design| extract_scene(&f, 8, SphereMethod::Marsaglia, &ExtractSettings { design, ..settings }, &|_| {});
     assert_ne!(run(ConfigDesign::Plain).unwrap().0, run(ConfigDesign::CenteredDiscrepancy).unwrap().0);
+}
+
+#[test]
+fn a_targeted_pass_fills_its_quotas_with_points_it_accepts_and_no_others() {
+    let f = SceneFile::load(cornell_path()).unwrap();
+    let settings = ExtractSettings { dirs: 8, spp: 4, seed: 3, ..Default::default() };
+    // Quota 0: the floor's lower-left quarter under lights below the middle;
+    // quota 1: any point on object 1; nothing else is wanted.
+    let accept = |s: &rrf_core::data::Sample| {
+        if s.object == 0 && s.x_p.x < 0.0 && s.x_p.z < 0.0 && s.l.y < 0.0 {
+            Some(0)
+        } else if s.object == 1 {
+            Some(1)
+        } else {
+            None
+        }
+    };
+    let run =
+        |quotas: &[usize], max| extract_where(&f, quotas, &accept, &SphereMethod::Marsaglia, &settings, max, &|_| {});
+    let (data, report) = run(&[30, 10], 100_000).unwrap();
+    assert_eq!(report.filled, vec![30, 10]);
+    assert_eq!(data.len(), 40);
+    assert!(report.candidates >= 40 && report.configurations > 0);
+    let mut counts = [0; 2];
+    for i in 0..data.len() {
+        let s = data.sample(i).unwrap();
+        counts[accept(&s).expect("every sample is one the pass accepted")] += 1;
+        assert!(s.rgb.is_finite() && s.rgb.min_element() >= 0.0);
+        assert!(s.var.is_some(), "targets of 4 paths carry their variance");
+        assert!(f.light_region.min.cmple(s.l).all() && s.l.cmple(f.light_region.max).all());
+    }
+    assert_eq!(counts, [30, 10]);
+    // Reproducible, and the same whatever the thread count.
+    assert_eq!(run(&[30, 10], 100_000).unwrap().0, data);
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    assert_eq!(pool.install(|| run(&[30, 10], 100_000)).unwrap().0, data);
+    // A quota nothing reaches stops the pass at the configuration limit (past
+    // one round), the others filled.
+    let (_, short) = run(&[5, 0, 7], 3000).unwrap();
+    assert_eq!(short.filled, vec![5, 0, 0]);
+    assert_eq!(short.configurations, 3000);
+    assert!(run(&[1], 10).is_ok_and(|(d, r)| d.len() == r.samples()));
+    let bad = ExtractSettings { spp: 0, ..settings };
+    assert!(extract_where(&f, &[1], &accept, &SphereMethod::Marsaglia, &bad, 10, &|_| {}).is_err());
 }
