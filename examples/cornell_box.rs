@@ -64,11 +64,13 @@ fn main() -> ExitCode {
     let mut out = PathBuf::from("out/cornell_box");
     let mut seed = None;
     let mut design = None;
+    let mut refine: Option<f64> = None;
+    let mut render_references = false;
     let mut it = args.iter();
     while let Some(a) = it.next() {
         // A flag's value: the next argument, unless it is missing or another flag.
         let Some(value) = (match a.as_str() {
-            "--preset" | "--scene" | "--out" | "--seed" | "--design" => {
+            "--preset" | "--scene" | "--out" | "--seed" | "--design" | "--refine" => {
                 it.next().filter(|v| !v.starts_with("--")).cloned()
             }
             _ => Some(String::new()),
@@ -87,6 +89,13 @@ fn main() -> ExitCode {
                     return ExitCode::from(2);
                 }
             },
+            "--refine" => match value.parse::<f64>() {
+                Ok(f) if (0.0..1.0).contains(&f) => refine = Some(f),
+                _ => {
+                    eprintln!("error: --refine {value:?}: needs a fraction from 0 (one pass) to below 1");
+                    return ExitCode::from(2);
+                }
+            },
             "--design" => match value.as_str() {
                 "plain" => design = Some(ConfigDesign::Plain),
                 "cd" => design = Some(ConfigDesign::CenteredDiscrepancy),
@@ -95,13 +104,20 @@ fn main() -> ExitCode {
                     return ExitCode::from(2);
                 }
             },
+            "--render-references" => render_references = true,
             "-h" | "--help" => {
                 println!(
-                    "cornell_box [--preset default|quality|tiny|room] [--scene SCENE.json] [--out DIR] [--seed N] [--design plain|cd]"
+                    "cornell_box [--preset default|quality|tiny|room] [--scene SCENE.json] [--out DIR] [--seed N] [--design plain|cd] [--refine F] [--render-references]"
                 );
                 println!("  --seed N: seed of the design, extraction, training and references (default 1)");
                 println!(
                     "  --design: the configurations' Latin hypercube, plain (default) or optimised for centred discrepancy"
+                );
+                println!(
+                    "  --render-references: render the held-out references even where the scene's references/ holds them"
+                );
+                println!(
+                    "  --refine F: the share of the samples a second extraction pass puts where a pilot model's errors are (0: one pass)"
                 );
                 return ExitCode::SUCCESS;
             }
@@ -125,8 +141,20 @@ fn main() -> ExitCode {
     if let Some(d) = design {
         config.design = d;
     }
+    if render_references {
+        config.stored_references = false;
+    }
+    match refine {
+        Some(f) if f == 0.0 => config.refine = None,
+        Some(fraction) => {
+            let pilot_iterations = config.refine.map_or(20, |r| r.pilot_iterations);
+            let power = config.refine.map_or(2.0, |r| r.power);
+            config.refine = Some(rrf_lab::Refine { fraction, pilot_iterations, power });
+        }
+        None => {}
+    }
     println!(
-        "RRF main job, {} preset, seed {}: {} configurations x {} directions x {} paths, {}x{} renders, references {} spp",
+        "RRF main job, {} preset, seed {}: {} configurations x {} directions x {} paths, {}x{} renders, references {} spp or more",
         config.name,
         config.seed,
         config.configs,
@@ -143,14 +171,17 @@ fn main() -> ExitCode {
             for h in &report.held_out {
                 println!(
                     "{:>10}: indirect error {:5.1} %, full {:5.1} % (reference noise {:.1} %), against a box-filtered \
-                     reference {:.1} %; RRF {:.4} s, reference {:.1} s beside training",
+                     reference {:.1} %; RRF {:.4} s, {}",
                     h.name,
                     100.0 * h.indirect_error,
                     100.0 * h.full_error,
                     100.0 * h.reference_noise,
                     100.0 * h.box_indirect_error,
                     h.rrf_seconds,
-                    h.reference_seconds
+                    match h.stored_reference {
+                        Some((spp, _)) => format!("stored reference of {spp} paths"),
+                        None => format!("reference {:.1} s beside training", h.reference_seconds),
+                    }
                 );
             }
             let show = |x: Option<f64>| x.map_or("not reached within the curve".into(), |x| format!("{x:.0}x"));

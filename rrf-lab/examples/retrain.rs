@@ -10,6 +10,11 @@
 //!            --split-unfitted-above F (0: fit every node)
 //!   --model PATH: load the model from PATH if it exists, else train it and save it there
 //!   --seam-probe D: also the errors with every light moved ±D in height, and of their mean
+//!   --refine F: a second extraction pass of F × the run's samples, shared among the leaves of the
+//!            run's model (`DIR/model.rrf`, or `--pilot PATH`) in proportion to samples × error^P
+//!            (`--refine-power P`, default 2; 0 spreads them evenly), then training on both passes;
+//!            `--pilot-iterations N` trains that first model instead (one network per leaf, N
+//!            iterations: `rrf_lab::pilot_config`); `--first-pass F` keeps the first F of the samples
 //! ```
 //!
 //! With no change it gives the run's own held-out indirect errors (its
@@ -24,10 +29,10 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
-use rrf::rrf_scene::{GBuffer, Image, SceneFile, edge_pixels, relative_l2};
+use rrf::rrf_scene::{ExtractSettings, Image, PathTracer, SceneFile, SphereMethod, relative_l2};
 use rrf::rrf_train::mlp::Holdout;
 use rrf::{Dataset, PointLight, RrfMode, SceneRrf, ViewInput, render_rrf, train_scene};
-use rrf_lab::DemoConfig;
+use rrf_lab::{DemoConfig, measured_pixels, pilot_config, refine_samples, refine_targets};
 
 fn value<'a>(args: &'a [String], i: &mut usize, flag: &str) -> Result<&'a str, String> {
     *i += 1;
@@ -56,6 +61,11 @@ fn run() -> Result<(), String> {
     let mut changes = Vec::new();
     let mut model_path: Option<PathBuf> = None;
     let mut seam_probe: Option<f32> = None;
+    let mut refine: Option<f64> = None;
+    let mut refine_power = 2.0;
+    let mut pilot: Option<PathBuf> = None;
+    let mut pilot_iterations: Option<usize> = None;
+    let mut first_pass: Option<f64> = None;
     let mut i = 0;
     while i < args.len() {
         let flag = args[i].as_str();
@@ -105,16 +115,84 @@ fn run() -> Result<(), String> {
             }
             "--model" => model_path = Some(PathBuf::from(value(&args, &mut i, flag)?)),
             "--seam-probe" => seam_probe = Some(parse(value(&args, &mut i, flag)?, flag)?),
+            "--pilot" => pilot = Some(PathBuf::from(value(&args, &mut i, flag)?)),
+            "--pilot-iterations" => {
+                let v = value(&args, &mut i, flag)?;
+                pilot_iterations = Some(parse(v, flag)?);
+                changes.push(format!("{flag} {v}"));
+            }
+            "--first-pass" => {
+                let v = value(&args, &mut i, flag)?;
+                first_pass = Some(parse(v, flag)?);
+                changes.push(format!("{flag} {v}"));
+            }
+            "--refine-power" => {
+                let v = value(&args, &mut i, flag)?;
+                refine_power = parse(v, flag)?;
+                changes.push(format!("{flag} {v}"));
+            }
+            "--refine" => {
+                let v = value(&args, &mut i, flag)?;
+                refine = Some(parse(v, flag)?);
+                changes.push(format!("{flag} {v}"));
+            }
             _ => return Err(format!("unknown argument {flag:?} (see the example's header)")),
         }
         i += 1;
     }
     let dir = dir.ok_or("--run DIR (the --out of a cornell_box run) is required")?;
-    let samples = Dataset::read_csv(dir.join("samples.csv")).map_err(|e| e.to_string())?;
+    let mut samples = Dataset::read_csv(dir.join("samples.csv")).map_err(|e| e.to_string())?;
     let file = SceneFile::load(&config.scene).map_err(|e| e.to_string())?;
     let mut train = config.train.clone();
     train.build.seed = config.seed;
     train.view = ViewInput::Ignore;
+    let all = samples.len();
+    if let Some(f) = first_pass {
+        let keep: Vec<usize> = (0..(f * all as f64).round() as usize).collect();
+        samples = samples.subset(&keep).map_err(|e| e.to_string())?;
+    }
+    if let Some(fraction) = refine {
+        let t = Instant::now();
+        let first = match pilot_iterations {
+            Some(n) => train_scene(&samples, &pilot_config(&train, n), &|_| {}).map_err(|e| e.to_string())?.0,
+            None => {
+                SceneRrf::load(pilot.clone().unwrap_or_else(|| dir.join("model.rrf"))).map_err(|e| e.to_string())?
+            }
+        };
+        println!("first model: {} leaves, {:.1} s", first.leaf_count(), t.elapsed().as_secs_f64());
+        let budget = (fraction * all as f64).round() as usize;
+        let targets = refine_targets(&first, budget, refine_power);
+        let settings = ExtractSettings {
+            dirs: config.dirs,
+            spp: config.extract_spp,
+            seed: config.seed,
+            tracer: PathTracer::default().with_light_connections(config.light_connections),
+            ..Default::default()
+        };
+        let t = Instant::now();
+        let (extra, report) =
+            refine_samples(&file, &first, &targets, &SphereMethod::Marsaglia, &settings, 64 * config.configs, &|_| {})
+                .map_err(|e| e.to_string())?;
+        for (t, filled) in targets.iter().zip(&report.filled).filter(|(t, _)| t.quota > 0) {
+            println!(
+                "  object {} leaf {}: error {:.1} %, {} samples, +{} of {}",
+                t.object,
+                t.leaf,
+                100.0 * t.error,
+                t.samples,
+                filled,
+                t.quota
+            );
+        }
+        println!(
+            "second pass: {} samples in {:.1} s ({} configurations, {} candidates)",
+            extra.len(),
+            t.elapsed().as_secs_f64(),
+            report.configurations,
+            report.candidates
+        );
+        samples.append(&extra).map_err(|e| e.to_string())?;
+    }
     let t = Instant::now();
     let model = match &model_path {
         Some(p) if p.exists() => SceneRrf::load(p).map_err(|e| e.to_string())?,
@@ -129,9 +207,7 @@ fn run() -> Result<(), String> {
     let seconds = t.elapsed().as_secs_f64();
 
     let camera = file.camera.with_size(config.size.0, config.size.1).map_err(|e| e.to_string())?;
-    let edges = edge_pixels(&file.scene, &camera, 1e-3);
-    let covered = GBuffer::trace(&file.scene, &camera).coverage();
-    let mask: Vec<bool> = covered.iter().zip(&edges).map(|(&c, &e)| c && !e).collect();
+    let mask = measured_pixels(&file.scene, &camera);
     let light = |position| PointLight { position, intensity: config.intensity };
     let mut held: Vec<(String, Vec<PointLight>)> =
         config.lights.iter().enumerate().map(|(k, &p)| (format!("light{k}"), vec![light(p)])).collect();

@@ -41,6 +41,32 @@ pub struct DemoConfig {
     pub seed: u64,
     /// How the configurations are placed (plain Latin hypercube by default).
     pub design: ConfigDesign,
+    /// A second extraction pass where a first model's errors are; `None`:
+    /// one pass.
+    pub refine: Option<Refine>,
+    /// Whether the held-out indirect references may be read from the
+    /// scene's `references/` directory (rendered beforehand at more paths
+    /// by `cargo run --release -p rrf-lab --example references`) when it
+    /// holds the same renders with at least [`Self::reference_spp`] paths;
+    /// otherwise, and for any other scene or configuration, they are
+    /// rendered.
+    pub stored_references: bool,
+}
+
+/// Samples where the error is ([`crate::refine_targets`]): `configs` is
+/// split into a first pass of `1 − fraction` of them, a pilot model
+/// ([`crate::pilot_config`]) is trained on it, and a second pass adds
+/// `fraction` × the samples a one-pass run would have, shared among the
+/// pilot's leaves by their validation errors. Training then fits the
+/// samples of both passes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Refine {
+    /// The second pass's share of the samples (in `(0, 1)`).
+    pub fraction: f64,
+    /// Levenberg-Marquardt iterations per fit of the pilot.
+    pub pilot_iterations: usize,
+    /// Leaves get samples in proportion to samples × error^`power`.
+    pub power: f64,
 }
 
 /// Held-out light positions: none lies on the Latin hypercube of the
@@ -73,6 +99,8 @@ impl DemoConfig {
             intensity: Vec3::splat(10.0),
             seed: 1,
             design: ConfigDesign::Plain,
+            refine: None,
+            stored_references: true,
         }
     }
 

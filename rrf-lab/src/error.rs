@@ -27,6 +27,14 @@ pub enum LabError {
         /// What the plotting library said.
         reason: String,
     },
+    /// A stored reference or its manifest cannot be read or written.
+    #[error("stored reference {}: {reason}", path.display())]
+    StoredReference {
+        /// The file.
+        path: std::path::PathBuf,
+        /// What went wrong.
+        reason: String,
+    },
     /// A configuration value is unusable.
     #[error("{parameter} = {value}: {reason}")]
     InvalidParameter {

@@ -41,11 +41,14 @@ mod config;
 mod error;
 mod plot;
 mod progress;
+mod refine;
 mod report;
 mod run;
+pub mod stored;
 
-pub use config::DemoConfig;
+pub use config::{DemoConfig, Refine};
 pub use error::LabError;
 pub use progress::{Progress, Quiet};
-pub use report::{CurvePoint, DemoReport, HeldOut, OBJECT_SHARE, ObjectShare, time_to_error};
-pub use run::run;
+pub use refine::{RefineTarget, pilot_config, refine_samples, refine_targets};
+pub use report::{CurvePoint, DemoReport, HeldOut, OBJECT_SHARE, ObjectShare, RefineReport, time_to_error};
+pub use run::{held_out_configurations, measured_pixels, render_reference, run};

@@ -37,6 +37,10 @@ pub struct HeldOut {
     pub box_indirect_error: f64,
     /// Relative noise of the box-filtered reference.
     pub box_reference_noise: f64,
+    /// The paths per pixel of the pixel-centre and box-filtered references
+    /// when both were stored ones ([`DemoConfig::stored_references`]),
+    /// rendered once beforehand; `None` when this run rendered them.
+    pub stored_reference: Option<(u32, u32)>,
     /// Covered pixels whose object had no model.
     pub missing_pixels: usize,
     /// The indirect error over each object of [`DemoReport::objects`]'s
@@ -86,6 +90,26 @@ pub fn time_to_error(curve: &[CurvePoint], error: f64) -> Option<f64> {
     })
 }
 
+/// What the second extraction pass did ([`crate::Refine`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RefineReport {
+    /// Samples of the first pass.
+    pub first_samples: usize,
+    /// Seconds of the first pass, of the pilot's training and of the
+    /// second pass.
+    pub first_seconds: f64,
+    /// See [`RefineReport::first_seconds`].
+    pub pilot_seconds: f64,
+    /// See [`RefineReport::first_seconds`].
+    pub second_seconds: f64,
+    /// Leaves of the pilot.
+    pub pilot_leaves: usize,
+    /// The pilot's leaves, their errors and what each was given.
+    pub targets: Vec<crate::RefineTarget>,
+    /// What the second pass did.
+    pub pass: rrf::rrf_scene::TargetedReport,
+}
+
 /// Everything the main job measured.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DemoReport {
@@ -95,8 +119,10 @@ pub struct DemoReport {
     pub samples: usize,
     /// What extraction did (misses, replaced positions).
     pub extract: ExtractReport,
-    /// Seconds of extraction.
+    /// Seconds of extraction (both passes, and the pilot between them).
     pub extract_seconds: f64,
+    /// The second extraction pass, when there was one.
+    pub refine: Option<RefineReport>,
     /// What training did, leaf by leaf.
     pub train: TrainReport,
     /// The held-out configurations.
@@ -222,7 +248,23 @@ impl DemoReport {
                     self.extract.replaced_lights
                 ),
             ),
-            ("extraction time", format!("{:.1} s", self.extract_seconds)),
+            (
+                "extraction time",
+                match &self.refine {
+                    None => format!("{:.1} s", self.extract_seconds),
+                    Some(r) => format!(
+                        "{:.1} s: first pass {:.1} s ({} samples), pilot model {:.1} s ({} leaves), second pass {:.1} s ({} samples where the pilot's validation errors are, {} configurations drawn)",
+                        self.extract_seconds,
+                        r.first_seconds,
+                        r.first_samples,
+                        r.pilot_seconds,
+                        r.pilot_leaves,
+                        r.second_seconds,
+                        r.pass.samples(),
+                        r.pass.configurations
+                    ),
+                },
+            ),
             ("training time", format!("{:.1} s ({} nodes fitted)", t.wall_seconds, t.nodes_fitted)),
             (
                 "held-out references (beside training), training and references together, error curves",
@@ -362,7 +404,7 @@ impl DemoReport {
             s,
             "\nErrors are relative L2 over the pixels that see geometry ({} pixels whose centre lies on an edge \
              between two objects left out: a path started exactly there loses the directions that leave through \
-             the other surface, so a pixel-centre reference is wrong there), against references of {} paths per pixel \
+             the other surface, so a pixel-centre reference is wrong there), against references of {} \
              (mean of two independent halves; \"reference noise\" is that mean's own relative noise, which the \
              measured errors include; the column after it takes it out in quadrature, √(e² − noise²), since the \
              reference's noise is independent of the model's error). Mean indirect error {:.1} %, largest {:.1} %. The references' paths start at the pixel centres, where the RRF render \
@@ -375,7 +417,7 @@ impl DemoReport {
              `*_rrf_indirect.png`, `*_reference_indirect.png` (each pair shown with one exposure), `*_indirect_error.png` \
              (per-pixel relative error, blue 0 → red ≥ 50 %); EXR files hold the linear values.\n",
             self.edge_pixels,
-            c.reference_spp,
+            self.reference_paths(),
             100.0 * self.mean_indirect_error(),
             100.0 * self.max_indirect_error()
         );
@@ -423,6 +465,7 @@ impl DemoReport {
                 let _ = writeln!(s, "\n**Equal-error speed-up of the RRF over the faster path tracer: {x:.0}×.**");
             }
         }
+        self.refine_table(&mut s);
         let _ = writeln!(s, "\n## Training trace\n\n![training trace](training_trace.svg)\n");
         let _ = writeln!(
             s,
@@ -430,6 +473,53 @@ impl DemoReport {
              training seconds."
         );
         s
+    }
+
+    /// How many paths the references have, and whether they were stored.
+    fn reference_paths(&self) -> String {
+        let stored: Vec<(u32, u32)> = self.held_out.iter().filter_map(|h| h.stored_reference).collect();
+        match stored.first() {
+            Some(&(spp, box_spp)) if stored.len() == self.held_out.len() && stored.iter().all(|s| *s == (spp, box_spp)) => {
+                format!(
+                    "{spp} paths per pixel (the box-filtered ones {box_spp}), stored beside the scene (rendered once by \
+                     `cargo run --release -p rrf-lab --example references`, fixed seeds; this run read them)"
+                )
+            }
+            _ if !stored.is_empty() => "paths per pixel as the stored references beside the scene say (some of them were stored, some rendered by this run)".to_owned(),
+            _ => format!("{} paths per pixel, rendered by this run", self.config.reference_spp),
+        }
+    }
+
+    /// The second extraction pass: each pilot leaf given samples, its
+    /// error and what it got.
+    fn refine_table(&self, s: &mut String) {
+        let Some(r) = &self.refine else { return };
+        let _ = writeln!(s, "\n## Samples where the error is\n");
+        let _ = writeln!(
+            s,
+            "A pilot model ({} leaves, {:.1} s) on the first pass's {} samples; the second pass added {} samples, \
+             each leaf's share in proportion to its samples × its validation error (less its noise floor) squared, \
+             drawing {} configurations. Leaves by share:\n",
+            r.pilot_leaves,
+            r.pilot_seconds,
+            r.first_samples,
+            r.pass.samples(),
+            r.pass.configurations
+        );
+        let _ = writeln!(s, "| object | pilot leaf | pilot error | samples | added |\n| --- | --- | --- | --- | --- |");
+        let mut order: Vec<(usize, &crate::RefineTarget)> = r.targets.iter().enumerate().collect();
+        order.sort_by(|a, b| b.1.quota.cmp(&a.1.quota).then(a.0.cmp(&b.0)));
+        for (k, t) in order {
+            let _ = writeln!(
+                s,
+                "| {} | {} | {:.1} % | {} | {} |",
+                t.object,
+                t.leaf,
+                100.0 * t.error,
+                t.samples,
+                r.pass.filled.get(k).copied().unwrap_or(0)
+            );
+        }
     }
 
     /// "Where the error sits": each object of [`DemoReport::objects`], its

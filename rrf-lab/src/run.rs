@@ -14,7 +14,7 @@ use rrf::{PointLight, RrfMode, SceneRrf, TrainReport, render_rrf, train_scene};
 
 use crate::plot;
 use crate::report::{OBJECT_SHARE, ObjectShare};
-use crate::{CurvePoint, DemoConfig, DemoReport, HeldOut, LabError, Progress};
+use crate::{CurvePoint, DemoConfig, DemoReport, HeldOut, LabError, Progress, RefineReport};
 
 fn write_image(dir: &Path, name: &str, image: &Image, exposure: f32) -> Result<(), LabError> {
     image.write_exr(dir.join(format!("{name}.exr")))?;
@@ -32,7 +32,10 @@ fn exposure(image: &Image, mask: &[bool]) -> f32 {
 }
 
 /// A converged reference: the mean of two independent halves, and the
-/// relative noise of that mean estimated from their difference.
+/// relative noise of that mean estimated from their difference; or the
+/// stored reference of the same render with at least `spp` paths
+/// ([`crate::stored`]) when `stored` says so and one exists. The last value
+/// is `Some(spp)` of a stored one.
 fn reference(
     scene: &Scene,
     camera: &PinholeCamera,
@@ -40,8 +43,33 @@ fn reference(
     spp: u32,
     seed: u64,
     mask: &[bool],
-) -> Result<(Image, f64, f64), LabError> {
+    stored: Option<&Path>,
+) -> Result<(Image, f64, f64, Option<u32>), LabError> {
     let t = Instant::now();
+    if let Some(scene_file) = stored {
+        let key = crate::stored::reference_key(scene, camera, scene.lights(), (mode, filter, PathTracer::default()));
+        if let Some(s) = crate::stored::find_stored(scene_file, &key, spp, (camera.width(), camera.height()))? {
+            return Ok((s.image, t.elapsed().as_secs_f64(), s.noise, Some(s.spp)));
+        }
+    }
+    let (mean, noise) = render_reference(scene, camera, (mode, filter), spp, seed, mask)?;
+    Ok((mean, t.elapsed().as_secs_f64(), noise, None))
+}
+
+/// A converged render of `spp` paths per pixel (the plain path tracer) as
+/// the mean of two independent halves, and the relative noise of that mean
+/// over `mask`, estimated from the halves' difference.
+///
+/// # Errors
+/// As [`render`].
+pub fn render_reference(
+    scene: &Scene,
+    camera: &PinholeCamera,
+    (mode, filter): (Mode, PixelFilter),
+    spp: u32,
+    seed: u64,
+    mask: &[bool],
+) -> Result<(Image, f64), LabError> {
     let half = (spp / 2).max(1);
     let a = render(scene, camera, &RenderSettings { spp: half, mode, seed, filter, ..Default::default() }, &|_| {})?;
     let b = render(
@@ -50,7 +78,6 @@ fn reference(
         &RenderSettings { spp: half, mode, seed: seed ^ 0xABCD_EF01, filter, ..Default::default() },
         &|_| {},
     )?;
-    let seconds = t.elapsed().as_secs_f64();
     let mean = Image::from_pixels(
         a.width(),
         a.height(),
@@ -59,7 +86,36 @@ fn reference(
     // With per-half relative noise σ, ||a − b||/||b|| ≈ √2·σ while the
     // mean's noise is σ/√2: half the relative difference.
     let noise = relative_l2(&a, &b, Some(mask))? / 2.0;
-    Ok((mean, seconds, noise))
+    Ok((mean, noise))
+}
+
+/// The held-out configurations of `config`, named as the run's files are:
+/// each light alone (`light0`, …), then the first two together
+/// (`two_lights`).
+#[must_use]
+pub fn held_out_configurations(config: &DemoConfig) -> Vec<(String, Vec<PointLight>)> {
+    let mut configurations: Vec<(String, Vec<PointLight>)> = config
+        .lights
+        .iter()
+        .enumerate()
+        .map(|(k, &position)| (format!("light{k}"), vec![PointLight { position, intensity: config.intensity }]))
+        .collect();
+    if config.lights.len() >= 2 {
+        let two = config.lights[..2].iter().map(|&position| PointLight { position, intensity: config.intensity });
+        configurations.push(("two_lights".into(), two.collect()));
+    }
+    configurations
+}
+
+/// The pixels every metric counts: covered, and not on an edge between two
+/// objects (a path started there loses the directions that leave through
+/// the other surface, `rrf_scene::edge_pixels`, so the pixel-centre
+/// reference is wrong there, not the RRF).
+#[must_use]
+pub fn measured_pixels(scene: &Scene, camera: &PinholeCamera) -> Vec<bool> {
+    let edges = edge_pixels(scene, camera, 1e-3);
+    let covered = GBuffer::trace(scene, camera).coverage();
+    covered.iter().zip(&edges).map(|(&c, &e)| c && !e).collect()
 }
 
 /// A held-out configuration's references.
@@ -77,6 +133,9 @@ struct References {
     /// box-filtered one (rendered beside training, so longer than alone).
     seconds: f64,
     box_seconds: f64,
+    /// The paths per pixel of the stored indirect references, when they
+    /// were read rather than rendered.
+    stored: Option<(u32, u32)>,
 }
 
 /// The references of the held-out configuration `index` lit by `lights`.
@@ -96,19 +155,21 @@ fn references(
     // edge aliasing, which is not the model's error, so it is reported
     // beside it (`docs/experiments.md`, "Which reference").
     let centre = PixelFilter::Centre;
-    let (indirect, t_ind, noise) =
-        reference(&scene, camera, (Mode::Indirect, centre), config.reference_spp, seed, mask)?;
+    let stored = config.stored_references.then_some(config.scene.as_path());
+    let (indirect, t_ind, noise, stored_spp) =
+        reference(&scene, camera, (Mode::Indirect, centre), config.reference_spp, seed, mask, stored)?;
     // Direct light from point lights at a fixed point is one shadow ray per
     // light, without sampling: one path per half is exact (the test
     // `centre_filter_starts_every_path_at_the_pixel_centre` checks it
     // against `direct_light`).
-    let (direct, t_dir, _) = reference(&scene, camera, (Mode::Direct, centre), 2, seed, mask)?;
+    let (direct, t_dir, _, _) = reference(&scene, camera, (Mode::Direct, centre), 2, seed, mask, None)?;
     // A quarter of the samples: this column is for comparison, and its own
     // noise is reported beside it.
     let box_spp = (config.reference_spp / 4).max(2);
-    let (box_indirect, box_seconds, box_noise) =
-        reference(&scene, camera, (Mode::Indirect, PixelFilter::Box), box_spp, seed ^ 0xB0C5, mask)?;
-    Ok(References { indirect, noise, direct, box_indirect, box_noise, seconds: t_ind + t_dir, box_seconds })
+    let (box_indirect, box_seconds, box_noise, box_stored) =
+        reference(&scene, camera, (Mode::Indirect, PixelFilter::Box), box_spp, seed ^ 0xB0C5, mask, stored)?;
+    let stored = stored_spp.zip(box_stored);
+    Ok(References { indirect, noise, direct, box_indirect, box_noise, seconds: t_ind + t_dir, box_seconds, stored })
 }
 
 /// Runs the main job, writing everything under `out`.
@@ -132,8 +193,11 @@ pub fn run(config: &DemoConfig, out: &Path, progress: &dyn Progress) -> Result<D
     }
 
     // 1. Extraction.
-    let total = (config.configs * config.dirs) as u64;
-    progress.start("extracting training samples", total);
+    let first_configs = match &config.refine {
+        Some(r) => ((1.0 - r.fraction) * config.configs as f64).round().max(1.0) as usize,
+        None => config.configs,
+    };
+    progress.start("extracting training samples", (first_configs * config.dirs) as u64);
     let settings = ExtractSettings {
         dirs: config.dirs,
         spp: config.extract_spp,
@@ -143,34 +207,23 @@ pub fn run(config: &DemoConfig, out: &Path, progress: &dyn Progress) -> Result<D
         ..Default::default()
     };
     let t = Instant::now();
-    let (samples, extract_report): (_, ExtractReport) =
-        extract_scene(&file, config.configs, SphereMethod::Marsaglia, &settings, &|n| progress.advance(n as u64))?;
-    let extract_seconds = t.elapsed().as_secs_f64();
+    let (mut samples, extract_report): (_, ExtractReport) =
+        extract_scene(&file, first_configs, SphereMethod::Marsaglia, &settings, &|n| progress.advance(n as u64))?;
     progress.finish();
+    let refine = match &config.refine {
+        Some(r) => Some(second_pass(&file, config, r, &settings, &mut samples, t.elapsed().as_secs_f64(), progress)?),
+        None => None,
+    };
+    let extract_seconds = t.elapsed().as_secs_f64();
     samples.write_csv(out.join("samples.csv"))?;
 
     // 3. Held-out configurations.
     let camera = file.camera.with_size(config.size.0, config.size.1)?;
-    // Pixels whose centre lies on an edge between two objects are left out
-    // of every metric: a path started there loses the directions that leave
-    // through the other surface (`rrf_scene::edge_pixels`), so the
-    // pixel-centre reference is wrong there, not the RRF.
-    let edges = edge_pixels(&file.scene, &camera, 1e-3);
+    let mask = measured_pixels(&file.scene, &camera);
+    let edge_count = edge_pixels(&file.scene, &camera, 1e-3).iter().filter(|&&e| e).count();
     let gbuffer = GBuffer::trace(&file.scene, &camera);
-    let covered = gbuffer.coverage();
-    let mask: Vec<bool> = covered.iter().zip(&edges).map(|(&c, &e)| c && !e).collect();
-    let edge_count = edges.iter().filter(|&&e| e).count();
     let (objects, object_masks) = object_shares(&file.scene, &gbuffer, &mask);
-    let mut configurations: Vec<(String, Vec<PointLight>)> = config
-        .lights
-        .iter()
-        .enumerate()
-        .map(|(k, &position)| (format!("light{k}"), vec![PointLight { position, intensity: config.intensity }]))
-        .collect();
-    if config.lights.len() >= 2 {
-        let two = config.lights[..2].iter().map(|&position| PointLight { position, intensity: config.intensity });
-        configurations.push(("two_lights".into(), two.collect()));
-    }
+    let configurations = held_out_configurations(config);
 
     // 2. Training (a Lambertian scene's samples say so, and the view
     // direction is left out: `rrf::ViewInput::Auto`), and beside it the
@@ -254,6 +307,7 @@ pub fn run(config: &DemoConfig, out: &Path, progress: &dyn Progress) -> Result<D
             reference_noise: r.noise,
             box_indirect_error: box_error,
             box_reference_noise: r.box_noise,
+            stored_reference: r.stored,
             missing_pixels: frame_full.missing,
             object_errors,
         });
@@ -266,6 +320,7 @@ pub fn run(config: &DemoConfig, out: &Path, progress: &dyn Progress) -> Result<D
         samples: samples.len(),
         extract: extract_report,
         extract_seconds,
+        refine,
         train: train_report,
         held_out,
         curve,
@@ -282,6 +337,52 @@ pub fn run(config: &DemoConfig, out: &Path, progress: &dyn Progress) -> Result<D
     plot::training_trace(&report.train, &out.join("training_trace.svg"))?;
     report.write_markdown(&out.join("report.md"))?;
     Ok(report)
+}
+
+/// Samples where the error is ([`crate::Refine`]): a pilot model on the
+/// first pass's `samples`, then a second pass of `refine.fraction` × the
+/// samples a one-pass run would have (estimated from the first pass's
+/// yield) where the pilot's leaves are worst, appended to `samples`.
+fn second_pass(
+    file: &SceneFile,
+    config: &DemoConfig,
+    refine: &crate::Refine,
+    settings: &ExtractSettings,
+    samples: &mut rrf::Dataset,
+    first_seconds: f64,
+    progress: &dyn Progress,
+) -> Result<RefineReport, LabError> {
+    let first_samples = samples.len();
+    let mut pilot_config = crate::pilot_config(&config.train, refine.pilot_iterations);
+    pilot_config.build.seed = config.seed;
+    progress.start("pilot model (its leaves' errors choose where the second pass samples)", first_samples as u64);
+    let t = Instant::now();
+    let (pilot, _) = train_scene(samples, &pilot_config, &|n| progress.advance(n as u64))?;
+    let pilot_seconds = t.elapsed().as_secs_f64();
+    progress.finish();
+    let first_share = 1.0 - refine.fraction;
+    let budget = (refine.fraction / first_share * first_samples as f64).round() as usize;
+    let targets = crate::refine_targets(&pilot, budget, refine.power);
+    progress.start("second extraction pass (where the pilot's errors are)", budget as u64);
+    let t = Instant::now();
+    // Enough configurations for a leaf a hundred times rarer than average.
+    let max_configurations = 100 * config.configs;
+    let (extra, pass) =
+        crate::refine_samples(file, &pilot, &targets, &SphereMethod::Marsaglia, settings, max_configurations, &|n| {
+            progress.advance(n as u64)
+        })?;
+    let second_seconds = t.elapsed().as_secs_f64();
+    progress.finish();
+    samples.append(&extra)?;
+    Ok(RefineReport {
+        first_samples,
+        first_seconds,
+        pilot_seconds,
+        second_seconds,
+        pilot_leaves: pilot.leaf_count(),
+        targets,
+        pass,
+    })
 }
 
 /// The objects that cover at least [`OBJECT_SHARE`] of the measured
