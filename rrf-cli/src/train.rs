@@ -323,6 +323,7 @@ impl TrainArgs {
                 split_dims,
                 time_budget: self.time_budget,
                 seed: self.seed,
+                ..BuildConfig::default()
             },
             leaf: MlpTrainer::new()
                 .with_hidden(&self.hidden.0)

@@ -109,6 +109,11 @@ pub struct BuildConfig {
     /// The dimensions whose sides may be split (default `[0, 1, 2]`, the
     /// surface position of an RRF input).
     pub split_dims: Vec<usize>,
+    /// Where along the chosen side a node is cut, as a fraction of the side
+    /// from its lower end (default 0.5, the seed's midpoint; in `(0, 1)`).
+    /// Two trees cut at different fractions have their seams in different
+    /// places.
+    pub split_at: f64,
     /// Once this much time has passed, nodes stop splitting and keep their
     /// fit as a leaf (default: no limit). A build that hits the budget is not
     /// reproducible, since where it stops depends on the machine.
@@ -125,6 +130,7 @@ impl Default for BuildConfig {
             min_samples: None,
             max_leaf_samples: None,
             split_dims: vec![0, 1, 2],
+            split_at: 0.5,
             time_budget: None,
             seed: 0,
         }
@@ -267,7 +273,7 @@ type Subtree<P, E> = Result<(Partition<P>, Vec<LeafReport>, usize, f64), BuildEr
 /// errors are both below `config.error_threshold`, at `config.max_depth`,
 /// when the time budget is spent, or when no split leaves both children
 /// with at least the minimum number of samples. Otherwise its box is cut at
-/// the midpoint of its longest side among `config.split_dims` (ties go to
+/// the midpoint (or `config.split_at`) of its longest side among `config.split_dims` (ties go to
 /// the lower dimension); if that cut leaves a child too small, the next
 /// longest side is tried. Samples are routed exactly as
 /// [`KdTree::find`] routes points (`x < mid` below, otherwise above), so a
@@ -299,6 +305,12 @@ pub fn build<F: Fitter>(columns: &[&[f32]], fitter: &F, config: &BuildConfig) ->
     }
     if config.split_dims.is_empty() {
         return Err(BuildError::Config { parameter: "split_dims", reason: "at least one dimension is needed".into() });
+    }
+    if !(config.split_at > 0.0 && config.split_at < 1.0) {
+        return Err(BuildError::Config {
+            parameter: "split_at",
+            reason: format!("{} must lie strictly between 0 and 1", config.split_at),
+        });
     }
     if config.error_threshold.is_nan() || config.error_threshold < 0.0 {
         return Err(BuildError::Config {
@@ -423,9 +435,13 @@ fn choose_split<F: Fitter>(
     dims.dedup();
     for d in dims {
         let (lo, hi) = (bounds.min()[d], bounds.max()[d]);
-        let value = ((f64::from(lo) + f64::from(hi)) / 2.0) as f32;
-        // A side too thin for f32 to hold a midpoint strictly inside it
-        // cannot be split.
+        let value = if ctx.config.split_at == 0.5 {
+            ((f64::from(lo) + f64::from(hi)) / 2.0) as f32
+        } else {
+            (f64::from(lo) + ctx.config.split_at * (f64::from(hi) - f64::from(lo))) as f32
+        };
+        // A side too thin for f32 to hold a cut strictly inside it cannot be
+        // split.
         if !(lo < value && value <= hi) {
             continue;
         }

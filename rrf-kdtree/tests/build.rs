@@ -437,3 +437,28 @@ fn every_leaf_is_reported_done_once() {
     assert_eq!(done, expected);
     assert_eq!(done.iter().map(|d| d.1).sum::<usize>(), 256);
 }
+
+/// `split_at` moves every cut to that fraction of its side: on a 16×16 grid
+/// with a step at x0 = 0.25, cutting at a quarter isolates the step in one
+/// split where midpoints need two; values outside (0, 1) are refused.
+#[test]
+fn split_at_moves_the_cuts_along_their_sides() {
+    let cols = grid(16);
+    let targets: Vec<f64> = cols[0].iter().map(|&x| if x < 0.25 { 1.0 } else { 3.0 }).collect();
+    let r = refs(&cols);
+    let fitter = MeanFitter::new(&targets, 4);
+    let (mid, _) = build(&r, &fitter, &two_d_config()).unwrap();
+    let (quarter, report) = build(&r, &fitter, &BuildConfig { split_at: 0.25, ..two_d_config() }).unwrap();
+    assert_eq!(quarter.leaf_count(), 2, "one cut at the step");
+    assert!(mid.leaf_count() > 2, "midpoints reach the step in two cuts");
+    let Node::Split { dim, value, .. } = quarter.nodes()[0] else { panic!("the root is split") };
+    // The grid's bounding box is [1/32, 31/32] on each axis.
+    let (lo, hi) = (0.5_f32 / 16.0, 15.5_f32 / 16.0);
+    assert_eq!(dim, 0);
+    assert!((value - (lo + 0.25 * (hi - lo))).abs() < 1e-6, "{value}");
+    assert!(report.leaves.iter().all(|l| l.stop == StopReason::Converged));
+    for bad in [0.0, 1.0, -0.1, f64::NAN] {
+        let err = build(&r, &fitter, &BuildConfig { split_at: bad, ..two_d_config() }).unwrap_err();
+        assert!(matches!(err, BuildError::Config { parameter: "split_at", .. }), "{bad}: {err}");
+    }
+}
