@@ -5,7 +5,7 @@
 //!
 //! ```text
 //! cargo run --release -p rrf-lab --example few_lights -- [--seed S] [--size W] [--spp K]
-//!     [--lights 24] [--held-out 6] [--light-scale F] [--out DIR]
+//!     [--held-out-spp H] [--lights 24] [--held-out 6] [--light-scale F] [--out DIR]
 //! ```
 //!
 //! 1. `--lights` light positions from a Latin hypercube over the Cornell
@@ -15,7 +15,9 @@
 //!    ([`choose_held_out`]), so that predicting them is interpolation.
 //! 2. Per-pixel samples (`rrf_scene::extract_pixels`) through the scene
 //!    file's camera at `W`×`W` for every light, `K` paths each, with the
-//!    variance of every target; `train.csv`, `heldout.csv`,
+//!    variance of every target (the held-out lights again at `H` paths
+//!    when `--held-out-spp` is given, so that their targets' own noise
+//!    weighs less in the errors); `train.csv`, `heldout.csv`,
 //!    `train_lights.csv` and `heldout_lights.csv` under `--out` (default
 //!    `target/few_lights`).
 //! 3. On the held-out rows, the relative L2 error of (a) the partitioned RRF
@@ -55,6 +57,9 @@ struct Args {
     /// 128 paths per sample: about 50 s of extraction on two cores (release
     /// build), 185 640 samples.
     spp: u32,
+    /// Paths per held-out sample (0: as `spp`): the held-out targets are the
+    /// measurement's reference, and their noise floor bounds every error.
+    held_out_spp: u32,
     lights: usize,
     held_out: usize,
     /// The light region: the scene's `light_region` scaled about its centre
@@ -69,6 +74,7 @@ impl Default for Args {
             seed: 1,
             size: 92,
             spp: 128,
+            held_out_spp: 0,
             lights: 24,
             held_out: 6,
             light_scale: 1.0,
@@ -90,6 +96,9 @@ fn parse_args(args: &[String]) -> Result<Args, String> {
             "--seed" => a.seed = number(value())?,
             "--size" => a.size = u32::try_from(number(value())?).map_err(|e| format!("--size: {e}"))?,
             "--spp" => a.spp = u32::try_from(number(value())?).map_err(|e| format!("--spp: {e}"))?,
+            "--held-out-spp" => {
+                a.held_out_spp = u32::try_from(number(value())?).map_err(|e| format!("--held-out-spp: {e}"))?;
+            }
             "--lights" => a.lights = number(value())? as usize,
             "--held-out" => a.held_out = number(value())? as usize,
             "--out" => a.out = PathBuf::from(value().ok_or("--out needs a value")?),
@@ -306,7 +315,17 @@ fn run(a: &Args) -> Result<(), Box<dyn std::error::Error>> {
         ks.iter().flat_map(|&k| k * report.covered..(k + 1) * report.covered).collect()
     };
     let train = data.subset(&rows(&train_lights))?;
-    let heldout = data.subset(&rows(&held_sorted))?;
+    let heldout = if a.held_out_spp == 0 || a.held_out_spp == a.spp {
+        data.subset(&rows(&held_sorted))?
+    } else {
+        // The held-out lights again, at their own path count and seed.
+        let held_lights: Vec<_> = held_sorted.iter().map(|&k| lights[k]).collect();
+        let settings = PixelSettings { spp: a.held_out_spp, seed: a.seed ^ 0x4E1D, ..Default::default() };
+        let t = Instant::now();
+        let (h, _) = extract_pixels(&file.scene, &camera, &held_lights, &settings, &|_| {})?;
+        println!("held-out targets: {} paths each, {:.1} s", a.held_out_spp, t.elapsed().as_secs_f64());
+        h
+    };
     train.write_csv(a.out.join("train.csv"))?;
     heldout.write_csv(a.out.join("heldout.csv"))?;
     write_lights(&a.out.join("train_lights.csv"), &lights, &train_lights)?;
@@ -386,7 +405,7 @@ fn run(a: &Args) -> Result<(), Box<dyn std::error::Error>> {
         "held-out noise floor sqrt(sum var / sum |ref|^2) = {:.4} ({} held-out rows, {} paths per sample)\n",
         floor,
         heldout.len(),
-        a.spp
+        if a.held_out_spp == 0 { a.spp } else { a.held_out_spp }
     );
     let _ = writeln!(text, "| method | held-out error | without the noise floor | training error | leaves | seconds |");
     let _ = writeln!(text, "|---|---|---|---|---|---|");
@@ -434,11 +453,12 @@ fn run(a: &Args) -> Result<(), Box<dyn std::error::Error>> {
         started.elapsed().as_secs_f64()
     );
     let command = format!(
-        "cargo run --release -p rrf-lab --example few_lights -- --seed {} --size {} --spp {} --lights {} --held-out {} \
-         --light-scale {} --out {}",
+        "cargo run --release -p rrf-lab --example few_lights -- --seed {} --size {} --spp {} --held-out-spp {} --lights {} \
+         --held-out {} --light-scale {} --out {}",
         a.seed,
         a.size,
         a.spp,
+        a.held_out_spp,
         a.lights,
         a.held_out,
         a.light_scale,
@@ -456,8 +476,8 @@ fn main() -> ExitCode {
         Ok(a) => a,
         Err(e) if e.is_empty() => {
             println!(
-                "cargo run --release -p rrf-lab --example few_lights -- [--seed S] [--size W] [--spp K] [--lights 24] \
-                 [--held-out 6] [--out DIR]\ndefaults: {:?}",
+                "cargo run --release -p rrf-lab --example few_lights -- [--seed S] [--size W] [--spp K] [--held-out-spp H] \
+                 [--lights 24] [--held-out 6] [--light-scale F] [--out DIR]\ndefaults: {:?}",
                 Args::default()
             );
             return ExitCode::SUCCESS;

@@ -10,6 +10,8 @@
 //!            --split-unfitted-above F (0: fit every node)
 //!   --model PATH: load the model from PATH if it exists, else train it and save it there
 //!   --seam-probe D: also the errors with every light moved ±D in height, and of their mean
+//!   --forest F: two models of one network per leaf, one cut at the midpoints, one at the fraction F
+//!            of each side (other seams, another seed), and the error of their mean image
 //!   --refine F: a second extraction pass of F × the run's samples, shared among the leaves of the
 //!            run's model (`DIR/model.rrf`, or `--pilot PATH`) in proportion to samples × error^P
 //!            (`--refine-power P`, default 2; 0 spreads them evenly), then training on both passes;
@@ -62,6 +64,7 @@ fn run() -> Result<(), String> {
     let mut model_path: Option<PathBuf> = None;
     let mut seam_probe: Option<f32> = None;
     let mut refine: Option<f64> = None;
+    let mut forest: Option<f64> = None;
     let mut refine_power = 2.0;
     let mut pilot: Option<PathBuf> = None;
     let mut pilot_iterations: Option<usize> = None;
@@ -115,6 +118,11 @@ fn run() -> Result<(), String> {
             }
             "--model" => model_path = Some(PathBuf::from(value(&args, &mut i, flag)?)),
             "--seam-probe" => seam_probe = Some(parse(value(&args, &mut i, flag)?, flag)?),
+            "--forest" => {
+                let v = value(&args, &mut i, flag)?;
+                forest = Some(parse(v, flag)?);
+                changes.push(format!("{flag} {v}"));
+            }
             "--pilot" => pilot = Some(PathBuf::from(value(&args, &mut i, flag)?)),
             "--pilot-iterations" => {
                 let v = value(&args, &mut i, flag)?;
@@ -194,6 +202,16 @@ fn run() -> Result<(), String> {
         samples.append(&extra).map_err(|e| e.to_string())?;
     }
     let t = Instant::now();
+    let second = match forest {
+        Some(at) => {
+            train.leaf = train.leaf.clone().with_ensemble(1);
+            let mut other = train.clone();
+            other.build.split_at = at;
+            other.build.seed = train.build.seed.wrapping_add(7);
+            Some(train_scene(&samples, &other, &|_| {}).map_err(|e| e.to_string())?.0)
+        }
+        None => None,
+    };
     let model = match &model_path {
         Some(p) if p.exists() => SceneRrf::load(p).map_err(|e| e.to_string())?,
         _ => {
@@ -219,7 +237,21 @@ fn run() -> Result<(), String> {
         let mut scene = file.scene.clone();
         scene.set_lights(lights.clone()).map_err(|e| e.to_string())?;
         let frame = render_rrf(&scene, &camera, &model, lights, RrfMode::Indirect).map_err(|e| e.to_string())?;
-        errors.push(relative_l2(&frame.image, &reference, Some(&mask)).map_err(|e| e.to_string())?);
+        let image = match &second {
+            Some(other) => {
+                let b = render_rrf(&scene, &camera, other, lights, RrfMode::Indirect).map_err(|e| e.to_string())?.image;
+                let error = |img: &Image| relative_l2(img, &reference, Some(&mask)).map_err(|e| e.to_string());
+                println!(
+                    "  {name}: the midpoint tree {:.1} %, the other {:.1} %",
+                    100.0 * error(&frame.image)?,
+                    100.0 * error(&b)?
+                );
+                let pixels = frame.image.pixels().iter().zip(b.pixels()).map(|(x, y)| 0.5 * (*x + *y)).collect();
+                Image::from_pixels(b.width(), b.height(), pixels).map_err(|e| e.to_string())?
+            }
+            None => frame.image.clone(),
+        };
+        errors.push(relative_l2(&image, &reference, Some(&mask)).map_err(|e| e.to_string())?);
         if let Some(d) = seam_probe {
             // The mean of the model's predictions with the lights moved ±d in height: on either
             // side of a light-height split plane near the light, a blend of the two leaves.
