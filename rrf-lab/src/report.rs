@@ -379,7 +379,7 @@ impl DemoReport {
         let _ = writeln!(s, "## Held-out configurations\n");
         let _ = writeln!(
             s,
-            "| configuration | lights | RRF render (s) | RRF indirect only (s) | reference render beside training (s) | indirect error | reference noise | indirect error, reference noise removed | full-image error | indirect error, box-filtered reference (noise) |"
+            "| configuration | lights | RRF render (s) | RRF indirect only (s) | reference render beside training (s; 0 when read from the stored ones) | indirect error | reference noise | indirect error, reference noise removed | full-image error | indirect error, box-filtered reference (noise) |"
         );
         let _ = writeln!(s, "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |");
         for h in &self.held_out {
