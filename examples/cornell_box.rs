@@ -145,7 +145,7 @@ fn main() -> ExitCode {
         config.stored_references = false;
     }
     match refine {
-        Some(f) if f == 0.0 => config.refine = None,
+        Some(0.0) => config.refine = None,
         Some(fraction) => {
             let pilot_iterations = config.refine.map_or(20, |r| r.pilot_iterations);
             let power = config.refine.map_or(2.0, |r| r.power);
