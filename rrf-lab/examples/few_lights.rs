@@ -5,7 +5,7 @@
 //!
 //! ```text
 //! cargo run --release -p rrf-lab --example few_lights -- [--seed S] [--size W] [--spp K]
-//!     [--held-out-spp H] [--lights 24] [--held-out 6] [--light-scale F] [--out DIR]
+//!     [--held-out-spp H] [--lights 24] [--held-out 6] [--light-scale F] [--no-ensemble] [--out DIR]
 //! ```
 //!
 //! 1. `--lights` light positions from a Latin hypercube over the Cornell
@@ -23,7 +23,9 @@
 //! 3. On the held-out rows, the relative L2 error of (a) the partitioned RRF
 //!    trained as the main job trains (`rrf_lab::DemoConfig::default_preset`),
 //!    (b) one 20-10 network on all training rows (ensembles of 1 and 2),
-//!    (c) copying the same pixel's target under the nearest training light;
+//!    (c) copying the same pixel's target under the nearest training light
+//!    (`--no-ensemble` leaves out (b)'s ensemble of 2), (d) one 20-10
+//!    network per object fitted for 100 iterations without early stopping;
 //!    and the noise floor of the held-out targets, the error a perfect
 //!    predictor shows against them. Overall and by held-out light, also in
 //!    `results.md` under `--out`.
@@ -65,6 +67,8 @@ struct Args {
     /// The light region: the scene's `light_region` scaled about its centre
     /// by this factor (1: the whole region).
     light_scale: f32,
+    /// Leave out (b) with two averaged networks (the slowest method).
+    no_ensemble: bool,
     out: PathBuf,
 }
 
@@ -78,6 +82,7 @@ impl Default for Args {
             lights: 24,
             held_out: 6,
             light_scale: 1.0,
+            no_ensemble: false,
             out: PathBuf::from("target/few_lights"),
         }
     }
@@ -108,6 +113,10 @@ fn parse_args(args: &[String]) -> Result<Args, String> {
                 if !(a.light_scale > 0.0 && a.light_scale <= 1.0) {
                     return Err(format!("--light-scale {v}: must be in (0, 1]"));
                 }
+            }
+            "--no-ensemble" => {
+                a.no_ensemble = true;
+                continue;
             }
             "--help" | "-h" => return Err(String::new()),
             other => return Err(format!("unknown argument {other}")),
@@ -358,7 +367,8 @@ fn run(a: &Args) -> Result<(), Box<dyn std::error::Error>> {
     eprintln!("  {}", train_report.summary());
 
     // (b) One network on all training rows.
-    for members in [1, 2] {
+    for members in if a.no_ensemble { &[1][..] } else { &[1, 2][..] } {
+        let members = *members;
         let trainer = config.leaf_for(&train).with_hidden(&[20, 10]).with_ensemble(members);
         eprintln!("training (b), one 20-10 network, ensemble {members} ...");
         let t = Instant::now();
@@ -382,6 +392,28 @@ fn run(a: &Args) -> Result<(), Box<dyn std::error::Error>> {
         });
     }
 
+    // (d) One network per object, fitted without early stopping: with few
+    // lights, the error on the handful a fit would hold out is too noisy to
+    // stop on (docs/experiments.md, "The few-light dataset with its lights
+    // close together").
+    let mut whole = config.clone();
+    whole.build.max_depth = 0;
+    let solver = whole.leaf.solver().clone().with_max_iterations(100);
+    whole.leaf = whole.leaf.clone().with_ensemble(1).with_validation_fraction(0.0).with_solver(solver);
+    eprintln!("training (d), one 20-10 network per object, 100 iterations, no early stopping ...");
+    let t = Instant::now();
+    let (model, whole_report) = train_scene(&train, &whole, &|_| {})?;
+    let seconds = t.elapsed().as_secs_f64();
+    let predicted = model.predict(&heldout)?;
+    let d_row = Row {
+        method: "(d) one 20-10 network per object, no early stopping".into(),
+        held_out: relative(&predicted, &heldout),
+        predicted,
+        train: Some(relative(&model.predict(&train)?, &train)),
+        leaves: Some(whole_report.leaf_count()),
+        seconds,
+    };
+
     // (c) Nearest-light copy. Its "training error" copies every training
     // light from its nearest other training light (leave one light out).
     let t = Instant::now();
@@ -397,6 +429,7 @@ fn run(a: &Args) -> Result<(), Box<dyn std::error::Error>> {
         leaves: None,
         seconds: t.elapsed().as_secs_f64(),
     });
+    table.push(d_row);
 
     // The table.
     let mut text = String::new();
@@ -424,11 +457,20 @@ fn run(a: &Args) -> Result<(), Box<dyn std::error::Error>> {
     }
     // By held-out light: which lights the error comes from.
     let _ = writeln!(text, "\nBy held-out light (held-out error of each method, in the order above):\n");
+    // "(a)", "(b) 1", "(b) 2", "(c)", "(d)": (b)'s ensemble size is its method's last word.
+    let labels: Vec<String> = table
+        .iter()
+        .map(|r| {
+            let first = r.method.split(' ').next().unwrap_or("");
+            if first == "(b)" { format!("(b) {}", r.method.rsplit(' ').next().unwrap_or("")) } else { first.to_owned() }
+        })
+        .collect();
     let _ = writeln!(
         text,
-        "| light | position | nearest training light (distance) | noise floor | (a) | (b) 1 | (b) 2 | (c) |"
+        "| light | position | nearest training light (distance) | noise floor | {} |",
+        labels.join(" | ")
     );
-    let _ = writeln!(text, "|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(text, "|---|---|---|---|{}", "---|".repeat(labels.len()));
     for (j, (&k, &s)) in held_sorted.iter().zip(&source).enumerate() {
         let block = j * report.covered..(j + 1) * report.covered;
         let l = lights[k];
@@ -477,7 +519,7 @@ fn main() -> ExitCode {
         Err(e) if e.is_empty() => {
             println!(
                 "cargo run --release -p rrf-lab --example few_lights -- [--seed S] [--size W] [--spp K] [--held-out-spp H] \
-                 [--lights 24] [--held-out 6] [--light-scale F] [--out DIR]\ndefaults: {:?}",
+                 [--lights 24] [--held-out 6] [--light-scale F] [--no-ensemble] [--out DIR]\ndefaults: {:?}",
                 Args::default()
             );
             return ExitCode::SUCCESS;
