@@ -192,6 +192,10 @@ pub fn run(config: &DemoConfig, out: &Path, progress: &dyn Progress) -> Result<D
         }
     }
 
+    if let Some(r) = &config.refine {
+        check_refine(r)?;
+    }
+
     // 1. Extraction.
     let first_configs = match &config.refine {
         Some(r) => ((1.0 - r.fraction) * config.configs as f64).round().max(1.0) as usize,
@@ -337,6 +341,25 @@ pub fn run(config: &DemoConfig, out: &Path, progress: &dyn Progress) -> Result<D
     plot::training_trace(&report.train, &out.join("training_trace.svg"))?;
     report.write_markdown(&out.join("report.md"))?;
     Ok(report)
+}
+
+/// A [`crate::Refine`] the run can carry out, or the parameter it breaks.
+fn check_refine(r: &crate::Refine) -> Result<(), LabError> {
+    let bad = |parameter, value: String, reason| Err(LabError::InvalidParameter { parameter, value, reason });
+    if !(r.fraction > 0.0 && r.fraction < 1.0) {
+        return bad(
+            "refine.fraction",
+            r.fraction.to_string(),
+            "the second pass's share must lie strictly between 0 and 1",
+        );
+    }
+    if r.pilot_iterations == 0 {
+        return bad("refine.pilot_iterations", "0".into(), "the pilot needs at least one iteration per fit");
+    }
+    if !(r.power.is_finite() && r.power >= 0.0) {
+        return bad("refine.power", r.power.to_string(), "must be finite and at least 0");
+    }
+    Ok(())
 }
 
 /// Samples where the error is ([`crate::Refine`]): a pilot model on the

@@ -50,3 +50,20 @@ fn the_second_pass_goes_where_the_pilot_errs_and_never_reads_the_held_out_set() 
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_second_pass_that_cannot_be_carried_out_is_refused_by_name() {
+    let dir = std::env::temp_dir().join(format!("rrf-refine-bad-{}", std::process::id()));
+    for (refine, parameter) in [
+        (Refine { fraction: 1.0, pilot_iterations: 5, power: 2.0 }, "refine.fraction"),
+        (Refine { fraction: f64::NAN, pilot_iterations: 5, power: 2.0 }, "refine.fraction"),
+        (Refine { fraction: 0.25, pilot_iterations: 0, power: 2.0 }, "refine.pilot_iterations"),
+        (Refine { fraction: 0.25, pilot_iterations: 5, power: -1.0 }, "refine.power"),
+    ] {
+        let mut c = tiny_refined();
+        c.refine = Some(refine);
+        let err = run(&c, &dir, &Quiet).unwrap_err();
+        assert!(matches!(err, rrf_lab::LabError::InvalidParameter { parameter: p, .. } if p == parameter), "{err}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
