@@ -202,6 +202,29 @@ struct Row {
     seconds: f64,
 }
 
+/// A scene model trained on `train` with `config`, as a table row measured
+/// on `heldout`, and its training report.
+fn scene_model_row(
+    method: &str,
+    train: &Dataset,
+    heldout: &Dataset,
+    config: &rrf::TrainConfig,
+) -> Result<(Row, rrf::TrainReport), Box<dyn std::error::Error>> {
+    let t = Instant::now();
+    let (model, report) = train_scene(train, config, &|_| {})?;
+    let seconds = t.elapsed().as_secs_f64();
+    let predicted = model.predict(heldout)?;
+    let row = Row {
+        method: method.into(),
+        held_out: relative(&predicted, heldout),
+        predicted,
+        train: Some(relative(&model.predict(train)?, train)),
+        leaves: Some(report.leaf_count()),
+        seconds,
+    };
+    Ok((row, report))
+}
+
 fn relative(pred: &[Vec3], data: &Dataset) -> f64 {
     relative_in(pred, data, 0..data.len())
 }
@@ -352,18 +375,8 @@ fn run(a: &Args) -> Result<(), Box<dyn std::error::Error>> {
     let mut config = preset.train.clone();
     config.build.seed = a.seed;
     eprintln!("training (a), the partitioned RRF ...");
-    let t = Instant::now();
-    let (model, train_report) = train_scene(&train, &config, &|_| {})?;
-    let seconds = t.elapsed().as_secs_f64();
-    let predicted = model.predict(&heldout)?;
-    table.push(Row {
-        method: "(a) partitioned RRF (main job's training)".into(),
-        held_out: relative(&predicted, &heldout),
-        predicted,
-        train: Some(relative(&model.predict(&train)?, &train)),
-        leaves: Some(train_report.leaf_count()),
-        seconds,
-    });
+    let (row, train_report) = scene_model_row("(a) partitioned RRF (main job's training)", &train, &heldout, &config)?;
+    table.push(row);
     eprintln!("  {}", train_report.summary());
 
     // (b) One network on all training rows.
@@ -401,18 +414,7 @@ fn run(a: &Args) -> Result<(), Box<dyn std::error::Error>> {
     let solver = whole.leaf.solver().clone().with_max_iterations(100);
     whole.leaf = whole.leaf.clone().with_ensemble(1).with_validation_fraction(0.0).with_solver(solver);
     eprintln!("training (d), one 20-10 network per object, 100 iterations, no early stopping ...");
-    let t = Instant::now();
-    let (model, whole_report) = train_scene(&train, &whole, &|_| {})?;
-    let seconds = t.elapsed().as_secs_f64();
-    let predicted = model.predict(&heldout)?;
-    let d_row = Row {
-        method: "(d) one 20-10 network per object, no early stopping".into(),
-        held_out: relative(&predicted, &heldout),
-        predicted,
-        train: Some(relative(&model.predict(&train)?, &train)),
-        leaves: Some(whole_report.leaf_count()),
-        seconds,
-    };
+    let (d_row, _) = scene_model_row("(d) one 20-10 network per object, no early stopping", &train, &heldout, &whole)?;
 
     // (c) Nearest-light copy. Its "training error" copies every training
     // light from its nearest other training light (leave one light out).
