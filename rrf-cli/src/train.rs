@@ -9,7 +9,7 @@ use clap::ValueEnum;
 use rrf::rrf_kdtree::{BuildConfig, BuildError};
 use rrf::rrf_train::Schedule;
 use rrf::rrf_train::ViewInput;
-use rrf::rrf_train::mlp::{Holdout, MlpTrainer, TrainWarning};
+use rrf::rrf_train::mlp::{Holdout, MlpTrainer, Refit, TrainWarning};
 use rrf::{Dataset, LeafRow, Mlp, SceneRrf, TrainConfig, TrainError, TrainReport, train_scene};
 use serde::Serialize;
 
@@ -49,6 +49,17 @@ pub enum HoldoutArg {
     Lights,
     /// Samples drawn at random.
     Samples,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum RefitArg {
+    /// Where the validation held whole lights out (a few lights: the kept network then learns
+    /// from all of them).
+    Lights,
+    /// Never: the validation samples stay out of the kept weights.
+    Never,
+    /// After every fit with validation samples.
+    Always,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -116,6 +127,10 @@ pub struct TrainArgs {
     /// where lights are few and random samples measured better where they are many.
     #[arg(long, value_enum, default_value_t = HoldoutArg::Auto)]
     holdout: HoldoutArg,
+    /// When a leaf's fit is repeated on all its samples, validation ones included, for the
+    /// iterations early stopping chose (the validation error reported stays the first fit's).
+    #[arg(long, value_enum, default_value_t = RefitArg::Lights)]
+    refit: RefitArg,
     /// A split on a light coordinate must leave each child at least this many distinct lights.
     #[arg(long, default_value_t = TrainConfig::default().min_split_lights)]
     min_split_lights: usize,
@@ -126,6 +141,10 @@ pub struct TrainArgs {
     /// Most Levenberg-Marquardt iterations per leaf fit [default: the solver's, 1000].
     #[arg(long, value_parser = parse_at_least_one)]
     max_iterations: Option<usize>,
+    /// Validation failures in a row that end a leaf fit (early stopping's patience) [default: the
+    /// solver's, 6].
+    #[arg(long, value_parser = parse_at_least_one)]
+    max_fail: Option<usize>,
     /// Fraction of each leaf's samples held out for validation (early stopping and the stop rule).
     #[arg(long, allow_negative_numbers = true, value_parser = parse_fraction, default_value_t = 0.3)]
     validation_fraction: f64,
@@ -307,6 +326,9 @@ impl TrainArgs {
         if let Some(n) = self.max_iterations {
             solver = solver.with_max_iterations(n);
         }
+        if let Some(n) = self.max_fail {
+            solver = solver.with_max_fail(n);
+        }
         Ok(TrainConfig {
             split_unfitted_above: (self.split_unfitted_above > 0).then_some(self.split_unfitted_above),
             min_split_lights: self.min_split_lights,
@@ -336,6 +358,11 @@ impl TrainArgs {
                     HoldoutArg::Auto => Holdout::Auto,
                     HoldoutArg::Lights => Holdout::Lights,
                     HoldoutArg::Samples => Holdout::Samples,
+                })
+                .with_refit(match self.refit {
+                    RefitArg::Lights => Refit::Lights,
+                    RefitArg::Never => Refit::Never,
+                    RefitArg::Always => Refit::Always,
                 })
                 .with_ignored_inputs(ignored),
             samples_per_weight: self.samples_per_weight,

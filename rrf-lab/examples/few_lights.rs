@@ -5,7 +5,8 @@
 //!
 //! ```text
 //! cargo run --release -p rrf-lab --example few_lights -- [--seed S] [--size W] [--spp K]
-//!     [--held-out-spp H] [--lights 24] [--held-out 6] [--light-scale F] [--no-ensemble] [--out DIR]
+//!     [--held-out-spp H] [--lights 24] [--held-out 6] [--light-scale F] [--no-ensemble] [--data-only]
+//!     [--out DIR]
 //! ```
 //!
 //! 1. `--lights` light positions from a Latin hypercube over the Cornell
@@ -19,7 +20,7 @@
 //!    when `--held-out-spp` is given, so that their targets' own noise
 //!    weighs less in the errors); `train.csv`, `heldout.csv`,
 //!    `train_lights.csv` and `heldout_lights.csv` under `--out` (default
-//!    `target/few_lights`).
+//!    `target/few_lights`). `--data-only` stops here.
 //! 3. On the held-out rows, the relative L2 error of (a) the partitioned RRF
 //!    trained as the main job trains (`rrf_lab::DemoConfig::default_preset`),
 //!    (b) one 20-10 network on all training rows (ensembles of 1 and 2),
@@ -69,6 +70,7 @@ struct Args {
     light_scale: f32,
     /// Leave out (b) with two averaged networks (the slowest method).
     no_ensemble: bool,
+    data_only: bool,
     out: PathBuf,
 }
 
@@ -83,6 +85,7 @@ impl Default for Args {
             held_out: 6,
             light_scale: 1.0,
             no_ensemble: false,
+            data_only: false,
             out: PathBuf::from("target/few_lights"),
         }
     }
@@ -116,6 +119,10 @@ fn parse_args(args: &[String]) -> Result<Args, String> {
             }
             "--no-ensemble" => {
                 a.no_ensemble = true;
+                continue;
+            }
+            "--data-only" => {
+                a.data_only = true;
                 continue;
             }
             "--help" | "-h" => return Err(String::new()),
@@ -363,6 +370,9 @@ fn run(a: &Args) -> Result<(), Box<dyn std::error::Error>> {
     write_lights(&a.out.join("train_lights.csv"), &lights, &train_lights)?;
     write_lights(&a.out.join("heldout_lights.csv"), &lights, &held_sorted)?;
     println!("{} training rows, {} held-out rows under {}", train.len(), heldout.len(), a.out.display());
+    if a.data_only {
+        return Ok(());
+    }
 
     // The noise floor: what a perfect predictor's error against the noisy targets is.
     let floor = noise_floor(&heldout, 0..heldout.len());

@@ -7,7 +7,8 @@
 //! cargo run --release -p rrf-lab --example retrain -- --run out/s1 --seed 1 [changes]
 //!   changes: --split-dims px,py,pz,nx,ny,nz  --holdout samples|lights  --ensemble K
 //!            --min-split-lights N  --samples-per-weight N  --max-depth N  --threshold E
-//!            --split-unfitted-above F (0: fit every node)
+//!            --split-unfitted-above F (0: fit every node)  --weight-decay D  --max-fail N
+//!            --validation-fraction F  --refit lights|never|always
 //!   --model PATH: load the model from PATH if it exists, else train it and save it there
 //!   --seam-probe D: also the errors with every light moved ±D in height, and of their mean
 //!   --forest F: two models of one network per leaf, one cut at the midpoints, one at the fraction F
@@ -32,7 +33,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use rrf::rrf_scene::{ExtractSettings, Image, PathTracer, SceneFile, SphereMethod, relative_l2};
-use rrf::rrf_train::mlp::Holdout;
+use rrf::rrf_train::mlp::{Holdout, Refit};
 use rrf::{Dataset, PointLight, RrfMode, SceneRrf, ViewInput, render_rrf, train_scene};
 use rrf_lab::{DemoConfig, measured_pixels, pilot_config, refine_samples, refine_targets};
 
@@ -109,6 +110,33 @@ fn run() -> Result<(), String> {
                     "--max-depth" => config.train.build.max_depth = n,
                     _ => config.train.split_unfitted_above = (n > 0).then_some(n),
                 }
+                changes.push(format!("{flag} {v}"));
+            }
+            "--validation-fraction" => {
+                let v = value(&args, &mut i, flag)?;
+                config.train.leaf = config.train.leaf.clone().with_validation_fraction(parse(v, flag)?);
+                changes.push(format!("{flag} {v}"));
+            }
+            "--refit" => {
+                let v = value(&args, &mut i, flag)?;
+                let refit = match v {
+                    "lights" => Refit::Lights,
+                    "never" => Refit::Never,
+                    "always" => Refit::Always,
+                    _ => return Err(format!("{flag}: lights, never or always, not {v:?}")),
+                };
+                config.train.leaf = config.train.leaf.clone().with_refit(refit);
+                changes.push(format!("{flag} {v}"));
+            }
+            "--weight-decay" => {
+                let v = value(&args, &mut i, flag)?;
+                config.train.leaf = config.train.leaf.clone().with_weight_decay(parse(v, flag)?);
+                changes.push(format!("{flag} {v}"));
+            }
+            "--max-fail" => {
+                let v = value(&args, &mut i, flag)?;
+                let solver = config.train.leaf.solver().clone().with_max_fail(parse(v, flag)?);
+                config.train.leaf = config.train.leaf.clone().with_solver(solver);
                 changes.push(format!("{flag} {v}"));
             }
             "--threshold" => {

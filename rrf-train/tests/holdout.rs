@@ -10,7 +10,7 @@ use rrf_core::{
     Layout,
     data::{Dataset, Sample},
 };
-use rrf_train::mlp::{Holdout, ITERATIONS_PAST_DEADLINE, MlpTrainer, TrainWarning, light_ids, noise_floor};
+use rrf_train::mlp::{Holdout, ITERATIONS_PAST_DEADLINE, MlpTrainer, Refit, TrainWarning, light_ids, noise_floor};
 use rrf_train::{LevenbergMarquardt, Termination};
 
 /// `lights` light positions with `per_light` samples each: a smooth target
@@ -145,4 +145,87 @@ fn a_passed_deadline_leaves_a_few_iterations_and_says_so() {
             .iter()
             .all(|r| r.iterations <= ITERATIONS_PAST_DEADLINE || r.termination == Termination::TimeBudget)
     );
+}
+
+/// Relative L2 error of a fitted leaf on `data` (the reference evaluation).
+fn error_on(leaf: &rrf_core::model::Leaf, data: &Dataset) -> f64 {
+    let mut acc = rrf_core::data::RelativeL2::default();
+    let cols = data.input_columns();
+    for i in 0..data.len() {
+        let raw: Vec<f32> = cols.iter().map(|c| c[i]).collect();
+        acc.add(leaf.eval_raw(rrf_core::EvalOptions::reference(), &raw).unwrap(), data.target_rgb(i).unwrap());
+    }
+    acc.value()
+}
+
+/// With whole lights held out, the kept network is fitted again on every
+/// sample for the iterations early stopping chose, from the same initial
+/// weights; the validation error stays the first fit's, and on lights
+/// neither fit saw the refitted network is the better one.
+#[test]
+fn a_fit_validated_on_whole_lights_is_repeated_on_every_sample() {
+    let data = lit_dataset(12, 60, None, 3);
+    let trainer = MlpTrainer::new().with_hidden(&[8]).with_solver(LevenbergMarquardt::new().with_max_iterations(40));
+    let refit = trainer.train(&data, &mut StdRng::seed_from_u64(4)).unwrap();
+    let never = trainer.clone().with_refit(Refit::Never).train(&data, &mut StdRng::seed_from_u64(4)).unwrap();
+    assert_eq!(refit.validation_indices, never.validation_indices);
+    assert_eq!(refit.validation_error, never.validation_error);
+    assert_eq!(refit.initial_parameters, never.initial_parameters);
+    assert!(never.refit_reports.is_empty());
+    let kept = match never.report.termination {
+        Termination::ValidationStop { best_iteration } => best_iteration,
+        _ => never.report.iterations,
+    };
+    assert_eq!(refit.refit_reports.len(), 1);
+    assert_eq!(refit.refit_reports[0].iterations, kept.max(1));
+    assert_ne!(refit.parameters, never.parameters);
+    let unseen = lit_dataset(8, 60, None, 99);
+    let (e_refit, e_never) = (error_on(&refit.leaf, &unseen), error_on(&never.leaf, &unseen));
+    assert!(e_refit < e_never, "unseen lights: refit {e_refit:.4}, without {e_never:.4}");
+}
+
+/// Where validation rows are drawn at random (many lights, a few samples
+/// each: the main job's design) nothing is refitted and the fit is the same
+/// to the bit as without refits.
+#[test]
+fn random_validation_rows_are_not_refitted() {
+    let many = lit_dataset(250, 4, None, 1);
+    let auto = small_trainer().train(&many, &mut StdRng::seed_from_u64(2)).unwrap();
+    let never = small_trainer().with_refit(Refit::Never).train(&many, &mut StdRng::seed_from_u64(2)).unwrap();
+    assert!(auto.refit_reports.is_empty());
+    assert_eq!(auto.parameters, never.parameters);
+    let always = small_trainer().with_refit(Refit::Always).train(&many, &mut StdRng::seed_from_u64(2)).unwrap();
+    assert_eq!(always.refit_reports.len(), 1);
+    assert_eq!(always.validation_error, never.validation_error);
+}
+
+/// The held-out lights are drawn from those inside the box of all the
+/// lights first: a corner light would measure extrapolation, which is not
+/// what a model trained on a light region is asked for.
+#[test]
+fn held_out_lights_are_inside_the_others_box() {
+    let data = lit_dataset(20, 50, None, 5);
+    let (ids, count) = light_ids(&data);
+    let cols: Vec<&[f32]> = (Layout::LIGHT..Layout::LIGHT + 3).map(|k| data.input(k).unwrap()).collect();
+    let mut first = vec![usize::MAX; count];
+    for (i, &g) in ids.iter().enumerate().rev() {
+        first[g as usize] = i;
+    }
+    let (lo, hi) = (0..3)
+        .map(|c| {
+            first.iter().map(|&i| cols[c][i]).fold((f32::INFINITY, f32::NEG_INFINITY), |(l, h), x| (l.min(x), h.max(x)))
+        })
+        .fold((Vec::new(), Vec::new()), |(mut l, mut h), (a, b)| {
+            l.push(a);
+            h.push(b);
+            (l, h)
+        });
+    let inner = |g: u32| (0..3).all(|c| lo[c] < cols[c][first[g as usize]] && cols[c][first[g as usize]] < hi[c]);
+    let inner_count = (0..count as u32).filter(|&g| inner(g)).count();
+    assert!(inner_count >= 6 && inner_count < count, "{inner_count} inner lights of {count}");
+    for seed in 0..8 {
+        let fit = small_trainer().train(&data, &mut StdRng::seed_from_u64(seed)).unwrap();
+        assert_eq!(fit.validation_lights, 6);
+        assert!(fit.validation_indices.iter().all(|&i| inner(ids[i])), "seed {seed}: a corner light held out");
+    }
 }

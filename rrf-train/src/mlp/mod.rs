@@ -11,6 +11,6 @@ pub use init::Initialisation;
 pub use network::{Activations, Network};
 pub use problem::{DEFAULT_BLOCK_SAMPLES, MlpProblem, Samples};
 pub use trainer::{
-    AUTO_SAMPLES_PER_LIGHT, Holdout, ITERATIONS_PAST_DEADLINE, MIN_HOLDOUT_LIGHTS, MlpTrainer, SAMPLES_PER_WEIGHT,
-    TrainWarning, TrainedLeaf, distinct_lights, light_ids, noise_floor,
+    AUTO_SAMPLES_PER_LIGHT, Holdout, ITERATIONS_PAST_DEADLINE, MIN_HOLDOUT_LIGHTS, MlpTrainer, Refit,
+    SAMPLES_PER_WEIGHT, TrainWarning, TrainedLeaf, distinct_lights, light_ids, noise_floor,
 };

@@ -14,7 +14,7 @@ use rrf_core::{
 
 use super::{Initialisation, MlpProblem, Network, Samples};
 use crate::error::{Result, TrainError};
-use crate::{LevenbergMarquardt, Report};
+use crate::{LevenbergMarquardt, Report, Termination};
 
 /// Samples per weight below which [`TrainWarning::FewSamples`] is raised
 /// (DESIGN §1: 8–10× as many samples as weights).
@@ -61,6 +61,24 @@ pub enum Holdout {
 /// lights out: per-pixel data has hundreds per light in a leaf, the main
 /// job's design about 2.
 pub const AUTO_SAMPLES_PER_LIGHT: usize = 16;
+
+/// Whether a fit is repeated on all its samples, validation ones included,
+/// once early stopping has chosen its length.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Refit {
+    /// Where the validation held whole lights out (a few lights: 18 lights
+    /// with 6 held out leave the network 12 to learn the light dependence
+    /// from). Each network is fitted again from its initial weights on every
+    /// sample for the iterations the validation chose; the validation error
+    /// reported is the first fit's, the estimate on lights it had not seen
+    /// (`docs/experiments.md`, "Refits and inner held-out lights").
+    #[default]
+    Lights,
+    /// Never: the validation samples stay out of the kept weights.
+    Never,
+    /// After every fit with validation samples.
+    Always,
+}
 
 /// Something a user should know about a fit that is not an error.
 #[derive(Debug, Clone, PartialEq)]
@@ -131,6 +149,7 @@ pub struct MlpTrainer {
     block_samples: usize,
     ignored_inputs: Vec<usize>,
     holdout: Holdout,
+    refit: Refit,
     deadline: Option<Instant>,
 }
 
@@ -167,8 +186,12 @@ pub struct TrainedLeaf {
     pub member_parameters: Vec<Vec<f64>>,
     /// Relative L2 error (DESIGN §3) of the leaf on its training samples.
     pub train_error: f64,
-    /// Relative L2 error on the validation samples, if any.
+    /// Relative L2 error on the validation samples, if any; after a refit
+    /// ([`Refit`]), that of the first fit, which had not seen them.
     pub validation_error: Option<f64>,
+    /// The solver's report of each member's refit on all samples, in order;
+    /// empty when the fit was not repeated ([`Refit`]).
+    pub refit_reports: Vec<Report>,
     /// The relative L2 error a perfect model would show on the training
     /// samples because of the targets' own noise, `√(Σ var / Σ ‖y‖²)`, when
     /// the samples carry variances ([`noise_floor`]).
@@ -178,7 +201,8 @@ pub struct TrainedLeaf {
     /// Distinct light positions among the validation samples (with
     /// [`Holdout::Lights`], none of them is among the training samples').
     pub validation_lights: usize,
-    /// Dataset indices of the training samples.
+    /// Dataset indices of the training samples (of the first fit: a refit
+    /// fits the kept weights on every sample).
     pub train_indices: Vec<usize>,
     /// Dataset indices of the validation samples.
     pub validation_indices: Vec<usize>,
@@ -208,6 +232,7 @@ impl MlpTrainer {
             block_samples: super::DEFAULT_BLOCK_SAMPLES,
             ignored_inputs: Vec::new(),
             holdout: Holdout::default(),
+            refit: Refit::default(),
             deadline: None,
         }
     }
@@ -223,6 +248,19 @@ impl MlpTrainer {
     pub fn with_holdout(mut self, holdout: Holdout) -> Self {
         self.holdout = holdout;
         self
+    }
+
+    /// When a fit is repeated on all its samples (default [`Refit::Lights`]).
+    #[must_use]
+    pub fn with_refit(mut self, refit: Refit) -> Self {
+        self.refit = refit;
+        self
+    }
+
+    /// When a fit is repeated on all its samples.
+    #[must_use]
+    pub fn refit(&self) -> Refit {
+        self.refit
     }
 
     /// A wall-clock deadline for the fit (default none): every network's
@@ -434,7 +472,7 @@ impl MlpTrainer {
             warnings.push(TrainWarning::FewLights { lights: lights.count });
         }
         let (mut train_indices, mut validation_indices) = if by_light && lights.count >= MIN_HOLDOUT_LIGHTS {
-            split_by_group(&lights.group, lights.count, n_val, rng)
+            split_by_group(&lights.group, lights.count, &lights.inner, n_val, rng)
         } else {
             let mut order: Vec<usize> = (0..n).collect();
             order.shuffle(rng);
@@ -467,19 +505,50 @@ impl MlpTrainer {
             }
             members.push(best.expect("at least one restart"));
         }
-        // One member averages to itself (same shape, same parameters).
-        let fitted: Vec<&[f64]> = members.iter().map(|m| m.0.as_slice()).collect();
+        let merged = |members: &[(Vec<f64>, Report, Vec<f64>)]| -> Result<(Network, Vec<f64>, Leaf)> {
+            // One member averages to itself (same shape, same parameters).
+            let fitted: Vec<&[f64]> = members.iter().map(|m| m.0.as_slice()).collect();
+            let (network, parameters) = net.average(&fitted)?;
+            let mlp = Mlp::from_f64_parameters(network.n_in(), network.hidden(), 3, &parameters)?;
+            let leaf = Leaf::new(mask.clone(), input_norm.clone(), output_norm.clone(), mlp)?;
+            Ok((network, parameters, leaf))
+        };
+        let (mut network, mut parameters, mut leaf) = merged(&members)?;
+        let validation_error =
+            (!validation_indices.is_empty()).then(|| leaf_error(&leaf, dataset, &validation_indices)).transpose()?;
+        let refit = !validation_indices.is_empty()
+            && match self.refit {
+                Refit::Lights => by_light && lights.count >= MIN_HOLDOUT_LIGHTS,
+                Refit::Never => false,
+                Refit::Always => true,
+            };
+        let mut refit_reports = Vec::new();
+        if refit {
+            let all: Vec<usize> = (0..n).collect();
+            let mut whole = MlpProblem::new(net.clone(), samples(&all)?, None)?
+                .with_weight_decay(self.weight_decay)?
+                .with_block_samples(self.block_samples)?;
+            for member in &mut members {
+                // The iterations early stopping kept (all of them when it did not stop the fit).
+                let kept = match member.1.termination {
+                    Termination::ValidationStop { best_iteration } => best_iteration,
+                    _ => member.1.iterations,
+                };
+                let solver = self.solver_now();
+                let iterations = kept.max(1).min(solver.max_iterations());
+                let (params, report) =
+                    solver.with_max_iterations(iterations).minimize_streaming(&mut whole, &member.2)?;
+                member.0 = params;
+                refit_reports.push(report);
+            }
+            (network, parameters, leaf) = merged(&members)?;
+        }
         let initial: Vec<&[f64]> = members.iter().map(|m| m.2.as_slice()).collect();
-        let (network, parameters) = net.average(&fitted)?;
         let initial_parameters = net.average(&initial)?.1;
         let (member_parameters, member_reports): (Vec<Vec<f64>>, Vec<Report>) =
             members.into_iter().map(|m| (m.0, m.1)).unzip();
         let report = member_reports[0].clone();
-        let mlp = Mlp::from_f64_parameters(network.n_in(), network.hidden(), 3, &parameters)?;
-        let leaf = Leaf::new(mask, input_norm, output_norm, mlp)?;
         let train_error = leaf_error(&leaf, dataset, &train_indices)?;
-        let validation_error =
-            (!validation_indices.is_empty()).then(|| leaf_error(&leaf, dataset, &validation_indices)).transpose()?;
         if self.deadline.is_some_and(|d| Instant::now() >= d) {
             warnings.push(TrainWarning::DeadlineReached);
         }
@@ -493,6 +562,7 @@ impl MlpTrainer {
             member_parameters,
             train_error,
             validation_error,
+            refit_reports,
             train_noise: noise_floor(dataset, &train_indices),
             validation_noise: (!validation_indices.is_empty())
                 .then(|| noise_floor(dataset, &validation_indices))
@@ -527,6 +597,9 @@ impl MlpTrainer {
 struct LightGroups {
     group: Vec<u32>,
     count: usize,
+    /// Per group, whether its light lies strictly inside the box of all the
+    /// groups' lights in every coordinate that varies.
+    inner: Vec<bool>,
 }
 
 /// Each sample's light position as a group id, in order of first
@@ -553,7 +626,19 @@ fn light_groups(dataset: &Dataset) -> LightGroups {
             *ids.entry(key).or_insert(next)
         })
         .collect();
-    LightGroups { group, count: ids.len() }
+    let mut positions = vec![[0.0f32; 3]; ids.len()];
+    for (key, &g) in &ids {
+        positions[g as usize] = key.map(f32::from_bits);
+    }
+    let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
+    for p in &positions {
+        for c in 0..3 {
+            lo[c] = lo[c].min(p[c]);
+            hi[c] = hi[c].max(p[c]);
+        }
+    }
+    let inner = positions.iter().map(|p| (0..3).all(|c| lo[c] == hi[c] || (lo[c] < p[c] && p[c] < hi[c]))).collect();
+    LightGroups { group, count: ids.len(), inner }
 }
 
 /// Distinct groups among the samples `idx`.
@@ -565,15 +650,27 @@ fn distinct(group: &[u32], idx: &[usize]) -> usize {
 }
 
 /// Training and validation indices with whole groups held out: groups in a
-/// random order join the validation set until it has at least `n_val`
-/// samples, leaving at least one group to train on.
-fn split_by_group<R: Rng + ?Sized>(group: &[u32], count: usize, n_val: usize, rng: &mut R) -> (Vec<usize>, Vec<usize>) {
+/// random order, those `inner` first, join the validation set until it has
+/// at least `n_val` samples, leaving at least one group to train on.
+///
+/// Inner groups first because a model is evaluated on lights inside the
+/// region it was trained on: a held-out light at a corner of the others'
+/// box measures extrapolation, whose error rises from the first iterations
+/// and stopped the few-light fits after 3 of them (`docs/experiments.md`).
+fn split_by_group<R: Rng + ?Sized>(
+    group: &[u32],
+    count: usize,
+    inner: &[bool],
+    n_val: usize,
+    rng: &mut R,
+) -> (Vec<usize>, Vec<usize>) {
     let mut sizes = vec![0usize; count];
     for &g in group {
         sizes[g as usize] += 1;
     }
     let mut order: Vec<usize> = (0..count).collect();
     order.shuffle(rng);
+    order.sort_by_key(|&g| !inner[g]);
     let mut held = vec![false; count];
     let mut taken = 0;
     for &g in &order[..count - 1] {
