@@ -139,7 +139,7 @@ fn a_partition_fits_what_one_network_cannot() {
     let text = String::from_utf8(csv).unwrap();
     assert!(text.starts_with(
         "object,leaf,depth,samples,train_error,validation_error,lm_iterations,termination,stop,seconds,\
-         validation_samples,validation_lights,train_noise,validation_noise,budget_cut,px_lo,px_hi"
+         validation_samples,validation_lights,train_noise,validation_noise,budget_cut,refit_iterations,px_lo,px_hi"
     ));
     assert_eq!(text.lines().count(), report.leaf_count() + 1);
 }
@@ -347,6 +347,32 @@ fn light_splits_keep_enough_lights_on_each_side() {
     assert!(light_splits(&config) > 0, "the light's x is the longest side and the data need the split");
     config.min_split_lights = 5;
     assert_eq!(light_splits(&config), 0);
+}
+
+/// Leaves validated on whole lights are fitted again on all their samples,
+/// and the report says for how many iterations; with random validation rows
+/// none is.
+#[test]
+fn the_report_lists_the_refits_of_leaves_validated_on_whole_lights() {
+    let data = few_lights(8, 300);
+    let config = small(&[4], 300, 2, 20, 1);
+    let (_, report) = train(&data, &config).unwrap();
+    let refitted: Vec<_> = report.leaves.iter().filter(|l| l.refit_iterations.is_some()).collect();
+    assert!(!refitted.is_empty(), "{:?}", report.leaves);
+    for l in &refitted {
+        assert!(l.validation_lights >= 1 && (1..=20).contains(&l.refit_iterations.unwrap()), "{l:?}");
+    }
+    let mut csv = Vec::new();
+    report.write_csv_to(&mut csv).unwrap();
+    let text = String::from_utf8(csv).unwrap();
+    let column = text.lines().next().unwrap().split(',').position(|c| c == "refit_iterations").unwrap();
+    let filled = text.lines().skip(1).filter(|l| !l.split(',').nth(column).unwrap().is_empty()).count();
+    assert_eq!(filled, refitted.len());
+
+    let mut random = config.clone();
+    random.leaf = random.leaf.clone().with_holdout(rrf_train::mlp::Holdout::Samples);
+    let (_, report) = train(&data, &random).unwrap();
+    assert!(report.leaves.iter().all(|l| l.refit_iterations.is_none()));
 }
 
 /// The time budget bounds the wall time: fits in progress stop by it, and

@@ -20,6 +20,7 @@ pub(super) struct LeafFit {
     pub validation_lights: usize,
     pub train_noise: Option<f64>,
     pub validation_noise: Option<f64>,
+    pub refit_iterations: Option<usize>,
 }
 
 /// Trains a leaf network on a node's samples with [`MlpTrainer`], and
@@ -62,6 +63,7 @@ impl Fitter for LeafFitter<'_> {
                 validation_lights: t.validation_lights,
                 train_noise: t.train_noise,
                 validation_noise: t.validation_noise,
+                refit_iterations: t.refit_reports.first().map(|r| r.iterations),
             },
         })
     }

@@ -208,6 +208,7 @@ pub fn train_scene(
                 validation_noise: fit.validation_noise,
                 budget_cut: fit.termination == crate::Termination::TimeBudget
                     || fit.warnings.contains(&TrainWarning::DeadlineReached),
+                refit_iterations: fit.refit_iterations,
             });
         }
         let first = leaves.len() - report.leaves.len();

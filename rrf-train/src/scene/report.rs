@@ -55,6 +55,10 @@ pub struct LeafRow {
     /// The time budget stopped the fit early (or left it only
     /// [`crate::mlp::ITERATIONS_PAST_DEADLINE`] iterations).
     pub budget_cut: bool,
+    /// The iterations of the fit's repetition on all the leaf's samples
+    /// ([`crate::mlp::Refit`]; of the first network with an ensemble), if
+    /// it was repeated.
+    pub refit_iterations: Option<usize>,
 }
 
 impl LeafRow {
@@ -174,7 +178,8 @@ impl TrainReport {
     /// Writes the per-leaf table as CSV: `object,leaf,depth,samples,
     /// train_error,validation_error,lm_iterations,termination,stop,seconds,
     /// validation_samples,validation_lights,train_noise,validation_noise,
-    /// budget_cut` (noise empty without variances),
+    /// budget_cut,refit_iterations` (noise and refit empty without variances
+    /// or a refit),
     /// then `<column>_lo,<column>_hi` of the leaf's box for every raw input
     /// column (`px_lo,px_hi,…`).
     ///
@@ -186,7 +191,7 @@ impl TrainReport {
         write!(
             w,
             "object,leaf,depth,samples,train_error,validation_error,lm_iterations,termination,stop,seconds,\
-             validation_samples,validation_lights,train_noise,validation_noise,budget_cut"
+             validation_samples,validation_lights,train_noise,validation_noise,budget_cut,refit_iterations"
         )?;
         for k in 0..dim {
             let name = layout.and_then(|l| l.column_name(k)).unwrap_or_else(|| format!("x{k}"));
@@ -211,12 +216,13 @@ impl TrainReport {
             let noise = |f: Option<f64>| f.map_or(String::new(), |f| format!("{f:e}"));
             write!(
                 w,
-                ",{},{},{},{},{}",
+                ",{},{},{},{},{},{}",
                 l.validation_samples,
                 l.validation_lights,
                 noise(l.train_noise),
                 noise(l.validation_noise),
-                l.budget_cut
+                l.budget_cut,
+                l.refit_iterations.map_or(String::new(), |n| n.to_string())
             )?;
             for (lo, hi) in l.bounds.min().iter().zip(l.bounds.max()) {
                 write!(w, ",{lo:?},{hi:?}")?;
