@@ -115,7 +115,9 @@ pub enum TrainWarning {
 /// hidden units, 3 linear outputs) is fitted from random initial weights by
 /// [`LevenbergMarquardt::minimize_streaming`] with early stopping on the
 /// validation cost. With restarts, the best of several initial draws (by
-/// validation cost, or training cost without validation) is kept.
+/// validation cost, or training cost without validation) is kept. Where the
+/// validation held whole lights out, the kept networks are then fitted again
+/// on every sample for the iterations early stopping chose ([`Refit`]).
 ///
 /// ```
 /// use rand::SeedableRng;
