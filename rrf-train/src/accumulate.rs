@@ -7,6 +7,8 @@
 //! therefore the same with or without the `rayon` feature and for any number
 //! of threads: results are bit-identical.
 
+use std::sync::Mutex;
+
 use nalgebra::DMatrix;
 
 use crate::NormalEquations;
@@ -40,26 +42,72 @@ fn run_groups<T: Send>(n_blocks: usize, work: impl Fn(std::ops::Range<usize>) ->
 /// `fill(b, jt, e)` writes block `b` **transposed**: column `i` of `jt`
 /// (`n × block_rows`) is the gradient of residual `e[i]`; it returns how
 /// many of the `block_rows` columns it filled (the last block may be short).
-/// With the `rayon` feature, groups of blocks run in parallel; the result is
-/// bit-identical either way (see the module docs).
+/// It must write every entry of the columns it fills: the buffers hold an
+/// earlier block's values, not zeros. With the `rayon` feature, groups of
+/// blocks run in parallel; the result is bit-identical either way (see the
+/// module docs).
 pub fn accumulate_blocks<F>(normal: &mut NormalEquations, block_rows: usize, n_blocks: usize, fill: F)
 where
     F: Fn(usize, &mut DMatrix<f64>, &mut [f64]) -> usize + Sync + Send,
 {
     let n = normal.parameter_count();
     let partials = run_groups(n_blocks, |range| {
-        let mut acc = NormalEquations::zeros(n);
-        let mut jt = DMatrix::zeros(n, block_rows);
-        let mut e = vec![0.0; block_rows];
+        let mut s = Scratch::take(n, block_rows);
         for b in range {
-            let rows = fill(b, &mut jt, &mut e).min(block_rows);
-            acc.add_block(&jt.columns(0, rows), &e[..rows]);
+            let rows = fill(b, &mut s.jt, &mut s.e).min(block_rows);
+            s.acc.add_lower(&s.jt.as_slice()[..n * rows], &s.e[..rows]);
         }
-        acc
+        s
     });
     normal.clear();
     for p in &partials {
-        normal.merge(p);
+        normal.merge(&p.acc);
+    }
+    // Only the panels on and below the diagonal were summed.
+    normal.mirror_lower();
+    Scratch::give_back(partials);
+}
+
+/// One group's buffers: its partial sums, the transposed block and its
+/// residuals. A fit accumulates thousands of times with the same sizes, and
+/// fresh buffers of megabytes each cost page faults every time (9 % of the
+/// main job's training in a profile), so they are kept for the next call.
+struct Scratch {
+    acc: NormalEquations,
+    jt: DMatrix<f64>,
+    e: Vec<f64>,
+}
+
+/// Buffers kept between calls (at most [`GROUPS`] of the last sizes used).
+static POOL: Mutex<Vec<Scratch>> = Mutex::new(Vec::new());
+
+impl Scratch {
+    /// Buffers for `n` parameters and blocks of `rows` residuals, the
+    /// partial sums zeroed.
+    fn take(n: usize, rows: usize) -> Self {
+        let kept = POOL.lock().ok().and_then(|mut pool| {
+            let i = pool.iter().position(|s| s.acc.parameter_count() == n && s.e.len() == rows)?;
+            Some(pool.swap_remove(i))
+        });
+        match kept {
+            Some(mut s) => {
+                s.acc.clear();
+                s
+            }
+            None => Self { acc: NormalEquations::zeros(n), jt: DMatrix::zeros(n, rows), e: vec![0.0; rows] },
+        }
+    }
+
+    fn give_back(used: Vec<Scratch>) {
+        if let Ok(mut pool) = POOL.lock() {
+            // Sizes of another problem make room for these.
+            if let Some(s) = used.first() {
+                let (n, rows) = (s.acc.parameter_count(), s.e.len());
+                pool.retain(|p| p.acc.parameter_count() == n && p.e.len() == rows);
+            }
+            pool.extend(used);
+            pool.truncate(GROUPS * 2);
+        }
     }
 }
 
@@ -81,6 +129,43 @@ mod tests {
         for n_blocks in [0, 1, 5, 16, 17, 100] {
             let all: Vec<usize> = groups(n_blocks).flatten().collect();
             assert_eq!(all, (0..n_blocks).collect::<Vec<_>>());
+        }
+    }
+
+    /// The kept buffers of one call do not leak into the next: a second
+    /// accumulation of other values gives what adding its blocks one by one
+    /// gives, to the bit.
+    #[test]
+    fn kept_buffers_do_not_change_the_sums() {
+        let (n, rows, blocks) = (150, 12, 20);
+        let value = |seed: f64, r: usize, c: usize| ((r * n + c) as f64 * 0.37 + seed).sin();
+        for seed in [0.0, 1.0, 2.0] {
+            let mut ne = NormalEquations::zeros(n);
+            accumulate_blocks(&mut ne, rows, blocks, |b, jt, e| {
+                let k = if b + 1 == blocks { rows / 2 } else { rows };
+                for i in 0..k {
+                    for c in 0..n {
+                        jt[(c, i)] = value(seed, b * rows + i, c);
+                    }
+                    e[i] = value(seed + 0.5, b, i);
+                }
+                k
+            });
+            // The same sums in the same order: groups of blocks, then the groups.
+            let mut expected = NormalEquations::zeros(n);
+            for range in groups(blocks) {
+                let mut part = NormalEquations::zeros(n);
+                for b in range {
+                    let k = if b + 1 == blocks { rows / 2 } else { rows };
+                    let jt = DMatrix::from_fn(n, k, |c, i| value(seed, b * rows + i, c));
+                    let e: Vec<f64> = (0..k).map(|i| value(seed + 0.5, b, i)).collect();
+                    part.add_block(&jt, &e);
+                }
+                expected.merge(&part);
+            }
+            assert_eq!(ne.jtj, expected.jtj, "seed {seed}");
+            assert_eq!(ne.jte, expected.jte);
+            assert_eq!(ne.cost.to_bits(), expected.cost.to_bits());
         }
     }
 

@@ -4,7 +4,7 @@
 //! the NIST residual sum of squares and the RRF training error `E(w)` of
 //! DESIGN §1 are both this sum).
 
-use nalgebra::{DMatrix, DVector, Dyn, Matrix, Storage};
+use nalgebra::{DMatrix, DMatrixView, DVector, Dyn, Matrix, Storage};
 
 /// A dense least-squares problem: `m` residuals `e(p)` and their `m × n`
 /// Jacobian `J = ∂e/∂p`.
@@ -111,30 +111,51 @@ impl NormalEquations {
     pub fn add_block<S: Storage<f64, Dyn, Dyn>>(&mut self, jt_block: &Matrix<f64, Dyn, Dyn, S>, e_block: &[f64]) {
         assert_eq!(jt_block.nrows(), self.jte.len(), "block rows must equal the parameter count");
         assert_eq!(jt_block.ncols(), e_block.len(), "block columns must equal the residual count");
+        let owned = jt_block.clone_owned();
+        self.add_lower(owned.as_slice(), e_block);
+        self.mirror_lower();
+    }
+
+    /// [`add_block`](Self::add_block) without the mirroring, from the
+    /// column-major `n × e_block.len()` transposed block `jt` (only the
+    /// panels on and below the diagonal of `JᵀJ` change; call
+    /// [`mirror_lower`](Self::mirror_lower) once after the last block).
+    ///
+    /// # Panics
+    /// If `jt` is shorter than `n · e_block.len()`.
+    pub(crate) fn add_lower(&mut self, jt: &[f64], e_block: &[f64]) {
         let n = self.jte.len();
-        let transposed = jt_block.transpose();
-        // JᵀJ is symmetric: multiply only the panels on and below the
-        // diagonal (about 60 % of the work for 563 parameters), then mirror.
+        let rows = e_block.len();
+        assert!(jt.len() >= n * rows, "the block must hold n values per residual");
+        if rows == 0 {
+            return;
+        }
+        // Both operands are views of the same column-major block (the second
+        // with its strides swapped, i.e. transposed), so no copy is made.
         let panels: Vec<(usize, usize)> = (0..n).step_by(PANEL).map(|s| (s, PANEL.min(n - s))).collect();
         for (i, &(ri, li)) in panels.iter().enumerate() {
+            let a = DMatrixView::from_slice_with_strides(&jt[ri..], li, rows, 1, n);
             for &(rj, lj) in &panels[..=i] {
-                self.jtj.view_mut((ri, rj), (li, lj)).gemm(
-                    1.0,
-                    &jt_block.rows(ri, li),
-                    &transposed.columns(rj, lj),
-                    1.0,
-                );
+                let bt = DMatrixView::from_slice_with_strides(&jt[rj..], rows, lj, n, 1);
+                self.jtj.view_mut((ri, rj), (li, lj)).gemm(1.0, &a, &bt, 1.0);
             }
         }
+        let block = DMatrixView::from_slice(&jt[..n * rows], n, rows);
+        let e = nalgebra::DVectorView::from_slice(e_block, rows);
+        self.jte.gemv(1.0, &block, &e, 1.0);
+        self.cost += e_block.iter().map(|x| x * x).sum::<f64>();
+    }
+
+    /// Copies the panels below the diagonal of `JᵀJ` onto those above it.
+    pub(crate) fn mirror_lower(&mut self) {
+        let n = self.jte.len();
+        let panels: Vec<(usize, usize)> = (0..n).step_by(PANEL).map(|s| (s, PANEL.min(n - s))).collect();
         for (i, &(ri, li)) in panels.iter().enumerate() {
             for &(rj, lj) in &panels[..i] {
                 let lower = self.jtj.view((ri, rj), (li, lj)).transpose();
                 self.jtj.view_mut((rj, ri), (lj, li)).copy_from(&lower);
             }
         }
-        let e = nalgebra::DVectorView::from_slice(e_block, e_block.len());
-        self.jte.gemv(1.0, jt_block, &e, 1.0);
-        self.cost += e_block.iter().map(|x| x * x).sum::<f64>();
     }
 
     /// Adds another accumulator's sums.
