@@ -90,3 +90,44 @@ fn mixing_the_modes_is_a_usage_error() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--lights"));
 }
+
+/// `rrf train` on per-pixel samples of a few lights holds whole lights out
+/// and refits on every sample by default (the report's `refit_iterations`
+/// column is filled); `--refit never` leaves it empty and keeps other
+/// weights; `--max-fail` is read.
+#[test]
+fn training_on_a_few_lights_refits_unless_told_not_to() {
+    let samples = out("few.csv");
+    let args = ["--per-pixel", "--lights", "8", "--width", "24", "--height", "24", "--spp", "2", "--seed", "3"];
+    let o = extract(&args, &samples);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let train = |name: &str, extra: &[&str]| {
+        let (model, report) = (out(&format!("{name}.rrf")), out(&format!("{name}.csv")));
+        let o = Command::new(env!("CARGO_BIN_EXE_rrf"))
+            .args(["train", "--samples"])
+            .arg(&samples)
+            .args(["--max-depth", "0", "--hidden", "4", "--ensemble", "1", "--max-iterations", "15", "--seed", "1"])
+            .args(["--samples-per-weight", "1", "--view", "ignore"])
+            .args(extra)
+            .arg("--out")
+            .arg(&model)
+            .arg("--report")
+            .arg(&report)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+        let text = std::fs::read_to_string(&report).unwrap();
+        let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+        let column = header.iter().position(|c| *c == "refit_iterations").unwrap();
+        let refits: Vec<String> = text.lines().skip(1).map(|l| l.split(',').nth(column).unwrap().to_owned()).collect();
+        (std::fs::read(&model).unwrap(), refits)
+    };
+    let (refitted, refits) = train("refit", &["--max-fail", "3"]);
+    assert!(
+        !refits.is_empty() && refits.iter().all(|r| r.parse::<usize>().is_ok_and(|n| (1..=15).contains(&n))),
+        "{refits:?}"
+    );
+    let (kept, none) = train("never", &["--max-fail", "3", "--refit", "never"]);
+    assert!(none.iter().all(String::is_empty), "{none:?}");
+    assert_ne!(refitted, kept);
+}
