@@ -3,7 +3,8 @@
 
 Written from ``docs/model-format.md`` alone, without reading the Rust code,
 to show that the document specifies the format completely: Part 1 (the
-container), Part 2 (the model file, its optional leaf statistics ``lsta``
+container), Part 2 (the model file, its output encodings ``OENC`` and its
+optional leaf statistics ``lsta``
 included), Part 3 (evaluation), Part 5 (the CSV sample file, and the binary
 sample file) and Part 6 (format 1).
 
@@ -210,6 +211,7 @@ class Leaf:
     out_xoffset: np.ndarray  # float32 (3,)
     out_gain: np.ndarray
     layers: list
+    encoding: int = 0  # Part 2 ``OENC``: 0 linear, 1 square root
 
 
 @dataclass
@@ -644,10 +646,41 @@ def _read_lsta(data: bytes, start: int, blen: int, path: str, idx: int, objects:
     return oid, stats
 
 
+def _read_oenc(data: bytes, start: int, blen: int, path: str, idx: int, objects: dict, prev: int) -> int:
+    """Part 2 ``OENC``: sets each leaf's encoding; returns the object id (``prev``: the previous OENC's, or -1)."""
+    cur = Cursor(data, start, start + blen, f"{path}: OENC #{idx}")
+    off = cur.pos
+    oid = cur.u32("object id")
+    if oid <= prev:
+        raise cur.fail("object id", f"id {oid} is not greater than the previous OENC's ({prev})", off)
+    cur.where = f"{path}: OENC #{idx} (object {oid})"
+    if oid not in objects:
+        raise cur.fail("object id", f"object {oid} has no OBJT section", off)
+    off = cur.pos
+    K = cur.u32("leaf count K")
+    leaves = objects[oid].leaves
+    if K != len(leaves):
+        raise cur.fail("leaf count K", f"K = {K}, but object {oid} has {len(leaves)} leaves", off)
+    for k in range(K):
+        off = cur.pos
+        code = cur.u32(f"leaf {k} encoding")
+        if code not in (0, 1):
+            raise cur.fail(f"leaf {k} encoding", f"{code} is neither 0 (linear) nor 1 (square root)", off)
+        lf = leaves[k]
+        if code == 1:
+            bound = np.abs(lf.layers[-1].b.astype(np.float64)) + np.abs(lf.layers[-1].W.astype(np.float64)).sum(axis=1)
+            rgb = (bound + 1.0) / lf.out_gain.astype(np.float64) + np.abs(lf.out_xoffset.astype(np.float64))
+            if (rgb**2 > BOUND_LIMIT).any():
+                raise cur.fail(f"leaf {k} encoding", f"squared output bound {float((rgb**2).max()):.3g} > 1e37", off)
+        lf.encoding = code
+    cur.done()
+    return oid
+
+
 def parse_model(data: bytes, path: str = "model") -> Model:
     if len(data) > MODEL_LIMIT:
         raise FormatError(f"{path}: file of {len(data)} bytes is larger than the 1 GiB a model may have")
-    version, rest = read_container(data, MODEL_MAGIC, "model", {"LAYT", "onam", "OBJT", "lsta"}, path)
+    version, rest = read_container(data, MODEL_MAGIC, "model", {"LAYT", "onam", "OBJT", "OENC", "lsta"}, path)
     if version == 1:
         return parse_model_v1(data, path)
     sections, skipped = rest
@@ -678,6 +711,9 @@ def parse_model(data: bytes, path: str = "model") -> Model:
         prev = obj.id
         obj.name = names.get(obj.id)
         objects[obj.id] = obj
+    prev = -1
+    for i, (_, start, blen) in enumerate(s for s in sections if s[0] == "OENC"):
+        prev = _read_oenc(data, start, blen, path, i, objects, prev)
     prev = -1
     for i, (_, start, blen) in enumerate(s for s in sections if s[0] == "lsta"):
         oid, stats = _read_lsta(data, start, blen, path, i, objects, prev)
@@ -917,7 +953,8 @@ def eval_leaf(leaf: Leaf, X: np.ndarray, arith: str, tanh: str = "exact") -> np.
         for i, L in enumerate(leaf.layers):
             s = h @ L.W.astype(np.float64).T + L.b.astype(np.float64)
             h = np.tanh(s) if i < nl - 1 else s
-        return (h + 1.0) / leaf.out_gain.astype(np.float64) + leaf.out_xoffset.astype(np.float64)
+        rgb = (h + 1.0) / leaf.out_gain.astype(np.float64) + leaf.out_xoffset.astype(np.float64)
+        return np.maximum(rgb, 0.0) ** 2 if leaf.encoding == 1 else rgb
     # f32, rounding after every operation, in the order of Part 3.
     with np.errstate(all="ignore"):
         t = u - leaf.in_xoffset
@@ -940,7 +977,11 @@ def eval_leaf(leaf: Leaf, X: np.ndarray, arith: str, tanh: str = "exact") -> np.
             h = _tanh_f32(s, tanh) if i < nl - 1 else s
         t = h - F32(-1.0)
         t = t / leaf.out_gain
-        return (t + leaf.out_xoffset).astype(F32)
+        u = (t + leaf.out_xoffset).astype(F32)
+        if leaf.encoding == 1:  # Part 3, step 7: z = max(u, 0), then z * z, in f32
+            z = np.maximum(u, F32(0.0)).astype(F32)
+            return (z * z).astype(F32)
+        return u
 
 
 def lookup(obj: Obj, X: np.ndarray) -> np.ndarray:
@@ -1365,7 +1406,8 @@ def cmd_inspect(args) -> int:
             )
             print(
                 f"    network {net} ({nw} weights and biases); "
-                f"output xoffset {_short(lf.out_xoffset)}, gain {_short(lf.out_gain)}"
+                f"output xoffset {_short(lf.out_xoffset)}, gain {_short(lf.out_gain)}; "
+                f"outputs {'square root (decoded max(u, 0)^2)' if lf.encoding == 1 else 'linear'}"
             )
             if obj.stats is not None:
                 st = obj.stats[k]

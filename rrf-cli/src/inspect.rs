@@ -3,7 +3,7 @@
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
-use rrf::rrf_core::model::LeafStats;
+use rrf::rrf_core::model::{LeafStats, OutputEncoding};
 use rrf::rrf_kdtree::LeafInfo;
 use rrf::{Layout, Leaf, Rrf};
 use serde::Serialize;
@@ -34,9 +34,12 @@ pub struct InspectArgs {
     ///   objects          [{object: id, name: the object's name or null, leaves, depth: deepest leaf, weights,
     ///                      hidden: [{widths: [hidden layer widths], leaves: how many have them}],
     ///                      dropped_columns: {column: number of its leaves that do not read it},
+    ///                      sqrt_leaves: how many of its leaves fit the square root of the radiance,
     ///                      leaf_list: [...] with --leaves, else absent}], by increasing id
     ///   leaf_list        [{payload: leaf index, depth, inputs: columns read (count), weights,
     ///                      hidden: [widths], dropped_columns: [names],
+    ///                      output_encoding: "linear" or "sqrt" (the network fits √radiance, the
+    ///                      model squares its outputs),
     ///                      box: {column: [lo, hi]} for every column a split bounds, clipped to the
     ///                      object's training box; {} for a leaf without splits,
     ///                      and what training measured there (all null when the model does not record it):
@@ -84,6 +87,7 @@ struct ObjectJson {
     weights: usize,
     hidden: Vec<HiddenJson>,
     dropped_columns: OrderedMap<usize>,
+    sqrt_leaves: usize,
     #[serde(skip_serializing_if = "Option::is_none")]
     leaf_list: Option<Vec<LeafJson>>,
 }
@@ -102,6 +106,7 @@ struct LeafJson {
     weights: usize,
     hidden: Vec<usize>,
     dropped_columns: Vec<String>,
+    output_encoding: &'static str,
     #[serde(rename = "box")]
     bounds: OrderedMap<[f32; 2]>,
     samples: Option<u64>,
@@ -198,6 +203,7 @@ fn leaf_json(rrf: &Rrf, info: &LeafInfo, leaf: &Leaf, dropped: &[usize], stats: 
         weights: leaf.mlp().n_params(),
         hidden: leaf.mlp().hidden(),
         dropped_columns: dropped.iter().map(|&k| name(layout, k)).collect(),
+        output_encoding: encoding_name(leaf.output_encoding()),
         bounds: OrderedMap(split_sides(rrf, info).into_iter().map(|(d, lo, hi)| (name(layout, d), [lo, hi])).collect()),
         samples: stats.map(|s| s.samples),
         validation_samples: stats.map(|s| s.validation_samples),
@@ -207,6 +213,19 @@ fn leaf_json(rrf: &Rrf, info: &LeafInfo, leaf: &Leaf, dropped: &[usize], stats: 
         stop: stats.map(|s| s.stop.clone()),
         budget_cut: stats.map(|s| s.budget_cut),
     }
+}
+
+/// The `--json` name of an output encoding.
+fn encoding_name(e: OutputEncoding) -> &'static str {
+    match e {
+        OutputEncoding::Sqrt => "sqrt",
+        _ => "linear",
+    }
+}
+
+/// How many of an object's leaves fit the square root of the radiance.
+fn sqrt_leaves(rrf: &Rrf) -> usize {
+    rrf.tree().payloads().iter().filter(|l| l.output_encoding() == OutputEncoding::Sqrt).count()
 }
 
 /// A relative error as a percentage, `none` when absent.
@@ -261,11 +280,16 @@ pub fn run(a: &InspectArgs) -> CliResult<Stdout> {
         let dropped = dropped(rrf);
         let named = model.object_name(id).map_or(String::new(), |n| format!(" ({n})"));
         out.line(format_args!(
-            "object {id}{named}: {} leaves, depth {}, {} weights, hidden {}, dropped columns: {}",
+            "object {id}{named}: {} leaves, depth {}, {} weights, hidden {}, outputs {}, dropped columns: {}",
             tree.leaf_count(),
             tree.depth(),
             rrf.n_params(),
             hidden_summary(rrf),
+            match sqrt_leaves(rrf) {
+                0 => "linear".to_owned(),
+                k if k == tree.leaf_count() => "√ (squared)".to_owned(),
+                k => format!("√ (squared) in {k} of {} leaves", tree.leaf_count()),
+            },
             summarise(layout, &dropped)
         ));
         let mut leaf_list = Vec::new();
@@ -281,11 +305,12 @@ pub fn run(a: &InspectArgs) -> CliResult<Stdout> {
                     .collect();
                 let names: Vec<String> = dropped[info.payload].iter().map(|&k| name(layout, k)).collect();
                 out.line(format_args!(
-                    "  leaf {}: depth {}, {} inputs, {} weights, dropped: {}, box: {}{}",
+                    "  leaf {}: depth {}, {} inputs, {} weights, outputs {}, dropped: {}, box: {}{}",
                     info.payload,
                     info.depth,
                     leaf.mask().len(),
                     leaf.mlp().n_params(),
+                    encoding_name(leaf.output_encoding()),
                     if names.is_empty() { "none".into() } else { names.join(",") },
                     if sides.is_empty() { "the object's box".into() } else { sides.join(" ") },
                     stats_text(stats)
@@ -300,6 +325,7 @@ pub fn run(a: &InspectArgs) -> CliResult<Stdout> {
             weights: rrf.n_params(),
             hidden: hidden_counts(rrf).into_iter().map(|(widths, leaves)| HiddenJson { widths, leaves }).collect(),
             dropped_columns: named_counts(layout, &dropped),
+            sqrt_leaves: sqrt_leaves(rrf),
             leaf_list: a.leaves.then_some(leaf_list),
         });
         all_dropped.extend(dropped);

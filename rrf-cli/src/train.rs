@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use clap::ValueEnum;
+use rrf::rrf_core::model::OutputEncoding;
 use rrf::rrf_kdtree::{BuildConfig, BuildError};
 use rrf::rrf_train::Schedule;
 use rrf::rrf_train::ViewInput;
@@ -60,6 +61,15 @@ pub enum RefitArg {
     Never,
     /// After every fit with validation samples.
     Always,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum EncodingArg {
+    /// The networks fit the square root of the radiance and the model squares their outputs
+    /// (needs targets >= 0; lowered every held-out error of the main job).
+    Sqrt,
+    /// The networks fit the radiance itself (for targets that may be negative).
+    Linear,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -131,6 +141,10 @@ pub struct TrainArgs {
     /// iterations early stopping chose (the validation error reported stays the first fit's).
     #[arg(long, value_enum, default_value_t = RefitArg::Lights)]
     refit: RefitArg,
+    /// What the networks fit: the square root of the radiance (decoded by squaring, in the model
+    /// file) or the radiance itself.
+    #[arg(long, value_enum, default_value_t = EncodingArg::Sqrt)]
+    output_encoding: EncodingArg,
     /// A split on a light coordinate must leave each child at least this many distinct lights.
     #[arg(long, default_value_t = TrainConfig::default().min_split_lights)]
     min_split_lights: usize,
@@ -255,13 +269,15 @@ struct ObjectJson {
 /// Whether a training error is the user's to fix (exit status 2): the
 /// settings are invalid, or the data cannot support the network asked for
 /// (fewer samples in a leaf than its network has weights; the message says
-/// how many). Anything else failed while training ran on accepted inputs
+/// how many; a negative target under the square-root encoding). Anything else failed while training ran on accepted inputs
 /// (exit status 1): a fitted network that the runtime model cannot hold
 /// (weights beyond f32, outputs beyond rrf-core's bound), numbers that
 /// became non-finite, an inconsistent model.
 fn is_input_error(e: &TrainError) -> bool {
     match e {
-        TrainError::InvalidParameter { .. } | TrainError::TooFewSamples { .. } => true,
+        TrainError::InvalidParameter { .. }
+        | TrainError::TooFewSamples { .. }
+        | TrainError::UnencodableTarget { .. } => true,
         TrainError::Build { source, .. } => match source.as_ref() {
             BuildError::Config { .. } | BuildError::Tree(_) => true,
             BuildError::Fit { source, .. } => is_input_error(source),
@@ -363,6 +379,10 @@ impl TrainArgs {
                     RefitArg::Lights => Refit::Lights,
                     RefitArg::Never => Refit::Never,
                     RefitArg::Always => Refit::Always,
+                })
+                .with_output_encoding(match self.output_encoding {
+                    EncodingArg::Sqrt => OutputEncoding::Sqrt,
+                    EncodingArg::Linear => OutputEncoding::Linear,
                 })
                 .with_ignored_inputs(ignored),
             samples_per_weight: self.samples_per_weight,

@@ -634,6 +634,7 @@ fn inspect_json_describes_the_model() {
         assert_eq!(o["hidden"], serde_json::json!([{"widths": [8], "leaves": tree.leaf_count()}]));
         let leaves = o["leaf_list"].as_array().unwrap();
         assert_eq!(leaves.len(), tree.leaf_count());
+        assert_eq!(count(&o["sqrt_leaves"]), tree.leaf_count());
         let mut dropped_here = std::collections::BTreeMap::<String, usize>::new();
         for (l, info) in leaves.iter().zip(tree.leaves()) {
             let leaf = &tree.payloads()[info.payload];
@@ -642,6 +643,9 @@ fn inspect_json_describes_the_model() {
             assert_eq!(count(&l["inputs"]), leaf.mask().len());
             assert_eq!(count(&l["weights"]), leaf.mlp().n_params());
             assert_eq!(l["hidden"], serde_json::json!(leaf.mlp().hidden()));
+            // `rrf train` fits the square root of the radiance by default.
+            assert_eq!(leaf.output_encoding(), rrf::rrf_core::model::OutputEncoding::Sqrt);
+            assert_eq!(l["output_encoding"], "sqrt");
             let kept: Vec<usize> = leaf.mask().kept().collect();
             let dropped: Vec<String> =
                 (0..layout.dim()).filter(|k| !kept.contains(k)).map(|k| inputs[k].clone()).collect();
@@ -1072,4 +1076,44 @@ fn inspect_shows_leaf_stats_beside_the_noise_floor() {
     let doc = json(&out);
     nulls(&doc, 0);
     nulls(&doc, 1);
+}
+
+/// A negative target cannot be fitted as a square root: `rrf train` names
+/// its line and column and writes nothing; the linear encoding trains it.
+#[test]
+fn a_negative_target_needs_the_linear_encoding() {
+    let d = dir("negative-target");
+    let samples = d.join("train.csv");
+    synthetic(&samples, 0.5);
+    // Sample 7 (line 9) gets g = -0.25.
+    let text = std::fs::read_to_string(&samples).unwrap();
+    let mut lines: Vec<String> = text.lines().map(str::to_owned).collect();
+    let header: Vec<&str> = lines[0].split(',').collect();
+    let g = header.iter().position(|&c| c == "g").unwrap();
+    let mut fields: Vec<String> = lines[8].split(',').map(str::to_owned).collect();
+    fields[g] = "-0.25".into();
+    lines[8] = fields.join(",");
+    std::fs::write(&samples, lines.join("\n") + "\n").unwrap();
+    let model = d.join("model.rrf");
+    let train = |extra: &[&str]| {
+        let mut c = rrf();
+        c.args(["train", "--hidden", "4", "--min-samples", "100", "--max-depth", "1", "--samples"])
+            .arg(&samples)
+            .arg("--out")
+            .arg(&model)
+            .args(extra);
+        c
+    };
+    fails(
+        &mut train(&[]),
+        &["train.csv", "sample 7", "line 9", "column g = -0.25", "--output-encoding linear"],
+        &[&model],
+    );
+    run(&mut train(&["--output-encoding", "linear"]));
+    let loaded = SceneRrf::load(&model).unwrap();
+    for (_, rrf) in loaded.objects() {
+        for leaf in rrf.tree().payloads() {
+            assert_eq!(leaf.output_encoding(), rrf::rrf_core::model::OutputEncoding::Linear);
+        }
+    }
 }

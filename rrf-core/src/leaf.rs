@@ -16,6 +16,78 @@ use crate::{CoreError, MAX_WIDTH, Result};
 /// Bound on any output a valid leaf can produce, after de-normalisation.
 pub const OUTPUT_LIMIT: f64 = 1e37;
 
+/// How a leaf's de-normalised network outputs `y` map to radiance.
+///
+/// Training fits the network to the encoded targets; evaluation decodes.
+/// The square-root encoding is a variance-stabilising transform (Anscombe
+/// 1948; Bartlett 1947): a squared-error fit of `√L` weighs dim and bright
+/// radiance more evenly than a fit of `L`, and the decoded output cannot
+/// be negative.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash)]
+pub enum OutputEncoding {
+    /// The outputs are the radiance: `L = y` (code 0; every model before
+    /// this encoding existed).
+    #[default]
+    Linear,
+    /// The outputs are the square root of the radiance: `L = max(y, 0)²`
+    /// (code 1).
+    Sqrt,
+}
+
+impl OutputEncoding {
+    /// The code stored in the model file (section `OENC`).
+    #[must_use]
+    pub fn code(self) -> u32 {
+        match self {
+            OutputEncoding::Linear => 0,
+            OutputEncoding::Sqrt => 1,
+        }
+    }
+
+    /// The encoding of a code, `None` for a code this version does not know.
+    #[must_use]
+    pub fn from_code(code: u32) -> Option<Self> {
+        match code {
+            0 => Some(OutputEncoding::Linear),
+            1 => Some(OutputEncoding::Sqrt),
+            _ => None,
+        }
+    }
+
+    /// The value training fits for a radiance target `t`: `t`, or `√t`.
+    /// `None` where the encoding cannot represent `t` (a negative or NaN
+    /// target under [`OutputEncoding::Sqrt`]).
+    #[must_use]
+    pub fn encode(self, t: f32) -> Option<f32> {
+        match self {
+            OutputEncoding::Linear => Some(t),
+            OutputEncoding::Sqrt => (t >= 0.0).then(|| t.sqrt()),
+        }
+    }
+
+    /// The radiance of a de-normalised output `y` (the inverse of
+    /// [`OutputEncoding::encode`] on its range).
+    #[inline(always)]
+    #[must_use]
+    pub fn decode(self, y: f32) -> f32 {
+        match self {
+            OutputEncoding::Linear => y,
+            OutputEncoding::Sqrt => {
+                let z = y.max(0.0);
+                z * z
+            }
+        }
+    }
+
+    /// The bound on the decoded output of an output bounded by `bound`.
+    fn decoded_bound(self, bound: f64) -> f64 {
+        match self {
+            OutputEncoding::Linear => bound,
+            OutputEncoding::Sqrt => bound * bound,
+        }
+    }
+}
+
 /// The network of one kd-tree leaf together with everything needed to feed
 /// it raw attributes: which columns it reads ([`InputMask`]), how they are
 /// scaled, and how its three outputs map back to RGB radiance.
@@ -27,14 +99,17 @@ pub const OUTPUT_LIMIT: f64 = 1e37;
 /// finite for any input. A NaN attribute becomes −1 (the low end of its
 /// range). Because the weights are bounded at construction (see
 /// [`crate::mlp::ACTIVATION_LIMIT`] and [`OUTPUT_LIMIT`]), the result is
-/// always finite. Outputs are not clamped to be non-negative; a renderer may
-/// clamp the summed radiance.
+/// always finite. The de-normalised outputs are then decoded by the leaf's
+/// [`OutputEncoding`]: a [`OutputEncoding::Linear`] leaf's outputs are not
+/// clamped to be non-negative (a renderer may clamp the summed radiance), a
+/// [`OutputEncoding::Sqrt`] leaf's are squares.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Leaf {
     mask: InputMask,
     input: MinMax,
     output: MinMax,
     mlp: Mlp,
+    encoding: OutputEncoding,
 }
 
 /// Clamps to `[YMIN, YMAX]`, sending NaN to `YMIN`.
@@ -61,15 +136,40 @@ impl Leaf {
         check_len("network inputs", mask.len(), mlp.n_in())?;
         check_len("network outputs (RGB)", 3, mlp.n_out())?;
         check_len("output normalisation columns", 3, output.len())?;
-        for (j, (gain, xoffset)) in output.columns().enumerate() {
-            let bound = (mlp.output_bound(j) + f64::from(YMIN).abs()) / f64::from(gain) + f64::from(xoffset).abs();
+        let leaf = Self { mask, input, output, mlp, encoding: OutputEncoding::Linear };
+        leaf.check_bounds()?;
+        Ok(leaf)
+    }
+
+    /// The same leaf with its outputs decoded by `encoding`.
+    ///
+    /// # Errors
+    /// [`CoreError::InvalidModel`] when a decoded output could exceed
+    /// [`OUTPUT_LIMIT`].
+    pub fn with_output_encoding(mut self, encoding: OutputEncoding) -> Result<Self> {
+        self.encoding = encoding;
+        self.check_bounds()?;
+        Ok(self)
+    }
+
+    fn check_bounds(&self) -> Result<()> {
+        for (j, (gain, xoffset)) in self.output.columns().enumerate() {
+            let linear =
+                (self.mlp.output_bound(j) + f64::from(YMIN).abs()) / f64::from(gain) + f64::from(xoffset).abs();
+            let bound = self.encoding.decoded_bound(linear);
             if bound > OUTPUT_LIMIT {
                 return Err(CoreError::InvalidModel {
                     reason: format!("output {j} can reach {bound:e} > {OUTPUT_LIMIT:e}"),
                 });
             }
         }
-        Ok(Self { mask, input, output, mlp })
+        Ok(())
+    }
+
+    /// How the de-normalised outputs map to radiance.
+    #[must_use]
+    pub fn output_encoding(&self) -> OutputEncoding {
+        self.encoding
     }
 
     /// Which raw columns the network reads.
@@ -140,10 +240,11 @@ impl Leaf {
     fn denormalise(&self, y: [f32; 3]) -> Vec3 {
         let g = self.output.gain();
         let o = self.output.xoffset();
+        let e = self.encoding;
         Vec3::new(
-            minmax::reverse(g[0], o[0], y[0]),
-            minmax::reverse(g[1], o[1], y[1]),
-            minmax::reverse(g[2], o[2], y[2]),
+            e.decode(minmax::reverse(g[0], o[0], y[0])),
+            e.decode(minmax::reverse(g[1], o[1], y[1])),
+            e.decode(minmax::reverse(g[2], o[2], y[2])),
         )
     }
 }

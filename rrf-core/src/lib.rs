@@ -132,7 +132,7 @@ pub use tanh::Tanh;
 /// finite. The kd-tree they sit in is [`rrf_kdtree::KdTree`].
 pub mod model {
     pub use crate::layout::InputMask;
-    pub use crate::leaf::{Leaf, OUTPUT_LIMIT};
+    pub use crate::leaf::{Leaf, OUTPUT_LIMIT, OutputEncoding};
     pub use crate::meta::{MAX_MEANING_BYTES, MAX_NAME_BYTES, MaterialParam};
     pub use crate::minmax::{MAX_GAIN, MIN_RELATIVE_RANGE, MinMax, YMAX, YMIN, column_range};
     pub use crate::mlp::{ACTIVATION_LIMIT, Dense, Mlp};

@@ -19,10 +19,10 @@ use common::golden;
 use proptest::prelude::*;
 use rrf_core::glam::Vec3;
 use rrf_core::{
-    Arithmetic, CoreError, EvalOptions, SceneRrf, Tanh,
+    Arithmetic, CoreError, EvalOptions, Rrf, SceneRrf, Tanh,
     data::Dataset,
     format::FormatProblem,
-    model::{LeafStats, MaterialParam},
+    model::{LeafStats, MaterialParam, OutputEncoding},
 };
 
 fn path(name: &str) -> PathBuf {
@@ -798,4 +798,114 @@ proptest! {
             }
         }
     }
+}
+
+/// The golden model with the floor's leaf 1 decoding its outputs by squaring.
+fn golden_with_sqrt_leaf() -> SceneRrf {
+    let scene = golden::scene();
+    let objects: Vec<(u32, Rrf)> = scene
+        .objects()
+        .map(|(id, rrf)| {
+            let mut tree = rrf.tree().clone();
+            if id == golden::FLOOR {
+                let leaf = &mut tree.payloads_mut()[1];
+                *leaf = leaf.clone().with_output_encoding(OutputEncoding::Sqrt).unwrap();
+            }
+            (id, Rrf::new(rrf.layout(), tree).unwrap())
+        })
+        .collect();
+    SceneRrf::new(scene.layout(), objects)
+        .unwrap()
+        .with_object_names(golden::object_names())
+        .unwrap()
+        .with_material_params(golden::material_params())
+        .unwrap()
+}
+
+#[test]
+fn output_encodings_are_written_only_where_a_leaf_is_not_linear() {
+    let linear = read("model-v2.rrf");
+    assert!(split(&linear).iter().all(|(tag, _)| tag != b"OENC"));
+    let scene = golden_with_sqrt_leaf();
+    let bytes = scene.to_bytes().unwrap();
+    let sections = split(&bytes);
+    let oenc: Vec<_> = sections.iter().filter(|(tag, _)| tag == b"OENC").collect();
+    assert_eq!(oenc.len(), 1);
+    let words: Vec<u32> = oenc[0].1.chunks_exact(4).map(|c| u32::from_le_bytes(c.try_into().unwrap())).collect();
+    assert_eq!(words, [golden::FLOOR, 2, 0, 1]);
+    let back = model(&bytes).unwrap();
+    assert_eq!(back, scene);
+    // Every other section is the linear model's, byte for byte.
+    let others: Sections = sections.iter().filter(|(tag, _)| tag != b"OENC").cloned().collect();
+    assert_eq!(others, split(&linear));
+    // The square-root leaf evaluates to max(u, 0)² of the linear leaf's u, in every setting.
+    let data = golden::samples();
+    let linear = golden::scene();
+    let mut negative = 0;
+    for tanh in [Tanh::Exact, Tanh::Fast] {
+        for arithmetic in [Arithmetic::Separate, Arithmetic::Fused] {
+            let options = EvalOptions { tanh, arithmetic, ..EvalOptions::default() };
+            for i in 0..data.len() {
+                let s = data.sample(i).unwrap();
+                let lin = linear.get(s.object).unwrap().clone().with_options(options);
+                let enc = back.get(s.object).unwrap().clone().with_options(options);
+                let u = lin.eval(s.x_p, s.v, s.l, s.n, &s.a);
+                let y = enc.eval(s.x_p, s.v, s.l, s.n, &s.a);
+                let in_leaf_1 = s.object == golden::FLOOR && s.x_p.x >= golden::SPLIT_VALUE;
+                let expected = if in_leaf_1 { u.max(Vec3::ZERO) * u.max(Vec3::ZERO) } else { u };
+                negative += usize::from(in_leaf_1 && u.min_element() < 0.0);
+                assert_eq!(y.to_array().map(f32::to_bits), expected.to_array().map(f32::to_bits), "sample {i}");
+                // The batch evaluation decodes the same bits.
+                let raw: Vec<f32> = [s.x_p.to_array(), s.v.to_array(), s.l.to_array(), s.n.to_array()]
+                    .concat()
+                    .into_iter()
+                    .chain(s.a.iter().copied())
+                    .collect();
+                let columns: Vec<&[f32]> = raw.iter().map(std::slice::from_ref).collect();
+                let mut batch = [Vec3::ZERO];
+                enc.eval_batch(&columns, &mut batch).unwrap();
+                assert_eq!(batch[0].to_array().map(f32::to_bits), y.to_array().map(f32::to_bits), "sample {i}");
+            }
+        }
+    }
+    assert!(negative > 0, "no sample of the square-root leaf has a negative linear output: max(u, 0) is untested");
+}
+
+#[test]
+fn damaged_output_encodings_are_named_errors() {
+    let bytes = golden_with_sqrt_leaf().to_bytes().unwrap();
+    let sections = split(&bytes);
+    let at = sections.iter().position(|(tag, _)| tag == b"OENC").unwrap();
+    let with = |body: Vec<u32>| {
+        let mut s = sections.clone();
+        s[at].1 = body.iter().flat_map(|w| w.to_le_bytes()).collect();
+        model(&join(b"RRFMODEL", &s))
+    };
+    let invalid = |body: Vec<u32>, want_section: &str, want_field: &str| {
+        let p = problem(with(body.clone()).unwrap_err());
+        assert!(
+            matches!(&p, FormatProblem::Invalid { section, field, .. } if section == want_section && field == want_field),
+            "{body:?}: {p}"
+        );
+        p.to_string()
+    };
+    let floor = golden::FLOOR;
+    let s = format!("OENC #0 (object {floor})");
+    assert!(invalid(vec![floor, 2, 0, 2], &s, "leaf 1 encoding").contains("neither 0 (linear) nor 1"));
+    assert!(invalid(vec![floor, 3, 0, 1, 1], &s, "leaf count").contains("has 2 leaves"));
+    assert!(invalid(vec![99, 2, 0, 1], "OENC #0 (object 99)", "object id").contains("no OBJT"));
+    let p = problem(with(vec![floor, 2, 0, 1, 7]).unwrap_err());
+    assert!(matches!(p, FormatProblem::TrailingBytes { count: 4, .. }), "{p}");
+    let p = problem(with(vec![floor, 2, 0]).unwrap_err());
+    assert!(p.to_string().contains("leaf 1 encoding"), "{p}");
+    // Two sections for one object.
+    let mut s = sections.clone();
+    s.insert(at, s[at].clone());
+    let p = problem(model(&join(b"RRFMODEL", &s)).unwrap_err());
+    assert!(
+        matches!(&p, FormatProblem::Invalid { section, field, .. } if section == "OENC #1" && field == "object id"),
+        "{p}"
+    );
+    // All leaves linear, written out: the same model as without the section.
+    assert_eq!(with(vec![floor, 2, 0, 0]).unwrap(), golden::scene());
 }

@@ -7,7 +7,7 @@ use rrf_core::glam::Vec3;
 use rrf_core::{
     Arithmetic, CoreError, EvalOptions, Layout, Rrf, SceneRrf, Tanh,
     data::{Dataset, Sample, relative_l2},
-    model::{InputMask, Leaf, MaterialParam, MinMax, Mlp},
+    model::{InputMask, Leaf, MaterialParam, MinMax, Mlp, OutputEncoding},
     rrf_kdtree::{Aabb, KdTree, Partition},
 };
 
@@ -156,6 +156,11 @@ fn leaves_check_their_parts() {
     let big = Mlp::from_parameters(2, &[], 3, &[1.0; 9]).unwrap();
     let e = Leaf::new(mask.clone(), two.clone(), tiny_gain, big).unwrap_err();
     assert!(e.to_string().contains("output 0"), "{e}");
+    // A bound that fits linearly but not once squared: |output| ≤ (9 + 1)/1e-18 = 1e19, squared 1e38.
+    let small_gain = MinMax::new(vec![0.0; 3], vec![1e-18; 3]).unwrap();
+    let linear = Leaf::new(mask.clone(), two.clone(), small_gain, Mlp::from_parameters(2, &[], 3, &[3.0; 9]).unwrap());
+    let e = linear.unwrap().with_output_encoding(OutputEncoding::Sqrt).unwrap_err();
+    assert!(e.to_string().contains("output 0 can reach 9.99"), "{e}");
     // A leaf's mask must have the RRF's dimension.
     let leaf = Leaf::new(mask, two, rgb, mlp(2, 3)).unwrap();
     let bounds = Aabb::new(vec![0.0; 12], vec![1.0; 12]).unwrap();

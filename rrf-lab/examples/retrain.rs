@@ -8,7 +8,7 @@
 //!   changes: --split-dims px,py,pz,nx,ny,nz  --holdout samples|lights  --ensemble K
 //!            --min-split-lights N  --samples-per-weight N  --max-depth N  --threshold E
 //!            --split-unfitted-above F (0: fit every node)  --weight-decay D  --max-fail N
-//!            --validation-fraction F  --refit lights|never|always
+//!            --validation-fraction F  --refit lights|never|always  --output-encoding sqrt|linear
 //!   --model PATH: load the model from PATH if it exists, else train it and save it there
 //!   --seam-probe D: also the errors with every light moved ±D in height, and of their mean
 //!   --forest F: two models of one network per leaf, one cut at the midpoints, one at the fraction F
@@ -32,6 +32,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
+use rrf::rrf_core::model::OutputEncoding;
 use rrf::rrf_scene::{ExtractSettings, Image, PathTracer, SceneFile, SphereMethod, relative_l2};
 use rrf::rrf_train::mlp::{Holdout, Refit};
 use rrf::{Dataset, PointLight, RrfMode, SceneRrf, ViewInput, render_rrf, train_scene};
@@ -126,6 +127,16 @@ fn run() -> Result<(), String> {
                     _ => return Err(format!("{flag}: lights, never or always, not {v:?}")),
                 };
                 config.train.leaf = config.train.leaf.clone().with_refit(refit);
+                changes.push(format!("{flag} {v}"));
+            }
+            "--output-encoding" => {
+                let v = value(&args, &mut i, flag)?;
+                let encoding = match v {
+                    "sqrt" => OutputEncoding::Sqrt,
+                    "linear" => OutputEncoding::Linear,
+                    _ => return Err(format!("{flag}: sqrt or linear, not {v:?}")),
+                };
+                config.train.leaf = config.train.leaf.clone().with_output_encoding(encoding);
                 changes.push(format!("{flag} {v}"));
             }
             "--weight-decay" => {

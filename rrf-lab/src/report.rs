@@ -4,6 +4,7 @@ use std::fmt::Write as _;
 use std::io::{self, Write};
 use std::path::Path;
 
+use rrf::rrf_core::model::OutputEncoding;
 use rrf::rrf_scene::ExtractReport;
 use rrf::{PointLight, TrainReport};
 
@@ -315,7 +316,7 @@ impl DemoReport {
             (
                 "network",
                 format!(
-                    "{} hidden, tanh; inputs per leaf after dropping constant columns{}",
+                    "{} hidden, tanh{}; inputs per leaf after dropping constant columns{}",
                     if c.train.leaf.ensemble() > 1 {
                         let wide: Vec<usize> =
                             c.train.leaf.hidden().iter().map(|h| h * c.train.leaf.ensemble()).collect();
@@ -326,6 +327,11 @@ impl DemoReport {
                         )
                     } else {
                         format!("{:?}", c.train.leaf.hidden())
+                    },
+                    match c.train.leaf.output_encoding() {
+                        OutputEncoding::Sqrt =>
+                            ", fitted to the square root of the radiance (the model squares its outputs)",
+                        _ => ", fitted to the radiance",
                     },
                     if t.ignored_view { " and the view direction (Lambertian scene)" } else { "" }
                 ),

@@ -65,6 +65,22 @@ pub enum TrainError {
         reason: String,
     },
 
+    /// A target the leaves' output encoding cannot represent: a negative
+    /// (or NaN) radiance under [`rrf_core::model::OutputEncoding::Sqrt`].
+    #[error(
+        "sample {sample} (0-based; line {} of a CSV sample file), column {column} = {value}: the square-root output \
+         encoding needs targets >= 0; train with the linear one (OutputEncoding::Linear, `rrf train --output-encoding linear`)",
+        .sample + 2
+    )]
+    UnencodableTarget {
+        /// Index of the sample in the dataset (for a CSV sample file, line `sample + 2`).
+        sample: usize,
+        /// The target column, `"r"`, `"g"` or `"b"`.
+        column: &'static str,
+        /// The value.
+        value: f32,
+    },
+
     /// Reading a file failed.
     #[error("{}: {source}", path.display())]
     Io {

@@ -4,7 +4,7 @@ use rrf_core::glam::Vec3;
 use rrf_core::{
     Layout, SceneRrf,
     data::{Dataset, Sample, relative_l2},
-    model::MaterialParam,
+    model::{MaterialParam, OutputEncoding},
 };
 use rrf_kdtree::{BuildConfig, StopReason};
 use rrf_train::mlp::MlpTrainer;
@@ -197,9 +197,15 @@ fn bad_input_is_an_error() {
         train(&empty, &TrainConfig::default()),
         Err(TrainError::InvalidParameter { parameter: "dataset", .. })
     ));
-    // One object too small for a network is an error (there is nothing to fall back beside).
+    // One object too small for a network is an error (there is nothing to fall back beside). The
+    // synthetic radiance goes below 0, which the default square-root encoding refuses first.
     let few = dataset(100, 1);
-    let e = train(&few, &TrainConfig::default()).unwrap_err();
+    assert!(matches!(train(&few, &TrainConfig::default()), Err(TrainError::UnencodableTarget { .. })));
+    let linear = TrainConfig {
+        leaf: TrainConfig::default().leaf.with_output_encoding(OutputEncoding::Linear),
+        ..TrainConfig::default()
+    };
+    let e = train(&few, &linear).unwrap_err();
     assert!(matches!(e, TrainError::Build { object: 0, .. }), "{e}");
     assert!(e.to_string().contains("object 0"), "{e}");
     let bad = TrainConfig { samples_per_weight: 0, ..TrainConfig::default() };

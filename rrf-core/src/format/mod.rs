@@ -71,6 +71,11 @@ pub const TAG_OBJECT: [u8; 4] = *b"OBJT";
 /// Section `lsta` (optional, models): one object's per-leaf training
 /// statistics ([`crate::model::LeafStats`]).
 pub const TAG_LEAF_STATS: [u8; 4] = *b"lsta";
+/// Section `OENC` (required where present, models): the output encoding
+/// of one object's leaves, written only for objects with a leaf that is not
+/// [`crate::model::OutputEncoding::Linear`] (a reader that does not know it
+/// must refuse the file rather than evaluate those leaves linearly).
+pub const TAG_OUTPUT_ENCODING: [u8; 4] = *b"OENC";
 /// Section `DATA` (required, samples): inputs and targets.
 pub const TAG_SAMPLES: [u8; 4] = *b"DATA";
 /// Section `OBJS` (required, samples with an object column): object ids.

@@ -1,16 +1,17 @@
-//! The model file's sections: `LAYT`, `onam`, one `OBJT` per object and
-//! one `lsta` per object with training statistics.
+//! The model file's sections: `LAYT`, `onam`, one `OBJT` per object, one
+//! `OENC` per object with a leaf whose outputs are not linear, and one
+//! `lsta` per object with training statistics.
 
 use rrf_kdtree::{Aabb, KdTree, Node};
 
 use super::bytes::{Reader, Writer};
 use super::{
-    Activation, MODEL, TAG_LAYOUT, TAG_LEAF_STATS, TAG_OBJECT, TAG_OBJECT_NAMES, at_most_one, begin, exactly_one,
-    finish, payload, sections, shared,
+    Activation, MODEL, TAG_LAYOUT, TAG_LEAF_STATS, TAG_OBJECT, TAG_OBJECT_NAMES, TAG_OUTPUT_ENCODING, at_most_one,
+    begin, exactly_one, finish, payload, sections, shared,
 };
 use crate::error::FormatProblem;
 use crate::layout::InputMask;
-use crate::leaf::Leaf;
+use crate::leaf::{Leaf, OutputEncoding};
 use crate::minmax::MinMax;
 use crate::mlp::Dense;
 use crate::mlp::Mlp;
@@ -43,6 +44,19 @@ pub(crate) fn encode_scene(scene: &SceneRrf) -> Vec<u8> {
         let at = w.begin_section(&TAG_OBJECT);
         write_object(&mut w, id, rrf);
         w.end_section(at);
+    }
+    for (id, rrf) in scene.objects() {
+        let leaves = rrf.tree().payloads();
+        if leaves.iter().any(|l| l.output_encoding() != OutputEncoding::Linear) {
+            // `OENC`: `u32` object id, `u32` leaf count, one `u32` code per leaf.
+            let at = w.begin_section(&TAG_OUTPUT_ENCODING);
+            w.u32(id);
+            w.count(leaves.len());
+            for leaf in leaves {
+                w.u32(leaf.output_encoding().code());
+            }
+            w.end_section(at);
+        }
     }
     for (id, stats) in scene.all_leaf_stats() {
         let at = w.begin_section(&TAG_LEAF_STATS);
@@ -132,7 +146,12 @@ fn write_leaf(w: &mut Writer, leaf: &Leaf) {
 
 /// A model from format-2 bytes.
 pub(crate) fn decode_scene(bytes: &[u8], origin: &str) -> Result<SceneRrf> {
-    let all = sections(MODEL, bytes, origin, &[TAG_LAYOUT, TAG_OBJECT_NAMES, TAG_OBJECT, TAG_LEAF_STATS])?;
+    let all = sections(
+        MODEL,
+        bytes,
+        origin,
+        &[TAG_LAYOUT, TAG_OBJECT_NAMES, TAG_OBJECT, TAG_OUTPUT_ENCODING, TAG_LEAF_STATS],
+    )?;
     let (layout, params) = shared::read_layout(exactly_one(&all, TAG_LAYOUT, "LAYT", origin)?, origin)?;
     let names = match at_most_one(&all, TAG_OBJECT_NAMES, origin)? {
         Some(s) => shared::read_names(s, origin)?,
@@ -156,6 +175,7 @@ pub(crate) fn decode_scene(bytes: &[u8], origin: &str) -> Result<SceneRrf> {
         objects.push((id, read_object(&mut r, layout)?));
         r.finish()?;
     }
+    read_encodings(&all, origin, layout, &mut objects)?;
     let mut stats: Vec<(u32, Vec<LeafStats>)> = Vec::new();
     for (i, section) in all.iter().filter(|s| s.tag == TAG_LEAF_STATS).enumerate() {
         let mut r = section.reader(origin, format!("lsta #{i}"));
@@ -198,6 +218,49 @@ pub(crate) fn decode_scene(bytes: &[u8], origin: &str) -> Result<SceneRrf> {
         .and_then(|s| s.with_material_params(params))
         .and_then(|s| stats.into_iter().try_fold(s, |s, (id, list)| s.with_leaf_stats(id, list)))
         .map_err(|e| payload(origin, e))
+}
+
+/// Applies the `OENC` sections to the objects' leaves, validated (ids
+/// increasing, each naming an object, one known code per leaf).
+fn read_encodings(all: &[super::Section<'_>], origin: &str, layout: Layout, objects: &mut [(u32, Rrf)]) -> Result<()> {
+    let mut last: Option<u32> = None;
+    for (i, section) in all.iter().filter(|s| s.tag == TAG_OUTPUT_ENCODING).enumerate() {
+        let mut r = section.reader(origin, format!("OENC #{i}"));
+        let at = r.offset();
+        let id = r.u32("object id")?;
+        if let Some(last) = last
+            && id <= last
+        {
+            return Err(r.invalid(
+                "object id",
+                at,
+                format!("object ids must increase from section to section, {id} follows {last}"),
+            ));
+        }
+        last = Some(id);
+        r.section = format!("OENC #{i} (object {id})");
+        let Ok(k) = objects.binary_search_by_key(&id, |(o, _)| *o) else {
+            return Err(r.invalid("object id", at, format!("object {id} has no OBJT section")));
+        };
+        let mut tree = objects[k].1.tree().clone();
+        let leaves = tree.leaf_count();
+        let count_at = r.offset();
+        let count = r.u32("leaf count")?;
+        if count as usize != leaves {
+            return Err(r.invalid("leaf count", count_at, format!("{count}, but object {id} has {leaves} leaves")));
+        }
+        for (j, leaf) in tree.payloads_mut().iter_mut().enumerate() {
+            let at = r.offset();
+            let field = format!("leaf {j} encoding");
+            let code = r.u32(&field)?;
+            let encoding = OutputEncoding::from_code(code)
+                .ok_or_else(|| r.invalid(&field, at, format!("{code} is neither 0 (linear) nor 1 (square root)")))?;
+            *leaf = leaf.clone().with_output_encoding(encoding).map_err(|e| r.invalid(&field, at, e))?;
+        }
+        r.finish()?;
+        objects[k].1 = Rrf::new(layout, tree).map_err(|e| payload(origin, e))?;
+    }
+    Ok(())
 }
 
 /// One `lsta` record, validated.

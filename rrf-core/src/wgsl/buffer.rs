@@ -9,7 +9,7 @@ use crate::{CoreError, Result, SceneRrf};
 /// `"RRFG"` read as a little-endian `u32`: the first word of every buffer.
 pub const BUFFER_MAGIC: u32 = u32::from_le_bytes(*b"RRFG");
 /// Version of the buffer layout; bumped on any change.
-pub const BUFFER_VERSION: u32 = 2;
+pub const BUFFER_VERSION: u32 = 3;
 /// Words of the header.
 pub(crate) const HEADER_WORDS: usize = 8;
 /// Words per node in the node table.
@@ -56,7 +56,7 @@ fn push_leaf(words: &mut Vec<u32>, leaf: &Leaf) -> Result<u32> {
     let start = index("leaf record offset", words.len())?;
     let n_in = leaf.mask().len();
     let layers = leaf.mlp().layers();
-    words.extend_from_slice(&[n_in as u32, layers.len() as u32, 0, 0]);
+    words.extend_from_slice(&[n_in as u32, layers.len() as u32, leaf.output_encoding().code(), 0]);
     words.extend(leaf.mask().kept().map(|k| k as u32));
     let input = leaf.input_normalisation();
     for (&gain, &xoffset) in input.gain().iter().zip(input.xoffset()) {

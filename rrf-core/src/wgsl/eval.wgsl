@@ -116,11 +116,17 @@ fn rrf_eval_leaf(leaf: u32, raw: ptr<function, array<f32, RRF_DIM>>) -> vec3<f32
         src = dst;
         dst = t;
     }
-    // De-normalise the three outputs: (y − YMIN)/gain + xoffset.
+    // De-normalise the three outputs, (y − YMIN)/gain + xoffset, and decode
+    // them: as they are (code 0) or squared, max(y, 0)² (code 1).
     let y = vec3<f32>(act[src], act[src + 1u], act[src + 2u]);
     let gain = vec3<f32>(rrf_f32(out_norm), rrf_f32(out_norm + 1u), rrf_f32(out_norm + 2u));
     let xoffset = vec3<f32>(rrf_f32(out_norm + 3u), rrf_f32(out_norm + 4u), rrf_f32(out_norm + 5u));
-    return (y - RRF_YMIN) / gain + xoffset;
+    let linear = (y - RRF_YMIN) / gain + xoffset;
+    if (rrf_model[leaf + 2u] == 1u) {
+        let z = max(linear, vec3<f32>(0.0));
+        return z * z;
+    }
+    return linear;
 }
 
 // Φ of the tree rooted at `root` for an assembled raw input vector.

@@ -10,7 +10,7 @@ use rrf_core::glam::Vec3;
 use rrf_core::{
     EvalOptions, Layout, Rrf, SceneRrf,
     data::{Dataset, Sample},
-    model::{InputMask, Leaf, LeafStats, MaterialParam, MinMax, Mlp},
+    model::{InputMask, Leaf, LeafStats, MaterialParam, MinMax, Mlp, OutputEncoding},
     rrf_kdtree::{Aabb, KdTree, Partition},
 };
 
@@ -58,7 +58,12 @@ pub fn random_leaf(g: &mut Gen, layout: Layout) -> Leaf {
         let params: Vec<f32> = (0..n).map(|_| g.range(-2.0, 2.0)).collect();
         Mlp::from_parameters(kept.len(), &hidden, 3, &params).unwrap()
     };
-    Leaf::new(InputMask::new(layout.dim(), kept).unwrap(), input, output, mlp).unwrap()
+    // A third of the leaves decode their outputs by squaring, as trained models do by default.
+    let encoding = if g.unit() < 0.33 { OutputEncoding::Sqrt } else { OutputEncoding::Linear };
+    Leaf::new(InputMask::new(layout.dim(), kept).unwrap(), input, output, mlp)
+        .unwrap()
+        .with_output_encoding(encoding)
+        .unwrap()
 }
 
 /// The network of 2 or 3 averaged members, as training merges an ensemble:
@@ -122,10 +127,18 @@ pub fn dense_eval(leaf: &Leaf, options: EvalOptions, raw: &[f32]) -> Vec3 {
             })
             .collect();
     }
+    // Decoded as model-format.md, Part 3, step 7 says (not through `OutputEncoding::decode`).
+    let decode = |u: f32| match leaf.output_encoding() {
+        OutputEncoding::Linear => u,
+        OutputEncoding::Sqrt => {
+            let z = if u > 0.0 { u } else { 0.0 };
+            z * z
+        }
+    };
     Vec3::new(
-        output.reverse(0, act[0]).unwrap(),
-        output.reverse(1, act[1]).unwrap(),
-        output.reverse(2, act[2]).unwrap(),
+        decode(output.reverse(0, act[0]).unwrap()),
+        decode(output.reverse(1, act[1]).unwrap()),
+        decode(output.reverse(2, act[2]).unwrap()),
     )
 }
 

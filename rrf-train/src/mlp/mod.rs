@@ -10,6 +10,7 @@ mod trainer;
 pub use init::Initialisation;
 pub use network::{Activations, Network};
 pub use problem::{DEFAULT_BLOCK_SAMPLES, MlpProblem, Samples};
+pub(crate) use trainer::encoded_targets;
 pub use trainer::{
     AUTO_SAMPLES_PER_LIGHT, Holdout, ITERATIONS_PAST_DEADLINE, MIN_HOLDOUT_LIGHTS, MlpTrainer, Refit,
     SAMPLES_PER_WEIGHT, TrainWarning, TrainedLeaf, distinct_lights, light_ids, noise_floor,

@@ -1,6 +1,7 @@
 //! The leaf trainer: dataset → normalisation, split, Levenberg-Marquardt
 //! fit → [`rrf_core::model::Leaf`].
 
+use std::borrow::Cow;
 use std::collections::HashMap;
 use std::time::Instant;
 
@@ -9,7 +10,7 @@ use rand::seq::SliceRandom;
 use rrf_core::{
     EvalOptions, Layout,
     data::{Dataset, RelativeL2},
-    model::{InputMask, Leaf, MinMax, Mlp},
+    model::{InputMask, Leaf, MinMax, Mlp, OutputEncoding},
 };
 
 use super::{Initialisation, MlpProblem, Network, Samples};
@@ -152,6 +153,7 @@ pub struct MlpTrainer {
     ignored_inputs: Vec<usize>,
     holdout: Holdout,
     refit: Refit,
+    output_encoding: OutputEncoding,
     deadline: Option<Instant>,
 }
 
@@ -235,6 +237,7 @@ impl MlpTrainer {
             ignored_inputs: Vec::new(),
             holdout: Holdout::default(),
             refit: Refit::default(),
+            output_encoding: OutputEncoding::Linear,
             deadline: None,
         }
     }
@@ -424,12 +427,30 @@ impl MlpTrainer {
         self.solver.validate()
     }
 
+    /// Fits the networks to the targets encoded by `encoding` (default
+    /// [`OutputEncoding::Linear`]; the leaf decodes them, so its outputs
+    /// are radiance either way). [`OutputEncoding::Sqrt`] needs targets
+    /// `>= 0`.
+    #[must_use]
+    pub fn with_output_encoding(mut self, encoding: OutputEncoding) -> Self {
+        self.output_encoding = encoding;
+        self
+    }
+
+    /// The encoding the networks are fitted in.
+    #[must_use]
+    pub fn output_encoding(&self) -> OutputEncoding {
+        self.output_encoding
+    }
+
     /// Trains a leaf on `dataset`, drawing the split and the initial
     /// weights from `rng`.
     ///
     /// # Errors
     /// [`TrainError::TooFewSamples`] when the dataset has fewer samples
-    /// than the network has weights; [`TrainError::InvalidParameter`] for an
+    /// than the network has weights; [`TrainError::UnencodableTarget`] for a
+    /// target the output encoding cannot represent;
+    /// [`TrainError::InvalidParameter`] for an
     /// invalid configuration; [`TrainError::Core`] if the trained weights
     /// cannot form a runtime network (beyond f32 or `rrf-core`'s activation
     /// bound).
@@ -448,7 +469,8 @@ impl MlpTrainer {
             });
         }
         let (mask, input_norm) = without_ignored(MinMax::fit_inputs(&columns)?, &self.ignored_inputs)?;
-        let targets: Vec<&[f32]> = (0..3).filter_map(|c| dataset.target(c)).collect();
+        let encoded = encoded_targets(dataset, self.output_encoding)?;
+        let targets: Vec<&[f32]> = encoded.iter().map(|c| c.as_ref()).collect();
         let output_norm = MinMax::fit(&targets)?;
         let net = Network::new(mask.len(), &self.hidden, 3)?;
         let weights = net.parameter_count();
@@ -485,7 +507,7 @@ impl MlpTrainer {
         validation_indices.sort_unstable();
         let validation_lights = distinct(&lights.group, &validation_indices);
 
-        let samples = |idx: &[usize]| normalised(dataset, &mask, &input_norm, &output_norm, idx);
+        let samples = |idx: &[usize]| normalised(dataset, &targets, &mask, &input_norm, &output_norm, idx);
         let validation = (!validation_indices.is_empty()).then(|| samples(&validation_indices)).transpose()?;
         let mut problem = MlpProblem::new(net.clone(), samples(&train_indices)?, validation)?
             .with_weight_decay(self.weight_decay)?
@@ -512,7 +534,8 @@ impl MlpTrainer {
             let fitted: Vec<&[f64]> = members.iter().map(|m| m.0.as_slice()).collect();
             let (network, parameters) = net.average(&fitted)?;
             let mlp = Mlp::from_f64_parameters(network.n_in(), network.hidden(), 3, &parameters)?;
-            let leaf = Leaf::new(mask.clone(), input_norm.clone(), output_norm.clone(), mlp)?;
+            let leaf = Leaf::new(mask.clone(), input_norm.clone(), output_norm.clone(), mlp)?
+                .with_output_encoding(self.output_encoding)?;
             Ok((network, parameters, leaf))
         };
         let (mut network, mut parameters, mut leaf) = merged(&members)?;
@@ -724,12 +747,41 @@ fn without_ignored((mask, norm): (InputMask, MinMax), ignored: &[usize]) -> Resu
 
 /// The samples at `idx`, inputs masked and normalised exactly as the
 /// runtime leaf does it (f32 `mapminmax`, then widened), targets normalised.
-fn normalised(dataset: &Dataset, mask: &InputMask, input: &MinMax, output: &MinMax, idx: &[usize]) -> Result<Samples> {
+/// The dataset's target columns in `encoding` (borrowed when linear).
+///
+/// # Errors
+/// [`TrainError::UnencodableTarget`] naming the first target the encoding
+/// cannot represent.
+pub(crate) fn encoded_targets(dataset: &Dataset, encoding: OutputEncoding) -> Result<Vec<Cow<'_, [f32]>>> {
+    let mut columns = Vec::with_capacity(3);
+    for (c, column) in (0..3).filter_map(|c| dataset.target(c)).enumerate() {
+        columns.push(match encoding {
+            OutputEncoding::Linear => Cow::Borrowed(column),
+            _ => {
+                let mut out = Vec::with_capacity(column.len());
+                for (sample, &value) in column.iter().enumerate() {
+                    let column = ["r", "g", "b"][c];
+                    out.push(encoding.encode(value).ok_or(TrainError::UnencodableTarget { sample, column, value })?);
+                }
+                Cow::Owned(out)
+            }
+        });
+    }
+    Ok(columns)
+}
+
+fn normalised(
+    dataset: &Dataset,
+    targets: &[&[f32]],
+    mask: &InputMask,
+    input: &MinMax,
+    output: &MinMax,
+    idx: &[usize],
+) -> Result<Samples> {
     let kept: Vec<usize> = mask.kept().collect();
     let mut x = Vec::with_capacity(idx.len() * kept.len());
     let mut y = Vec::with_capacity(idx.len() * 3);
     let cols: Vec<&[f32]> = kept.iter().filter_map(|&k| dataset.input(k)).collect();
-    let targets: Vec<&[f32]> = (0..3).filter_map(|c| dataset.target(c)).collect();
     for &i in idx {
         for (c, col) in cols.iter().enumerate() {
             x.push(f64::from(input.apply(c, col[i]).unwrap_or(0.0)));

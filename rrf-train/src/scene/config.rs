@@ -3,7 +3,7 @@
 
 use rrf_core::Layout;
 use rrf_core::data::Dataset;
-use rrf_core::model::Mlp;
+use rrf_core::model::{Mlp, OutputEncoding};
 use rrf_kdtree::BuildConfig;
 
 use crate::mlp::{MIN_HOLDOUT_LIGHTS, MlpTrainer};
@@ -54,7 +54,8 @@ pub struct TrainConfig {
     pub build: BuildConfig,
     /// The trainer of every node's network: shape, solver, validation
     /// fraction and how it is held out, weight decay, restarts, ensemble,
-    /// ignored inputs.
+    /// ignored inputs, output encoding (the square root of the radiance
+    /// by default).
     pub leaf: MlpTrainer,
     /// Samples per network weight for the default minimum leaf size.
     pub samples_per_weight: usize,
@@ -84,8 +85,9 @@ impl Default for TrainConfig {
                     .collect(),
                 ..BuildConfig::default()
             },
-            // Two averaged networks vary less against noisy targets than one.
-            leaf: MlpTrainer::new().with_ensemble(2),
+            // Two averaged networks vary less against noisy targets than one; fitting √radiance
+            // lowered every held-out error of the main job on seeds 1–3 (docs/experiments.md).
+            leaf: MlpTrainer::new().with_ensemble(2).with_output_encoding(OutputEncoding::Sqrt),
             // Below the seed's 8–10: two averaged networks over-fit less, so leaves may be smaller.
             samples_per_weight: 6,
             // Nodes that large never reached the threshold: their fits only cost time.

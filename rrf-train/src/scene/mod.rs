@@ -96,7 +96,9 @@ fn object_seed(seed: u64, object: u32) -> u64 {
 ///
 /// # Errors
 /// [`TrainError::InvalidParameter`] for an empty dataset or invalid
-/// settings; [`TrainError::TooFewSamples`] and the trainer's other errors
+/// settings; [`TrainError::UnencodableTarget`] for a target the leaves'
+/// output encoding cannot represent (a negative one under
+/// [`rrf_core::model::OutputEncoding::Sqrt`], the default); [`TrainError::TooFewSamples`] and the trainer's other errors
 /// when a leaf cannot be trained at all; [`TrainError::Build`] naming the
 /// object whose kd-tree build failed.
 pub fn train_scene(
@@ -120,6 +122,8 @@ pub fn train_scene(
         });
     }
     config.leaf.validate()?;
+    // Checked once on the whole file, so that the error names the sample's row there, not in a leaf.
+    crate::mlp::encoded_targets(dataset, config.leaf.output_encoding())?;
     let layout = dataset.layout();
     if let Some(&k) = config.leaf.ignored_inputs().iter().find(|&&k| k >= layout.dim()) {
         return Err(TrainError::InvalidParameter {
