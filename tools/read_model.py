@@ -211,7 +211,7 @@ class Leaf:
     out_xoffset: np.ndarray  # float32 (3,)
     out_gain: np.ndarray
     layers: list
-    encoding: int = 0  # Part 2 ``OENC``: 0 linear, 1 square root
+    encoding: int = 0  # Part 2 ``OENC``: 0 linear, 1 square root, 2 cube root
 
 
 @dataclass
@@ -664,14 +664,15 @@ def _read_oenc(data: bytes, start: int, blen: int, path: str, idx: int, objects:
     for k in range(K):
         off = cur.pos
         code = cur.u32(f"leaf {k} encoding")
-        if code not in (0, 1):
-            raise cur.fail(f"leaf {k} encoding", f"{code} is neither 0 (linear) nor 1 (square root)", off)
+        if code not in (0, 1, 2):
+            raise cur.fail(f"leaf {k} encoding", f"{code} is not 0 (linear), 1 (square root) or 2 (cube root)", off)
         lf = leaves[k]
-        if code == 1:
+        if code > 0:
             bound = np.abs(lf.layers[-1].b.astype(np.float64)) + np.abs(lf.layers[-1].W.astype(np.float64)).sum(axis=1)
             rgb = (bound + 1.0) / lf.out_gain.astype(np.float64) + np.abs(lf.out_xoffset.astype(np.float64))
-            if (rgb**2 > BOUND_LIMIT).any():
-                raise cur.fail(f"leaf {k} encoding", f"squared output bound {float((rgb**2).max()):.3g} > 1e37", off)
+            if (rgb ** (code + 1) > BOUND_LIMIT).any():
+                worst = float((rgb ** (code + 1)).max())
+                raise cur.fail(f"leaf {k} encoding", f"decoded output bound {worst:.3g} > 1e37", off)
         lf.encoding = code
     cur.done()
     return oid
@@ -954,7 +955,7 @@ def eval_leaf(leaf: Leaf, X: np.ndarray, arith: str, tanh: str = "exact") -> np.
             s = h @ L.W.astype(np.float64).T + L.b.astype(np.float64)
             h = np.tanh(s) if i < nl - 1 else s
         rgb = (h + 1.0) / leaf.out_gain.astype(np.float64) + leaf.out_xoffset.astype(np.float64)
-        return np.maximum(rgb, 0.0) ** 2 if leaf.encoding == 1 else rgb
+        return np.maximum(rgb, 0.0) ** (leaf.encoding + 1) if leaf.encoding > 0 else rgb
     # f32, rounding after every operation, in the order of Part 3.
     with np.errstate(all="ignore"):
         t = u - leaf.in_xoffset
@@ -978,9 +979,12 @@ def eval_leaf(leaf: Leaf, X: np.ndarray, arith: str, tanh: str = "exact") -> np.
         t = h - F32(-1.0)
         t = t / leaf.out_gain
         u = (t + leaf.out_xoffset).astype(F32)
-        if leaf.encoding == 1:  # Part 3, step 7: z = max(u, 0), then z * z, in f32
+        if leaf.encoding > 0:  # Part 3, step 7: z = max(u, 0), then r = z; r = r * z (code times), in f32
             z = np.maximum(u, F32(0.0)).astype(F32)
-            return (z * z).astype(F32)
+            r = z
+            for _ in range(leaf.encoding):
+                r = (r * z).astype(F32)
+            return r
         return u
 
 
@@ -1407,7 +1411,7 @@ def cmd_inspect(args) -> int:
             print(
                 f"    network {net} ({nw} weights and biases); "
                 f"output xoffset {_short(lf.out_xoffset)}, gain {_short(lf.out_gain)}; "
-                f"outputs {'square root (decoded max(u, 0)^2)' if lf.encoding == 1 else 'linear'}"
+                f"outputs {['linear', 'square root (decoded max(u, 0)^2)', 'cube root (decoded max(u, 0)^3)'][lf.encoding]}"
             )
             if obj.stats is not None:
                 st = obj.stats[k]

@@ -34,12 +34,12 @@ pub struct InspectArgs {
     ///   objects          [{object: id, name: the object's name or null, leaves, depth: deepest leaf, weights,
     ///                      hidden: [{widths: [hidden layer widths], leaves: how many have them}],
     ///                      dropped_columns: {column: number of its leaves that do not read it},
-    ///                      sqrt_leaves: how many of its leaves fit the square root of the radiance,
+    ///                      root_leaves: how many of its leaves fit a root of the radiance,
     ///                      leaf_list: [...] with --leaves, else absent}], by increasing id
     ///   leaf_list        [{payload: leaf index, depth, inputs: columns read (count), weights,
     ///                      hidden: [widths], dropped_columns: [names],
-    ///                      output_encoding: "linear" or "sqrt" (the network fits √radiance, the
-    ///                      model squares its outputs),
+    ///                      output_encoding: "linear", "sqrt" or "cbrt" (the network fits the square or
+    ///                      cube root of the radiance, the model raises its outputs to the power),
     ///                      box: {column: [lo, hi]} for every column a split bounds, clipped to the
     ///                      object's training box; {} for a leaf without splits,
     ///                      and what training measured there (all null when the model does not record it):
@@ -87,7 +87,7 @@ struct ObjectJson {
     weights: usize,
     hidden: Vec<HiddenJson>,
     dropped_columns: OrderedMap<usize>,
-    sqrt_leaves: usize,
+    root_leaves: usize,
     #[serde(skip_serializing_if = "Option::is_none")]
     leaf_list: Option<Vec<LeafJson>>,
 }
@@ -219,13 +219,26 @@ fn leaf_json(rrf: &Rrf, info: &LeafInfo, leaf: &Leaf, dropped: &[usize], stats: 
 fn encoding_name(e: OutputEncoding) -> &'static str {
     match e {
         OutputEncoding::Sqrt => "sqrt",
+        OutputEncoding::Cbrt => "cbrt",
         _ => "linear",
     }
 }
 
-/// How many of an object's leaves fit the square root of the radiance.
-fn sqrt_leaves(rrf: &Rrf) -> usize {
-    rrf.tree().payloads().iter().filter(|l| l.output_encoding() == OutputEncoding::Sqrt).count()
+/// How many of an object's leaves fit a root of the radiance.
+fn root_leaves(rrf: &Rrf) -> usize {
+    rrf.tree().payloads().iter().filter(|l| l.output_encoding() != OutputEncoding::Linear).count()
+}
+
+/// The encodings of an object's leaves, for the text output.
+fn encoding_summary(rrf: &Rrf) -> String {
+    let mut counts = BTreeMap::<&str, usize>::new();
+    for leaf in rrf.tree().payloads() {
+        *counts.entry(encoding_name(leaf.output_encoding())).or_default() += 1;
+    }
+    match counts.len() {
+        1 => counts.into_keys().next().unwrap_or_default().to_owned(),
+        _ => counts.iter().map(|(k, n)| format!("{k} ×{n}")).collect::<Vec<_>>().join(" "),
+    }
 }
 
 /// A relative error as a percentage, `none` when absent.
@@ -285,11 +298,7 @@ pub fn run(a: &InspectArgs) -> CliResult<Stdout> {
             tree.depth(),
             rrf.n_params(),
             hidden_summary(rrf),
-            match sqrt_leaves(rrf) {
-                0 => "linear".to_owned(),
-                k if k == tree.leaf_count() => "√ (squared)".to_owned(),
-                k => format!("√ (squared) in {k} of {} leaves", tree.leaf_count()),
-            },
+            encoding_summary(rrf),
             summarise(layout, &dropped)
         ));
         let mut leaf_list = Vec::new();
@@ -325,7 +334,7 @@ pub fn run(a: &InspectArgs) -> CliResult<Stdout> {
             weights: rrf.n_params(),
             hidden: hidden_counts(rrf).into_iter().map(|(widths, leaves)| HiddenJson { widths, leaves }).collect(),
             dropped_columns: named_counts(layout, &dropped),
-            sqrt_leaves: sqrt_leaves(rrf),
+            root_leaves: root_leaves(rrf),
             leaf_list: a.leaves.then_some(leaf_list),
         });
         all_dropped.extend(dropped);

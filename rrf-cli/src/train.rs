@@ -65,8 +65,10 @@ pub enum RefitArg {
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
 pub enum EncodingArg {
-    /// The networks fit the square root of the radiance and the model squares their outputs
-    /// (needs targets >= 0; lowered every held-out error of the main job).
+    /// The networks fit the cube root of the radiance and the model cubes their outputs (needs
+    /// targets >= 0).
+    Cbrt,
+    /// The square root, squared back (needs targets >= 0).
     Sqrt,
     /// The networks fit the radiance itself (for targets that may be negative).
     Linear,
@@ -141,9 +143,9 @@ pub struct TrainArgs {
     /// iterations early stopping chose (the validation error reported stays the first fit's).
     #[arg(long, value_enum, default_value_t = RefitArg::Lights)]
     refit: RefitArg,
-    /// What the networks fit: the square root of the radiance (decoded by squaring, in the model
-    /// file) or the radiance itself.
-    #[arg(long, value_enum, default_value_t = EncodingArg::Sqrt)]
+    /// What the networks fit: a root of the radiance (the model file says which, and raises the
+    /// outputs back to the power) or the radiance itself.
+    #[arg(long, value_enum, default_value_t = EncodingArg::Cbrt)]
     output_encoding: EncodingArg,
     /// A split on a light coordinate must leave each child at least this many distinct lights.
     #[arg(long, default_value_t = TrainConfig::default().min_split_lights)]
@@ -381,6 +383,7 @@ impl TrainArgs {
                     RefitArg::Always => Refit::Always,
                 })
                 .with_output_encoding(match self.output_encoding {
+                    EncodingArg::Cbrt => OutputEncoding::Cbrt,
                     EncodingArg::Sqrt => OutputEncoding::Sqrt,
                     EncodingArg::Linear => OutputEncoding::Linear,
                 })

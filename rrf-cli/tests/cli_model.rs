@@ -634,7 +634,7 @@ fn inspect_json_describes_the_model() {
         assert_eq!(o["hidden"], serde_json::json!([{"widths": [8], "leaves": tree.leaf_count()}]));
         let leaves = o["leaf_list"].as_array().unwrap();
         assert_eq!(leaves.len(), tree.leaf_count());
-        assert_eq!(count(&o["sqrt_leaves"]), tree.leaf_count());
+        assert_eq!(count(&o["root_leaves"]), tree.leaf_count());
         let mut dropped_here = std::collections::BTreeMap::<String, usize>::new();
         for (l, info) in leaves.iter().zip(tree.leaves()) {
             let leaf = &tree.payloads()[info.payload];
@@ -643,9 +643,9 @@ fn inspect_json_describes_the_model() {
             assert_eq!(count(&l["inputs"]), leaf.mask().len());
             assert_eq!(count(&l["weights"]), leaf.mlp().n_params());
             assert_eq!(l["hidden"], serde_json::json!(leaf.mlp().hidden()));
-            // `rrf train` fits the square root of the radiance by default.
-            assert_eq!(leaf.output_encoding(), rrf::rrf_core::model::OutputEncoding::Sqrt);
-            assert_eq!(l["output_encoding"], "sqrt");
+            // `rrf train` fits the cube root of the radiance by default.
+            assert_eq!(leaf.output_encoding(), rrf::rrf_core::model::OutputEncoding::Cbrt);
+            assert_eq!(l["output_encoding"], "cbrt");
             let kept: Vec<usize> = leaf.mask().kept().collect();
             let dropped: Vec<String> =
                 (0..layout.dim()).filter(|k| !kept.contains(k)).map(|k| inputs[k].clone()).collect();

@@ -178,7 +178,7 @@ fn run<V: F32x16, M: Madd>(
     let mask = leaf.mask();
     let input = leaf.input_normalisation();
     let output = leaf.output_normalisation();
-    let sqrt = leaf.output_encoding() == crate::leaf::OutputEncoding::Sqrt;
+    let encoding = leaf.output_encoding();
     let (ymin, ymax) = (V::splat(YMIN), V::splat(YMAX));
     let mut y = [[0.0f32; W]; 3];
     // The columns the network reads, by input slot.
@@ -217,12 +217,15 @@ fn run<V: F32x16, M: Madd>(
         let mut r = V::load(&y[0]).sub(ymin).div(V::splat(g[0])).add(V::splat(o[0]));
         let mut gr = V::load(&y[1]).sub(ymin).div(V::splat(g[1])).add(V::splat(o[1]));
         let mut b = V::load(&y[2]).sub(ymin).div(V::splat(g[2])).add(V::splat(o[2]));
-        if sqrt {
-            // OutputEncoding::decode lane by lane: max(y, 0)², the same operations as the scalar path.
+        if encoding != crate::leaf::OutputEncoding::Linear {
+            // OutputEncoding::decode lane by lane: max(y, 0)^k, the same operations as the scalar path.
             let zero = V::splat(0.0);
             for v in [&mut r, &mut gr, &mut b] {
                 let z = v.max_c(zero);
-                *v = z.mul(z);
+                *v = z;
+                for _ in 1..encoding.power() {
+                    *v = v.mul(z);
+                }
             }
         }
         match contiguous.and_then(|c| out.get_mut(c..c + W)).and_then(|d| <&mut [Vec3; W]>::try_from(d).ok()) {

@@ -19,10 +19,10 @@ pub const OUTPUT_LIMIT: f64 = 1e37;
 /// How a leaf's de-normalised network outputs `y` map to radiance.
 ///
 /// Training fits the network to the encoded targets; evaluation decodes.
-/// The square-root encoding is a variance-stabilising transform (Anscombe
-/// 1948; Bartlett 1947): a squared-error fit of `√L` weighs dim and bright
-/// radiance more evenly than a fit of `L`, and the decoded output cannot
-/// be negative.
+/// The roots are variance-stabilising transforms (Bartlett 1947; the cube
+/// root is Wilson and Hilferty's 1931 for gamma-like data): a
+/// squared-error fit of `L^(1/k)` weighs dim and bright radiance more
+/// evenly than a fit of `L`, and the decoded output cannot be negative.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash)]
 pub enum OutputEncoding {
     /// The outputs are the radiance: `L = y` (code 0; every model before
@@ -32,16 +32,16 @@ pub enum OutputEncoding {
     /// The outputs are the square root of the radiance: `L = max(y, 0)²`
     /// (code 1).
     Sqrt,
+    /// The outputs are the cube root of the radiance: `L = max(y, 0)³`,
+    /// computed as `(z·z)·z` (code 2).
+    Cbrt,
 }
 
 impl OutputEncoding {
     /// The code stored in the model file (section `OENC`).
     #[must_use]
     pub fn code(self) -> u32 {
-        match self {
-            OutputEncoding::Linear => 0,
-            OutputEncoding::Sqrt => 1,
-        }
+        self.power() - 1
     }
 
     /// The encoding of a code, `None` for a code this version does not know.
@@ -50,41 +50,54 @@ impl OutputEncoding {
         match code {
             0 => Some(OutputEncoding::Linear),
             1 => Some(OutputEncoding::Sqrt),
+            2 => Some(OutputEncoding::Cbrt),
             _ => None,
         }
     }
 
-    /// The value training fits for a radiance target `t`: `t`, or `√t`.
-    /// `None` where the encoding cannot represent `t` (a negative or NaN
-    /// target under [`OutputEncoding::Sqrt`]).
+    /// `k`: the output is the `k`-th root of the radiance (1 for linear).
+    #[must_use]
+    pub fn power(self) -> u32 {
+        match self {
+            OutputEncoding::Linear => 1,
+            OutputEncoding::Sqrt => 2,
+            OutputEncoding::Cbrt => 3,
+        }
+    }
+
+    /// The value training fits for a radiance target `t`: `t`, `√t` or
+    /// `∛t` (the cube root in f64, rounded to f32). `None` where the
+    /// encoding cannot represent `t` (a negative or NaN target under a
+    /// root).
     #[must_use]
     pub fn encode(self, t: f32) -> Option<f32> {
         match self {
             OutputEncoding::Linear => Some(t),
             OutputEncoding::Sqrt => (t >= 0.0).then(|| t.sqrt()),
+            OutputEncoding::Cbrt => (t >= 0.0).then(|| f64::from(t).cbrt() as f32),
         }
     }
 
     /// The radiance of a de-normalised output `y` (the inverse of
-    /// [`OutputEncoding::encode`] on its range).
+    /// [`OutputEncoding::encode`] on its range): `y`, or `z^k` with
+    /// `z = max(y, 0)`, multiplied left to right.
     #[inline(always)]
     #[must_use]
     pub fn decode(self, y: f32) -> f32 {
-        match self {
-            OutputEncoding::Linear => y,
-            OutputEncoding::Sqrt => {
-                let z = y.max(0.0);
-                z * z
-            }
+        if self == OutputEncoding::Linear {
+            return y;
         }
+        let z = y.max(0.0);
+        let mut r = z;
+        for _ in 1..self.power() {
+            r *= z;
+        }
+        r
     }
 
     /// The bound on the decoded output of an output bounded by `bound`.
     fn decoded_bound(self, bound: f64) -> f64 {
-        match self {
-            OutputEncoding::Linear => bound,
-            OutputEncoding::Sqrt => bound * bound,
-        }
+        bound.powi(self.power() as i32)
     }
 }
 
@@ -101,8 +114,8 @@ impl OutputEncoding {
 /// [`crate::mlp::ACTIVATION_LIMIT`] and [`OUTPUT_LIMIT`]), the result is
 /// always finite. The de-normalised outputs are then decoded by the leaf's
 /// [`OutputEncoding`]: a [`OutputEncoding::Linear`] leaf's outputs are not
-/// clamped to be non-negative (a renderer may clamp the summed radiance), a
-/// [`OutputEncoding::Sqrt`] leaf's are squares.
+/// clamped to be non-negative (a renderer may clamp the summed radiance); a
+/// root encoding's are powers of non-negative values.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Leaf {
     mask: InputMask,

@@ -31,7 +31,7 @@
 //! | 0..8 | header: [`BUFFER_MAGIC`], [`BUFFER_VERSION`], `n_p`, object count, object table offset, node table offset, first leaf record offset, total words |
 //! | object table | per object, by increasing id: object id, index of its root node |
 //! | node table | 4 words per node, the trees of all objects with global child indices. Split: `dim`, split value (f32), `below` child, `above` child. Leaf: `0xffff_ffff`, word offset of its leaf record, 0, 0 |
-//! | leaf records | `n_in`, `n_layers`, the output encoding's code ([`crate::model::OutputEncoding::code`]: 0 linear, 1 square root), 0; the `n_in` raw input indices the network reads; `n_in` pairs (gain, xoffset) of the input normalisation; 3 output gains, 3 output xoffsets; per layer `n_in`, `n_out`, `n_out` biases, `n_out` input spans (`first \| end << 16`: row `j` reads inputs `first..end`, outside which its weights are zero — an averaged ensemble's zero blocks), `n_out × n_in` weights row-major; padding |
+//! | leaf records | `n_in`, `n_layers`, the output encoding's code ([`crate::model::OutputEncoding::code`]: 0 linear, 1 square root, 2 cube root), 0; the `n_in` raw input indices the network reads; `n_in` pairs (gain, xoffset) of the input normalisation; 3 output gains, 3 output xoffsets; per layer `n_in`, `n_out`, `n_out` biases, `n_out` input spans (`first \| end << 16`: row `j` reads inputs `first..end`, outside which its weights are zero — an averaged ensemble's zero blocks), `n_out × n_in` weights row-major; padding |
 //!
 //! # Agreement with [`Rrf::eval`](crate::Rrf::eval)
 //! The shader performs the same operations in the same order: inputs

@@ -249,7 +249,8 @@ fn batch_rejects_bad_shapes() {
 
 /// Fast `tanh` changes the model's output by far less than 1e-5 relative
 /// (over a batch, relative L2), on random networks of the paper's shape, in
-/// either arithmetic; and the two arithmetics differ only by rounding.
+/// either arithmetic; and the two arithmetics differ only by rounding
+/// (amplified up to 3× by a cube-root leaf's decoding).
 #[test]
 #[allow(clippy::print_stderr)] // reports what it measured
 fn fast_tanh_changes_outputs_by_less_than_1e_5() {
@@ -277,7 +278,8 @@ fn fast_tanh_changes_outputs_by_less_than_1e_5() {
     }
     eprintln!("fast tanh: worst relative change {worst:e}; fused vs separate: {arithmetic_change:e}");
     assert!(worst < 1e-5, "worst relative change {worst:e}");
-    assert!(arithmetic_change > 0.0 && arithmetic_change < 1e-6, "fused vs separate {arithmetic_change:e}");
+    // Below 1e-6 on the network's outputs; a cube-root leaf's decoding (z³) triples a relative change.
+    assert!(arithmetic_change > 0.0 && arithmetic_change < 3e-6, "fused vs separate {arithmetic_change:e}");
 }
 
 /// The arithmetic is an evaluation setting: the native one by default and

@@ -800,17 +800,17 @@ proptest! {
     }
 }
 
-/// The golden model with the floor's leaf 1 decoding its outputs by squaring.
-fn golden_with_sqrt_leaf() -> SceneRrf {
+/// The golden model with the floor's leaf 1 decoding its outputs by
+/// squaring and the wall's one leaf by cubing.
+fn golden_with_root_leaves() -> SceneRrf {
     let scene = golden::scene();
     let objects: Vec<(u32, Rrf)> = scene
         .objects()
         .map(|(id, rrf)| {
             let mut tree = rrf.tree().clone();
-            if id == golden::FLOOR {
-                let leaf = &mut tree.payloads_mut()[1];
-                *leaf = leaf.clone().with_output_encoding(OutputEncoding::Sqrt).unwrap();
-            }
+            let (k, encoding) = if id == golden::FLOOR { (1, OutputEncoding::Sqrt) } else { (0, OutputEncoding::Cbrt) };
+            let leaf = &mut tree.payloads_mut()[k];
+            *leaf = leaf.clone().with_output_encoding(encoding).unwrap();
             (id, Rrf::new(rrf.layout(), tree).unwrap())
         })
         .collect();
@@ -826,19 +826,21 @@ fn golden_with_sqrt_leaf() -> SceneRrf {
 fn output_encodings_are_written_only_where_a_leaf_is_not_linear() {
     let linear = read("model-v2.rrf");
     assert!(split(&linear).iter().all(|(tag, _)| tag != b"OENC"));
-    let scene = golden_with_sqrt_leaf();
+    let scene = golden_with_root_leaves();
     let bytes = scene.to_bytes().unwrap();
     let sections = split(&bytes);
-    let oenc: Vec<_> = sections.iter().filter(|(tag, _)| tag == b"OENC").collect();
-    assert_eq!(oenc.len(), 1);
-    let words: Vec<u32> = oenc[0].1.chunks_exact(4).map(|c| u32::from_le_bytes(c.try_into().unwrap())).collect();
-    assert_eq!(words, [golden::FLOOR, 2, 0, 1]);
+    let oenc: Vec<Vec<u32>> = sections
+        .iter()
+        .filter(|(tag, _)| tag == b"OENC")
+        .map(|(_, body)| body.chunks_exact(4).map(|c| u32::from_le_bytes(c.try_into().unwrap())).collect())
+        .collect();
+    assert_eq!(oenc, [vec![golden::FLOOR, 2, 0, 1], vec![golden::WALL, 1, 2]]);
     let back = model(&bytes).unwrap();
     assert_eq!(back, scene);
     // Every other section is the linear model's, byte for byte.
     let others: Sections = sections.iter().filter(|(tag, _)| tag != b"OENC").cloned().collect();
     assert_eq!(others, split(&linear));
-    // The square-root leaf evaluates to max(u, 0)² of the linear leaf's u, in every setting.
+    // The root leaves evaluate to max(u, 0)² and max(u, 0)³ of the linear leaf's u, in every setting.
     let data = golden::samples();
     let linear = golden::scene();
     let mut negative = 0;
@@ -851,9 +853,15 @@ fn output_encodings_are_written_only_where_a_leaf_is_not_linear() {
                 let enc = back.get(s.object).unwrap().clone().with_options(options);
                 let u = lin.eval(s.x_p, s.v, s.l, s.n, &s.a);
                 let y = enc.eval(s.x_p, s.v, s.l, s.n, &s.a);
-                let in_leaf_1 = s.object == golden::FLOOR && s.x_p.x >= golden::SPLIT_VALUE;
-                let expected = if in_leaf_1 { u.max(Vec3::ZERO) * u.max(Vec3::ZERO) } else { u };
-                negative += usize::from(in_leaf_1 && u.min_element() < 0.0);
+                let z = u.max(Vec3::ZERO);
+                let expected = if s.object == golden::WALL {
+                    z * z * z
+                } else if s.x_p.x >= golden::SPLIT_VALUE {
+                    z * z
+                } else {
+                    u
+                };
+                negative += usize::from(expected != u && u.min_element() < 0.0);
                 assert_eq!(y.to_array().map(f32::to_bits), expected.to_array().map(f32::to_bits), "sample {i}");
                 // The batch evaluation decodes the same bits.
                 let raw: Vec<f32> = [s.x_p.to_array(), s.v.to_array(), s.l.to_array(), s.n.to_array()]
@@ -868,13 +876,14 @@ fn output_encodings_are_written_only_where_a_leaf_is_not_linear() {
             }
         }
     }
-    assert!(negative > 0, "no sample of the square-root leaf has a negative linear output: max(u, 0) is untested");
+    assert!(negative > 0, "no sample of the root leaves has a negative linear output: max(u, 0) is untested");
 }
 
 #[test]
 fn damaged_output_encodings_are_named_errors() {
-    let bytes = golden_with_sqrt_leaf().to_bytes().unwrap();
+    let bytes = golden_with_root_leaves().to_bytes().unwrap();
     let sections = split(&bytes);
+    // The floor's section (the wall's stays as written).
     let at = sections.iter().position(|(tag, _)| tag == b"OENC").unwrap();
     let with = |body: Vec<u32>| {
         let mut s = sections.clone();
@@ -891,7 +900,7 @@ fn damaged_output_encodings_are_named_errors() {
     };
     let floor = golden::FLOOR;
     let s = format!("OENC #0 (object {floor})");
-    assert!(invalid(vec![floor, 2, 0, 2], &s, "leaf 1 encoding").contains("neither 0 (linear) nor 1"));
+    assert!(invalid(vec![floor, 2, 0, 3], &s, "leaf 1 encoding").contains("not 0 (linear), 1 (square root) or 2"));
     assert!(invalid(vec![floor, 3, 0, 1, 1], &s, "leaf count").contains("has 2 leaves"));
     assert!(invalid(vec![99, 2, 0, 1], "OENC #0 (object 99)", "object id").contains("no OBJT"));
     let p = problem(with(vec![floor, 2, 0, 1, 7]).unwrap_err());
@@ -906,6 +915,8 @@ fn damaged_output_encodings_are_named_errors() {
         matches!(&p, FormatProblem::Invalid { section, field, .. } if section == "OENC #1" && field == "object id"),
         "{p}"
     );
-    // All leaves linear, written out: the same model as without the section.
-    assert_eq!(with(vec![floor, 2, 0, 0]).unwrap(), golden::scene());
+    // All the floor's leaves linear, written out: the same as without the floor's section.
+    let mut s = sections.clone();
+    s.remove(at);
+    assert_eq!(with(vec![floor, 2, 0, 0]).unwrap(), model(&join(b"RRFMODEL", &s)).unwrap());
 }

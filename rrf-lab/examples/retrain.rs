@@ -8,7 +8,7 @@
 //!   changes: --split-dims px,py,pz,nx,ny,nz  --holdout samples|lights  --ensemble K
 //!            --min-split-lights N  --samples-per-weight N  --max-depth N  --threshold E
 //!            --split-unfitted-above F (0: fit every node)  --weight-decay D  --max-fail N
-//!            --validation-fraction F  --refit lights|never|always  --output-encoding sqrt|linear
+//!            --validation-fraction F  --refit lights|never|always  --output-encoding cbrt|sqrt|linear
 //!   --model PATH: load the model from PATH if it exists, else train it and save it there
 //!   --seam-probe D: also the errors with every light moved ±D in height, and of their mean
 //!   --forest F: two models of one network per leaf, one cut at the midpoints, one at the fraction F
@@ -132,9 +132,10 @@ fn run() -> Result<(), String> {
             "--output-encoding" => {
                 let v = value(&args, &mut i, flag)?;
                 let encoding = match v {
+                    "cbrt" => OutputEncoding::Cbrt,
                     "sqrt" => OutputEncoding::Sqrt,
                     "linear" => OutputEncoding::Linear,
-                    _ => return Err(format!("{flag}: sqrt or linear, not {v:?}")),
+                    _ => return Err(format!("{flag}: cbrt, sqrt or linear, not {v:?}")),
                 };
                 config.train.leaf = config.train.leaf.clone().with_output_encoding(encoding);
                 changes.push(format!("{flag} {v}"));

@@ -331,6 +331,8 @@ impl DemoReport {
                     match c.train.leaf.output_encoding() {
                         OutputEncoding::Sqrt =>
                             ", fitted to the square root of the radiance (the model squares its outputs)",
+                        OutputEncoding::Cbrt =>
+                            ", fitted to the cube root of the radiance (the model cubes its outputs)",
                         _ => ", fitted to the radiance",
                     },
                     if t.ignored_view { " and the view direction (Lambertian scene)" } else { "" }

@@ -66,10 +66,10 @@ pub enum TrainError {
     },
 
     /// A target the leaves' output encoding cannot represent: a negative
-    /// (or NaN) radiance under [`rrf_core::model::OutputEncoding::Sqrt`].
+    /// (or NaN) radiance under a root ([`rrf_core::model::OutputEncoding`]).
     #[error(
-        "sample {sample} (0-based; line {} of a CSV sample file), column {column} = {value}: the square-root output \
-         encoding needs targets >= 0; train with the linear one (OutputEncoding::Linear, `rrf train --output-encoding linear`)",
+        "sample {sample} (0-based; line {} of a CSV sample file), column {column} = {value}: the root output \
+         encodings need targets >= 0; train with the linear one (OutputEncoding::Linear, `rrf train --output-encoding linear`)",
         .sample + 2
     )]
     UnencodableTarget {

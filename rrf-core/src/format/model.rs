@@ -253,8 +253,9 @@ fn read_encodings(all: &[super::Section<'_>], origin: &str, layout: Layout, obje
             let at = r.offset();
             let field = format!("leaf {j} encoding");
             let code = r.u32(&field)?;
-            let encoding = OutputEncoding::from_code(code)
-                .ok_or_else(|| r.invalid(&field, at, format!("{code} is neither 0 (linear) nor 1 (square root)")))?;
+            let encoding = OutputEncoding::from_code(code).ok_or_else(|| {
+                r.invalid(&field, at, format!("{code} is not 0 (linear), 1 (square root) or 2 (cube root)"))
+            })?;
             *leaf = leaf.clone().with_output_encoding(encoding).map_err(|e| r.invalid(&field, at, e))?;
         }
         r.finish()?;

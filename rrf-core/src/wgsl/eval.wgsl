@@ -117,16 +117,22 @@ fn rrf_eval_leaf(leaf: u32, raw: ptr<function, array<f32, RRF_DIM>>) -> vec3<f32
         dst = t;
     }
     // De-normalise the three outputs, (y − YMIN)/gain + xoffset, and decode
-    // them: as they are (code 0) or squared, max(y, 0)² (code 1).
+    // them: as they are (code 0) or z^(code + 1) with z = max(y, 0),
+    // multiplied left to right (code 1 squares, code 2 cubes).
     let y = vec3<f32>(act[src], act[src + 1u], act[src + 2u]);
     let gain = vec3<f32>(rrf_f32(out_norm), rrf_f32(out_norm + 1u), rrf_f32(out_norm + 2u));
     let xoffset = vec3<f32>(rrf_f32(out_norm + 3u), rrf_f32(out_norm + 4u), rrf_f32(out_norm + 5u));
     let linear = (y - RRF_YMIN) / gain + xoffset;
-    if (rrf_model[leaf + 2u] == 1u) {
-        let z = max(linear, vec3<f32>(0.0));
-        return z * z;
+    let code = rrf_model[leaf + 2u];
+    if (code == 0u) {
+        return linear;
     }
-    return linear;
+    let z = max(linear, vec3<f32>(0.0));
+    var r = z;
+    for (var k = 0u; k < code; k++) {
+        r = r * z;
+    }
+    return r;
 }
 
 // Φ of the tree rooted at `root` for an assembled raw input vector.

@@ -58,8 +58,9 @@ pub fn random_leaf(g: &mut Gen, layout: Layout) -> Leaf {
         let params: Vec<f32> = (0..n).map(|_| g.range(-2.0, 2.0)).collect();
         Mlp::from_parameters(kept.len(), &hidden, 3, &params).unwrap()
     };
-    // A third of the leaves decode their outputs by squaring, as trained models do by default.
-    let encoding = if g.unit() < 0.33 { OutputEncoding::Sqrt } else { OutputEncoding::Linear };
+    // Half the leaves decode their outputs as a power, as trained models do by default.
+    let encoding =
+        [OutputEncoding::Linear, OutputEncoding::Linear, OutputEncoding::Sqrt, OutputEncoding::Cbrt][g.below(4)];
     Leaf::new(InputMask::new(layout.dim(), kept).unwrap(), input, output, mlp)
         .unwrap()
         .with_output_encoding(encoding)
@@ -128,11 +129,12 @@ pub fn dense_eval(leaf: &Leaf, options: EvalOptions, raw: &[f32]) -> Vec3 {
             .collect();
     }
     // Decoded as model-format.md, Part 3, step 7 says (not through `OutputEncoding::decode`).
-    let decode = |u: f32| match leaf.output_encoding() {
-        OutputEncoding::Linear => u,
-        OutputEncoding::Sqrt => {
-            let z = if u > 0.0 { u } else { 0.0 };
-            z * z
+    let decode = |u: f32| {
+        let z = if u > 0.0 { u } else { 0.0 };
+        match leaf.output_encoding() {
+            OutputEncoding::Linear => u,
+            OutputEncoding::Sqrt => z * z,
+            OutputEncoding::Cbrt => z * z * z,
         }
     };
     Vec3::new(

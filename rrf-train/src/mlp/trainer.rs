@@ -429,8 +429,7 @@ impl MlpTrainer {
 
     /// Fits the networks to the targets encoded by `encoding` (default
     /// [`OutputEncoding::Linear`]; the leaf decodes them, so its outputs
-    /// are radiance either way). [`OutputEncoding::Sqrt`] needs targets
-    /// `>= 0`.
+    /// are radiance either way). The roots need targets `>= 0`.
     #[must_use]
     pub fn with_output_encoding(mut self, encoding: OutputEncoding) -> Self {
         self.output_encoding = encoding;

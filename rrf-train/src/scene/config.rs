@@ -54,8 +54,8 @@ pub struct TrainConfig {
     pub build: BuildConfig,
     /// The trainer of every node's network: shape, solver, validation
     /// fraction and how it is held out, weight decay, restarts, ensemble,
-    /// ignored inputs, output encoding (the square root of the radiance
-    /// by default).
+    /// ignored inputs, output encoding (the cube root of the radiance by
+    /// default).
     pub leaf: MlpTrainer,
     /// Samples per network weight for the default minimum leaf size.
     pub samples_per_weight: usize,
@@ -85,9 +85,9 @@ impl Default for TrainConfig {
                     .collect(),
                 ..BuildConfig::default()
             },
-            // Two averaged networks vary less against noisy targets than one; fitting √radiance
-            // lowered every held-out error of the main job on seeds 1–3 (docs/experiments.md).
-            leaf: MlpTrainer::new().with_ensemble(2).with_output_encoding(OutputEncoding::Sqrt),
+            // Two averaged networks vary less against noisy targets than one; fitting the cube root
+            // of the radiance lowered the main job's held-out errors most (docs/experiments.md).
+            leaf: MlpTrainer::new().with_ensemble(2).with_output_encoding(OutputEncoding::Cbrt),
             // Below the seed's 8–10: two averaged networks over-fit less, so leaves may be smaller.
             samples_per_weight: 6,
             // Nodes that large never reached the threshold: their fits only cost time.
