@@ -154,7 +154,7 @@ pub struct TrainArgs {
     /// default, Marquardt's scaling).
     #[arg(long, value_enum, default_value_t = ScheduleArg::Marquardt)]
     schedule: ScheduleArg,
-    /// Most Levenberg-Marquardt iterations per leaf fit [default: the solver's, 1000].
+    /// Most Levenberg-Marquardt iterations per leaf fit [default: 60, rrf_train::DEFAULT_MAX_ITERATIONS].
     #[arg(long, value_parser = parse_at_least_one)]
     max_iterations: Option<usize>,
     /// Validation failures in a row that end a leaf fit (early stopping's patience) [default: the

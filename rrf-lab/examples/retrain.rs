@@ -7,7 +7,7 @@
 //! cargo run --release -p rrf-lab --example retrain -- --run out/s1 --seed 1 [changes]
 //!   changes: --split-dims px,py,pz,nx,ny,nz  --holdout samples|lights  --ensemble K
 //!            --min-split-lights N  --samples-per-weight N  --max-depth N  --threshold E
-//!            --split-unfitted-above F (0: fit every node)  --weight-decay D  --max-fail N
+//!            --split-unfitted-above F (0: fit every node)  --weight-decay D  --max-fail N  --max-iterations N
 //!            --validation-fraction F  --refit lights|never|always  --output-encoding cbrt|sqrt|linear
 //!   --model PATH: load the model from PATH if it exists, else train it and save it there
 //!   --seam-probe D: also the errors with every light moved ±D in height, and of their mean
@@ -148,6 +148,12 @@ fn run() -> Result<(), String> {
             "--max-fail" => {
                 let v = value(&args, &mut i, flag)?;
                 let solver = config.train.leaf.solver().clone().with_max_fail(parse(v, flag)?);
+                config.train.leaf = config.train.leaf.clone().with_solver(solver);
+                changes.push(format!("{flag} {v}"));
+            }
+            "--max-iterations" => {
+                let v = value(&args, &mut i, flag)?;
+                let solver = config.train.leaf.solver().clone().with_max_iterations(parse(v, flag)?);
                 config.train.leaf = config.train.leaf.clone().with_solver(solver);
                 changes.push(format!("{flag} {v}"));
             }

@@ -8,6 +8,9 @@ use rrf_kdtree::BuildConfig;
 
 use crate::mlp::{MIN_HOLDOUT_LIGHTS, MlpTrainer};
 
+/// Levenberg-Marquardt iterations per leaf fit in [`TrainConfig::default`].
+pub const DEFAULT_MAX_ITERATIONS: usize = 60;
+
 /// Whether the leaves' networks read the view direction `v`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum ViewInput {
@@ -55,7 +58,7 @@ pub struct TrainConfig {
     /// The trainer of every node's network: shape, solver, validation
     /// fraction and how it is held out, weight decay, restarts, ensemble,
     /// ignored inputs, output encoding (the cube root of the radiance by
-    /// default).
+    /// default), iterations per fit ([`DEFAULT_MAX_ITERATIONS`] by default).
     pub leaf: MlpTrainer,
     /// Samples per network weight for the default minimum leaf size.
     pub samples_per_weight: usize,
@@ -87,7 +90,11 @@ impl Default for TrainConfig {
             },
             // Two averaged networks vary less against noisy targets than one; fitting the cube root
             // of the radiance lowered the main job's held-out errors most (docs/experiments.md).
-            leaf: MlpTrainer::new().with_ensemble(2).with_output_encoding(OutputEncoding::Cbrt),
+            leaf: MlpTrainer::new()
+                .with_ensemble(2)
+                .with_output_encoding(OutputEncoding::Cbrt)
+                // Cube-root fits stop later (up to 169 iterations on seed 1): 60 kept the errors and the 4-minute run.
+                .with_solver(MlpTrainer::new().solver().clone().with_max_iterations(DEFAULT_MAX_ITERATIONS)),
             // Below the seed's 8–10: two averaged networks over-fit less, so leaves may be smaller.
             samples_per_weight: 6,
             // Nodes that large never reached the threshold: their fits only cost time.

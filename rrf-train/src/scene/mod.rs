@@ -13,7 +13,7 @@ use rrf_core::model::{InputMask, Leaf, MinMax, Mlp, YMIN};
 use rrf_core::{Rrf, SceneRrf, data::Dataset};
 use rrf_kdtree::{Aabb, BuildConfig, KdTree};
 
-pub use config::{TrainConfig, ViewInput};
+pub use config::{DEFAULT_MAX_ITERATIONS, TrainConfig, ViewInput};
 pub use report::{LeafRow, TrainReport};
 
 use crate::TrainError;
