@@ -175,7 +175,16 @@ fn buffer_eval(w: &[u32], object: u32, raw: &[f32]) -> Vec3 {
         act = next;
         layer = weights + width_out * width_in;
     }
-    let out = |c: usize| (act[c] - -1.0) / f(out_norm + c) + f(out_norm + 3 + c);
+    // The record's third word is the output encoding's code: z^(code + 1) with z = max(u, 0), left to right.
+    let code = w[leaf + 2];
+    let out = |c: usize| {
+        let u = (act[c] - -1.0) / f(out_norm + c) + f(out_norm + 3 + c);
+        if code == 0 {
+            return u;
+        }
+        let z = u.max(0.0);
+        (0..code).fold(z, |r, _| r * z)
+    };
     Vec3::new(out(0), out(1), out(2))
 }
 
