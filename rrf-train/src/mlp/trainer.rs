@@ -744,8 +744,6 @@ fn without_ignored((mask, norm): (InputMask, MinMax), ignored: &[usize]) -> Resu
     Ok((InputMask::new(mask.dim(), kept)?, MinMax::new(xoffset, gain)?))
 }
 
-/// The samples at `idx`, inputs masked and normalised exactly as the
-/// runtime leaf does it (f32 `mapminmax`, then widened), targets normalised.
 /// The dataset's target columns in `encoding` (borrowed when linear).
 ///
 /// # Errors
@@ -769,6 +767,9 @@ pub(crate) fn encoded_targets(dataset: &Dataset, encoding: OutputEncoding) -> Re
     Ok(columns)
 }
 
+/// The samples at `idx`, inputs masked and normalised exactly as the
+/// runtime leaf does it (f32 `mapminmax`, then widened), the (encoded)
+/// `targets` normalised.
 fn normalised(
     dataset: &Dataset,
     targets: &[&[f32]],
