@@ -592,20 +592,27 @@ def _read_objt(data: bytes, start: int, blen: int, path: str, idx: int, D_expect
     return Obj(oid, D, bmin, bmax, nodes, leaves)
 
 
-def _read_lsta(data: bytes, start: int, blen: int, path: str, idx: int, objects: dict, prev: int) -> tuple:
-    """Part 2 ``lsta``: returns (object id, [LeafStats]); ``prev`` is the previous lsta's id (or -1)."""
-    cur = Cursor(data, start, start + blen, f"{path}: lsta #{idx}")
+def _object_section(data: bytes, start: int, blen: int, path: str, tag: str, idx: int, objects: dict, prev: int):
+    """The header of a per-object section (``lsta``, ``OENC``): an object id above ``prev`` with an OBJT
+    section, then its leaf count K; returns (cursor, object id, K)."""
+    cur = Cursor(data, start, start + blen, f"{path}: {tag} #{idx}")
     off = cur.pos
     oid = cur.u32("object id")
     if oid <= prev:
-        raise cur.fail("object id", f"id {oid} is not greater than the previous lsta's ({prev})", off)
-    cur.where = f"{path}: lsta #{idx} (object {oid})"
+        raise cur.fail("object id", f"id {oid} is not greater than the previous {tag}'s ({prev})", off)
+    cur.where = f"{path}: {tag} #{idx} (object {oid})"
     if oid not in objects:
         raise cur.fail("object id", f"object {oid} has no OBJT section", off)
     off = cur.pos
     K = cur.u32("leaf count K")
     if K != len(objects[oid].leaves):
         raise cur.fail("leaf count K", f"K = {K}, but object {oid} has {len(objects[oid].leaves)} leaves", off)
+    return cur, oid, K
+
+
+def _read_lsta(data: bytes, start: int, blen: int, path: str, idx: int, objects: dict, prev: int) -> tuple:
+    """Part 2 ``lsta``: returns (object id, [LeafStats]); ``prev`` is the previous lsta's id (or -1)."""
+    cur, oid, K = _object_section(data, start, blen, path, "lsta", idx, objects, prev)
     cur.need(49 * K, f"{K} leaf records")
     stats = []
     for k in range(K):
@@ -648,19 +655,8 @@ def _read_lsta(data: bytes, start: int, blen: int, path: str, idx: int, objects:
 
 def _read_oenc(data: bytes, start: int, blen: int, path: str, idx: int, objects: dict, prev: int) -> int:
     """Part 2 ``OENC``: sets each leaf's encoding; returns the object id (``prev``: the previous OENC's, or -1)."""
-    cur = Cursor(data, start, start + blen, f"{path}: OENC #{idx}")
-    off = cur.pos
-    oid = cur.u32("object id")
-    if oid <= prev:
-        raise cur.fail("object id", f"id {oid} is not greater than the previous OENC's ({prev})", off)
-    cur.where = f"{path}: OENC #{idx} (object {oid})"
-    if oid not in objects:
-        raise cur.fail("object id", f"object {oid} has no OBJT section", off)
-    off = cur.pos
-    K = cur.u32("leaf count K")
+    cur, oid, K = _object_section(data, start, blen, path, "OENC", idx, objects, prev)
     leaves = objects[oid].leaves
-    if K != len(leaves):
-        raise cur.fail("leaf count K", f"K = {K}, but object {oid} has {len(leaves)} leaves", off)
     for k in range(K):
         off = cur.pos
         code = cur.u32(f"leaf {k} encoding")
