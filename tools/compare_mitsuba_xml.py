@@ -20,6 +20,9 @@ Run from the repository root:
     cargo build --release --bin rrf
     ../venv-scene/bin/python tools/compare_mitsuba_xml.py --scene scenes/breakfast-room/scene.xml \\
         --light 1.0,3.5,2.0 --intensity 50,50,50 --width 160 --height 120 --spp 4096 --out out/mitsuba-room
+At 160x120, Mitsuba's noise needs more paths than rrf's for a bound <= 2 %: add
+        --variant llvm_ad_rgb --mitsuba-spp 16384 --libllvm ../llvm19/usr/lib/x86_64-linux-gnu/libLLVM.so.19.1
+(LLVM 19 unpacked as tools/scene_speed_mitsuba.py describes).
 Writes report.md and the four images (.npy) under --out.
 """
 
@@ -74,7 +77,7 @@ def film_sensor(mi, scene, width, height):
 
 
 def mitsuba_indirect(args, seed, work):
-    """Mitsuba's indirect image (H, W, 3) at args.spp, in passes of args.pass_spp."""
+    """Mitsuba's indirect image (H, W, 3) at args.mitsuba_spp, in passes of args.pass_spp."""
     import drjit as dr
     import mitsuba as mi
 
@@ -89,7 +92,7 @@ def mitsuba_indirect(args, seed, work):
         path.write_text(wrapper(Path(args.scene).resolve(), light, intensity, depth))
         scenes.append(mi.load_file(str(path)))
     sensor = film_sensor(mi, scenes[0], args.width, args.height)
-    acc, n_pass = None, max(1, args.spp // args.pass_spp)
+    acc, n_pass = None, max(1, args.mitsuba_spp // args.pass_spp)
     for k in range(n_pass):
         s = seed * 1_000_003 + k
         a = np.array(mi.render(scenes[0], sensor=sensor, spp=args.pass_spp, seed=s))
@@ -122,6 +125,9 @@ def main():
     p.add_argument("--width", type=int, default=160)
     p.add_argument("--height", type=int, default=120)
     p.add_argument("--spp", type=int, default=4096, help="spp of each of the two seeds, both renderers")
+    p.add_argument("--mitsuba-spp", type=int, help="Mitsuba's spp per seed, if not --spp (its noise per path is higher)")
+    p.add_argument("--libllvm", default=os.environ.get("DRJIT_LIBLLVM_PATH"),
+                   help="libLLVM for llvm_ad_rgb (sets DRJIT_LIBLLVM_PATH; Dr.Jit 1.5 needs LLVM 19, not Debian 12's 15)")
     p.add_argument("--pass-spp", type=int, default=256, help="Mitsuba spp per pass")
     p.add_argument("--max-depth", type=int, default=32)
     p.add_argument("--variant", default="scalar_rgb")
@@ -129,6 +135,9 @@ def main():
     p.add_argument("--rrf", default=str(ROOT / "target" / "release" / "rrf"))
     p.add_argument("--out", default=str(ROOT / "out" / "mitsuba-xml"))
     args = p.parse_args()
+    args.mitsuba_spp = args.mitsuba_spp or args.spp
+    if args.libllvm:
+        os.environ["DRJIT_LIBLLVM_PATH"] = args.libllvm
     if not Path(args.rrf).exists():
         sys.exit(f"{args.rrf} not found: run `cargo build --release --bin rrf` first")
     out = Path(args.out)
@@ -163,7 +172,7 @@ def main():
         "",
         "| quantity | value |",
         "| --- | --- |",
-        f"| spp per seed (x2 seeds, both renderers) | {args.spp} |",
+        f"| spp per seed (x2 seeds), rrf / Mitsuba | {args.spp} / {args.mitsuba_spp} |",
         f"| relative noise of the rrf mean | {100 * noise_r:.3f} % |",
         f"| relative noise of the Mitsuba mean | {100 * noise_m:.3f} % |",
         f"| relative L2 difference rrf vs Mitsuba | {100 * diff:.3f} % |",
