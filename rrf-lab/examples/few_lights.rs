@@ -5,8 +5,8 @@
 //!
 //! ```text
 //! cargo run --release -p rrf-lab --example few_lights -- [--seed S] [--size W] [--spp K]
-//!     [--held-out-spp H] [--lights 24] [--held-out 6] [--light-scale F] [--no-ensemble] [--data-only]
-//!     [--out DIR]
+//!     [--held-out-spp H] [--lights 24] [--held-out 6] [--light-scale F] [--view auto|keep|ignore]
+//!     [--no-ensemble] [--data-only] [--out DIR]
 //! ```
 //!
 //! 1. `--lights` light positions from a Latin hypercube over the Cornell
@@ -29,7 +29,11 @@
 //!    network per object fitted for 100 iterations without early stopping;
 //!    and the noise floor of the held-out targets, the error a perfect
 //!    predictor shows against them. Overall and by held-out light, also in
-//!    `results.md` under `--out`.
+//!    `results.md` under `--out`. `--view` sets whether (a), (b) and (d)
+//!    read the view direction (`rrf::rrf_train::ViewInput`; `auto`, the
+//!    default, leaves it out, since the samples say the materials are
+//!    diffuse). Through one fixed camera `v` is a function of the position,
+//!    and `keep` still changes the result (`docs/experiments.md`).
 //!
 //! Cost on the project's shared two-core machine: about 5 minutes at the
 //! default size (92: 139 230 training rows; extraction 23 s, (a) 42 s, (b)
@@ -47,6 +51,7 @@ use rand::SeedableRng;
 use rrf::glam::{DVec3, Vec3};
 use rrf::rrf_core::EvalOptions;
 use rrf::rrf_scene::{InsideTest, PixelSettings, Region, SceneFile, extract_pixels, lhs_light_positions};
+use rrf::rrf_train::ViewInput;
 use rrf::{Dataset, Layout, RelativeL2, train_scene};
 use rrf_lab::DemoConfig;
 
@@ -68,6 +73,8 @@ struct Args {
     /// The light region: the scene's `light_region` scaled about its centre
     /// by this factor (1: the whole region).
     light_scale: f32,
+    /// Whether the networks of (a), (b) and (d) read the view direction.
+    view: ViewInput,
     /// Leave out (b) with two averaged networks (the slowest method).
     no_ensemble: bool,
     data_only: bool,
@@ -84,6 +91,7 @@ impl Default for Args {
             lights: 24,
             held_out: 6,
             light_scale: 1.0,
+            view: ViewInput::Auto,
             no_ensemble: false,
             data_only: false,
             out: PathBuf::from("target/few_lights"),
@@ -116,6 +124,14 @@ fn parse_args(args: &[String]) -> Result<Args, String> {
                 if !(a.light_scale > 0.0 && a.light_scale <= 1.0) {
                     return Err(format!("--light-scale {v}: must be in (0, 1]"));
                 }
+            }
+            "--view" => {
+                a.view = match value().as_deref() {
+                    Some("auto") => ViewInput::Auto,
+                    Some("keep") => ViewInput::Keep,
+                    Some("ignore") => ViewInput::Ignore,
+                    v => return Err(format!("--view: auto, keep or ignore, not {v:?}")),
+                };
             }
             "--no-ensemble" => {
                 a.no_ensemble = true;
@@ -380,10 +396,11 @@ fn run(a: &Args) -> Result<(), Box<dyn std::error::Error>> {
     let mut table = Vec::new();
 
     // (a) The partitioned RRF, trained as the main job trains (its samples
-    // say the materials are diffuse, so the view direction is left out).
+    // say the materials are diffuse, so `--view auto` leaves the view direction out).
     let preset = DemoConfig::default_preset(scene_path);
     let mut config = preset.train.clone();
     config.build.seed = a.seed;
+    config.view = a.view;
     eprintln!("training (a), the partitioned RRF ...");
     let (row, train_report) = scene_model_row("(a) partitioned RRF (main job's training)", &train, &heldout, &config)?;
     table.push(row);
@@ -508,7 +525,7 @@ fn run(a: &Args) -> Result<(), Box<dyn std::error::Error>> {
     );
     let command = format!(
         "cargo run --release -p rrf-lab --example few_lights -- --seed {} --size {} --spp {} --held-out-spp {} --lights {} \
-         --held-out {} --light-scale {} --out {}",
+         --held-out {} --light-scale {} --view {}{} --out {}",
         a.seed,
         a.size,
         a.spp,
@@ -516,6 +533,12 @@ fn run(a: &Args) -> Result<(), Box<dyn std::error::Error>> {
         a.lights,
         a.held_out,
         a.light_scale,
+        match a.view {
+            ViewInput::Auto => "auto",
+            ViewInput::Keep => "keep",
+            ViewInput::Ignore => "ignore",
+        },
+        if a.no_ensemble { " --no-ensemble" } else { "" },
         a.out.display()
     );
     let _ = writeln!(text, "command: {command}");
@@ -531,7 +554,8 @@ fn main() -> ExitCode {
         Err(e) if e.is_empty() => {
             println!(
                 "cargo run --release -p rrf-lab --example few_lights -- [--seed S] [--size W] [--spp K] [--held-out-spp H] \
-                 [--lights 24] [--held-out 6] [--light-scale F] [--no-ensemble] [--out DIR]\ndefaults: {:?}",
+                 [--lights 24] [--held-out 6] [--light-scale F] [--view auto|keep|ignore] [--no-ensemble] [--data-only] \
+                 [--out DIR]\ndefaults: {:?}",
                 Args::default()
             );
             return ExitCode::SUCCESS;
@@ -649,6 +673,9 @@ mod tests {
             .collect();
         let a = parse_args(&args).unwrap();
         assert_eq!((a.seed, a.size, a.spp, a.out, a.light_scale), (3, 16, 4, PathBuf::from("x"), 0.5));
+        assert_eq!(a.view, ViewInput::Auto);
+        let a = parse_args(&["--view".to_owned(), "keep".to_owned()]).unwrap();
+        assert_eq!(a.view, ViewInput::Keep);
         for bad in [
             &["--size"][..],
             &["--size", "0"],
@@ -658,6 +685,8 @@ mod tests {
             &["--light-scale", "0"],
             &["--light-scale", "1.5"],
             &["--light-scale", "nan"],
+            &["--view", "sideways"],
+            &["--view"],
         ] {
             let args: Vec<String> = bad.iter().map(|s| s.to_string()).collect();
             assert!(parse_args(&args).is_err(), "{bad:?}");

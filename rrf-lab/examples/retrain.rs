@@ -9,6 +9,7 @@
 //!            --min-split-lights N  --samples-per-weight N  --max-depth N  --threshold E
 //!            --split-unfitted-above F (0: fit every node)  --weight-decay D  --max-fail N  --max-iterations N
 //!            --validation-fraction F  --refit lights|never|always  --output-encoding cbrt|sqrt|linear
+//!            --view keep|ignore (default ignore, as the main job for a Lambertian scene)
 //!   --model PATH: load the model from PATH if it exists, else train it and save it there
 //!   --seam-probe D: also the errors with every light moved ±D in height, and of their mean
 //!   --forest F: two models of one network per leaf, one cut at the midpoints, one at the fraction F
@@ -24,7 +25,8 @@
 //! `samples.csv` holds the samples exactly), which is how to check it. The
 //! scene must be the run's (default: the Cornell box) and Lambertian: the
 //! sample file does not say what its material parameters mean, so the view
-//! direction is left out as the main job does for Lambertian scenes.
+//! direction is left out as the main job does for Lambertian scenes (unless
+//! `--view keep`).
 
 #![allow(clippy::print_stdout, clippy::print_stderr)]
 
@@ -71,6 +73,7 @@ fn run() -> Result<(), String> {
     let mut pilot: Option<PathBuf> = None;
     let mut pilot_iterations: Option<usize> = None;
     let mut first_pass: Option<f64> = None;
+    let mut view = ViewInput::Ignore;
     let mut i = 0;
     while i < args.len() {
         let flag = args[i].as_str();
@@ -116,6 +119,15 @@ fn run() -> Result<(), String> {
             "--validation-fraction" => {
                 let v = value(&args, &mut i, flag)?;
                 config.train.leaf = config.train.leaf.clone().with_validation_fraction(parse(v, flag)?);
+                changes.push(format!("{flag} {v}"));
+            }
+            "--view" => {
+                let v = value(&args, &mut i, flag)?;
+                view = match v {
+                    "keep" => ViewInput::Keep,
+                    "ignore" => ViewInput::Ignore,
+                    _ => return Err(format!("{flag}: keep or ignore, not {v:?}")),
+                };
                 changes.push(format!("{flag} {v}"));
             }
             "--refit" => {
@@ -199,7 +211,7 @@ fn run() -> Result<(), String> {
     let file = SceneFile::load(&config.scene).map_err(|e| e.to_string())?;
     let mut train = config.train.clone();
     train.build.seed = config.seed;
-    train.view = ViewInput::Ignore;
+    train.view = view;
     let all = samples.len();
     if let Some(f) = first_pass {
         let keep: Vec<usize> = (0..(f * all as f64).round() as usize).collect();
