@@ -1,6 +1,8 @@
 //! Renders the held-out references of a preset once, at more paths than a
-//! run affords, and stores them beside the scene (`references/`, read by
-//! every run whose held-out renders they match: `DemoConfig::stored_references`).
+//! run affords, and stores them beside the scene (`references/`, the
+//! default preset's at its top and every other preset's in a folder of its
+//! name, `references/quality/`; read by every run whose held-out renders
+//! they match: `DemoConfig::stored_references`).
 //!
 //! ```text
 //! cargo run --release -p rrf-lab --example references -- [--preset default] [--spp 16384]
@@ -68,8 +70,12 @@ fn run() -> Result<(), String> {
             let (image, noise) = render_reference(&scene, &camera, (Mode::Indirect, filter), paths, seed, &mask)
                 .map_err(|e| e.to_string())?;
             let key = reference_key(&scene, &camera, &lights, (Mode::Indirect, filter, PathTracer::default()));
-            let entry =
-                StoredEntry { name: name.clone(), key, spp: paths, noise, file: format!("{name}_{suffix}.exr") };
+            // Each preset's images in a folder of its own, so that storing one keeps the others.
+            let file = match preset.as_str() {
+                "default" => format!("{name}_{suffix}.exr"),
+                p => format!("{p}/{name}_{suffix}.exr"),
+            };
+            let entry = StoredEntry { name: name.clone(), key, spp: paths, noise, file };
             store(&config.scene, entry, &image, &made_by).map_err(|e| e.to_string())?;
             println!(
                 "{name} {suffix}: {paths} paths, noise {:.2} %, {:.1} s",

@@ -104,7 +104,8 @@ impl DemoConfig {
         }
     }
 
-    /// Better numbers, in about 24 minutes on two cores: twice the
+    /// Better numbers, in about 18 minutes on two cores (its held-out
+    /// references are stored, `references/quality/`): twice the
     /// configurations at 2048 paths per sample, deeper trees, 96×96
     /// references of 16 384 paths; leaves as the default's (two networks
     /// averaged, 6 samples per weight).

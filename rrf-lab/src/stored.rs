@@ -37,7 +37,8 @@ pub struct StoredEntry {
 /// The manifest (`references/manifest.json`).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct Manifest {
-    /// How the entries were made (the command), for a reader.
+    /// How the entries were made (the commands, one per preset stored,
+    /// separated by `; `), for a reader.
     pub made_by: String,
     /// The entries.
     pub references: Vec<StoredEntry>,
@@ -125,18 +126,23 @@ pub fn find_stored(scene_file: &Path, key: &str, min_spp: u32, size: (u32, u32))
 }
 
 /// Writes `image` and its entry beside `scene_file`, replacing an entry of
-/// the same name and key.
+/// the same name and file; the other entries stay. `made_by` is added to
+/// the manifest's commands unless it is there.
 ///
 /// # Errors
 /// [`LabError::StoredReference`] or [`LabError::Scene`] when a file cannot
 /// be written.
 pub fn store(scene_file: &Path, mut entry: StoredEntry, image: &Image, made_by: &str) -> Result<(), LabError> {
     let path = manifest_path(scene_file);
-    let dir = path.parent().unwrap_or(Path::new("."));
+    let image_path = path.with_file_name(&entry.file);
+    let dir = image_path.parent().unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir).map_err(|e| bad(dir, e.to_string()))?;
-    image.write_exr(dir.join(&entry.file))?;
+    image.write_exr(&image_path)?;
     let mut manifest = read_manifest(scene_file)?.unwrap_or_default();
-    manifest.made_by = made_by.to_owned();
+    if !manifest.made_by.split("; ").any(|c| c == made_by) {
+        manifest.made_by =
+            if manifest.made_by.is_empty() { made_by.to_owned() } else { format!("{}; {made_by}", manifest.made_by) };
+    }
     manifest.references.retain(|e| !(e.name == entry.name && e.file == entry.file));
     entry.noise = (entry.noise * 1e6).round() / 1e6;
     manifest.references.push(entry);
@@ -147,6 +153,24 @@ pub fn store(scene_file: &Path, mut entry: StoredEntry, image: &Image, made_by: 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn storing_a_preset_keeps_the_others_entries() {
+        let dir = std::env::temp_dir().join(format!("rrf-stored-{}", std::process::id()));
+        let scene = dir.join("scene.json");
+        let image = Image::new(2, 2);
+        let entry =
+            |file: &str| StoredEntry { name: "light0".into(), key: "k".into(), spp: 4, noise: 0.01, file: file.into() };
+        store(&scene, entry("light0_indirect.exr"), &image, "made A").unwrap();
+        store(&scene, entry("quality/light0_indirect.exr"), &image, "made B").unwrap();
+        store(&scene, entry("quality/light0_indirect.exr"), &image, "made B").unwrap();
+        let manifest = read_manifest(&scene).unwrap().unwrap();
+        let files: Vec<&str> = manifest.references.iter().map(|e| e.file.as_str()).collect();
+        assert_eq!(files, ["light0_indirect.exr", "quality/light0_indirect.exr"]);
+        assert_eq!(manifest.made_by, "made A; made B");
+        assert!(dir.join("references/quality/light0_indirect.exr").is_file());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 
     #[test]
     fn the_digest_is_fnv1a() {

@@ -123,3 +123,34 @@ fn the_stored_references_are_the_default_presets_and_a_fresh_render_agrees() {
         reference_key(&scene, &camera, &configurations[0].1, (Mode::Indirect, PixelFilter::Centre, tracer))
     );
 }
+
+/// The quality preset's references (`references/quality/`) are stored
+/// beside the default's, under their own keys and size, so a quality run
+/// does not render them (a fresh render's comparison is the default's test
+/// above: the same tracer and scene, at 96×96).
+#[test]
+fn the_quality_presets_references_are_stored_beside_the_defaults() {
+    let scene_path = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenes/cornell/scene.json");
+    let config = DemoConfig::quality(scene_path);
+    let file = SceneFile::load(&config.scene).unwrap();
+    let camera = file.camera.with_size(config.size.0, config.size.1).unwrap();
+    let configurations = held_out_configurations(&config);
+    for (name, lights) in &configurations {
+        let mut scene = file.scene.clone();
+        scene.set_lights(lights.clone()).unwrap();
+        for (filter, min_spp) in
+            [(PixelFilter::Centre, config.reference_spp), (PixelFilter::Box, config.reference_spp / 4)]
+        {
+            let key = reference_key(&scene, &camera, lights, (Mode::Indirect, filter, PathTracer::default()));
+            let stored = find_stored(config.scene.as_ref(), &key, min_spp, config.size)
+                .unwrap()
+                .unwrap_or_else(|| panic!("{name} {filter:?}: no stored quality reference"));
+            assert_eq!((stored.image.width(), stored.image.height()), (96, 96));
+            assert!(stored.noise > 0.0 && stored.noise < 0.03, "{name}: noise {}", stored.noise);
+        }
+    }
+    // Storing the quality preset kept the default's entries and names both commands.
+    let manifest = read_manifest(config.scene.as_ref()).unwrap().unwrap();
+    assert_eq!(manifest.references.len(), 16);
+    assert!(manifest.made_by.contains("--preset default") && manifest.made_by.contains("--preset quality"));
+}
