@@ -15,8 +15,9 @@
 //! 1.02 gives 161–483; 3 % over one 16×16 corner and 1 % over a quarter,
 //! 90–160.
 
-use rrf::rrf_scene::{Image, Mode, PathTracer, PixelFilter, RenderSettings, SceneFile, render};
-use rrf_lab::stored::{find_stored, read_manifest, reference_key};
+use rrf::PointLight;
+use rrf::rrf_scene::{Image, Mode, PathTracer, PinholeCamera, PixelFilter, RenderSettings, Scene, SceneFile, render};
+use rrf_lab::stored::{Stored, find_stored, read_manifest, reference_key};
 use rrf_lab::{DemoConfig, held_out_configurations, measured_pixels};
 
 const PARTS: usize = 16;
@@ -58,6 +59,26 @@ fn block_chi2(parts: &[Image], stored: &Image, stored_noise: f64, mask: &[bool])
     (chi2, blocks)
 }
 
+/// The stored reference of `config`'s held-out render `name` (`scene` with
+/// its lights set) through `filter`, at the paths a run asks for (a quarter
+/// for the box filter), with a plausible noise.
+fn stored_for(
+    config: &DemoConfig,
+    scene: &Scene,
+    camera: &PinholeCamera,
+    lights: &[PointLight],
+    name: &str,
+    filter: PixelFilter,
+) -> Stored {
+    let min_spp = if filter == PixelFilter::Box { config.reference_spp / 4 } else { config.reference_spp };
+    let key = reference_key(scene, camera, lights, (Mode::Indirect, filter, PathTracer::default()));
+    let stored = find_stored(config.scene.as_ref(), &key, min_spp, config.size).unwrap().unwrap_or_else(|| {
+        panic!("{} {name} {filter:?}: no stored reference of this render (re-run the references example)", config.name)
+    });
+    assert!(stored.noise > 0.0 && stored.noise < 0.03, "{name}: noise {}", stored.noise);
+    stored
+}
+
 #[test]
 fn the_stored_references_are_the_default_presets_and_a_fresh_render_agrees() {
     let scene_path = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenes/cornell/scene.json");
@@ -72,14 +93,8 @@ fn the_stored_references_are_the_default_presets_and_a_fresh_render_agrees() {
     for (index, (name, lights)) in configurations.iter().enumerate() {
         let mut scene = file.scene.clone();
         scene.set_lights(lights.clone()).unwrap();
-        for (filter, min_spp) in
-            [(PixelFilter::Centre, config.reference_spp), (PixelFilter::Box, config.reference_spp / 4)]
-        {
-            let key = reference_key(&scene, &camera, lights, (Mode::Indirect, filter, PathTracer::default()));
-            let stored = find_stored(config.scene.as_ref(), &key, min_spp, config.size).unwrap().unwrap_or_else(|| {
-                panic!("{name} {filter:?}: no stored reference of this render (re-run the references example)")
-            });
-            assert!(stored.noise > 0.0 && stored.noise < 0.03, "{name}: noise {}", stored.noise);
+        for filter in [PixelFilter::Centre, PixelFilter::Box] {
+            let stored = stored_for(&config, &scene, &camera, lights, name, filter);
             if filter == PixelFilter::Box {
                 continue;
             }
@@ -138,15 +153,9 @@ fn the_quality_presets_references_are_stored_beside_the_defaults() {
     for (name, lights) in &configurations {
         let mut scene = file.scene.clone();
         scene.set_lights(lights.clone()).unwrap();
-        for (filter, min_spp) in
-            [(PixelFilter::Centre, config.reference_spp), (PixelFilter::Box, config.reference_spp / 4)]
-        {
-            let key = reference_key(&scene, &camera, lights, (Mode::Indirect, filter, PathTracer::default()));
-            let stored = find_stored(config.scene.as_ref(), &key, min_spp, config.size)
-                .unwrap()
-                .unwrap_or_else(|| panic!("{name} {filter:?}: no stored quality reference"));
+        for filter in [PixelFilter::Centre, PixelFilter::Box] {
+            let stored = stored_for(&config, &scene, &camera, lights, name, filter);
             assert_eq!((stored.image.width(), stored.image.height()), (96, 96));
-            assert!(stored.noise > 0.0 && stored.noise < 0.03, "{name}: noise {}", stored.noise);
         }
     }
     // Storing the quality preset kept the default's entries and names both commands.
