@@ -3,8 +3,8 @@
 
 Written from ``docs/model-format.md`` alone, without reading the Rust code,
 to show that the document specifies the format completely: Part 1 (the
-container), Part 2 (the model file, its output encodings ``OENC`` and its
-optional leaf statistics ``lsta``
+container), Part 2 (the model file, its output encodings ``OENC``, its view
+anchors ``VANC`` and its optional leaf statistics ``lsta``
 included), Part 3 (evaluation), Part 5 (the CSV sample file, and the binary
 sample file) and Part 6 (format 1).
 
@@ -246,6 +246,7 @@ class Obj:
     leaves: list
     name: str | None = None
     stats: list | None = None  # LeafStats per leaf, from ``lsta``; None without
+    anchor: np.ndarray | None = None  # float32 (3,) from ``VANC``: v is the direction toward it
 
 
 @dataclass
@@ -674,10 +675,43 @@ def _read_oenc(data: bytes, start: int, blen: int, path: str, idx: int, objects:
     return oid
 
 
+def _read_vanc(data: bytes, start: int, blen: int, path: str, idx: int, objects: dict, prev: int) -> int:
+    """Part 2 ``VANC``: sets the object's view anchor; returns its id (``prev``: the previous VANC's, or -1)."""
+    cur = Cursor(data, start, start + blen, f"{path}: VANC #{idx}")
+    off = cur.pos
+    oid = cur.u32("object id")
+    if oid <= prev:
+        raise cur.fail("object id", f"id {oid} is not greater than the previous VANC's ({prev})", off)
+    cur.where = f"{path}: VANC #{idx} (object {oid})"
+    if oid not in objects:
+        raise cur.fail("object id", f"object {oid} has no OBJT section", off)
+    off = cur.pos
+    c = cur.f32s(3, "anchor", finite=False)
+    for k in range(3):
+        if not math.isfinite(float(c[k])):
+            raise cur.fail("anchor", f"coordinate {k} is {float(c[k])}", off + 4 * k)
+    cur.done()
+    objects[oid].anchor = c
+    return oid
+
+
+def anchored_view(c: np.ndarray, P: np.ndarray) -> np.ndarray:
+    """Part 3 step 1: the f32 direction from each row of ``P`` (N, 3) toward ``c``, zero where undefined."""
+    d = (c[None, :].astype(F32) - P.astype(F32)).astype(F32)
+    s = ((d[:, 0] * d[:, 0]).astype(F32) + (d[:, 1] * d[:, 1]).astype(F32)).astype(F32)
+    s = (s + (d[:, 2] * d[:, 2]).astype(F32)).astype(F32)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = (F32(1.0) / np.sqrt(s)).astype(F32)
+    ok = np.isfinite(r) & (r > 0)
+    return np.where(ok[:, None], (d * r[:, None]).astype(F32), F32(0.0)).astype(F32)
+
+
 def parse_model(data: bytes, path: str = "model") -> Model:
     if len(data) > MODEL_LIMIT:
         raise FormatError(f"{path}: file of {len(data)} bytes is larger than the 1 GiB a model may have")
-    version, rest = read_container(data, MODEL_MAGIC, "model", {"LAYT", "onam", "OBJT", "OENC", "lsta"}, path)
+    version, rest = read_container(
+        data, MODEL_MAGIC, "model", {"LAYT", "onam", "OBJT", "OENC", "VANC", "lsta"}, path
+    )
     if version == 1:
         return parse_model_v1(data, path)
     sections, skipped = rest
@@ -711,6 +745,9 @@ def parse_model(data: bytes, path: str = "model") -> Model:
     prev = -1
     for i, (_, start, blen) in enumerate(s for s in sections if s[0] == "OENC"):
         prev = _read_oenc(data, start, blen, path, i, objects, prev)
+    prev = -1
+    for i, (_, start, blen) in enumerate(s for s in sections if s[0] == "VANC"):
+        prev = _read_vanc(data, start, blen, path, i, objects, prev)
     prev = -1
     for i, (_, start, blen) in enumerate(s for s in sections if s[0] == "lsta"):
         oid, stats = _read_lsta(data, start, blen, path, i, objects, prev)
@@ -1025,6 +1062,9 @@ def evaluate(
                 f"objects with a model: {', '.join(map(str, model.objects)) or 'none'})"
             )
         Xo = X[sel]
+        if obj.anchor is not None:
+            Xo = Xo.copy()
+            Xo[:, 3:6] = anchored_view(obj.anchor, Xo[:, 0:3])
         leaf_of = lookup(obj, Xo)
         for k in np.unique(leaf_of):
             rows = np.nonzero(leaf_of == k)[0]
@@ -1389,6 +1429,8 @@ def cmd_inspect(args) -> int:
                 walk(nd.below, depth + 1)
                 walk(nd.above, depth + 1)
 
+        if obj.anchor is not None:
+            print(f"  view input: the direction toward {_short(obj.anchor)} (VANC), not the given v")
         if len(obj.nodes) <= 64:
             print("  tree:")
             walk(0, 1)

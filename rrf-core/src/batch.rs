@@ -6,7 +6,7 @@ use crate::error::check_len;
 use crate::isa::Isa;
 use crate::kernel::{LeafRun, Rows, Scratch, dispatch};
 use crate::options::EvalOptions;
-use crate::rrf::{PointLight, accumulate, saturate};
+use crate::rrf::{PointLight, accumulate, anchored_view, saturate};
 use crate::{CoreError, Layout, MAX_WIDTH, Result, Rrf};
 
 /// Samples grouped by leaf at a time; the grouping tables live on the stack.
@@ -44,7 +44,7 @@ impl Rrf {
         let isa = self.options().isa;
         self.check_batch(isa, columns, out.len(), &[])?;
         let mut scratch = Scratch::new();
-        self.eval_rows(isa, columns, out, &mut scratch);
+        self.eval_columns(isa, columns, out, &mut scratch);
         Ok(())
     }
 
@@ -63,21 +63,20 @@ impl Rrf {
         let mut phi = [Vec3::ZERO; CHUNK];
         let mut sums = [[0.0f64; 3]; CHUNK];
         let mut light_pos = [[0.0f32; CHUNK]; 3];
+        let mut views = [[0.0f32; CHUNK]; 3];
         for (c, out_chunk) in out.chunks_mut(CHUNK).enumerate() {
             let (start, m) = (c * CHUNK, out_chunk.len());
             sums[..m].fill([0.0; 3]);
+            let anchored = self.view_anchor().map(|anchor| {
+                anchored_views(anchor, columns, start, m, &mut views);
+                &views
+            });
             for light in lights {
                 for (axis, col) in light_pos.iter_mut().enumerate() {
                     col[..m].fill(light.position[axis]);
                 }
-                let mut view: [&[f32]; MAX_WIDTH] = [&[]; MAX_WIDTH];
-                for (k, v) in view.iter_mut().enumerate().take(columns.len()) {
-                    *v = match light_cols.iter().position(|&lc| lc == k) {
-                        Some(axis) => &light_pos[axis][..m],
-                        None => &columns[k][start..start + m],
-                    };
-                }
-                self.eval_rows(isa, &view[..columns.len()], &mut phi[..m], &mut scratch);
+                let chunk = chunk_columns(columns, start, m, anchored, Some(&light_pos));
+                self.eval_rows(isa, &chunk[..columns.len()], &mut phi[..m], &mut scratch);
                 for (s, &p) in sums[..m].iter_mut().zip(&phi[..m]) {
                     accumulate(s, light.intensity, p);
                 }
@@ -103,12 +102,9 @@ impl Rrf {
         self.check_batch(isa, columns, out.len(), &[])?;
         out.par_chunks_mut(PAR).enumerate().for_each(|(c, out_chunk)| {
             let start = c * PAR;
-            let mut view: [&[f32]; MAX_WIDTH] = [&[]; MAX_WIDTH];
-            for (v, col) in view.iter_mut().zip(columns) {
-                *v = &col[start..start + out_chunk.len()];
-            }
+            let block = chunk_columns(columns, start, out_chunk.len(), None, None);
             let mut scratch = Scratch::new();
-            self.eval_rows(isa, &view[..columns.len()], out_chunk, &mut scratch);
+            self.eval_columns(isa, &block[..columns.len()], out_chunk, &mut scratch);
         });
         Ok(())
     }
@@ -126,6 +122,22 @@ impl Rrf {
             check_len(|| format!("length of input column {k}"), n, c.len())?;
         }
         Ok(())
+    }
+
+    /// [`Rrf::eval_rows`] with the view columns replaced, chunk by chunk,
+    /// where the model has a view anchor (shapes checked).
+    fn eval_columns(&self, isa: Isa, columns: &[&[f32]], out: &mut [Vec3], scratch: &mut Scratch) {
+        let Some(anchor) = self.view_anchor() else {
+            self.eval_rows(isa, columns, out, scratch);
+            return;
+        };
+        let mut views = [[0.0f32; CHUNK]; 3];
+        for (c, out_chunk) in out.chunks_mut(CHUNK).enumerate() {
+            let (start, m) = (c * CHUNK, out_chunk.len());
+            anchored_views(anchor, columns, start, m, &mut views);
+            let chunk = chunk_columns(columns, start, m, Some(&views), None);
+            self.eval_rows(isa, &chunk[..columns.len()], out_chunk, scratch);
+        }
     }
 
     /// Evaluates `out.len()` samples of `columns` (shapes checked).
@@ -155,6 +167,41 @@ impl Rrf {
             });
         }
     }
+}
+
+/// Writes [`anchored_view`] of samples `start..start + m` (their position
+/// columns) into `views[axis][..m]`.
+fn anchored_views(anchor: Vec3, columns: &[&[f32]], start: usize, m: usize, views: &mut [[f32; CHUNK]; 3]) {
+    let p = Layout::POSITION;
+    for i in 0..m {
+        let x_p = Vec3::new(columns[p][start + i], columns[p + 1][start + i], columns[p + 2][start + i]);
+        let v = anchored_view(anchor, x_p);
+        for (axis, col) in views.iter_mut().enumerate() {
+            col[i] = v[axis];
+        }
+    }
+}
+
+/// The columns of samples `start..start + m`, the view columns taken from
+/// `views` and the light columns from `lights` where given.
+fn chunk_columns<'a>(
+    columns: &[&'a [f32]],
+    start: usize,
+    m: usize,
+    views: Option<&'a [[f32; CHUNK]; 3]>,
+    lights: Option<&'a [[f32; CHUNK]; 3]>,
+) -> [&'a [f32]; MAX_WIDTH] {
+    let mut chunk: [&[f32]; MAX_WIDTH] = [&[]; MAX_WIDTH];
+    for (k, c) in chunk.iter_mut().enumerate().take(columns.len()) {
+        let view = Layout::VIEW..Layout::VIEW + 3;
+        let light = Layout::LIGHT..Layout::LIGHT + 3;
+        *c = match (views, lights) {
+            (Some(v), _) if view.contains(&k) => &v[k - Layout::VIEW][..m],
+            (_, Some(l)) if light.contains(&k) => &l[k - Layout::LIGHT][..m],
+            _ => &columns[k][start..start + m],
+        };
+    }
+    chunk
 }
 
 /// Groups the `m` samples of a chunk by leaf and calls `f(leaf, sample

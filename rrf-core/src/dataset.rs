@@ -141,6 +141,31 @@ impl Dataset {
         })
     }
 
+    /// The same samples with their view columns replaced by
+    /// [`crate::anchored_view`]`(anchor, x_p)`: what a model with this view
+    /// anchor reads in place of `v` ([`crate::Rrf::with_view_anchor`]).
+    ///
+    /// # Errors
+    /// [`CoreError::NonFinite`] for an anchor that is not finite.
+    pub fn with_view_anchor(mut self, anchor: Vec3) -> Result<Self> {
+        if let Some(axis) = (0..3).find(|&k| !anchor[k].is_finite()) {
+            return Err(CoreError::NonFinite {
+                what: "view anchor".into(),
+                index: axis,
+                value: f64::from(anchor[axis]),
+            });
+        }
+        let p = Layout::POSITION;
+        for i in 0..self.len() {
+            let x_p = Vec3::new(self.inputs[p][i], self.inputs[p + 1][i], self.inputs[p + 2][i]);
+            let v = crate::anchored_view(anchor, x_p);
+            for axis in 0..3 {
+                self.inputs[Layout::VIEW + axis][i] = v[axis];
+            }
+        }
+        Ok(self)
+    }
+
     /// The same samples with a variance per target (`var_r`, `var_g`,
     /// `var_b`: how uncertain each channel's estimate is), replacing any
     /// they had.

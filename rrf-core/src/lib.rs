@@ -117,7 +117,7 @@ pub use error::{CoreError, Result};
 pub use isa::Isa;
 pub use layout::{Attribute, GEOMETRY_ATTRIBUTES, Layout, MAX_PARAMS, MAX_WIDTH};
 pub use options::EvalOptions;
-pub use rrf::{PointLight, Rrf};
+pub use rrf::{PointLight, Rrf, anchored_view};
 pub use scene::SceneRrf;
 pub use tanh::Tanh;
 

@@ -24,6 +24,25 @@ pub(crate) fn accumulate(sum: &mut [f64; 3], intensity: Vec3, phi: Vec3) {
     }
 }
 
+/// The view input of an object with a view anchor `c`: the unit direction
+/// from `x_p` toward `c` (zero where `x_p` is `c`, or either is not finite).
+///
+/// Through one fixed camera the view direction is this function of the
+/// position with `c` the camera's eye; a model trained on such samples
+/// ([`Rrf::with_view_anchor`]) computes it instead of reading the caller's
+/// `v`, so that it reads from any camera what it was trained on.
+///
+/// ```
+/// use rrf_core::{anchored_view, glam::Vec3};
+/// assert_eq!(anchored_view(Vec3::new(0.0, 0.0, 4.0), Vec3::new(0.0, 0.0, 1.0)), Vec3::Z);
+/// assert_eq!(anchored_view(Vec3::ONE, Vec3::ONE), Vec3::ZERO);
+/// ```
+#[inline]
+#[must_use]
+pub fn anchored_view(anchor: Vec3, x_p: Vec3) -> Vec3 {
+    (anchor - x_p).normalize_or_zero()
+}
+
 /// A point light: position and RGB radiant intensity (per steradian).
 ///
 /// The RRF is trained for a light of unit intensity, so by linearity a
@@ -52,6 +71,8 @@ pub struct PointLight {
 pub struct Rrf {
     layout: Layout,
     tree: KdTree<Leaf>,
+    /// Where set, the view input is [`anchored_view`] of it, not the caller's `v`.
+    view_anchor: Option<Vec3>,
     /// How it evaluates; not part of the model file.
     options: EvalOptions,
 }
@@ -67,7 +88,7 @@ impl Rrf {
         for (i, leaf) in tree.payloads().iter().enumerate() {
             check_len(|| format!("input mask dimension of leaf {i}"), layout.dim(), leaf.mask().dim())?;
         }
-        Ok(Self { layout, tree, options: EvalOptions::default() })
+        Ok(Self { layout, tree, view_anchor: None, options: EvalOptions::default() })
     }
 
     /// An RRF with a single leaf; `bounds` is the box of raw inputs it was
@@ -77,6 +98,48 @@ impl Rrf {
     /// As [`Rrf::new`].
     pub fn single(layout: Layout, bounds: Aabb, leaf: Leaf) -> Result<Self> {
         Self::new(layout, KdTree::single(bounds, leaf))
+    }
+
+    /// The same model with its view input taken from `anchor`: every
+    /// evaluation reads [`anchored_view`]`(anchor, x_p)` in the view slot
+    /// and ignores the `v` it is given (`None`: reads `v`, the default).
+    /// Training sets it where every sample was seen from one eye
+    /// (`rrf_train::ViewInput::Auto`); the model file records it.
+    ///
+    /// # Errors
+    /// [`crate::CoreError::NonFinite`] for an anchor that is not finite.
+    pub fn with_view_anchor(mut self, anchor: Option<Vec3>) -> Result<Self> {
+        self.set_view_anchor(anchor)?;
+        Ok(self)
+    }
+
+    pub(crate) fn set_view_anchor(&mut self, anchor: Option<Vec3>) -> Result<()> {
+        if let Some(c) = anchor
+            && let Some(axis) = (0..3).find(|&k| !c[k].is_finite())
+        {
+            return Err(crate::CoreError::NonFinite {
+                what: "view anchor".into(),
+                index: axis,
+                value: f64::from(c[axis]),
+            });
+        }
+        self.view_anchor = anchor;
+        Ok(())
+    }
+
+    /// The view anchor, `None` when the model reads the caller's `v`
+    /// ([`Rrf::with_view_anchor`]).
+    #[must_use]
+    pub fn view_anchor(&self) -> Option<Vec3> {
+        self.view_anchor
+    }
+
+    /// The view input evaluation reads for `(x_p, v)`: `v`, or the anchored
+    /// direction where the model has a view anchor.
+    #[inline]
+    #[must_use]
+    pub fn view_input(&self, x_p: Vec3, v: Vec3) -> Vec3 {
+        self.view_anchor.map_or(v, |c| anchored_view(c, x_p))
     }
 
     /// How the model evaluates ([`EvalOptions::default`] unless chosen with
@@ -121,12 +184,13 @@ impl Rrf {
     /// `v` points from the surface toward the viewer, `n` is the shading
     /// normal on the viewer's side, `a` the material parameters: if `a` is
     /// shorter than the layout's `n_p` the missing parameters read as 0,
-    /// extra entries are ignored. Allocation-free.
+    /// extra entries are ignored. A model with a view anchor ignores `v`
+    /// ([`Rrf::view_input`]). Allocation-free.
     #[inline]
     #[must_use]
     pub fn eval(&self, x_p: Vec3, v: Vec3, l: Vec3, n: Vec3, a: &[f32]) -> Vec3 {
         let mut raw = [0.0; MAX_WIDTH];
-        self.layout.assemble(x_p, v, l, n, a, &mut raw);
+        self.layout.assemble(x_p, self.view_input(x_p, v), l, n, a, &mut raw);
         self.eval_assembled(&raw)
     }
 
@@ -142,7 +206,7 @@ impl Rrf {
     #[must_use]
     pub fn eval_lights(&self, x_p: Vec3, v: Vec3, n: Vec3, a: &[f32], lights: &[PointLight]) -> Vec3 {
         let mut raw = [0.0; MAX_WIDTH];
-        self.layout.assemble(x_p, v, Vec3::ZERO, n, a, &mut raw);
+        self.layout.assemble(x_p, self.view_input(x_p, v), Vec3::ZERO, n, a, &mut raw);
         let mut sum = [0.0f64; 3];
         for light in lights {
             raw[Layout::LIGHT..Layout::LIGHT + 3].copy_from_slice(&light.position.to_array());

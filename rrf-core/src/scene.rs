@@ -151,6 +151,21 @@ impl SceneRrf {
         self.leaf_stats.iter().map(|(id, s)| (*id, s.as_slice()))
     }
 
+    /// The same model with `object` reading its view input from `anchor`
+    /// ([`Rrf::with_view_anchor`]; `None` removes it).
+    ///
+    /// # Errors
+    /// [`CoreError::UnknownObject`] when the model has no such object,
+    /// [`CoreError::NonFinite`] for an anchor that is not finite.
+    pub fn with_view_anchor(mut self, object: u32, anchor: Option<Vec3>) -> Result<Self> {
+        let i = self
+            .objects
+            .binary_search_by_key(&object, |(id, _)| *id)
+            .map_err(|_| CoreError::UnknownObject { object })?;
+        self.objects[i].1.set_view_anchor(anchor)?;
+        Ok(self)
+    }
+
     /// The same model with every object evaluating with `options`
     /// ([`Rrf::with_options`]).
     #[must_use]

@@ -8,7 +8,10 @@
 //!   renderer prepends to its own shader, defining
 //!   `fn rrf_eval(object: u32, x_p: vec3<f32>, v: vec3<f32>, l: vec3<f32>,
 //!   n: vec3<f32>, a: array<f32, RRF_N_A>) -> vec3<f32>` (the kd-tree walk,
-//!   the masked and normalised inputs, the leaf network) and, when the
+//!   the masked and normalised inputs, the leaf network; an object with a
+//!   view anchor reads the direction toward it instead of `v`, as
+//!   [`Rrf::view_anchor`](crate::Rrf::view_anchor) says, the anchors being
+//!   constants of the generated `rrf_view`) and, when the
 //!   options bind a light buffer, `fn rrf_eval_lights(object, x_p, v, n, a)`
 //!   summing `I_k ⊙ Φ(…, l_k, …)` over it;
 //! - [`WgslModel::to_bytes`]: the storage buffer the module reads, with the
@@ -117,7 +120,8 @@ impl WgslModel {
         }
         let packed = buffer::pack(model)?;
         let n_p = model.layout().n_p();
-        let source = source::generate(&packed, n_p, options);
+        let anchors: Vec<_> = model.objects().filter_map(|(id, r)| r.view_anchor().map(|c| (id, c))).collect();
+        let source = source::generate(&packed, n_p, &anchors, options);
         Ok(Self {
             source,
             options: *options,

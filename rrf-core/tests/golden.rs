@@ -920,3 +920,143 @@ fn damaged_output_encodings_are_named_errors() {
     s.remove(at);
     assert_eq!(with(vec![floor, 2, 0, 0]).unwrap(), model(&join(b"RRFMODEL", &s)).unwrap());
 }
+
+/// The golden model with the floor's view input taken from an anchor.
+const ANCHOR: Vec3 = Vec3::new(0.25, 1.5, 3.75);
+
+fn golden_with_anchor() -> SceneRrf {
+    golden::scene().with_view_anchor(golden::FLOOR, Some(ANCHOR)).unwrap()
+}
+
+/// The raw input columns of `n` samples cycling through the golden ones,
+/// positions shifted a little per cycle (more than one 1024-sample chunk).
+fn anchored_columns(n: usize) -> (Vec<Vec<f32>>, Vec<u32>) {
+    let data = golden::samples();
+    let mut columns = vec![Vec::new(); data.layout().dim()];
+    let mut objects = Vec::new();
+    for i in 0..n {
+        let s = data.sample(i % data.len()).unwrap();
+        let shift = (i / data.len()) as f32 * 1e-3;
+        let raw = [(s.x_p + Vec3::splat(shift)).to_array(), s.v.to_array(), s.l.to_array(), s.n.to_array()].concat();
+        for (c, x) in columns.iter_mut().zip(raw.into_iter().chain(s.a.iter().copied())) {
+            c.push(x);
+        }
+        objects.push(s.object);
+    }
+    (columns, objects)
+}
+
+#[test]
+fn view_anchors_are_vanc_sections_after_the_unchanged_model() {
+    let plain = golden::scene();
+    let scene = golden_with_anchor();
+    let bytes = scene.to_bytes().unwrap();
+    let sections = split(&bytes);
+    let vanc: Vec<&Vec<u8>> = sections.iter().filter(|(tag, _)| tag == b"VANC").map(|(_, b)| b).collect();
+    let mut want = golden::FLOOR.to_le_bytes().to_vec();
+    want.extend(ANCHOR.to_array().iter().flat_map(|x| x.to_le_bytes()));
+    assert_eq!(vanc, [&want]);
+    let others: Sections = sections.iter().filter(|(tag, _)| tag != b"VANC").cloned().collect();
+    assert_eq!(others, split(&read("model-v2.rrf")));
+    let back = model(&bytes).unwrap();
+    assert_eq!(back, scene);
+    assert_eq!(back.get(golden::FLOOR).unwrap().view_anchor(), Some(ANCHOR));
+    assert_eq!(back.get(golden::WALL).unwrap().view_anchor(), None);
+    // The anchored object reads the direction toward the anchor whatever `v` it is given; the other reads `v`.
+    let data = golden::samples();
+    let mut differ = 0;
+    for i in 0..data.len() {
+        let s = data.sample(i).unwrap();
+        let anchored = back.eval(s.object, s.x_p, s.v, s.l, s.n, &s.a).unwrap();
+        let other_v = back.eval(s.object, s.x_p, -s.v, s.l, s.n, &s.a).unwrap();
+        let v = if s.object == golden::FLOOR { rrf_core::anchored_view(ANCHOR, s.x_p) } else { s.v };
+        let expected = plain.eval(s.object, s.x_p, v, s.l, s.n, &s.a).unwrap();
+        assert_eq!(anchored.to_array().map(f32::to_bits), expected.to_array().map(f32::to_bits), "sample {i}");
+        if s.object == golden::FLOOR {
+            assert_eq!(other_v, anchored, "sample {i}");
+            differ += usize::from(expected != plain.eval(s.object, s.x_p, s.v, s.l, s.n, &s.a).unwrap());
+        }
+    }
+    assert!(differ > 0, "the floor's networks do not read the view columns: the anchor is untested");
+}
+
+#[test]
+fn anchored_batches_are_the_single_evaluations_bit_for_bit() {
+    let scene = golden_with_anchor();
+    let floor = scene.get(golden::FLOOR).unwrap();
+    let (columns, objects) = anchored_columns(2500);
+    let rows: Vec<usize> = (0..objects.len()).filter(|&i| objects[i] == golden::FLOOR).collect();
+    let floor_cols: Vec<Vec<f32>> = columns.iter().map(|c| rows.iter().map(|&i| c[i]).collect()).collect();
+    assert!(rows.len() > 1024);
+    let lights = [
+        rrf_core::PointLight { position: Vec3::new(0.1, 0.9, -0.2), intensity: Vec3::new(1.0, 2.0, 0.5) },
+        rrf_core::PointLight { position: Vec3::new(-0.4, 0.5, 0.3), intensity: Vec3::splat(3.0) },
+    ];
+    for tanh in [Tanh::Exact, Tanh::Fast] {
+        let rrf = floor.clone().with_options(EvalOptions { tanh, ..EvalOptions::default() });
+        let refs: Vec<&[f32]> = floor_cols.iter().map(Vec::as_slice).collect();
+        let mut batch = vec![Vec3::ZERO; rows.len()];
+        rrf.eval_batch(&refs, &mut batch).unwrap();
+        let mut lit = vec![Vec3::ZERO; rows.len()];
+        rrf.eval_lights_batch(&refs, &lights, &mut lit).unwrap();
+        #[cfg(feature = "rayon")]
+        let par = {
+            let mut par = vec![Vec3::ZERO; rows.len()];
+            rrf.eval_batch_par(&refs, &mut par).unwrap();
+            par
+        };
+        for i in 0..rows.len() {
+            let v3 = |k: usize| Vec3::new(refs[k][i], refs[k + 1][i], refs[k + 2][i]);
+            let a: Vec<f32> = (12..refs.len()).map(|k| refs[k][i]).collect();
+            let one = rrf.eval(v3(0), v3(3), v3(6), v3(9), &a);
+            assert_eq!(batch[i].to_array().map(f32::to_bits), one.to_array().map(f32::to_bits), "row {i}");
+            #[cfg(feature = "rayon")]
+            assert_eq!(par[i].to_array().map(f32::to_bits), one.to_array().map(f32::to_bits), "row {i}");
+            let sum = rrf.eval_lights(v3(0), v3(3), v3(9), &a, &lights);
+            assert_eq!(lit[i].to_array().map(f32::to_bits), sum.to_array().map(f32::to_bits), "row {i}");
+        }
+    }
+}
+
+#[test]
+fn damaged_view_anchors_are_named_errors() {
+    let bytes = golden_with_anchor().to_bytes().unwrap();
+    let sections = split(&bytes);
+    let at = sections.iter().position(|(tag, _)| tag == b"VANC").unwrap();
+    let with = |body: Vec<u8>| {
+        let mut s = sections.clone();
+        s[at].1 = body;
+        model(&join(b"RRFMODEL", &s))
+    };
+    let body = |id: u32, c: [f32; 3]| -> Vec<u8> {
+        id.to_le_bytes().into_iter().chain(c.iter().flat_map(|x| x.to_le_bytes())).collect()
+    };
+    let floor = golden::FLOOR;
+    let p = problem(with(body(floor, [0.0, f32::NAN, 1.0])).unwrap_err());
+    assert!(
+        matches!(&p, FormatProblem::Invalid { section, field, .. } if section == &format!("VANC #0 (object {floor})") && field == "anchor"),
+        "{p}"
+    );
+    assert!(p.to_string().contains("coordinate 1"), "{p}");
+    let p = problem(with(body(99, [0.0; 3])).unwrap_err());
+    assert!(p.to_string().contains("no OBJT"), "{p}");
+    let mut long = body(floor, [0.0; 3]);
+    long.extend([0; 4]);
+    assert!(matches!(problem(with(long).unwrap_err()), FormatProblem::TrailingBytes { count: 4, .. }));
+    let p = problem(with(body(floor, [0.0; 3])[..12].to_vec()).unwrap_err());
+    assert!(p.to_string().contains("anchor"), "{p}");
+    // Two sections for one object.
+    let mut s = sections.clone();
+    s.insert(at, s[at].clone());
+    let p = problem(model(&join(b"RRFMODEL", &s)).unwrap_err());
+    assert!(
+        matches!(&p, FormatProblem::Invalid { section, field, .. } if section == "VANC #1" && field == "object id"),
+        "{p}"
+    );
+    // An anchor that is not finite is refused by the API too.
+    assert!(matches!(
+        golden::scene().with_view_anchor(floor, Some(Vec3::new(f32::INFINITY, 0.0, 0.0))),
+        Err(CoreError::NonFinite { .. })
+    ));
+    assert!(matches!(golden::scene().with_view_anchor(7, None), Err(CoreError::UnknownObject { object: 7 })));
+}

@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::{Gen, random_scene};
+use common::{Gen, random_scene, with_anchors};
 use proptest::prelude::*;
 use rrf_core::glam::Vec3;
 use rrf_core::{
@@ -80,8 +80,10 @@ proptest! {
         lights in any::<bool>(),
         group in 0u32..4,
         binding in 0u32..8,
+        anchored in any::<bool>(),
     ) {
         let scene = random_scene(seed, n_p, objects);
+        let scene = if anchored { with_anchors(scene, seed) } else { scene };
         let options = WgslOptions {
             group,
             model_binding: binding,

@@ -12,7 +12,7 @@
 mod common;
 mod support;
 
-use common::{Gen, random_dataset, random_scene};
+use common::{Gen, random_dataset, random_scene, with_anchors};
 use proptest::prelude::*;
 use rrf_core::glam::Vec3;
 use rrf_core::{Arithmetic, EvalOptions, PointLight, Tanh};
@@ -53,12 +53,14 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 12, ..ProptestConfig::default() })]
 
     /// Random architectures (1 to 3 hidden layers of 1 to 24 units, random
-    /// masks and kd-trees), n_p 0..=4, 1 to 4 objects: `rrf_eval` per
+    /// masks and kd-trees), n_p 0..=4, 1 to 4 objects (every other one with
+    /// a view anchor): `rrf_eval` per
     /// sample against `SceneRrf::eval`, and `rrf_eval_lights` for 1 and 4
     /// lights against `SceneRrf::eval_lights`.
     #[test]
     fn random_models_agree_with_the_cpu(seed in any::<u64>(), n_p in 0usize..=4, objects in 1u32..=4) {
-        let scene = random_scene(seed, n_p, objects);
+        // Objects 3 and 9 read the direction toward a view anchor in place of `v`.
+        let scene = with_anchors(random_scene(seed, n_p, objects), seed);
         let Some(gpu) = gpu(&scene, Tanh::Fast) else { return Ok(()) };
         let data = random_dataset(seed ^ 1, n_p, 3000, Some(objects));
         let (input, pixels) = random_pixels(seed ^ 2, n_p, objects, 2000);
@@ -92,6 +94,30 @@ proptest! {
                 prop_assert!(agreement.within(RELATIVE_TOLERANCE), "{count} lights: {agreement:?}");
             }
         }
+    }
+}
+
+/// Objects with a view anchor read the direction toward it on the GPU too:
+/// the same values as the CPU whatever `v` is given, and different ones from
+/// the same networks reading `v`.
+#[test]
+fn anchored_objects_agree_with_the_cpu() {
+    let n_p = 2;
+    let (seed, scene) = (0..64)
+        .map(|seed| (seed, with_anchors(random_scene(seed, n_p, 2), seed)))
+        .find(|(_, s)| s.get(3).is_some_and(|r| r.view_anchor().is_some()))
+        .expect("a seed whose object 3 gets an anchor");
+    let plain = random_scene(seed, n_p, 2);
+    let Some(gpu) = gpu(&scene, Tanh::Fast) else { return };
+    let data = random_dataset(seed ^ 1, n_p, 2000, Some(2));
+    for arithmetic in [Arithmetic::Separate, Arithmetic::Fused] {
+        let cpu = in_arithmetic(&scene, arithmetic).predict(&data).unwrap();
+        let agreement = compare(&gpu.eval_dataset(&data).unwrap(), &cpu);
+        eprintln!("anchored model vs CPU {arithmetic:?}: max relative {:.2e}", agreement.max_relative);
+        assert!(agreement.within(RELATIVE_TOLERANCE), "{agreement:?}");
+        let reads_v =
+            compare(&gpu.eval_dataset(&data).unwrap(), &in_arithmetic(&plain, arithmetic).predict(&data).unwrap());
+        assert!(!reads_v.within(RELATIVE_TOLERANCE), "the anchor changed nothing: {reads_v:?}");
     }
 }
 

@@ -76,6 +76,11 @@ pub const TAG_LEAF_STATS: [u8; 4] = *b"lsta";
 /// [`crate::model::OutputEncoding::Linear`] (a reader that does not know it
 /// must refuse the file rather than evaluate those leaves linearly).
 pub const TAG_OUTPUT_ENCODING: [u8; 4] = *b"OENC";
+/// Section `VANC` (required where present, models): the view anchor of one
+/// object ([`crate::Rrf::with_view_anchor`]), written only for an object
+/// that has one (a reader that does not know it must refuse the file rather
+/// than feed that object's networks the caller's view direction).
+pub const TAG_VIEW_ANCHOR: [u8; 4] = *b"VANC";
 /// Section `DATA` (required, samples): inputs and targets.
 pub const TAG_SAMPLES: [u8; 4] = *b"DATA";
 /// Section `OBJS` (required, samples with an object column): object ids.

@@ -1,13 +1,14 @@
 //! The model file's sections: `LAYT`, `onam`, one `OBJT` per object, one
-//! `OENC` per object with a leaf whose outputs are not linear, and one
-//! `lsta` per object with training statistics.
+//! `OENC` per object with a leaf whose outputs are not linear, one `VANC`
+//! per object with a view anchor, and one `lsta` per object with training
+//! statistics.
 
 use rrf_kdtree::{Aabb, KdTree, Node};
 
 use super::bytes::{Reader, Writer};
 use super::{
-    Activation, MODEL, TAG_LAYOUT, TAG_LEAF_STATS, TAG_OBJECT, TAG_OBJECT_NAMES, TAG_OUTPUT_ENCODING, at_most_one,
-    begin, exactly_one, finish, payload, sections, shared,
+    Activation, MODEL, TAG_LAYOUT, TAG_LEAF_STATS, TAG_OBJECT, TAG_OBJECT_NAMES, TAG_OUTPUT_ENCODING, TAG_VIEW_ANCHOR,
+    at_most_one, begin, exactly_one, finish, payload, sections, shared,
 };
 use crate::error::FormatProblem;
 use crate::layout::InputMask;
@@ -55,6 +56,15 @@ pub(crate) fn encode_scene(scene: &SceneRrf) -> Vec<u8> {
             for leaf in leaves {
                 w.u32(leaf.output_encoding().code());
             }
+            w.end_section(at);
+        }
+    }
+    for (id, rrf) in scene.objects() {
+        if let Some(anchor) = rrf.view_anchor() {
+            // `VANC`: `u32` object id, the anchor's three `f32` coordinates.
+            let at = w.begin_section(&TAG_VIEW_ANCHOR);
+            w.u32(id);
+            w.f32s(&anchor.to_array());
             w.end_section(at);
         }
     }
@@ -150,7 +160,7 @@ pub(crate) fn decode_scene(bytes: &[u8], origin: &str) -> Result<SceneRrf> {
         MODEL,
         bytes,
         origin,
-        &[TAG_LAYOUT, TAG_OBJECT_NAMES, TAG_OBJECT, TAG_OUTPUT_ENCODING, TAG_LEAF_STATS],
+        &[TAG_LAYOUT, TAG_OBJECT_NAMES, TAG_OBJECT, TAG_OUTPUT_ENCODING, TAG_VIEW_ANCHOR, TAG_LEAF_STATS],
     )?;
     let (layout, params) = shared::read_layout(exactly_one(&all, TAG_LAYOUT, "LAYT", origin)?, origin)?;
     let names = match at_most_one(&all, TAG_OBJECT_NAMES, origin)? {
@@ -176,6 +186,7 @@ pub(crate) fn decode_scene(bytes: &[u8], origin: &str) -> Result<SceneRrf> {
         r.finish()?;
     }
     read_encodings(&all, origin, layout, &mut objects)?;
+    read_anchors(&all, origin, &mut objects)?;
     let mut stats: Vec<(u32, Vec<LeafStats>)> = Vec::new();
     for (i, section) in all.iter().filter(|s| s.tag == TAG_LEAF_STATS).enumerate() {
         let mut r = section.reader(origin, format!("lsta #{i}"));
@@ -260,6 +271,39 @@ fn read_encodings(all: &[super::Section<'_>], origin: &str, layout: Layout, obje
         }
         r.finish()?;
         objects[k].1 = Rrf::new(layout, tree).map_err(|e| payload(origin, e))?;
+    }
+    Ok(())
+}
+
+/// Applies the `VANC` sections to their objects, validated (ids
+/// increasing, each naming an object, finite coordinates).
+fn read_anchors(all: &[super::Section<'_>], origin: &str, objects: &mut [(u32, Rrf)]) -> Result<()> {
+    let mut last: Option<u32> = None;
+    for (i, section) in all.iter().filter(|s| s.tag == TAG_VIEW_ANCHOR).enumerate() {
+        let mut r = section.reader(origin, format!("VANC #{i}"));
+        let at = r.offset();
+        let id = r.u32("object id")?;
+        if let Some(last) = last
+            && id <= last
+        {
+            return Err(r.invalid(
+                "object id",
+                at,
+                format!("object ids must increase from section to section, {id} follows {last}"),
+            ));
+        }
+        last = Some(id);
+        r.section = format!("VANC #{i} (object {id})");
+        let Ok(k) = objects.binary_search_by_key(&id, |(o, _)| *o) else {
+            return Err(r.invalid("object id", at, format!("object {id} has no OBJT section")));
+        };
+        let at = r.offset();
+        let c = r.f32s(3, "anchor")?;
+        if let Some(axis) = c.iter().position(|x| !x.is_finite()) {
+            return Err(r.invalid("anchor", at + 4 * axis as u64, format!("coordinate {axis} is {}", c[axis])));
+        }
+        r.finish()?;
+        objects[k].1.set_view_anchor(Some(glam::Vec3::new(c[0], c[1], c[2]))).map_err(|e| payload(origin, e))?;
     }
     Ok(())
 }

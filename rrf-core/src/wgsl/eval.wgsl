@@ -30,6 +30,19 @@ fn rrf_root(object: u32) -> u32 {
     return RRF_NO_OBJECT;
 }
 
+// The direction from `x_p` toward an object's view anchor `c` (rrf-core's
+// `anchored_view`), zero where it is not defined: the squared length tested
+// on its bits (zero, infinite or NaN give zero; see rrf_is_nan for why).
+fn rrf_anchored(c: vec3<f32>, x_p: vec3<f32>) -> vec3<f32> {
+    let d = c - x_p;
+    let s = d.x * d.x + d.y * d.y + d.z * d.z;
+    let bits = bitcast<u32>(s);
+    if (bits == 0u || bits >= 0x7f800000u) {
+        return vec3<f32>(0.0);
+    }
+    return d * (1.0 / sqrt(s));
+}
+
 // Whether `x` is NaN, tested on its bits: WGSL lets an implementation
 // assume that floats are finite and fold `x != x` away.
 fn rrf_is_nan(x: f32) -> bool {
@@ -154,6 +167,6 @@ fn rrf_eval(object: u32, x_p: vec3<f32>, v: vec3<f32>, l: vec3<f32>, n: vec3<f32
     if (root == RRF_NO_OBJECT) {
         return vec3<f32>(0.0);
     }
-    var raw = rrf_assemble(x_p, v, l, n, a);
+    var raw = rrf_assemble(x_p, rrf_view(object, x_p, v), l, n, a);
     return rrf_eval_raw(root, &raw);
 }

@@ -8,7 +8,7 @@ fn rrf_eval_lights(object: u32, x_p: vec3<f32>, v: vec3<f32>, n: vec3<f32>, a: a
     if (root == RRF_NO_OBJECT) {
         return vec3<f32>(0.0);
     }
-    var raw = rrf_assemble(x_p, v, vec3<f32>(0.0), n, a);
+    var raw = rrf_assemble(x_p, rrf_view(object, x_p, v), vec3<f32>(0.0), n, a);
     var sum = vec3<f32>(0.0);
     let count = arrayLength(&rrf_lights);
     for (var k = 0u; k < count; k++) {

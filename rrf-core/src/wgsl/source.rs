@@ -4,6 +4,8 @@
 
 use std::fmt::Write;
 
+use glam::Vec3;
+
 use super::buffer::{BUFFER_MAGIC, BUFFER_VERSION, LEAF_TAG, Packed};
 use super::options::WgslOptions;
 use crate::minmax::{YMAX, YMIN};
@@ -54,7 +56,7 @@ const LAYOUT_COMMENT: &str = "\
 ";
 
 /// The generated WGSL module for a packed model.
-pub(crate) fn generate(packed: &Packed, n_p: usize, options: &WgslOptions) -> String {
+pub(crate) fn generate(packed: &Packed, n_p: usize, anchors: &[(u32, Vec3)], options: &WgslOptions) -> String {
     let mut s = String::new();
     let model = format!(
         "{} object(s), {} kd-tree node(s), {} leaf network(s), {} bytes",
@@ -114,6 +116,7 @@ pub(crate) fn generate(packed: &Packed, n_p: usize, options: &WgslOptions) -> St
     s.push('\n');
     tanh(&mut s, options.tanh);
     assemble(&mut s, n_p);
+    view(&mut s, anchors);
     s.push('\n');
     s.push_str(EVAL);
     if options.lights_binding.is_some() {
@@ -159,6 +162,25 @@ fn tanh(s: &mut String, tanh: Tanh) {
             let _ = writeln!(s, "}}");
         }
     }
+}
+
+/// `rrf_view`: the view input of an object, the direction toward its view
+/// anchor for the objects that have one ([`crate::anchored_view`]), `v`
+/// for the others.
+fn view(s: &mut String, anchors: &[(u32, Vec3)]) {
+    let _ = writeln!(s, "fn rrf_view(object: u32, x_p: vec3<f32>, v: vec3<f32>) -> vec3<f32> {{");
+    if anchors.is_empty() {
+        let _ = writeln!(s, "    return v;");
+    } else {
+        let _ = writeln!(s, "    switch object {{");
+        for (id, c) in anchors {
+            let [x, y, z] = c.to_array().map(literal);
+            let _ = writeln!(s, "        case {id}u: {{ return rrf_anchored(vec3<f32>({x}, {y}, {z}), x_p); }}");
+        }
+        let _ = writeln!(s, "        default: {{ return v; }}");
+        let _ = writeln!(s, "    }}");
+    }
+    let _ = writeln!(s, "}}");
 }
 
 /// `rrf_assemble`: the raw input vector in layout order.

@@ -11,7 +11,7 @@ use rrf_core::{
     EvalOptions, Layout, Rrf, SceneRrf,
     data::{Dataset, Sample},
     model::{InputMask, Leaf, LeafStats, MaterialParam, MinMax, Mlp, OutputEncoding},
-    rrf_kdtree::{Aabb, KdTree, Partition},
+    rrf_kdtree::{Aabb, KdTree, Node, Partition},
 };
 
 /// SplitMix64 (Steele, Lea, Flood 2014).
@@ -169,6 +169,24 @@ pub fn random_scene(seed: u64, n_p: usize, objects: u32) -> SceneRrf {
     let layout = Layout::new(n_p).unwrap();
     SceneRrf::new(layout, (0..objects).map(|o| (o * 3, random_rrf(seed.wrapping_add(u64::from(o) * 7919), n_p, 3))))
         .unwrap()
+}
+
+/// `scene` with a view anchor, drawn from `seed` in [-2, 2)³, on every
+/// other object (ids 3, 9, …) whose kd-tree does not split on a view
+/// coordinate, so that anchored and plain objects mix. (Evaluators that
+/// round the anchored direction differently, a GPU's, may send a point
+/// within an ulp of such a split to the other leaf: not an error, but not
+/// within a tolerance either.)
+pub fn with_anchors(scene: SceneRrf, seed: u64) -> SceneRrf {
+    let mut g = Gen::new(seed ^ 0xa5c4);
+    let view = (Layout::VIEW as u32)..(Layout::VIEW as u32 + 3);
+    let splits_view =
+        |r: &Rrf| r.tree().nodes().iter().any(|n| matches!(n, Node::Split { dim, .. } if view.contains(dim)));
+    let ids: Vec<u32> = scene.objects().filter(|(id, r)| id % 6 == 3 && !splits_view(r)).map(|(id, _)| id).collect();
+    ids.into_iter().fold(scene, |s, id| {
+        let c = Vec3::new(g.range(-2.0, 2.0), g.range(-2.0, 2.0), g.range(-2.0, 2.0));
+        s.with_view_anchor(id, Some(c)).unwrap()
+    })
 }
 
 /// A random dataset with values in [-1.5, 1.5).
