@@ -35,6 +35,8 @@ pub struct InspectArgs {
     ///                      hidden: [{widths: [hidden layer widths], leaves: how many have them}],
     ///                      dropped_columns: {column: number of its leaves that do not read it},
     ///                      root_leaves: how many of its leaves fit a root of the radiance,
+    ///                      view_anchor: [x, y, z] where its networks read the direction toward this
+    ///                      point in place of the caller's v (trained on samples of one eye), else null,
     ///                      leaf_list: [...] with --leaves, else absent}], by increasing id
     ///   leaf_list        [{payload: leaf index, depth, inputs: columns read (count), weights,
     ///                      hidden: [widths], dropped_columns: [names],
@@ -88,6 +90,7 @@ struct ObjectJson {
     hidden: Vec<HiddenJson>,
     dropped_columns: OrderedMap<usize>,
     root_leaves: usize,
+    view_anchor: Option<[f32; 3]>,
     #[serde(skip_serializing_if = "Option::is_none")]
     leaf_list: Option<Vec<LeafJson>>,
 }
@@ -292,8 +295,12 @@ pub fn run(a: &InspectArgs) -> CliResult<Stdout> {
         let tree = rrf.tree();
         let dropped = dropped(rrf);
         let named = model.object_name(id).map_or(String::new(), |n| format!(" ({n})"));
+        let anchor = rrf.view_anchor().map_or(String::new(), |c| {
+            let [x, y, z] = c.to_array();
+            format!(", view input: the direction toward ({x}, {y}, {z}), not the caller's v")
+        });
         out.line(format_args!(
-            "object {id}{named}: {} leaves, depth {}, {} weights, hidden {}, outputs {}, dropped columns: {}",
+            "object {id}{named}: {} leaves, depth {}, {} weights, hidden {}, outputs {}, dropped columns: {}{anchor}",
             tree.leaf_count(),
             tree.depth(),
             rrf.n_params(),
@@ -335,6 +342,7 @@ pub fn run(a: &InspectArgs) -> CliResult<Stdout> {
             hidden: hidden_counts(rrf).into_iter().map(|(widths, leaves)| HiddenJson { widths, leaves }).collect(),
             dropped_columns: named_counts(layout, &dropped),
             root_leaves: root_leaves(rrf),
+            view_anchor: rrf.view_anchor().map(|c| c.to_array()),
             leaf_list: a.leaves.then_some(leaf_list),
         });
         all_dropped.extend(dropped);

@@ -76,7 +76,8 @@ pub enum EncodingArg {
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
 pub enum ViewArg {
-    /// Left out when every material parameter is a diffuse albedo (a Lambertian scene).
+    /// The direction toward the eye where every sample was seen from one; else left out when every
+    /// material parameter is a diffuse albedo (a Lambertian scene).
     Auto,
     /// Always read.
     Keep,
@@ -129,9 +130,12 @@ pub struct TrainArgs {
     /// [default: none]
     #[arg(long, value_name = "COLUMNS", value_delimiter = ',')]
     ignore_columns: Option<Vec<String>>,
-    /// Whether the networks read the view direction vx,vy,vz: `auto` leaves it out when every
-    /// material parameter is a diffuse albedo (the radiance of a Lambertian surface does not depend
-    /// on it), as the sample file's parameter meanings say.
+    /// Whether the networks read the view direction vx,vy,vz: `auto`, where every sample was seen
+    /// from one eye (per-pixel samples of one camera), reads the direction toward that eye, computed
+    /// from the position, in place of the given one (the model records the eye: any camera may use
+    /// it); otherwise `auto` leaves v out when every material parameter is a diffuse albedo (the
+    /// radiance of a Lambertian surface does not depend on it), as the sample file's parameter
+    /// meanings say.
     #[arg(long, value_enum, default_value_t = ViewArg::Auto)]
     view: ViewArg,
     /// How validation samples are held out: whole light positions make early stopping and the stop
@@ -203,6 +207,8 @@ pub struct TrainArgs {
     ///                      the data, not the model); 0 without variance columns
     ///   budget_cut_leaves  leaves whose fit the time budget cut short
     ///   ignored_view       whether the networks left the view direction out
+    ///   view_anchor        [x, y, z]: the eye every sample was seen from, whose direction the
+    ///                      networks read in place of v (--view auto), or null
     ///   threshold          --threshold
     ///   weights            network weights in the model
     ///   model_bytes        size of the model file
@@ -235,6 +241,7 @@ struct TrainJson {
     noise_floor_leaves: usize,
     budget_cut_leaves: usize,
     ignored_view: bool,
+    view_anchor: Option<[f32; 3]>,
     threshold: f64,
     weights: usize,
     model_bytes: usize,
@@ -468,6 +475,7 @@ pub fn run(a: &TrainArgs) -> CliResult<Stdout> {
             noise_floor_leaves: report.leaves.iter().filter(|l| l.at_noise_floor()).count(),
             budget_cut_leaves: report.budget_cut_leaves(),
             ignored_view: report.ignored_view,
+            view_anchor: report.view_anchor.map(|c| c.to_array()),
             threshold: report.error_threshold,
             weights: report.weights,
             model_bytes: report.model_bytes,

@@ -131,3 +131,64 @@ fn training_on_a_few_lights_refits_unless_told_not_to() {
     assert!(none.iter().all(String::is_empty), "{none:?}");
     assert_ne!(refitted, kept);
 }
+
+/// Per-pixel samples are seen from one eye: `rrf train` (default `--view auto`) gives every
+/// object the camera's eye as its view anchor, `rrf inspect` reports it, and the model reads the
+/// direction toward it whatever view direction it is given. Spherical-camera samples do not.
+#[test]
+fn per_pixel_training_anchors_the_view_at_the_camera_eye() {
+    let path = out("anchor.csv");
+    let o = extract(
+        &["--per-pixel", "--lights", "3", "--width", "16", "--height", "16", "--spp", "2", "--seed", "2"],
+        &path,
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let eye = SceneFile::load(cornell()).unwrap().camera.eye();
+    let data = Dataset::read_csv(&path).unwrap();
+    let found = rrf::rrf_train::common_eye(&data).expect("one eye");
+    assert!((found - eye).length() < 1e-3, "{found} against the camera's {eye}");
+    let model = out("anchor.rrf");
+    let small = ["--hidden", "4", "--min-samples", "100", "--max-depth", "1", "--max-iterations", "5", "--json"];
+    let o = Command::new(env!("CARGO_BIN_EXE_rrf"))
+        .args(["train", "--samples"])
+        .arg(&path)
+        .arg("--out")
+        .arg(&model)
+        .args(small)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let anchor: Vec<f32> = json["view_anchor"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap() as f32).collect();
+    assert_eq!(anchor, found.to_array());
+    assert_eq!(json["ignored_view"], false);
+    let scene = rrf::SceneRrf::load(&model).unwrap();
+    let s = data.sample(0).unwrap();
+    let rrf = scene.get(s.object).unwrap();
+    assert_eq!(rrf.view_anchor(), Some(found));
+    assert_eq!(rrf.eval(s.x_p, s.v, s.l, s.n, &s.a), rrf.eval(s.x_p, -s.v, s.l, s.n, &s.a));
+    let o = Command::new(env!("CARGO_BIN_EXE_rrf")).args(["inspect", "--json"]).arg(&model).output().unwrap();
+    let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(json["objects"].as_array().unwrap().iter().all(|o| o["view_anchor"].is_array()), "{json}");
+    let o = Command::new(env!("CARGO_BIN_EXE_rrf")).arg("inspect").arg(&model).output().unwrap();
+    assert!(String::from_utf8_lossy(&o.stdout).contains("view input: the direction toward"));
+
+    // `--view keep` reads the given v: no anchor.
+    let o = Command::new(env!("CARGO_BIN_EXE_rrf"))
+        .args(["train", "--view", "keep", "--samples"])
+        .arg(&path)
+        .arg("--out")
+        .arg(out("keep.rrf"))
+        .args(small)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(json["view_anchor"].is_null(), "{json}");
+
+    // Spherical-camera samples: directions from many cameras, no anchor.
+    let path = out("spherical.csv");
+    let o = extract(&["--configs", "16", "--dirs", "16", "--spp", "1", "--seed", "2"], &path);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(rrf::rrf_train::common_eye(&Dataset::read_csv(&path).unwrap()), None);
+}

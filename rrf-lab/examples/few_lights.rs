@@ -395,8 +395,8 @@ fn run(a: &Args) -> Result<(), Box<dyn std::error::Error>> {
 
     let mut table = Vec::new();
 
-    // (a) The partitioned RRF, trained as the main job trains (its samples
-    // say the materials are diffuse, so `--view auto` leaves the view direction out).
+    // (a) The partitioned RRF, trained as the main job trains (its samples are seen from one
+    // camera, so `--view auto` reads the direction toward its eye in place of v).
     let preset = DemoConfig::default_preset(scene_path);
     let mut config = preset.train.clone();
     config.build.seed = a.seed;
@@ -406,13 +406,17 @@ fn run(a: &Args) -> Result<(), Box<dyn std::error::Error>> {
     table.push(row);
     eprintln!("  {}", train_report.summary());
 
-    // (b) One network on all training rows.
+    // (b) One network on all training rows, reading what (a)'s networks read in the view slot.
+    let (b_train, b_heldout) = match config.view_anchor(&train) {
+        Some(eye) => (train.clone().with_view_anchor(eye)?, heldout.clone().with_view_anchor(eye)?),
+        None => (train.clone(), heldout.clone()),
+    };
     for members in if a.no_ensemble { &[1][..] } else { &[1, 2][..] } {
         let members = *members;
-        let trainer = config.leaf_for(&train).with_hidden(&[20, 10]).with_ensemble(members);
+        let trainer = config.leaf_for(&b_train).with_hidden(&[20, 10]).with_ensemble(members);
         eprintln!("training (b), one 20-10 network, ensemble {members} ...");
         let t = Instant::now();
-        let fit = trainer.train(&train, &mut rand::rngs::StdRng::seed_from_u64(a.seed))?;
+        let fit = trainer.train(&b_train, &mut rand::rngs::StdRng::seed_from_u64(a.seed))?;
         let seconds = t.elapsed().as_secs_f64();
         eprintln!(
             "  {} iterations, {}; train {:.4}, validation {:.4}",
@@ -421,12 +425,12 @@ fn run(a: &Args) -> Result<(), Box<dyn std::error::Error>> {
             fit.train_error,
             fit.validation_error.unwrap_or(f64::NAN)
         );
-        let predicted = predict_leaf(&fit.leaf, &heldout)?;
+        let predicted = predict_leaf(&fit.leaf, &b_heldout)?;
         table.push(Row {
             method: format!("(b) one 20-10 network, ensemble {members}"),
-            held_out: relative(&predicted, &heldout),
+            held_out: relative(&predicted, &b_heldout),
             predicted,
-            train: Some(relative(&predict_leaf(&fit.leaf, &train)?, &train)),
+            train: Some(relative(&predict_leaf(&fit.leaf, &b_train)?, &b_train)),
             leaves: Some(1),
             seconds,
         });

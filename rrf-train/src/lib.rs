@@ -74,4 +74,4 @@ pub use nalgebra;
 pub use numdiff::{max_relative_difference, numerical_jacobian};
 pub use problem::{LeastSquaresProblem, NormalEquations, NormalEquationsProblem, PANEL};
 pub use rrf_kdtree;
-pub use scene::{DEFAULT_MAX_ITERATIONS, LeafRow, TrainConfig, TrainReport, ViewInput, train_scene};
+pub use scene::{DEFAULT_MAX_ITERATIONS, LeafRow, TrainConfig, TrainReport, ViewInput, common_eye, train_scene};

@@ -3,6 +3,7 @@
 
 use rrf_core::Layout;
 use rrf_core::data::Dataset;
+use rrf_core::glam::Vec3;
 use rrf_core::model::{Mlp, OutputEncoding};
 use rrf_kdtree::BuildConfig;
 
@@ -14,10 +15,16 @@ pub const DEFAULT_MAX_ITERATIONS: usize = 60;
 /// Whether the leaves' networks read the view direction `v`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum ViewInput {
-    /// Left out when every material parameter of the samples is a diffuse
-    /// albedo (the meaning rrf-scene records for Lambertian scenes, whose
-    /// outgoing radiance does not depend on `v`), read otherwise. An
-    /// explicit [`MlpTrainer::with_ignored_inputs`] list wins.
+    /// Where every sample was seen from one eye ([`super::common_eye`]:
+    /// per-pixel samples through one fixed camera), the networks read the
+    /// direction toward that eye, computed from the position, in place of
+    /// `v`, and the model records the eye as its view anchor
+    /// ([`rrf_core::Rrf::with_view_anchor`]; `docs/experiments.md`, "A view
+    /// anchor for per-pixel data"). Otherwise `v` is left out when every
+    /// material parameter of the samples is a diffuse albedo (the meaning
+    /// rrf-scene records for Lambertian scenes, whose outgoing radiance does
+    /// not depend on `v`) and read where not. An explicit
+    /// [`MlpTrainer::with_ignored_inputs`] list wins.
     #[default]
     Auto,
     /// Always read (unless ignored explicitly).
@@ -127,6 +134,16 @@ impl TrainConfig {
             .or_else(|| self.split_unfitted_above.map(|f| f.saturating_mul(self.leaf_min_samples(dim))))
     }
 
+    /// The view anchor the model gets for `dataset` ([`ViewInput::Auto`]
+    /// with one eye, and no explicit list of ignored inputs), `None` where
+    /// its networks read `v` or leave it out.
+    #[must_use]
+    pub fn view_anchor(&self, dataset: &Dataset) -> Option<Vec3> {
+        (self.view == ViewInput::Auto && self.leaf.ignored_inputs().is_empty())
+            .then(|| super::common_eye(dataset))
+            .flatten()
+    }
+
     /// Whether the networks leave the view direction out for `dataset`
     /// ([`ViewInput`]); an explicit list of ignored inputs wins.
     #[must_use]
@@ -138,6 +155,7 @@ impl TrainConfig {
         match self.view {
             ViewInput::Keep => false,
             ViewInput::Ignore => true,
+            ViewInput::Auto if self.view_anchor(dataset).is_some() => false,
             ViewInput::Auto => {
                 let params = dataset.material_params();
                 !params.is_empty() && params.iter().all(|p| p.meaning.starts_with("diffuse albedo"))

@@ -3,6 +3,7 @@
 //! exceed 5 % (Ren et al. 2013 §5; seed report §4.1; DESIGN §1).
 
 mod config;
+mod eye;
 mod fitter;
 mod report;
 
@@ -14,6 +15,7 @@ use rrf_core::{Rrf, SceneRrf, data::Dataset};
 use rrf_kdtree::{Aabb, BuildConfig, KdTree};
 
 pub use config::{DEFAULT_MAX_ITERATIONS, TrainConfig, ViewInput};
+pub use eye::common_eye;
 pub use report::{LeafRow, TrainReport};
 
 use crate::TrainError;
@@ -135,6 +137,10 @@ pub fn train_scene(
     let min_samples = config.leaf_min_samples(layout.dim());
     let deadline = config.build.time_budget.and_then(|b| start.checked_add(b));
     let trainer = config.leaf_for(dataset).with_deadline(deadline);
+    let anchor = config.view_anchor(dataset);
+    // The networks are fitted on the inputs they will be evaluated on: the direction toward the eye.
+    let anchored = anchor.map(|c| dataset.clone().with_view_anchor(c)).transpose()?;
+    let dataset = anchored.as_ref().unwrap_or(dataset);
 
     let mut objects = Vec::new();
     let mut leaves = Vec::new();
@@ -169,7 +175,7 @@ pub fn train_scene(
                 .map_err(|source| TrainError::Build { object, source: Box::new(source.into()) })?;
             let tree = KdTree::single(bounds, constant_leaf(&data)?);
             constants.push((object, data.len()));
-            objects.push((object, Rrf::new(layout, tree)?));
+            objects.push((object, Rrf::new(layout, tree)?.with_view_anchor(anchor)?));
             continue;
         }
         let (lights, _) = light_ids(&data);
@@ -217,7 +223,7 @@ pub fn train_scene(
         }
         let first = leaves.len() - report.leaves.len();
         stats.push((object, leaves[first..].iter().map(LeafRow::stats).collect::<Vec<_>>()));
-        objects.push((object, Rrf::new(layout, tree.map(|f| f.leaf))?));
+        objects.push((object, Rrf::new(layout, tree.map(|f| f.leaf))?.with_view_anchor(anchor)?));
     }
     let trained: Vec<u32> = objects.iter().map(|(id, _)| *id).collect();
     let names = dataset.object_names().filter(|(id, _)| trained.binary_search(id).is_ok());
@@ -237,6 +243,7 @@ pub fn train_scene(
         wall_seconds: start.elapsed().as_secs_f64(),
         error_threshold: config.build.error_threshold,
         ignored_view: trainer.ignored_inputs().contains(&rrf_core::Layout::VIEW),
+        view_anchor: anchor,
         constant_objects: constants,
     };
     Ok((scene, report))

@@ -120,6 +120,10 @@ pub struct TrainReport {
     pub error_threshold: f64,
     /// Whether the networks left the view direction out.
     pub ignored_view: bool,
+    /// The eye whose direction the networks read in place of `v`
+    /// ([`super::TrainConfig::view_anchor`]), `None` where they read `v` or
+    /// left it out.
+    pub view_anchor: Option<rrf_core::glam::Vec3>,
     /// Objects with fewer samples than a leaf network has weights, as
     /// `(object, samples)`: each got one leaf predicting the mean of its
     /// targets instead of a network (they have no row in `leaves`). Only
@@ -157,9 +161,14 @@ impl TrainReport {
             let list: Vec<String> = self.constant_objects.iter().map(|(o, n)| format!("{o} ({n} samples)")).collect();
             format!("; objects too small for a network, given the mean of their targets: {}", list.join(", "))
         };
+        let anchor = self.view_anchor.map_or(String::new(), |c| {
+            // Four decimals; the least-squares eye's 1e-9 residues print as 0.
+            let [x, y, z] = c.to_array().map(|x| if x.abs() < 5e-5 { 0.0 } else { x });
+            format!("; every sample seen from one eye: the networks read the direction toward ({x:.4}, {y:.4}, {z:.4}) in place of v")
+        });
         format!(
             "{} samples, {} objects, {} leaves ({} below {:.0} %, {} at the noise floor, {} cut short by the time budget), \
-             {} weights, {} bytes, {} nodes fitted in {:.1} s{}",
+             {} weights, {} bytes, {} nodes fitted in {:.1} s{}{}",
             self.samples,
             self.objects,
             self.leaf_count(),
@@ -171,6 +180,7 @@ impl TrainReport {
             self.model_bytes,
             self.nodes_fitted,
             self.wall_seconds,
+            anchor,
             constants
         )
     }
