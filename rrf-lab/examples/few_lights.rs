@@ -29,11 +29,12 @@
 //!    network per object fitted for 100 iterations without early stopping;
 //!    and the noise floor of the held-out targets, the error a perfect
 //!    predictor shows against them. Overall and by held-out light, also in
-//!    `results.md` under `--out`. `--view` sets whether (a), (b) and (d)
-//!    read the view direction (`rrf::rrf_train::ViewInput`; `auto`, the
-//!    default, leaves it out, since the samples say the materials are
-//!    diffuse). Through one fixed camera `v` is a function of the position,
-//!    and `keep` still changes the result (`docs/experiments.md`).
+//!    `results.md` under `--out`. `--view` sets what (a), (b) and (d) read
+//!    in the view slot (`rrf::rrf_train::ViewInput`): `auto`, the default,
+//!    the direction toward the camera's eye, computed from the position
+//!    (every sample is seen from that eye: the model gets it as its view
+//!    anchor); `keep` the file's `v`; `ignore` nothing
+//!    (`docs/experiments.md`, "A view anchor for per-pixel data").
 //!
 //! Cost on the project's shared two-core machine: about 5 minutes at the
 //! default size (92: 139 230 training rows; extraction 23 s, (a) 42 s, (b)

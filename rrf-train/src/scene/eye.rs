@@ -8,7 +8,7 @@ use rrf_core::Layout;
 use rrf_core::data::Dataset;
 use rrf_core::glam::Vec3;
 
-/// The least distance, relative to the positions' extent, at which a
+/// The largest distance, relative to the positions' extent, at which a
 /// sample's view ray may pass the eye: f32 rounding of rays and hit points
 /// stays near 1e-6, one sample from another camera is far above.
 const RAY_TOLERANCE: f64 = 1e-4;
