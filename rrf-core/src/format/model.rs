@@ -188,23 +188,10 @@ pub(crate) fn decode_scene(bytes: &[u8], origin: &str) -> Result<SceneRrf> {
     read_encodings(&all, origin, layout, &mut objects)?;
     read_anchors(&all, origin, &mut objects)?;
     let mut stats: Vec<(u32, Vec<LeafStats>)> = Vec::new();
+    let mut last_stats = None;
     for (i, section) in all.iter().filter(|s| s.tag == TAG_LEAF_STATS).enumerate() {
         let mut r = section.reader(origin, format!("lsta #{i}"));
-        let at = r.offset();
-        let id = r.u32("object id")?;
-        if let Some(&(last, _)) = stats.last()
-            && id <= last
-        {
-            return Err(r.invalid(
-                "object id",
-                at,
-                format!("object ids must increase from section to section, {id} follows {last}"),
-            ));
-        }
-        r.section = format!("lsta #{i} (object {id})");
-        let Ok(k) = objects.binary_search_by_key(&id, |(o, _)| *o) else {
-            return Err(r.invalid("object id", at, format!("object {id} has no OBJT section")));
-        };
+        let (id, k) = object_header(&mut r, "lsta", i, &mut last_stats, &objects)?;
         let leaves = objects[k].1.tree().leaf_count();
         let count_at = r.offset();
         let count = r.u32("leaf count")?;
@@ -231,28 +218,43 @@ pub(crate) fn decode_scene(bytes: &[u8], origin: &str) -> Result<SceneRrf> {
         .map_err(|e| payload(origin, e))
 }
 
+/// The object id that opens a per-object section (`OENC`, `VANC`, `lsta`),
+/// validated: larger than the previous such section's (`last`, updated) and
+/// naming an object with an `OBJT` section. Names the section by its object
+/// from then on; returns the id and the object's index in `objects`.
+fn object_header(
+    r: &mut Reader<'_>,
+    tag: &str,
+    i: usize,
+    last: &mut Option<u32>,
+    objects: &[(u32, Rrf)],
+) -> Result<(u32, usize)> {
+    let at = r.offset();
+    let id = r.u32("object id")?;
+    if let Some(last) = *last
+        && id <= last
+    {
+        return Err(r.invalid(
+            "object id",
+            at,
+            format!("object ids must increase from section to section, {id} follows {last}"),
+        ));
+    }
+    *last = Some(id);
+    r.section = format!("{tag} #{i} (object {id})");
+    let Ok(k) = objects.binary_search_by_key(&id, |(o, _)| *o) else {
+        return Err(r.invalid("object id", at, format!("object {id} has no OBJT section")));
+    };
+    Ok((id, k))
+}
+
 /// Applies the `OENC` sections to the objects' leaves, validated (ids
 /// increasing, each naming an object, one known code per leaf).
 fn read_encodings(all: &[super::Section<'_>], origin: &str, layout: Layout, objects: &mut [(u32, Rrf)]) -> Result<()> {
     let mut last: Option<u32> = None;
     for (i, section) in all.iter().filter(|s| s.tag == TAG_OUTPUT_ENCODING).enumerate() {
         let mut r = section.reader(origin, format!("OENC #{i}"));
-        let at = r.offset();
-        let id = r.u32("object id")?;
-        if let Some(last) = last
-            && id <= last
-        {
-            return Err(r.invalid(
-                "object id",
-                at,
-                format!("object ids must increase from section to section, {id} follows {last}"),
-            ));
-        }
-        last = Some(id);
-        r.section = format!("OENC #{i} (object {id})");
-        let Ok(k) = objects.binary_search_by_key(&id, |(o, _)| *o) else {
-            return Err(r.invalid("object id", at, format!("object {id} has no OBJT section")));
-        };
+        let (id, k) = object_header(&mut r, "OENC", i, &mut last, objects)?;
         let mut tree = objects[k].1.tree().clone();
         let leaves = tree.leaf_count();
         let count_at = r.offset();
@@ -281,22 +283,7 @@ fn read_anchors(all: &[super::Section<'_>], origin: &str, objects: &mut [(u32, R
     let mut last: Option<u32> = None;
     for (i, section) in all.iter().filter(|s| s.tag == TAG_VIEW_ANCHOR).enumerate() {
         let mut r = section.reader(origin, format!("VANC #{i}"));
-        let at = r.offset();
-        let id = r.u32("object id")?;
-        if let Some(last) = last
-            && id <= last
-        {
-            return Err(r.invalid(
-                "object id",
-                at,
-                format!("object ids must increase from section to section, {id} follows {last}"),
-            ));
-        }
-        last = Some(id);
-        r.section = format!("VANC #{i} (object {id})");
-        let Ok(k) = objects.binary_search_by_key(&id, |(o, _)| *o) else {
-            return Err(r.invalid("object id", at, format!("object {id} has no OBJT section")));
-        };
+        let (_, k) = object_header(&mut r, "VANC", i, &mut last, objects)?;
         let at = r.offset();
         let c = r.f32s(3, "anchor")?;
         if let Some(axis) = c.iter().position(|x| !x.is_finite()) {
