@@ -593,9 +593,9 @@ def _read_objt(data: bytes, start: int, blen: int, path: str, idx: int, D_expect
     return Obj(oid, D, bmin, bmax, nodes, leaves)
 
 
-def _object_section(data: bytes, start: int, blen: int, path: str, tag: str, idx: int, objects: dict, prev: int):
-    """The header of a per-object section (``lsta``, ``OENC``): an object id above ``prev`` with an OBJT
-    section, then its leaf count K; returns (cursor, object id, K)."""
+def _object_id(data: bytes, start: int, blen: int, path: str, tag: str, idx: int, objects: dict, prev: int):
+    """The object id that opens a per-object section (``lsta``, ``OENC``, ``VANC``): above ``prev``,
+    with an OBJT section; returns (cursor, object id)."""
     cur = Cursor(data, start, start + blen, f"{path}: {tag} #{idx}")
     off = cur.pos
     oid = cur.u32("object id")
@@ -604,6 +604,13 @@ def _object_section(data: bytes, start: int, blen: int, path: str, tag: str, idx
     cur.where = f"{path}: {tag} #{idx} (object {oid})"
     if oid not in objects:
         raise cur.fail("object id", f"object {oid} has no OBJT section", off)
+    return cur, oid
+
+
+def _object_section(data: bytes, start: int, blen: int, path: str, tag: str, idx: int, objects: dict, prev: int):
+    """The header of a per-object section with a leaf count (``lsta``, ``OENC``): the object id
+    (``_object_id``), then K; returns (cursor, object id, K)."""
+    cur, oid = _object_id(data, start, blen, path, tag, idx, objects, prev)
     off = cur.pos
     K = cur.u32("leaf count K")
     if K != len(objects[oid].leaves):
@@ -677,14 +684,7 @@ def _read_oenc(data: bytes, start: int, blen: int, path: str, idx: int, objects:
 
 def _read_vanc(data: bytes, start: int, blen: int, path: str, idx: int, objects: dict, prev: int) -> int:
     """Part 2 ``VANC``: sets the object's view anchor; returns its id (``prev``: the previous VANC's, or -1)."""
-    cur = Cursor(data, start, start + blen, f"{path}: VANC #{idx}")
-    off = cur.pos
-    oid = cur.u32("object id")
-    if oid <= prev:
-        raise cur.fail("object id", f"id {oid} is not greater than the previous VANC's ({prev})", off)
-    cur.where = f"{path}: VANC #{idx} (object {oid})"
-    if oid not in objects:
-        raise cur.fail("object id", f"object {oid} has no OBJT section", off)
+    cur, oid = _object_id(data, start, blen, path, "VANC", idx, objects, prev)
     off = cur.pos
     c = cur.f32s(3, "anchor", finite=False)
     for k in range(3):
