@@ -155,10 +155,12 @@ impl TrainConfig {
         match self.view {
             ViewInput::Keep => false,
             ViewInput::Ignore => true,
-            ViewInput::Auto if self.view_anchor(dataset).is_some() => false,
             ViewInput::Auto => {
                 let params = dataset.material_params();
-                !params.is_empty() && params.iter().all(|p| p.meaning.starts_with("diffuse albedo"))
+                // The eye (a pass over the samples) is looked for only where it decides.
+                !params.is_empty()
+                    && params.iter().all(|p| p.meaning.starts_with("diffuse albedo"))
+                    && self.view_anchor(dataset).is_none()
             }
         }
     }

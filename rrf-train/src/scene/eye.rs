@@ -116,4 +116,23 @@ mod tests {
         assert_eq!(common_eye(&samples(289, |x, _| (eye - x).normalize() * 2.0)), None);
         assert_eq!(common_eye(&samples(289, |_, _| Vec3::Y)), None);
     }
+
+    #[test]
+    fn auto_anchors_diffuse_samples_of_one_eye_and_leaves_others_out() {
+        use crate::{TrainConfig, ViewInput};
+        use rrf_core::model::MaterialParam;
+        let eye = Vec3::new(0.3, 2.5, 3.9);
+        let diffuse =
+            |d: Dataset| d.with_material_params(vec![MaterialParam::new("albedo", "diffuse albedo")]).unwrap();
+        let one = diffuse(samples(289, |x, _| (eye - x).normalize()));
+        let random = diffuse(samples(289, |_, i| Vec3::new((i as f32).cos(), 1.0, (i as f32 * 0.7).sin()).normalize()));
+        let mut config = TrainConfig::default();
+        assert!(config.view_anchor(&one).is_some() && !config.ignores_view(&one));
+        assert!(config.view_anchor(&random).is_none() && config.ignores_view(&random));
+        for view in [ViewInput::Keep, ViewInput::Ignore] {
+            config.view = view;
+            assert_eq!(config.view_anchor(&one), None);
+            assert_eq!(config.ignores_view(&one), view == ViewInput::Ignore);
+        }
+    }
 }
