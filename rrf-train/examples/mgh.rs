@@ -29,10 +29,11 @@ fn main() -> ExitCode {
             "--damping=levenberg" => solver.with_damping(Damping::Levenberg),
             "--schedule=nielsen" => solver.with_schedule(Schedule::Nielsen),
             "--schedule=trainlm" => solver.with_schedule(Schedule::TRAINLM),
+            "--minpack" => LevenbergMarquardt::minpack().with_max_evaluations(5000).with_max_iterations(5000),
             other => {
                 eprintln!("unknown option {other}");
                 eprintln!(
-                    "usage: mgh [--no-geodesic] [--no-fallback] [--damping=marquardt|levenberg] [--schedule=nielsen|trainlm]"
+                    "usage: mgh [--minpack] [--no-geodesic] [--no-fallback] [--damping=marquardt|levenberg] [--schedule=nielsen|trainlm]"
                 );
                 return ExitCode::from(2);
             }

@@ -5,9 +5,13 @@
 //! cargo run --release -p rrf-train --example nist -- rrf-train/tests/data/nist
 //! cargo run --release -p rrf-train --example nist -- path/to/MGH09.dat path/to/BoxBOD.dat
 //! cargo run --release -p rrf-train --example nist -- --no-geodesic --damping=marquardt rrf-train/tests/data/nist
+//! cargo run --release -p rrf-train --example nist -- --scale=6 rrf-train/tests/data/nist
 //! ```
 //!
-//! Options change the solver from its defaults, for comparison.
+//! Options change the solver from its defaults, for comparison;
+//! `--scale=K` fits every problem with parameter `j` divided by
+//! `10^(K·(−1)^j)` (its model rescaled to match), which a scale-invariant
+//! method does not notice.
 //!
 //! One line per run: `problem start lre_params lre_rss iterations
 //! evaluations termination`, then `solved N of M (min LRE >= 4), mean LRE X`
@@ -41,7 +45,16 @@ fn files(args: &[String]) -> std::io::Result<Vec<PathBuf>> {
 fn main() -> ExitCode {
     let mut args: Vec<String> = std::env::args().skip(1).collect();
     let mut solver = LevenbergMarquardt::new();
+    let mut scale_exponent = 0i32;
     for flag in args.iter().filter(|a| a.starts_with("--")) {
+        if let Some(k) = flag.strip_prefix("--scale=") {
+            let Ok(k) = k.parse() else {
+                eprintln!("--scale takes an integer exponent, not {k}");
+                return ExitCode::from(2);
+            };
+            scale_exponent = k;
+            continue;
+        }
         solver = match flag.as_str() {
             "--no-geodesic" => solver.with_geodesic_acceleration(None),
             "--no-fallback" => solver.with_fallback(None),
@@ -51,6 +64,7 @@ fn main() -> ExitCode {
             "--damping=levenberg" => solver.with_damping(Damping::Levenberg),
             "--schedule=nielsen" => solver.with_schedule(Schedule::Nielsen),
             "--schedule=trainlm" => solver.with_schedule(Schedule::TRAINLM),
+            "--minpack" => LevenbergMarquardt::minpack(),
             other => {
                 eprintln!("unknown option {other}");
                 return ExitCode::from(2);
@@ -60,7 +74,7 @@ fn main() -> ExitCode {
     args.retain(|a| !a.starts_with("--"));
     if args.is_empty() {
         eprintln!(
-            "usage: nist [--[no-]geodesic] [--no-fallback] [--damping=marquardt|running-max|levenberg] [--schedule=nielsen|trainlm] DIR_OR_FILES..."
+            "usage: nist [--scale=K] [--minpack] [--[no-]geodesic] [--no-fallback] [--damping=marquardt|running-max|levenberg] [--schedule=nielsen|trainlm] DIR_OR_FILES..."
         );
         return ExitCode::from(2);
     }
@@ -84,8 +98,12 @@ fn main() -> ExitCode {
                 return ExitCode::FAILURE;
             }
         };
+        // Parameter j is multiplied by 10^(±K), alternating in sign.
+        let scale: Vec<f64> = (0..problem.certified.len())
+            .map(|j| 10f64.powi(if j % 2 == 0 { scale_exponent } else { -scale_exponent }))
+            .collect();
         for start in 1..=2 {
-            let o = match problem.fit(&solver, start) {
+            let o = match problem.fit_scaled(&solver, start, &scale) {
                 Ok(o) => o,
                 Err(e) => {
                     eprintln!("error: {e}");

@@ -5,7 +5,7 @@ use rrf_train::LevenbergMarquardt;
 use rrf_train::mgh::MghProblem;
 
 #[test]
-fn at_least_100_of_114_runs_are_solved_and_none_ends_in_nan() {
+fn at_least_103_of_114_runs_are_solved_and_none_ends_in_nan() {
     let solver = LevenbergMarquardt::new().with_max_evaluations(5000).with_max_iterations(5000);
     let mut solved = 0;
     let mut runs = 0;
@@ -31,5 +31,23 @@ fn at_least_100_of_114_runs_are_solved_and_none_ends_in_nan() {
         }
     }
     assert_eq!(runs, 114);
-    assert!(solved >= 100, "solved {solved} of 114");
+    assert!(solved >= 103, "solved {solved} of 114");
+}
+
+/// Meyer from 100·x₀ (NIST's MGH10 from its start 1): parameters five
+/// decades apart. The schedule runs out of evaluations on it; the trust
+/// region of the fallback chain (MINPACK's method) solves it.
+#[test]
+fn meyer_from_a_hundred_times_the_start_is_solved_by_the_trust_region() {
+    let mut p = MghProblem::catalogue().into_iter().find(|p| p.number == 10).unwrap();
+    let x0 = p.start(100.0);
+    let solver = LevenbergMarquardt::new().with_max_evaluations(5000).with_max_iterations(5000);
+    let (_, alone) = solver.clone().with_fallback(None).minimize(&mut p, &x0).unwrap();
+    assert!(!p.solved(alone.cost), "the schedule alone: F = {}", alone.cost);
+    let (x, r) = solver.minimize(&mut p, &x0).unwrap();
+    assert!(r.fallback_used && r.was_successful() && p.solved(r.cost), "{:?} F = {}", r.termination, r.cost);
+    assert!(r.evaluations <= 5001, "{}", r.evaluations);
+    assert!((x[1] - 6181.346346).abs() < 1e-3, "{x:?}");
+    let (_, minpack) = LevenbergMarquardt::minpack().minimize(&mut p, &x0).unwrap();
+    assert!(p.solved(minpack.cost) && minpack.evaluations < 400, "{:?} {}", minpack.termination, minpack.evaluations);
 }

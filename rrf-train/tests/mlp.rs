@@ -59,7 +59,8 @@ proptest! {
 /// schedule creeps along it (steps with λ below 1e-6 overshoot and are
 /// rejected) and wanders 0.55 from the teacher. What the solver owes the
 /// user there: a monotone descent, nine orders of magnitude of cost, and an
-/// honest `MaxIterations` report rather than a claim of convergence.
+/// honest `MaxIterations` report rather than a claim of convergence; the
+/// default fallback chain then gets to the zero.
 #[test]
 fn nearly_unidentifiable_teacher_ends_gracefully() {
     let (seed, n_in, h, n_out) = (15_207_023_248_551_503_907_u64, 2, 4, 1);
@@ -72,10 +73,16 @@ fn nearly_unidentifiable_teacher_ends_gracefully() {
     let start: Vec<f64> = teacher.iter().map(|w| w + rng.random_range(-0.1..=0.1)).collect();
     let mut problem = MlpProblem::new(net, train, None).unwrap().with_block_samples(17).unwrap();
     let initial = problem.cost(&start);
-    let (_, report) = LevenbergMarquardt::new().minimize_streaming(&mut problem, &start).unwrap();
+    let schedule = LevenbergMarquardt::new().with_fallback(None);
+    let (_, report) = schedule.minimize_streaming(&mut problem, &start).unwrap();
     assert_eq!(report.termination, Termination::MaxIterations);
     assert!(report.cost < 1e-8 * initial, "cost {} from {initial}", report.cost);
     assert!(report.trace.windows(2).all(|w| w[1].cost <= w[0].cost), "the accepted costs must not rise");
+    // The default chain tries Levenberg damping after the iteration limit
+    // (the streaming form skips the trust region), which reaches the zero.
+    let (_, chained) = LevenbergMarquardt::new().minimize_streaming(&mut problem, &start).unwrap();
+    assert!(chained.fallback_used && chained.was_successful(), "{:?}", chained.termination);
+    assert!(chained.cost < 1e-20 * initial, "{} from {initial}", chained.cost);
 }
 
 /// An RRF-shaped dataset: 15 raw inputs (n_p = 3), of which the light and

@@ -8,8 +8,8 @@ use proptest::prelude::*;
 use rrf_train::nalgebra::{DMatrix, DVector};
 use rrf_train::nist::NistProblem;
 use rrf_train::{
-    Convergence, Damping, LeastSquaresProblem, LevenbergMarquardt, Schedule, Termination, TrainError,
-    numerical_jacobian,
+    Convergence, Damping, LeastSquaresProblem, LevenbergMarquardt, NormalEquations, NormalEquationsProblem, Schedule,
+    Termination, TrainError, TrustRegion, numerical_jacobian,
 };
 
 type Residuals = Box<dyn Fn(&[f64], &mut [f64])>;
@@ -241,7 +241,8 @@ fn every_schedule_decreases_the_cost_on_accepted_steps() {
                     let solver = LevenbergMarquardt::new()
                         .with_schedule(schedule)
                         .with_damping(damping)
-                        .with_max_iterations(300);
+                        .with_max_iterations(300)
+                        .with_fallback(None);
                     let o = problem.fit(&solver, start).unwrap();
                     let t = &o.report.trace;
                     assert_eq!(t.len(), o.report.iterations + 1);
@@ -355,6 +356,9 @@ fn invalid_configuration_and_input_are_errors() {
         LevenbergMarquardt::new().with_max_fail(0),
         LevenbergMarquardt::new().with_gradient_tolerance(-1.0),
         LevenbergMarquardt::new().with_max_evaluations(0),
+        LevenbergMarquardt::new().with_trust_region(Some(TrustRegion { factor: 0.0, ftol: 1e-15 })),
+        LevenbergMarquardt::new().with_trust_region(Some(TrustRegion { factor: 100.0, ftol: f64::NAN })),
+        LevenbergMarquardt::new().with_fallback(Some(LevenbergMarquardt::minpack().with_lambda(-1.0))),
     ];
     for s in bad {
         assert!(matches!(s.minimize(&mut problem, &[0.0, 0.0]), Err(TrainError::InvalidParameter { .. })), "{s:?}");
@@ -394,4 +398,84 @@ fn the_fallback_restarts_a_stuck_fit_within_the_same_budget() {
     // A fit that succeeds first time never runs the fallback.
     let (_, r) = solver.minimize(&mut rosenbrock(1.0, 1.0), &[-1.2, 1.0]).unwrap();
     assert!(!r.fallback_used);
+}
+
+/// A dense problem seen through the streaming form.
+struct AsStreaming<P>(P);
+
+impl<P: LeastSquaresProblem> NormalEquationsProblem for AsStreaming<P> {
+    fn parameter_count(&self) -> usize {
+        self.0.parameter_count()
+    }
+    fn cost(&mut self, p: &[f64]) -> f64 {
+        let mut e = vec![0.0; self.0.residual_count()];
+        self.0.residuals(p, &mut e);
+        e.iter().map(|v| v * v).sum()
+    }
+    fn normal_equations(&mut self, p: &[f64], ne: &mut NormalEquations) {
+        let (m, n) = (self.0.residual_count(), self.0.parameter_count());
+        let mut e = vec![0.0; m];
+        let mut j = DMatrix::zeros(m, n);
+        self.0.residuals(p, &mut e);
+        self.0.jacobian(p, &mut j);
+        ne.clear();
+        ne.add_block(&j.transpose(), &e);
+    }
+}
+
+#[test]
+fn minpack_s_trust_region_does_not_see_the_units_of_the_parameters() {
+    let mut iterations = Vec::new();
+    for sp in [1e-8, 1.0, 1e8] {
+        let mut problem = rosenbrock(sp, 1.0);
+        let (p, r) = LevenbergMarquardt::minpack().minimize(&mut problem, &[-1.2 * sp, sp]).unwrap();
+        assert!(r.was_successful(), "{sp:e}: {:?}", r.termination);
+        assert!((p[0] / sp - 1.0).abs() < 1e-8 && (p[1] / sp - 1.0).abs() < 1e-8, "{sp:e}: {p:?}");
+        iterations.push(r.iterations);
+    }
+    // Moré's scaling by the column norms makes the iterates the same up to rounding.
+    assert!(iterations.iter().all(|&i| i.abs_diff(iterations[1]) <= 1), "{iterations:?}");
+}
+
+#[test]
+fn the_trust_region_needs_a_jacobian_and_the_streaming_form_skips_it() {
+    use rrf_train::mgh::MghProblem;
+    // Box 3-D from 10·x₀ again: on the streaming form the chain is the
+    // schedule, then Levenberg, exactly as without the trust-region stage.
+    let p = MghProblem::catalogue().into_iter().find(|p| p.number == 12).unwrap();
+    let x0 = p.start(10.0);
+    let mut streaming = AsStreaming(p);
+    let chain = LevenbergMarquardt::new().with_max_evaluations(4000);
+    let two = chain.clone().with_fallback(Some(LevenbergMarquardt::levenberg_fallback()));
+    let (x1, r1) = chain.minimize_streaming(&mut streaming, &x0).unwrap();
+    let (x2, r2) = two.minimize_streaming(&mut streaming, &x0).unwrap();
+    assert_eq!(x1, x2);
+    assert_eq!((r1.termination, r1.evaluations, r1.fallback_used), (r2.termination, r2.evaluations, true));
+    // A trust-region solver given a streaming problem runs the schedule.
+    let (_, r) =
+        LevenbergMarquardt::minpack().minimize_streaming(&mut AsStreaming(rosenbrock(1.0, 1.0)), &[-1.2, 1.0]).unwrap();
+    assert!(r.was_successful() && r.lambda > 0.0, "{:?}", r.termination);
+}
+
+#[test]
+fn a_start_whose_cost_overflows_goes_to_the_trust_region() {
+    // e = (x − 1)·1e200: finite residuals whose sum of squares overflows at
+    // the start; MINPACK's norms are scaled, so it can start from there.
+    let mut problem = Fns {
+        n: 1,
+        m: 2,
+        e: Box::new(|p, e| {
+            e[0] = (p[0] - 1.0) * 1e200;
+            e[1] = (p[0] - 1.0) * 1e200;
+        }),
+        j: Box::new(|_, j| {
+            j[(0, 0)] = 1e200;
+            j[(1, 0)] = 1e200;
+        }),
+    };
+    let (_, alone) = LevenbergMarquardt::new().with_fallback(None).minimize(&mut problem, &[3.0]).unwrap();
+    assert_eq!(alone.termination, Termination::NonFiniteStart);
+    let (p, r) = LevenbergMarquardt::new().minimize(&mut problem, &[3.0]).unwrap();
+    assert!(r.fallback_used && r.was_successful(), "{:?}", r.termination);
+    assert!((p[0] - 1.0).abs() < 1e-12, "{p:?}");
 }

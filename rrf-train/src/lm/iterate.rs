@@ -4,6 +4,7 @@ use std::time::Instant;
 
 use nalgebra::DVector;
 
+use super::Damping;
 use super::damped::damped_step;
 use super::model::Model;
 use super::schedule::ScheduleState;
@@ -72,6 +73,30 @@ fn gauss_newton_step(ne: &NormalEquations) -> Option<DVector<f64>> {
     let n = ne.parameter_count();
     let d = DVector::from_iterator(n, (0..n).map(|i| ne.jtj[(i, i)].max(f64::MIN_POSITIVE)));
     damped_step(&ne.jtj, &ne.jte, &d, RANGE_DAMPING)
+}
+
+/// Where no decrease of the cost is possible down to a negligible step: a
+/// minimum ([`Convergence::Step`]) when the residuals are nearly orthogonal
+/// to the range of `J` or the Gauss-Newton step is below `√ε` relative, a
+/// stall otherwise.
+///
+/// The step is measured in the norm of the exact `diag(JᵀJ)`, not of a
+/// floored damping diagonal: a floor relative to the largest column would
+/// inflate `‖x‖` by a parameter whose column is 1e-18 of another's (a badly
+/// scaled problem, not a dead one) and call a stall a minimum.
+pub(crate) fn classify_stop(ne: &NormalEquations, x: &DVector<f64>, stall_tolerance: f64) -> Termination {
+    let cosine = range_cosine(ne);
+    let n = ne.parameter_count();
+    let d = DVector::from_iterator(n, (0..n).map(|i| ne.jtj[(i, i)].max(f64::MIN_POSITIVE)));
+    let d = &d;
+    let x_norm = scaled_norm(x, d);
+    let gauss_newton =
+        gauss_newton_step(ne).map_or(f64::INFINITY, |gn| scaled_norm(&gn, d) / (x_norm + f64::MIN_POSITIVE));
+    if cosine <= stall_tolerance || gauss_newton <= STATIONARY_STEP {
+        Termination::Converged(Convergence::Step)
+    } else {
+        Termination::Stalled { cosine, gauss_newton_step: gauss_newton }
+    }
 }
 
 /// Best-validation bookkeeping (early stopping as `trainlm`).
@@ -199,6 +224,34 @@ impl<M: Model> Iteration<'_, M> {
     }
 }
 
+/// Gauss-Newton polishing (as after [`Convergence::Step`] here) of a point
+/// another method converged to; returns the point, its normal equations and
+/// the report with `polish_steps` and `gradient` set.
+pub(crate) fn polish_at<M: Model>(
+    cfg: &LevenbergMarquardt,
+    model: &mut M,
+    x: DVector<f64>,
+    ne: NormalEquations,
+    report: Report,
+) -> (DVector<f64>, NormalEquations, Report) {
+    let n = model.n();
+    let mut it = Iteration {
+        cfg,
+        model,
+        start: Instant::now(),
+        x,
+        cost: ne.cost,
+        ne,
+        trial_ne: NormalEquations::zeros(n),
+        sched: ScheduleState::new(cfg.schedule, cfg.lambda),
+        report,
+        d: None,
+    };
+    it.report.polish_steps = it.polish();
+    it.report.gradient = gradient_measure(&it.ne);
+    (it.x, it.ne, it.report)
+}
+
 pub(crate) fn run<M: Model>(cfg: &LevenbergMarquardt, model: &mut M, initial: &[f64]) -> (Vec<f64>, Report) {
     let start = Instant::now();
     let n = model.n();
@@ -274,14 +327,7 @@ pub(crate) fn run<M: Model>(cfg: &LevenbergMarquardt, model: &mut M, initial: &[
             match it.trial(&d, x_norm, lambda) {
                 Trial::Accepted { x, cost, rho } => break (x, cost, rho),
                 Trial::Rejected { small: true } => {
-                    let cosine = range_cosine(&it.ne);
-                    let gauss_newton = gauss_newton_step(&it.ne)
-                        .map_or(f64::INFINITY, |gn| scaled_norm(&gn, &d) / (x_norm + f64::MIN_POSITIVE));
-                    break 'outer if cosine <= cfg.stall_tolerance || gauss_newton <= STATIONARY_STEP {
-                        Termination::Converged(Convergence::Step)
-                    } else {
-                        Termination::Stalled { cosine, gauss_newton_step: gauss_newton }
-                    };
+                    break 'outer classify_stop(&it.ne, &it.x, cfg.stall_tolerance);
                 }
                 Trial::Rejected { small: false } => {}
             }
@@ -321,7 +367,15 @@ pub(crate) fn run<M: Model>(cfg: &LevenbergMarquardt, model: &mut M, initial: &[
         }
     };
 
-    let dead_parameters = (0..n).filter(|&j| it.ne.jtj[(j, j)] == 0.0).count();
+    // A column below the damping's floor was damped by the floor, not by its
+    // own curvature: no step along it was really tried (a parameter scaled
+    // 1e-9 against another's 1e9), so a minimum is not claimed for it.
+    let floor = match cfg.damping {
+        Damping::Marquardt { floor } | Damping::RunningMax { floor } if it.model.is_dense() => floor,
+        _ => 0.0,
+    };
+    let max = (0..n).map(|j| it.ne.jtj[(j, j)]).fold(0.0f64, f64::max);
+    let dead_parameters = (0..n).filter(|&j| it.ne.jtj[(j, j)] <= floor * max || it.ne.jtj[(j, j)] == 0.0).count();
     let termination = match termination {
         Termination::Converged(Convergence::Gradient | Convergence::Step) if dead_parameters > 0 => {
             Termination::Degenerate { dead_parameters }

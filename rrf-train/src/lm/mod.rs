@@ -5,12 +5,14 @@ mod iterate;
 mod model;
 mod report;
 mod schedule;
+mod trust;
 
 use std::time::Duration;
 
 pub use damped::Damping;
 pub use report::{Convergence, Report, Termination, TraceEntry};
 pub use schedule::Schedule;
+pub use trust::TrustRegion;
 
 use crate::error::{Result, TrainError, check_finite, check_len};
 use crate::{LeastSquaresProblem, NormalEquationsProblem};
@@ -89,6 +91,7 @@ pub struct LevenbergMarquardt {
     pub(crate) stall_tolerance: f64,
     pub(crate) max_fail: usize,
     pub(crate) geodesic: Option<GeodesicAcceleration>,
+    pub(crate) trust_region: Option<TrustRegion>,
     pub(crate) fallback: Option<Box<LevenbergMarquardt>>,
 }
 
@@ -104,9 +107,10 @@ impl LevenbergMarquardt {
     /// ([`Damping::RunningMax`]) and geodesic acceleration (dense problems
     /// only), λ_max = 1e16, at most 1000 iterations and 100 000
     /// evaluations, gradient and step tolerances 1e-12, stall tolerance
-    /// 1e-2, `max_fail` = 6, no goal (0), no time budget, and
-    /// [`levenberg_fallback`](Self::levenberg_fallback) as the fallback (see
-    /// [`with_fallback`](Self::with_fallback)).
+    /// 1e-2, `max_fail` = 6, no goal (0), no time budget, and a chain of
+    /// two fallbacks (see [`with_fallback`](Self::with_fallback)): MINPACK's
+    /// trust region ([`minpack`](Self::minpack), dense problems only), then
+    /// [`levenberg_fallback`](Self::levenberg_fallback).
     ///
     /// These defaults solve every shipped NIST StRD problem from both
     /// starts; plain [`Damping::Marquardt`] without geodesic acceleration
@@ -114,7 +118,16 @@ impl LevenbergMarquardt {
     /// `--no-geodesic --damping=marquardt`).
     #[must_use]
     pub fn new() -> Self {
-        Self { fallback: Some(Box::new(Self::levenberg_fallback())), ..Self::base() }
+        let chain = Self { fallback: Some(Box::new(Self::levenberg_fallback())), ..Self::minpack() };
+        Self { fallback: Some(Box::new(chain)), ..Self::base() }
+    }
+
+    /// MINPACK's `lmder` (see [`TrustRegion`]): the trust region of radius
+    /// factor 100, `ftol` 1e-15, otherwise as [`new`](Self::new) without a
+    /// fallback. On the streaming form it runs the λ schedule.
+    #[must_use]
+    pub fn minpack() -> Self {
+        Self { trust_region: Some(TrustRegion::default()), geodesic: None, ..Self::base() }
     }
 
     /// The defaults without a fallback.
@@ -133,6 +146,7 @@ impl LevenbergMarquardt {
             stall_tolerance: 1e-2,
             max_fail: 6,
             geodesic: Some(GeodesicAcceleration::default()),
+            trust_region: None,
             fallback: None,
         }
     }
@@ -162,17 +176,21 @@ impl LevenbergMarquardt {
     }
 
     /// A second method to run, from the initial parameters again, when a fit
-    /// ends stalled, degenerate, with λ overflowing or out of evaluations;
-    /// `None` for none. Only the fallback's schedule, damping, λ₀, λ_max and
-    /// geodesic setting are used; limits and tolerances are this solver's.
-    /// The evaluation budget is shared: the
-    /// first attempt gets half of `max_evaluations`, the fallback what is
-    /// left (and what is left of the time budget). The better result is
+    /// ends stalled, degenerate, with λ overflowing, out of evaluations or
+    /// iterations, or with a start whose cost overflows; `None` for none. Only the
+    /// fallback's schedule, damping, λ₀, λ_max, geodesic and trust-region
+    /// settings and its own fallback (a chain, tried in turn) are used;
+    /// limits and tolerances are this solver's. A trust-region stage is
+    /// skipped on the streaming form. The evaluation budget is shared: each
+    /// stage with a further one gets half of what is left, the last stage
+    /// all of it (and what is left of the time budget); the iteration limit
+    /// applies to each stage. The better result is
     /// returned (a successful one first, then the lower cost), with
-    /// [`Report::fallback_used`] telling which and the counts of both.
+    /// [`Report::fallback_used`] telling whether it came from a fallback and
+    /// the counts of every stage run.
     #[must_use]
     pub fn with_fallback(mut self, fallback: Option<LevenbergMarquardt>) -> Self {
-        self.fallback = fallback.map(|f| Box::new(Self { fallback: None, ..f }));
+        self.fallback = fallback.map(Box::new);
         self
     }
 
@@ -272,6 +290,18 @@ impl LevenbergMarquardt {
         self
     }
 
+    /// MINPACK's trust-region method (`lmder`, Moré 1978) in place of the
+    /// λ schedule, for dense problems ([`minimize`](Self::minimize)); `None`
+    /// (the default) for the schedule. With it the schedule, damping, λ₀,
+    /// λ_max and geodesic settings are not used; the limits, the gradient
+    /// and step tolerances (`gtol`, `xtol`), the goal and the validation
+    /// rule are. Streaming problems always use the schedule.
+    #[must_use]
+    pub fn with_trust_region(mut self, trust_region: Option<TrustRegion>) -> Self {
+        self.trust_region = trust_region;
+        self
+    }
+
     /// The time budget of one minimisation, if any.
     #[must_use]
     pub fn time_budget(&self) -> Option<Duration> {
@@ -347,26 +377,54 @@ impl LevenbergMarquardt {
                 return bad("geodesic alpha", g.alpha, "must be finite and > 0");
             }
         }
+        if let Some(t) = self.trust_region {
+            if !positive(t.factor) {
+                return bad("trust region factor", t.factor, "must be finite and > 0");
+            }
+            if !non_negative(t.ftol) {
+                return bad("trust region ftol", t.ftol, "must be finite and >= 0");
+            }
+        }
         match &self.fallback {
             Some(f) => f.validate(),
             None => Ok(()),
         }
     }
 
-    /// Runs the fit, then the fallback if the fit wants one.
+    /// One attempt: the trust region where configured and the problem is
+    /// dense, the λ schedule otherwise.
+    fn attempt<M: model::Model>(&self, model: &mut M, initial: &[f64]) -> (Vec<f64>, Report) {
+        if let Some(tr) = self.trust_region
+            && let Some(out) = trust::run(self, tr, model, initial)
+        {
+            return out;
+        }
+        iterate::run(self, model, initial)
+    }
+
+    /// Runs the fit, then the fallback (and its own fallback, in turn) if
+    /// the fit wants one. A stage with a further fallback gets half of the
+    /// evaluations left, the last stage all of them.
     fn run<M: model::Model>(&self, model: &mut M, initial: &[f64]) -> (Vec<f64>, Report) {
-        let Some(fallback) = &self.fallback else {
-            return iterate::run(self, model, initial);
+        // A trust-region stage needs the Jacobian: the streaming form skips it.
+        let mut next = self.fallback.as_deref();
+        while let Some(f) = next.filter(|f| f.trust_region.is_some() && !model.is_dense()) {
+            next = f.fallback.as_deref();
+        }
+        let Some(fallback) = next else {
+            return self.attempt(model, initial);
         };
         let start = std::time::Instant::now();
         let first = Self { fallback: None, max_evaluations: (self.max_evaluations / 2).max(1), ..self.clone() };
-        let (x1, r1) = iterate::run(&first, model, initial);
+        let (x1, r1) = first.attempt(model, initial);
         if !matches!(
             r1.termination,
             Termination::Stalled { .. }
                 | Termination::Degenerate { .. }
                 | Termination::LambdaOverflow { .. }
                 | Termination::MaxEvaluations
+                | Termination::MaxIterations
+                | Termination::NonFiniteStart
         ) {
             return (x1, r1);
         }
@@ -377,14 +435,15 @@ impl LevenbergMarquardt {
             lambda: fallback.lambda,
             lambda_max: fallback.lambda_max,
             geodesic: fallback.geodesic,
-            fallback: None,
+            trust_region: fallback.trust_region,
+            fallback: fallback.fallback.clone(),
             max_evaluations: self.max_evaluations.saturating_sub(r1.evaluations).max(1),
             ..self.clone()
         };
         if let Some(b) = self.time_budget {
             second.time_budget = Some(b.saturating_sub(start.elapsed()));
         }
-        let (x2, mut r2) = iterate::run(&second, model, initial);
+        let (x2, mut r2) = second.run(model, initial);
         let offset = r1.elapsed.as_secs_f64();
         for t in &mut r2.trace {
             t.seconds += offset;

@@ -7,6 +7,8 @@ use crate::{LeastSquaresProblem, NormalEquations, NormalEquationsProblem};
 /// What the iteration needs from a problem.
 pub(crate) trait Model {
     fn n(&self) -> usize;
+    /// Whether the problem holds its Jacobian (the dense form).
+    fn is_dense(&self) -> bool;
     /// `Σ e²` at `x`, `+∞` when not finite.
     fn cost(&mut self, x: &[f64]) -> f64;
     /// Fills `ne` at `x`; returns whether everything is finite.
@@ -17,6 +19,11 @@ pub(crate) trait Model {
     /// residuals by finite differences of step `h`, at the point of the
     /// last linearisation. `None` where the problem form holds no Jacobian.
     fn jt_second_derivative(&mut self, x: &[f64], v: &DVector<f64>, h: f64) -> Option<DVector<f64>>;
+    /// The residuals and the Jacobian at `x`; `None` where the problem form
+    /// holds no Jacobian.
+    fn dense_linearize(&mut self, x: &[f64]) -> Option<(Vec<f64>, DMatrix<f64>)>;
+    /// The residuals at `x`; `None` where the problem form holds none.
+    fn dense_residuals(&mut self, x: &[f64]) -> Option<Vec<f64>>;
 }
 
 fn finite_or_inf(c: f64) -> f64 {
@@ -41,6 +48,10 @@ impl<'a, P: LeastSquaresProblem + ?Sized> Dense<'a, P> {
 impl<P: LeastSquaresProblem + ?Sized> Model for Dense<'_, P> {
     fn n(&self) -> usize {
         self.jac.ncols()
+    }
+
+    fn is_dense(&self) -> bool {
+        true
     }
 
     fn cost(&mut self, x: &[f64]) -> f64 {
@@ -73,6 +84,17 @@ impl<P: LeastSquaresProblem + ?Sized> Model for Dense<'_, P> {
         let out = self.jac.tr_mul(&rpp);
         out.iter().all(|v| v.is_finite()).then_some(out)
     }
+
+    fn dense_linearize(&mut self, x: &[f64]) -> Option<(Vec<f64>, DMatrix<f64>)> {
+        self.problem.residuals(x, &mut self.e);
+        self.problem.jacobian(x, &mut self.jac);
+        Some((self.e.clone(), self.jac.clone()))
+    }
+
+    fn dense_residuals(&mut self, x: &[f64]) -> Option<Vec<f64>> {
+        self.problem.residuals(x, &mut self.trial);
+        Some(self.trial.clone())
+    }
 }
 
 /// A [`NormalEquationsProblem`] as it is.
@@ -81,6 +103,10 @@ pub(crate) struct Streaming<'a, P: ?Sized>(pub(crate) &'a mut P);
 impl<P: NormalEquationsProblem + ?Sized> Model for Streaming<'_, P> {
     fn n(&self) -> usize {
         self.0.parameter_count()
+    }
+
+    fn is_dense(&self) -> bool {
+        false
     }
 
     fn cost(&mut self, x: &[f64]) -> f64 {
@@ -97,6 +123,14 @@ impl<P: NormalEquationsProblem + ?Sized> Model for Streaming<'_, P> {
     }
 
     fn jt_second_derivative(&mut self, _x: &[f64], _v: &DVector<f64>, _h: f64) -> Option<DVector<f64>> {
+        None
+    }
+
+    fn dense_linearize(&mut self, _x: &[f64]) -> Option<(Vec<f64>, DMatrix<f64>)> {
+        None
+    }
+
+    fn dense_residuals(&mut self, _x: &[f64]) -> Option<Vec<f64>> {
         None
     }
 }

@@ -213,6 +213,20 @@ impl NistProblem {
     /// [`TrainError::InvalidParameter`] for a start other than 1 or 2 or an
     /// invalid solver configuration.
     pub fn fit(&mut self, solver: &LevenbergMarquardt, start: usize) -> Result<NistOutcome> {
+        let ones = vec![1.0; self.parameter_count()];
+        self.fit_scaled(solver, start, &ones)
+    }
+
+    /// [`fit`](Self::fit) of the same problem with its parameters rescaled:
+    /// the solver sees `q = p / scale` (so the model's columns are
+    /// multiplied by `scale`, and the start is divided by it), and the
+    /// result `scale ⊙ q` is graded against the certified values. A
+    /// scale-invariant method gives the same LRE for every scale.
+    ///
+    /// # Errors
+    /// As [`fit`](Self::fit); [`TrainError::InvalidParameter`] for a scale
+    /// of the wrong length or with a zero or non-finite entry.
+    pub fn fit_scaled(&mut self, solver: &LevenbergMarquardt, start: usize, scale: &[f64]) -> Result<NistOutcome> {
         if !(1..=2).contains(&start) {
             return Err(TrainError::InvalidParameter {
                 parameter: "start",
@@ -220,11 +234,58 @@ impl NistProblem {
                 reason: "NIST files have starts 1 and 2",
             });
         }
-        let initial = self.starts[start - 1].clone();
-        let (params, report) = solver.minimize(self, &initial)?;
+        if scale.len() != self.parameter_count() || scale.iter().any(|s| *s == 0.0 || !s.is_finite()) {
+            return Err(TrainError::InvalidParameter {
+                parameter: "scale",
+                value: format!("{scale:?}"),
+                reason: "one finite, non-zero factor per parameter",
+            });
+        }
+        let initial: Vec<f64> = self.starts[start - 1].iter().zip(scale).map(|(p, s)| p / s).collect();
+        let mut scaled = Scaled { problem: self, scale, p: vec![0.0; scale.len()] };
+        let (q, report) = solver.minimize(&mut scaled, &initial)?;
+        let params: Vec<f64> = q.iter().zip(scale).map(|(q, s)| q * s).collect();
         let lre_params = params.iter().zip(&self.certified).map(|(&p, &c)| lre(p, c)).fold(LRE_CAP, f64::min);
         let lre_rss = lre(report.cost, self.certified_rss);
         Ok(NistOutcome { start, params, lre_params, lre_rss, report })
+    }
+}
+
+/// A problem seen through `p = scale ⊙ q`.
+struct Scaled<'a> {
+    problem: &'a mut NistProblem,
+    scale: &'a [f64],
+    p: Vec<f64>,
+}
+
+impl Scaled<'_> {
+    fn unscale(&mut self, q: &[f64]) {
+        for ((p, q), s) in self.p.iter_mut().zip(q).zip(self.scale) {
+            *p = q * s;
+        }
+    }
+}
+
+impl LeastSquaresProblem for Scaled<'_> {
+    fn parameter_count(&self) -> usize {
+        self.scale.len()
+    }
+
+    fn residual_count(&self) -> usize {
+        self.problem.residual_count()
+    }
+
+    fn residuals(&mut self, q: &[f64], e: &mut [f64]) {
+        self.unscale(q);
+        self.problem.residuals(&self.p, e);
+    }
+
+    fn jacobian(&mut self, q: &[f64], j: &mut DMatrix<f64>) {
+        self.unscale(q);
+        self.problem.jacobian(&self.p, j);
+        for (k, s) in self.scale.iter().enumerate() {
+            j.column_mut(k).scale_mut(*s);
+        }
     }
 }
 

@@ -1,0 +1,606 @@
+//! The trust-region Levenberg-Marquardt method of MINPACK's `lmder`
+//! (Moré 1978, "The Levenberg-Marquardt algorithm: implementation and
+//! theory", doi:10.1007/BFb0067700; Moré, Garbow & Hillstrom 1980, MINPACK
+//! User Guide, ANL-80-74): the step is bounded by a radius Δ on `‖D δ‖`
+//! with `D` the running maximum of the Jacobian's column norms, λ is found
+//! for the radius (`lmpar`), and the damped system is solved through the QR
+//! factorisation of `J` with column pivoting (`qrfac`, `qrsolv`), never
+//! through `JᵀJ`, whose condition number is the square of `J`'s.
+
+// The index loops follow MINPACK's Fortran, so that each can be checked
+// line by line against `lmder`, `lmpar`, `qrfac` and `qrsolv`.
+#![allow(clippy::needless_range_loop)]
+
+use std::time::Instant;
+
+use nalgebra::{DMatrix, DVector};
+
+use super::model::Model;
+use super::{Convergence, LevenbergMarquardt, Report, Termination, TraceEntry};
+use crate::NormalEquations;
+
+/// MINPACK's trust-region control, for dense problems.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrustRegion {
+    /// The initial radius is `factor·‖D x₀‖` (or `factor` where that is 0);
+    /// MINPACK's default 100, its guide's advice 0.1–100.
+    pub factor: f64,
+    /// `ftol`: the fit has converged when both the actual and the predicted
+    /// relative reductions of `‖e‖²` are at most this (default 1e-15).
+    pub ftol: f64,
+}
+
+impl Default for TrustRegion {
+    fn default() -> Self {
+        Self { factor: 100.0, ftol: 1e-15 }
+    }
+}
+
+fn norm(v: &[f64]) -> f64 {
+    // The components can be as large as 1e150 (a start that nearly
+    // overflows): scale before squaring, as MINPACK's enorm does.
+    let max = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    if max == 0.0 || !max.is_finite() {
+        return max;
+    }
+    max * v.iter().map(|x| (x / max) * (x / max)).sum::<f64>().sqrt()
+}
+
+/// `J P = Q R` by Householder reflections with column pivoting on the
+/// largest remaining column norm, as MINPACK's `qrfac` (nalgebra's
+/// `ColPivQR` pivots on the largest entry instead, which does not reveal the
+/// rank the way `lmpar` assumes). `a` is `m × n` column-major with
+/// `m ≥ n`; on return its upper triangle holds `R` above the diagonal and
+/// its lower part the reflections; the diagonal of `R` is returned.
+struct Qr {
+    m: usize,
+    n: usize,
+    a: Vec<f64>,
+    rdiag: Vec<f64>,
+    ipvt: Vec<usize>,
+    /// Column norms of `J` before the factorisation.
+    acnorm: Vec<f64>,
+}
+
+impl Qr {
+    fn new(jac: &DMatrix<f64>) -> Self {
+        let (rows, n) = jac.shape();
+        let m = rows.max(n);
+        let mut a = vec![0.0; m * n];
+        for j in 0..n {
+            a[j * m..j * m + rows].copy_from_slice(jac.column(j).as_slice());
+        }
+        let acnorm: Vec<f64> = (0..n).map(|j| norm(&a[j * m..(j + 1) * m])).collect();
+        let mut rdiag = acnorm.clone();
+        let mut wa = acnorm.clone();
+        let mut ipvt: Vec<usize> = (0..n).collect();
+        for j in 0..n {
+            let kmax = (j..n).fold(j, |k, i| if rdiag[i] > rdiag[k] { i } else { k });
+            if kmax != j {
+                for i in 0..m {
+                    a.swap(j * m + i, kmax * m + i);
+                }
+                rdiag[kmax] = rdiag[j];
+                wa[kmax] = wa[j];
+                ipvt.swap(j, kmax);
+            }
+            let mut ajnorm = norm(&a[j * m + j..(j + 1) * m]);
+            if ajnorm != 0.0 {
+                if a[j * m + j] < 0.0 {
+                    ajnorm = -ajnorm;
+                }
+                for i in j..m {
+                    a[j * m + i] /= ajnorm;
+                }
+                a[j * m + j] += 1.0;
+                for k in j + 1..n {
+                    let sum: f64 = (j..m).map(|i| a[j * m + i] * a[k * m + i]).sum();
+                    let temp = sum / a[j * m + j];
+                    for i in j..m {
+                        a[k * m + i] -= temp * a[j * m + i];
+                    }
+                    if rdiag[k] != 0.0 {
+                        let t = a[k * m + j] / rdiag[k];
+                        rdiag[k] *= (1.0 - t * t).max(0.0).sqrt();
+                        if 0.05 * (rdiag[k] / wa[k]).powi(2) <= f64::EPSILON {
+                            rdiag[k] = norm(&a[k * m + j + 1..(k + 1) * m]);
+                            wa[k] = rdiag[k];
+                        }
+                    }
+                }
+            }
+            rdiag[j] = -ajnorm;
+        }
+        Self { m, n, a, rdiag, ipvt, acnorm }
+    }
+
+    /// The first `n` components of `Qᵀ f` (`f` of length ≤ m, padded with 0).
+    fn qt_mul(&self, f: &[f64]) -> Vec<f64> {
+        let m = self.m;
+        let mut w = vec![0.0; m];
+        w[..f.len()].copy_from_slice(f);
+        for j in 0..self.n {
+            let ajj = self.a[j * m + j];
+            if ajj != 0.0 {
+                let sum: f64 = (j..m).map(|i| self.a[j * m + i] * w[i]).sum();
+                let temp = -sum / ajj;
+                for i in j..m {
+                    w[i] += self.a[j * m + i] * temp;
+                }
+            }
+        }
+        w.truncate(self.n);
+        w
+    }
+
+    /// `R` as a dense `n × n` row-major array (`r[i][j]`, upper triangle).
+    fn r(&self) -> Vec<Vec<f64>> {
+        let (m, n) = (self.m, self.n);
+        (0..n)
+            .map(|i| {
+                (0..n)
+                    .map(|j| match j.cmp(&i) {
+                        std::cmp::Ordering::Less => 0.0,
+                        std::cmp::Ordering::Equal => self.rdiag[i],
+                        std::cmp::Ordering::Greater => self.a[j * m + i],
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+}
+
+/// MINPACK's `qrsolv`: given `J P = Q R`, the diagonal `d` and `qtb = Qᵀb`,
+/// solves `min ‖(J; D) x − (b; 0)‖` by Givens rotations that eliminate `D`
+/// from `(R; Pᵀ D P)`. On return the strict lower triangle of `r` and
+/// `sdiag` hold the triangular factor `S` with `Pᵀ(JᵀJ + D²)P = SᵀS`, which
+/// [`lmpar`]'s Newton correction needs.
+fn qrsolv(r: &mut [Vec<f64>], ipvt: &[usize], d: &[f64], qtb: &[f64], x: &mut [f64], sdiag: &mut [f64]) {
+    let n = r.len();
+    let mut wa = qtb.to_vec();
+    for j in 0..n {
+        for i in j..n {
+            r[i][j] = r[j][i];
+        }
+        x[j] = r[j][j];
+    }
+    for j in 0..n {
+        let l = ipvt[j];
+        if d[l] != 0.0 {
+            sdiag[j..].fill(0.0);
+            sdiag[j] = d[l];
+            let mut qtbpj = 0.0;
+            for k in j..n {
+                if sdiag[k] == 0.0 {
+                    continue;
+                }
+                let (cos, sin) = if r[k][k].abs() < sdiag[k].abs() {
+                    let cotan = r[k][k] / sdiag[k];
+                    let sin = 0.5 / (0.25 + 0.25 * cotan * cotan).sqrt();
+                    (sin * cotan, sin)
+                } else {
+                    let tan = sdiag[k] / r[k][k];
+                    let cos = 0.5 / (0.25 + 0.25 * tan * tan).sqrt();
+                    (cos, cos * tan)
+                };
+                r[k][k] = cos * r[k][k] + sin * sdiag[k];
+                let temp = cos * wa[k] + sin * qtbpj;
+                qtbpj = -sin * wa[k] + cos * qtbpj;
+                wa[k] = temp;
+                for i in k + 1..n {
+                    let temp = cos * r[i][k] + sin * sdiag[i];
+                    sdiag[i] = -sin * r[i][k] + cos * sdiag[i];
+                    r[i][k] = temp;
+                }
+            }
+        }
+        sdiag[j] = r[j][j];
+        r[j][j] = x[j];
+    }
+    let nsing = (0..n).find(|&j| sdiag[j] == 0.0).unwrap_or(n);
+    wa[nsing..].fill(0.0);
+    for j in (0..nsing).rev() {
+        let sum: f64 = (j + 1..nsing).map(|i| r[i][j] * wa[i]).sum();
+        wa[j] = (wa[j] - sum) / sdiag[j];
+    }
+    for j in 0..n {
+        x[ipvt[j]] = wa[j];
+    }
+}
+
+/// MINPACK's `lmpar`: the λ (`par`, updated in place) for which the step
+/// `x` of `min ‖(J; √λ D) x + (e; 0)‖` (returned negated, as a step) has
+/// `‖D x‖` within 10 % of `delta`, or λ = 0 where the Gauss-Newton step
+/// is inside the region. Returns the step.
+fn lmpar(r: &mut [Vec<f64>], ipvt: &[usize], d: &[f64], qtb: &[f64], delta: f64, par: &mut f64) -> Vec<f64> {
+    let n = r.len();
+    let dwarf = f64::MIN_POSITIVE;
+    let mut x = vec![0.0; n];
+    let mut sdiag = vec![0.0; n];
+    // The Gauss-Newton direction (least squares where R is singular).
+    let nsing = (0..n).find(|&j| r[j][j] == 0.0).unwrap_or(n);
+    let mut wa1 = qtb.to_vec();
+    wa1[nsing..].fill(0.0);
+    for j in (0..nsing).rev() {
+        wa1[j] /= r[j][j];
+        let temp = wa1[j];
+        for i in 0..j {
+            wa1[i] -= r[i][j] * temp;
+        }
+    }
+    for j in 0..n {
+        x[ipvt[j]] = wa1[j];
+    }
+    let mut wa2: Vec<f64> = (0..n).map(|j| d[j] * x[j]).collect();
+    let mut dxnorm = norm(&wa2);
+    let mut fp = dxnorm - delta;
+    if fp <= 0.1 * delta {
+        *par = 0.0;
+        return x;
+    }
+    // Lower bound from the Newton step where J has full rank.
+    let mut parl = 0.0;
+    if nsing == n {
+        for j in 0..n {
+            let l = ipvt[j];
+            wa1[j] = d[l] * (wa2[l] / dxnorm);
+        }
+        for j in 0..n {
+            let sum: f64 = (0..j).map(|i| r[i][j] * wa1[i]).sum();
+            wa1[j] = (wa1[j] - sum) / r[j][j];
+        }
+        let temp = norm(&wa1);
+        parl = ((fp / delta) / temp) / temp;
+    }
+    // Upper bound.
+    for j in 0..n {
+        let sum: f64 = (0..=j).map(|i| r[i][j] * qtb[i]).sum();
+        wa1[j] = sum / d[ipvt[j]];
+    }
+    let gnorm = norm(&wa1);
+    let mut paru = gnorm / delta;
+    if paru == 0.0 {
+        paru = dwarf / delta.min(0.1);
+    }
+    *par = par.max(parl).min(paru);
+    if *par == 0.0 {
+        *par = gnorm / dxnorm;
+    }
+    for iteration in 1.. {
+        if *par == 0.0 {
+            *par = dwarf.max(0.001 * paru);
+        }
+        let s = par.sqrt();
+        let scaled: Vec<f64> = d.iter().map(|v| s * v).collect();
+        qrsolv(r, ipvt, &scaled, qtb, &mut x, &mut sdiag);
+        wa2 = (0..n).map(|j| d[j] * x[j]).collect();
+        dxnorm = norm(&wa2);
+        let previous = fp;
+        fp = dxnorm - delta;
+        if fp.abs() <= 0.1 * delta || (parl == 0.0 && fp <= previous && previous < 0.0) || iteration == 10 {
+            break;
+        }
+        // Newton's correction of λ for ‖D x(λ)‖ = Δ.
+        for j in 0..n {
+            let l = ipvt[j];
+            wa1[j] = d[l] * (wa2[l] / dxnorm);
+        }
+        for j in 0..n {
+            wa1[j] /= sdiag[j];
+            let temp = wa1[j];
+            for i in j + 1..n {
+                wa1[i] -= r[i][j] * temp;
+            }
+        }
+        let temp = norm(&wa1);
+        let parc = ((fp / delta) / temp) / temp;
+        if fp > 0.0 {
+            parl = parl.max(*par);
+        } else if fp < 0.0 {
+            paru = paru.min(*par);
+        }
+        *par = parl.max(*par + parc);
+    }
+    x
+}
+
+/// The gradient measure of MINPACK (`gnorm`) from the factorisation:
+/// `max_j |(Jᵀe)_j| / (‖J_j‖ ‖e‖)`.
+fn gnorm(r: &[Vec<f64>], qr: &Qr, qtf: &[f64], fnorm: f64) -> f64 {
+    if fnorm == 0.0 {
+        return 0.0;
+    }
+    (0..qr.n)
+        .filter(|&j| qr.acnorm[qr.ipvt[j]] != 0.0)
+        .map(|j| {
+            let sum: f64 = (0..=j).map(|i| r[i][j] * (qtf[i] / fnorm)).sum();
+            (sum / qr.acnorm[qr.ipvt[j]]).abs()
+        })
+        .fold(0.0, f64::max)
+}
+
+/// What stopped the iteration, before the end-point is classified.
+enum Stop {
+    Gradient,
+    /// No further progress is possible at the tolerances (MINPACK's
+    /// `info` 1, 2, 3, 6 and 7): a minimum or a stall, decided at the end.
+    NoProgress,
+    MaxIterations,
+    MaxEvaluations,
+    TimeBudget,
+    Validation(usize),
+}
+
+/// Runs MINPACK's `lmder` iteration on a dense model. `None` when the model
+/// holds no Jacobian (the streaming form).
+pub(crate) fn run<M: Model>(
+    cfg: &LevenbergMarquardt,
+    tr: TrustRegion,
+    model: &mut M,
+    initial: &[f64],
+) -> Option<(Vec<f64>, Report)> {
+    let start = Instant::now();
+    let n = model.n();
+    let mut x = initial.to_vec();
+    let (mut fvec, mut jac) = model.dense_linearize(&x)?;
+    let mut report = Report {
+        termination: Termination::NonFiniteStart,
+        iterations: 0,
+        evaluations: 1,
+        jacobian_evaluations: 1,
+        polish_steps: 0,
+        fallback_used: false,
+        initial_cost: fvec.iter().map(|v| v * v).sum(),
+        cost: f64::NAN,
+        validation_cost: None,
+        gradient: f64::NAN,
+        lambda: 0.0,
+        elapsed: start.elapsed(),
+        trace: Vec::new(),
+    };
+    report.cost = report.initial_cost;
+    let finite = |f: &[f64], j: &DMatrix<f64>| f.iter().all(|v| v.is_finite()) && j.iter().all(|v| v.is_finite());
+    if !finite(&fvec, &jac) {
+        return Some((x, report));
+    }
+    let mut fnorm = norm(&fvec);
+    let mut val = model.validation_cost(&x).map(|v| (v, x.clone(), fnorm * fnorm, 0usize, 0usize));
+    let trace = |report: &mut Report, iteration, par, fnorm: f64, v| {
+        report.trace.push(TraceEntry {
+            iteration,
+            seconds: start.elapsed().as_secs_f64(),
+            lambda: par,
+            cost: fnorm * fnorm,
+            validation_cost: v,
+        });
+    };
+    trace(&mut report, 0, 0.0, fnorm, val.as_ref().map(|v| v.0));
+    let mut diag = vec![0.0; n];
+    let (mut delta, mut xnorm, mut par) = (0.0, 0.0, 0.0);
+    let mut iteration = 0usize;
+    let stop = 'outer: loop {
+        let qr = Qr::new(&jac);
+        let mut r = qr.r();
+        let qtf = qr.qt_mul(&fvec);
+        if iteration == 0 {
+            for j in 0..n {
+                diag[j] = if qr.acnorm[j] == 0.0 { 1.0 } else { qr.acnorm[j] };
+            }
+            xnorm = norm(&(0..n).map(|j| diag[j] * x[j]).collect::<Vec<_>>());
+            delta = if xnorm == 0.0 { tr.factor } else { tr.factor * xnorm };
+        }
+        let g = gnorm(&r, &qr, &qtf, fnorm);
+        report.gradient = g;
+        if fnorm * fnorm <= cfg.goal {
+            break Stop::Gradient;
+        }
+        if g <= cfg.gradient_tolerance {
+            break Stop::Gradient;
+        }
+        if iteration >= cfg.max_iterations {
+            break Stop::MaxIterations;
+        }
+        for j in 0..n {
+            diag[j] = diag[j].max(qr.acnorm[j]);
+        }
+        // The inner loop: shrink the region until a step is accepted.
+        loop {
+            let p = lmpar(&mut r, &qr.ipvt, &diag, &qtf, delta, &mut par);
+            let step: Vec<f64> = p.iter().map(|v| -v).collect();
+            let trial: Vec<f64> = x.iter().zip(&step).map(|(a, b)| a + b).collect();
+            let pnorm = norm(&(0..n).map(|j| diag[j] * step[j]).collect::<Vec<_>>());
+            if iteration == 0 {
+                delta = delta.min(pnorm);
+            }
+            let f1 = model.dense_residuals(&trial).unwrap_or_default();
+            report.evaluations += 1;
+            let fnorm1 = if !f1.is_empty() && f1.iter().all(|v| v.is_finite()) { norm(&f1) } else { f64::INFINITY };
+            let actred = if 0.1 * fnorm1 < fnorm { 1.0 - (fnorm1 / fnorm).powi(2) } else { -1.0 };
+            // Predicted reduction and directional derivative, from R Pᵀ step.
+            let mut wa3 = vec![0.0; n];
+            for j in 0..n {
+                let temp = step[qr.ipvt[j]];
+                for (i, w) in wa3.iter_mut().enumerate().take(j + 1) {
+                    *w += r[i][j] * temp;
+                }
+            }
+            let temp1 = norm(&wa3) / fnorm;
+            let temp2 = par.sqrt() * pnorm / fnorm;
+            let prered = temp1 * temp1 + temp2 * temp2 / 0.5;
+            let dirder = -(temp1 * temp1 + temp2 * temp2);
+            let ratio = if prered == 0.0 { 0.0 } else { actred / prered };
+            if ratio <= 0.25 {
+                let mut temp = if actred >= 0.0 { 0.5 } else { 0.5 * dirder / (dirder + 0.5 * actred) };
+                if 0.1 * fnorm1 >= fnorm || temp < 0.1 {
+                    temp = 0.1;
+                }
+                delta = temp * delta.min(pnorm / 0.1);
+                par /= temp;
+            } else if par == 0.0 || ratio >= 0.75 {
+                delta = pnorm / 0.5;
+                par *= 0.5;
+            }
+            let accepted = ratio >= 1e-4;
+            if accepted {
+                match model.dense_linearize(&trial) {
+                    Some((f, j)) if finite(&f, &j) => {
+                        x = trial;
+                        fvec = f;
+                        jac = j;
+                        report.jacobian_evaluations += 1;
+                        xnorm = norm(&(0..n).map(|j| diag[j] * x[j]).collect::<Vec<_>>());
+                        fnorm = fnorm1;
+                        iteration += 1;
+                        let v = model.validation_cost(&x);
+                        trace(&mut report, iteration, par, fnorm, v);
+                        if let (Some(best), Some(c)) = (val.as_mut(), v) {
+                            if c < best.0 {
+                                *best = (c, x.clone(), fnorm * fnorm, iteration, 0);
+                            } else {
+                                best.4 += 1;
+                                if best.4 >= cfg.max_fail {
+                                    break 'outer Stop::Validation(best.3);
+                                }
+                            }
+                        }
+                    }
+                    // A point whose Jacobian is not finite is refused.
+                    _ => {
+                        delta *= 0.1;
+                        par *= 10.0;
+                        report.jacobian_evaluations += 1;
+                        continue;
+                    }
+                }
+            }
+            let small_reduction = actred.abs() <= tr.ftol && prered <= tr.ftol && 0.5 * ratio <= 1.0;
+            let eps = f64::EPSILON;
+            if small_reduction
+                || delta <= cfg.step_tolerance * xnorm
+                || (actred.abs() <= eps && prered <= eps && 0.5 * ratio <= 1.0)
+                || delta <= eps * xnorm
+                || !delta.is_finite()
+            {
+                break 'outer Stop::NoProgress;
+            }
+            if report.evaluations >= cfg.max_evaluations {
+                break 'outer Stop::MaxEvaluations;
+            }
+            if cfg.time_budget.is_some_and(|b| start.elapsed() >= b) {
+                break 'outer Stop::TimeBudget;
+            }
+            if accepted {
+                break;
+            }
+        }
+    };
+    // Classify the end-point as the schedule-driven iteration does.
+    let mut ne = NormalEquations::zeros(n);
+    ne.add_block(&jac.transpose(), &fvec);
+    let termination = match stop {
+        Stop::Gradient if fnorm * fnorm <= cfg.goal => Termination::Converged(Convergence::Goal),
+        Stop::Gradient => Termination::Converged(Convergence::Gradient),
+        Stop::NoProgress => super::iterate::classify_stop(&ne, &DVector::from_column_slice(&x), cfg.stall_tolerance),
+        Stop::MaxIterations => Termination::MaxIterations,
+        Stop::MaxEvaluations => Termination::MaxEvaluations,
+        Stop::TimeBudget => Termination::TimeBudget,
+        Stop::Validation(best_iteration) => Termination::ValidationStop { best_iteration },
+    };
+    let dead = (0..n).filter(|&j| ne.jtj[(j, j)] == 0.0).count();
+    report.termination = match termination {
+        Termination::Converged(Convergence::Gradient | Convergence::Step) if dead > 0 => {
+            Termination::Degenerate { dead_parameters: dead }
+        }
+        t => t,
+    };
+    report.iterations = iteration;
+    report.lambda = par;
+    // The cost cannot rank points this close to a minimum; the gradient can.
+    if report.termination == Termination::Converged(Convergence::Step) && val.is_none() {
+        let (px, pne, r) = super::iterate::polish_at(cfg, model, DVector::from_column_slice(&x), ne, report);
+        x = px.as_slice().to_vec();
+        fnorm = pne.cost.sqrt();
+        report = r;
+    }
+    report.elapsed = start.elapsed();
+    Some(match val {
+        Some((best, best_x, best_cost, _, _)) => {
+            report.cost = best_cost;
+            report.validation_cost = Some(best);
+            (best_x, report)
+        }
+        None => {
+            report.cost = fnorm * fnorm;
+            (x, report)
+        }
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn qr_reproduces_the_matrix_and_pivots_on_column_norms() {
+        let j = DMatrix::from_row_slice(4, 3, &[1.0, 10.0, 0.1, 2.0, -20.0, 0.2, 3.0, 30.0, 0.0, 4.0, 5.0, 0.4]);
+        let qr = Qr::new(&j);
+        assert_eq!(qr.ipvt[0], 1, "the largest column first");
+        // Rᵀ R = Pᵀ JᵀJ P.
+        let r = qr.r();
+        let jtj = j.transpose() * &j;
+        for a in 0..3 {
+            for b in 0..3 {
+                let rr: f64 = (0..3).map(|k| r[k][a] * r[k][b]).sum();
+                let want = jtj[(qr.ipvt[a], qr.ipvt[b])];
+                assert!((rr - want).abs() < 1e-10 * want.abs().max(1.0), "{a},{b}: {rr} vs {want}");
+            }
+        }
+        // ‖Qᵀ f‖ over the first n rows plus the rest is ‖f‖ for f in range(J).
+        let f: Vec<f64> = (&j * DVector::from_vec(vec![1.0, -1.0, 2.0])).iter().copied().collect();
+        let qtf = qr.qt_mul(&f);
+        assert!((norm(&qtf) - norm(&f)).abs() < 1e-12 * norm(&f));
+    }
+
+    #[test]
+    fn lmpar_returns_the_gauss_newton_step_inside_the_region_and_meets_the_radius_outside() {
+        let j = DMatrix::from_row_slice(3, 2, &[1.0, 2.0, 3.0, 4.0, 5.0, 7.0]);
+        let e = [1.0, -2.0, 0.5];
+        let qr = Qr::new(&j);
+        let qtf = qr.qt_mul(&e);
+        let d = [1.0, 1.0];
+        let gn = {
+            let mut r = qr.r();
+            let mut par = 0.0;
+            lmpar(&mut r, &qr.ipvt, &d, &qtf, 1e9, &mut par)
+        };
+        // (JᵀJ) gn = Jᵀe.
+        let jtj = j.transpose() * &j;
+        let jte = j.transpose() * DVector::from_column_slice(&e);
+        let lhs = &jtj * DVector::from_column_slice(&gn);
+        assert!((lhs - &jte).norm() < 1e-10 * jte.norm());
+        let radius = 0.1 * norm(&gn);
+        let mut r = qr.r();
+        let mut par = 0.0;
+        let x = lmpar(&mut r, &qr.ipvt, &d, &qtf, radius, &mut par);
+        assert!(par > 0.0);
+        assert!((norm(&x) - radius).abs() <= 0.1 * radius, "{} vs {radius}", norm(&x));
+        // The damped normal equations hold at that λ.
+        let damped = &jtj + DMatrix::identity(2, 2) * par;
+        let lhs = damped * DVector::from_column_slice(&x);
+        assert!((lhs - &jte).norm() < 1e-9 * jte.norm());
+    }
+
+    #[test]
+    fn a_singular_jacobian_gets_a_finite_step() {
+        let j = DMatrix::from_row_slice(3, 2, &[1.0, 2.0, 2.0, 4.0, 3.0, 6.0]);
+        let qr = Qr::new(&j);
+        let qtf = qr.qt_mul(&[1.0, 1.0, 1.0]);
+        for radius in [1e-3, 1.0, 1e3] {
+            let mut r = qr.r();
+            let mut par = 0.0;
+            let x = lmpar(&mut r, &qr.ipvt, &[1.0, 1.0], &qtf, radius, &mut par);
+            assert!(x.iter().all(|v| v.is_finite()), "{x:?}");
+            assert!(norm(&x) <= 1.1 * radius, "{} vs {radius}", norm(&x));
+        }
+    }
+}
