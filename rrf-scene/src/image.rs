@@ -201,22 +201,18 @@ impl Image {
             .flat_map(|p| (*p * exposure).to_array())
             .map(|c| (srgb_encode(c) * 255.0 + 0.5) as u8)
             .collect();
-        let mut reason = None;
-        write_atomic(path, |tmp| {
-            let mut enc = png::Encoder::new(BufWriter::new(File::create(tmp)?), self.width, self.height);
-            enc.set_color(png::ColorType::Rgb);
-            enc.set_depth(png::BitDepth::Eight);
-            enc.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
-            let result = enc.write_header().and_then(|mut w| w.write_image_data(&data));
-            result.map_err(|e| {
-                reason = Some(e.to_string());
-                io::Error::other("png")
-            })
-        })
-        .map_err(|e| match reason {
-            Some(reason) => SceneError::Image { path: path.to_owned(), reason },
-            None => e,
-        })
+        // Encoded in memory and then written with `write_all`: the png
+        // writer ends the file when dropped, where a failed write (a full
+        // disk) would be lost and a truncated file renamed into place.
+        let mut bytes = Vec::new();
+        let mut enc = png::Encoder::new(&mut bytes, self.width, self.height);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        enc.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
+        enc.write_header()
+            .and_then(|mut w| w.write_image_data(&data).and_then(|()| w.finish()))
+            .map_err(|e| SceneError::Image { path: path.to_owned(), reason: e.to_string() })?;
+        write_atomic(path, |tmp| std::fs::write(tmp, &bytes))
     }
 }
 
