@@ -230,7 +230,8 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     let samples = training_samples(&data, fit);
     let mut problem_csv = String::new();
     for i in 0..samples.len() {
-        let row: Vec<String> = samples.input(i).iter().chain(samples.target(i)).map(|v| format!("{v:e}")).collect();
+        let row: Vec<String> =
+            samples.input(i).into_iter().chain(samples.target(i)).map(|v| format!("{v:e}")).collect();
         writeln!(problem_csv, "{}", row.join(","))?;
     }
     std::fs::write(a.out.join("problem.csv"), problem_csv)?;

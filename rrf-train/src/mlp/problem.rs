@@ -14,10 +14,48 @@ pub const DEFAULT_BLOCK_SAMPLES: usize = 256;
 /// Normalised samples: row-major inputs and targets.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Samples {
-    inputs: Vec<f64>,
-    targets: Vec<f64>,
+    inputs: Values,
+    targets: Values,
     n_in: usize,
     n_out: usize,
+}
+
+/// Row-major values, as given or as f32 (half the memory; each read widens
+/// exactly to f64, so the arithmetic is the same).
+#[derive(Debug, Clone, PartialEq)]
+enum Values {
+    F64(Vec<f64>),
+    F32(Vec<f32>),
+}
+
+impl Values {
+    fn len(&self) -> usize {
+        match self {
+            Values::F64(v) => v.len(),
+            Values::F32(v) => v.len(),
+        }
+    }
+
+    /// Row `range` as f64: borrowed, or widened into `buf`.
+    fn row<'a>(&'a self, range: std::ops::Range<usize>, buf: &'a mut [f64]) -> &'a [f64] {
+        match self {
+            Values::F64(v) => &v[range],
+            Values::F32(v) => {
+                let out = &mut buf[..range.len()];
+                for (o, x) in out.iter_mut().zip(&v[range]) {
+                    *o = f64::from(*x);
+                }
+                out
+            }
+        }
+    }
+}
+
+fn check_finite_f32(values: &[f32], what: &str) -> Result<()> {
+    match values.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(index) => Err(TrainError::NonFinite { what: what.to_owned(), index, value: f64::from(values[index]) }),
+    }
 }
 
 impl Samples {
@@ -33,7 +71,22 @@ impl Samples {
         check_len("inputs (samples × inputs)", len * n_in, inputs.len())?;
         check_finite(&inputs, "inputs")?;
         check_finite(&targets, "targets")?;
-        Ok(Self { inputs, targets, n_in, n_out })
+        Ok(Self { inputs: Values::F64(inputs), targets: Values::F64(targets), n_in, n_out })
+    }
+
+    /// As [`new`](Self::new) from f32 values, kept as f32: half the memory
+    /// of f64 values (what the leaf trainer uses: its normalised samples are
+    /// f32, as the runtime leaf computes them), widened exactly when read.
+    ///
+    /// # Errors
+    /// As [`new`](Self::new).
+    pub fn from_f32(inputs: Vec<f32>, targets: Vec<f32>, n_in: usize, n_out: usize) -> Result<Self> {
+        let len = targets.len().checked_div(n_out).unwrap_or(0);
+        check_len("targets (samples × outputs)", len * n_out, targets.len())?;
+        check_len("inputs (samples × inputs)", len * n_in, inputs.len())?;
+        check_finite_f32(&inputs, "inputs")?;
+        check_finite_f32(&targets, "targets")?;
+        Ok(Self { inputs: Values::F32(inputs), targets: Values::F32(targets), n_in, n_out })
     }
 
     /// Number of samples.
@@ -50,14 +103,26 @@ impl Samples {
 
     /// Inputs of sample `i`.
     #[must_use]
-    pub fn input(&self, i: usize) -> &[f64] {
-        &self.inputs[i * self.n_in..(i + 1) * self.n_in]
+    pub fn input(&self, i: usize) -> Vec<f64> {
+        let mut buf = vec![0.0; self.n_in];
+        self.input_into(i, &mut buf).to_vec()
     }
 
     /// Targets of sample `i`.
     #[must_use]
-    pub fn target(&self, i: usize) -> &[f64] {
-        &self.targets[i * self.n_out..(i + 1) * self.n_out]
+    pub fn target(&self, i: usize) -> Vec<f64> {
+        let mut buf = vec![0.0; self.n_out];
+        self.target_into(i, &mut buf).to_vec()
+    }
+
+    /// Inputs of sample `i`, borrowed or widened into `buf` (`n_in` long).
+    fn input_into<'a>(&'a self, i: usize, buf: &'a mut [f64]) -> &'a [f64] {
+        self.inputs.row(i * self.n_in..(i + 1) * self.n_in, buf)
+    }
+
+    /// Targets of sample `i`, borrowed or widened into `buf`.
+    fn target_into<'a>(&'a self, i: usize, buf: &'a mut [f64]) -> &'a [f64] {
+        self.targets.row(i * self.n_out..(i + 1) * self.n_out, buf)
     }
 }
 
@@ -160,12 +225,13 @@ impl MlpProblem {
         let block = self.block;
         sum_blocks(self.blocks(s), |b| {
             let mut acts = self.net.activations();
+            let (mut x, mut t) = (vec![0.0; s.n_in], vec![0.0; s.n_out]);
             let mut sum = 0.0;
             for i in b * block..((b + 1) * block).min(s.len()) {
-                self.net.forward(params, s.input(i), &mut acts);
+                self.net.forward(params, s.input_into(i, &mut x), &mut acts);
                 // One square at a time, in the order of `add_block`, so that
                 // the cost equals the normal equations' bit for bit.
-                for (y, t) in acts.output().iter().zip(s.target(i)) {
+                for (y, t) in acts.output().iter().zip(s.target_into(i, &mut t)) {
                     sum += (y - t) * (y - t);
                 }
             }
@@ -193,14 +259,16 @@ impl NormalEquationsProblem for MlpProblem {
         let w = net.parameter_count();
         accumulate_blocks(ne, block * n_out, self.blocks(s), |b, jt, e| {
             let mut acts = net.activations();
+            let (mut x, mut t) = (vec![0.0; s.n_in], vec![0.0; n_out]);
             let cols = jt.as_mut_slice();
             let range = b * block..((b + 1) * block).min(s.len());
             let rows = range.len() * n_out;
             for (k, i) in range.enumerate() {
-                net.forward(params, s.input(i), &mut acts);
-                for o in 0..n_out {
+                net.forward(params, s.input_into(i, &mut x), &mut acts);
+                let target = s.target_into(i, &mut t);
+                for (o, t) in target.iter().enumerate() {
                     let c = k * n_out + o;
-                    e[c] = acts.output()[o] - s.target(i)[o];
+                    e[c] = acts.output()[o] - t;
                     net.output_gradient(params, &mut acts, o, &mut cols[c * w..(c + 1) * w]);
                 }
             }

@@ -505,8 +505,12 @@ impl MlpTrainer {
         train_indices.sort_unstable();
         validation_indices.sort_unstable();
         let validation_lights = distinct(&lights.group, &validation_indices);
+        let light_count = lights.count;
+        // One id per sample: not kept through the fits.
+        drop(lights);
 
-        let samples = |idx: &[usize]| normalised(dataset, &targets, &mask, &input_norm, &output_norm, idx);
+        let samples =
+            |idx: &[usize]| normalised(dataset, &targets, &mask, &input_norm, &output_norm, idx.iter().copied());
         let validation = (!validation_indices.is_empty()).then(|| samples(&validation_indices)).transpose()?;
         let mut problem = MlpProblem::new(net.clone(), samples(&train_indices)?, validation)?
             .with_weight_decay(self.weight_decay)?
@@ -542,14 +546,16 @@ impl MlpTrainer {
             (!validation_indices.is_empty()).then(|| leaf_error(&leaf, dataset, &validation_indices)).transpose()?;
         let refit = !validation_indices.is_empty()
             && match self.refit {
-                Refit::Lights => by_light && lights.count >= MIN_HOLDOUT_LIGHTS,
+                Refit::Lights => by_light && light_count >= MIN_HOLDOUT_LIGHTS,
                 Refit::Never => false,
                 Refit::Always => true,
             };
         let mut refit_reports = Vec::new();
+        // The fits are done: the refit's copy of all the samples replaces this one.
+        drop(problem);
         if refit {
-            let all: Vec<usize> = (0..n).collect();
-            let mut whole = MlpProblem::new(net.clone(), samples(&all)?, None)?
+            let all = normalised(dataset, &targets, &mask, &input_norm, &output_norm, 0..n)?;
+            let mut whole = MlpProblem::new(net.clone(), all, None)?
                 .with_weight_decay(self.weight_decay)?
                 .with_block_samples(self.block_samples)?;
             for member in &mut members {
@@ -776,21 +782,22 @@ fn normalised(
     mask: &InputMask,
     input: &MinMax,
     output: &MinMax,
-    idx: &[usize],
+    idx: impl ExactSizeIterator<Item = usize>,
 ) -> Result<Samples> {
     let kept: Vec<usize> = mask.kept().collect();
     let mut x = Vec::with_capacity(idx.len() * kept.len());
     let mut y = Vec::with_capacity(idx.len() * 3);
     let cols: Vec<&[f32]> = kept.iter().filter_map(|&k| dataset.input(k)).collect();
-    for &i in idx {
+    for i in idx {
         for (c, col) in cols.iter().enumerate() {
-            x.push(f64::from(input.apply(c, col[i]).unwrap_or(0.0)));
+            x.push(input.apply(c, col[i]).unwrap_or(0.0));
         }
         for (c, col) in targets.iter().enumerate() {
-            y.push(f64::from(output.apply(c, col[i]).unwrap_or(0.0)));
+            y.push(output.apply(c, col[i]).unwrap_or(0.0));
         }
     }
-    Samples::new(x, y, kept.len(), 3)
+    // Kept as f32, which they are: half the memory of f64 (10⁷ samples in one leaf).
+    Samples::from_f32(x, y, kept.len(), 3)
 }
 
 /// Relative L2 error of the runtime leaf on the samples at `idx`, evaluated

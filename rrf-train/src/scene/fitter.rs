@@ -1,6 +1,8 @@
 //! The kd-tree build's fitter: one leaf network per node, by the MLP
 //! trainer.
 
+use std::borrow::Cow;
+
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 use rrf_core::{Layout, data::Dataset, model::Leaf};
@@ -46,7 +48,9 @@ impl Fitter for LeafFitter<'_> {
     }
 
     fn fit(&self, indices: &[usize], seed: u64) -> Result<FitOutcome<LeafFit>, TrainError> {
-        let subset = self.data.subset(indices)?;
+        // A node of every sample in order (a root) is the data itself: no copy.
+        let whole = indices.len() == self.data.len() && indices.iter().enumerate().all(|(k, &i)| k == i);
+        let subset = if whole { Cow::Borrowed(self.data) } else { Cow::Owned(self.data.subset(indices)?) };
         let t = self.trainer.train(&subset, &mut StdRng::seed_from_u64(seed))?;
         Ok(FitOutcome {
             train_error: t.train_error,

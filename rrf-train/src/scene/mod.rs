@@ -168,6 +168,7 @@ pub fn train_scene(
     let fallback = small.iter().any(|s| !s);
     for ((object, indices), small) in by_object.into_iter().zip(small) {
         let data = subset(&indices)?;
+        drop(indices);
         let columns = data.input_columns();
         if small && fallback {
             // Too few samples for a network in a scene whose other objects have them: the mean.
