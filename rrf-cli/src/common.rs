@@ -200,17 +200,24 @@ pub fn load_model(path: &Path) -> CliResult<SceneRrf> {
     SceneRrf::load(path).or_input()
 }
 
+/// Writes one line to stderr. A failed write (stderr redirected to a full
+/// disk) is ignored rather than a panic, so the exit status stays the run's.
+pub fn stderr_line(line: std::fmt::Arguments<'_>) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stderr().lock(), "{line}");
+}
+
 /// Loads a scene file (with `approximate`, unsupported Mitsuba BSDFs
 /// replaced by diffuse ones) and lists on stderr every replacement and the
 /// skipped degenerate triangles.
 pub fn load_scene(path: &Path, approximate: bool) -> CliResult<SceneFile> {
     let file = SceneFile::load_with(path, approximate).or_input()?;
     for s in &file.substitutions {
-        eprintln!("approximate: {s}");
+        stderr_line(format_args!("approximate: {s}"));
     }
     let skipped = file.scene.degenerate_triangles();
     if skipped > 0 {
-        eprintln!("warning: {}: {skipped} degenerate triangles skipped", path.display());
+        stderr_line(format_args!("warning: {}: {skipped} degenerate triangles skipped", path.display()));
     }
     Ok(file)
 }

@@ -140,7 +140,7 @@ fn main() -> ExitCode {
             | ErrorKind::DisplayVersion
             | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => e.exit(),
             _ => {
-                eprintln!("{}", one_line(&e.render().to_string()));
+                common::stderr_line(format_args!("{}", one_line(&e.render().to_string())));
                 return ExitCode::from(error::CliError::INPUT_STATUS);
             }
         },
@@ -155,7 +155,7 @@ fn main() -> ExitCode {
     match result.and_then(|out| print(&out)) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {}", e.message());
+            common::stderr_line(format_args!("error: {}", e.message()));
             ExitCode::from(e.status())
         }
     }

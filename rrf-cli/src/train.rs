@@ -436,10 +436,10 @@ pub fn run(a: &TrainArgs) -> CliResult<Stdout> {
     let few = report.leaves.iter().filter(|l| l.warnings.iter().any(|w| matches!(w, TrainWarning::FewSamples { .. })));
     let few = few.count();
     if few > 0 {
-        eprintln!(
+        crate::common::stderr_line(format_args!(
             "warning: {few} leaves have fewer than {} samples per weight and may over-fit",
             rrf::rrf_train::mlp::SAMPLES_PER_WEIGHT
-        );
+        ));
     }
 
     let mut by_object: BTreeMap<u32, Vec<&LeafRow>> = BTreeMap::new();

@@ -161,3 +161,22 @@ fn render_killed_or_out_of_space() {
         a_full_disk_is_one_line_and_status_1(name, &out, &render_command(&out));
     }
 }
+
+/// With stderr itself on the full disk (redirected to a file), the error
+/// line cannot be written; the exit status still says what happened, where
+/// a failed `eprintln!` would have panicked (status 101).
+#[test]
+fn stderr_on_a_full_disk_keeps_the_exit_status() {
+    let d = dir("stderr");
+    let samples = d.join("samples.csv");
+    assert!(extract_command(&samples).status().unwrap().success());
+    let bad = d.join("bad.csv");
+    std::fs::write(&bad, "px,py\n1,2\n").unwrap();
+    let err = d.join("err.txt");
+    for (samples, status) in [(&bad, 2), (&samples, 1)] {
+        let c = with_no_space(&train_command(samples, &d.join("m.rrf")));
+        let line = c.get_args().nth(1).unwrap().to_string_lossy().into_owned();
+        let o = Command::new("bash").args(["-c", &format!("{line} 2> '{}'", err.display())]).output().unwrap();
+        assert_eq!(o.status.code(), Some(status), "{}", samples.display());
+    }
+}
