@@ -78,6 +78,10 @@ pub struct SurfacePoint {
     pub object: u32,
     /// The triangle's index in the scene.
     pub triangle: u32,
+    /// The scene's unit of length ([`crate::Scene::unit`]), which the
+    /// offset of rays leaving the point scales with; 1 for a point made
+    /// outside a scene.
+    pub unit: f32,
 }
 
 impl SurfacePoint {
@@ -116,17 +120,19 @@ impl SurfacePoint {
             material: tri.material,
             object: tri.object,
             triangle: hit.triangle,
+            unit: 1.0,
         }
     }
 
     /// The origin for a ray leaving the surface toward `dir`: the point moved
     /// off the surface along the geometric normal on `dir`'s side, by a
-    /// distance relative to the coordinates' magnitude so that the new ray
-    /// does not hit the surface it leaves.
+    /// distance relative to the scene's unit and the coordinates' magnitude
+    /// so that the new ray does not hit the surface it leaves, at any scale
+    /// of the scene.
     #[inline]
     #[must_use]
     pub fn spawn_origin(&self, dir: Vec3) -> Vec3 {
-        let eps = RAY_EPSILON * (1.0 + self.p.abs().max_element());
+        let eps = RAY_EPSILON * (self.unit + self.p.abs().max_element());
         let side = if dir.dot(self.ng) >= 0.0 { eps } else { -eps };
         self.p + self.ng * side
     }

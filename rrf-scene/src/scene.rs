@@ -64,6 +64,7 @@ pub struct Scene {
     lights: Vec<PointLight>,
     layout: Layout,
     degenerate: usize,
+    unit: f32,
 }
 
 impl Scene {
@@ -108,7 +109,18 @@ impl Scene {
             .collect();
         let positions: Vec<[Vec3; 3]> = kept.iter().map(|t| t.positions).collect();
         let bvh = Bvh::build(&positions);
-        Ok(Self { triangles: kept, bvh, materials, params, objects, lights, layout, degenerate })
+        let unit = unit_of(&positions);
+        Ok(Self { triangles: kept, bvh, materials, params, objects, lights, layout, degenerate, unit })
+    }
+
+    /// The scene's unit of length: the power of two nearest its largest
+    /// coordinate (1 for the Cornell box, whose coordinates reach 1.01; 1
+    /// for a scene without triangles). Ray offsets scale with it, so a scene
+    /// scaled by a power of two renders the same image with its lights'
+    /// intensities scaled by the square.
+    #[must_use]
+    pub fn unit(&self) -> f32 {
+        self.unit
     }
 
     /// The closest surface point along `ray` (any direction length).
@@ -116,7 +128,8 @@ impl Scene {
     #[must_use]
     pub fn intersect(&self, ray: &Ray) -> Option<SurfacePoint> {
         let hit = self.bvh.intersect(ray, f32::INFINITY)?;
-        Some(SurfacePoint::new(&self.triangles[hit.triangle as usize], &hit, ray.dir))
+        let sp = SurfacePoint::new(&self.triangles[hit.triangle as usize], &hit, ray.dir);
+        Some(SurfacePoint { unit: self.unit, ..sp })
     }
 
     /// Whether the segment from just off `from` to `to` is free of geometry
@@ -291,4 +304,11 @@ fn check_lights(lights: &[PointLight]) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// The power of two nearest (in the logarithm) the largest absolute
+/// coordinate of `positions`; 1 when there is none or it is 0.
+fn unit_of(positions: &[[Vec3; 3]]) -> f32 {
+    let max = positions.iter().flatten().fold(0.0f32, |m, p| m.max(p.abs().max_element()));
+    if max > 0.0 && max.is_finite() { 2f32.powi(max.log2().round() as i32) } else { 1.0 }
 }
