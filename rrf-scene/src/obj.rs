@@ -88,6 +88,22 @@ fn mesh_error(path: &Path, line: usize, reason: impl Into<String>) -> SceneError
     SceneError::Mesh { path: path.to_owned(), line, reason: reason.into() }
 }
 
+/// The colour lines of an MTL file (`Ka`, `Kd`, `Ks`, `Ke`) have three
+/// values: tobj 4.0.5 panics on fewer (an `unwrap` in its `parse_float3`,
+/// found by the `obj` fuzz target), so they are checked before it reads the
+/// file.
+fn check_mtl_colours(path: &Path, text: &str) -> Result<()> {
+    for (k, line) in text.lines().enumerate() {
+        let mut words = line.split_whitespace();
+        if let Some(key @ ("Ka" | "Kd" | "Ks" | "Ke")) = words.next()
+            && words.count() < 3
+        {
+            return Err(mesh_error(path, k + 1, format!("`{key}` needs three numbers (r g b)")));
+        }
+    }
+    Ok(())
+}
+
 /// Loads an OBJ file and the MTL libraries it names (paths relative to the
 /// OBJ file). Polygons are triangulated; per-vertex normals are kept as
 /// shading normals when every vertex of a triangle has one.
@@ -124,7 +140,7 @@ fn load(path: &Path, with_materials: bool) -> Result<ObjMesh> {
             mtl_error.borrow_mut().get_or_insert(e);
             Err(tobj::LoadError::GenericFailure)
         };
-        let mtl_text = match read_text(&mtl_path) {
+        let mtl_text = match read_text(&mtl_path).and_then(|t| check_mtl_colours(&mtl_path, &t).map(|()| t)) {
             Ok(t) => t,
             Err(e) => return fail(e),
         };

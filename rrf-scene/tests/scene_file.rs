@@ -131,6 +131,10 @@ fn obj_errors_name_the_file_and_line() {
     let e = load_err("bad-mtl", OBJ, "newmtl white\nKd 0.8 x 0.8\n", &json);
     let (path, line) = mesh_line(&e);
     assert!(path.ends_with("m.mtl") && line == 2, "{e}");
+    // Two numbers where three are needed (tobj 4.0.5 panicked on it: found by fuzzing).
+    let e = load_err("short-colour", OBJ, "newmtl white\nKs 0.1 0.1\nKd 0.8 0.8 0.8\n", &json);
+    let (path, line) = mesh_line(&e);
+    assert!(path.ends_with("m.mtl") && line == 2 && e.to_string().contains("Ks"), "{e}");
     let e = load_err("no-material", &OBJ.replace("usemtl white\n", ""), MTL, &json);
     assert!(matches!(e, SceneError::MissingMaterial { .. }), "{e}");
 }
