@@ -440,7 +440,7 @@ pub(crate) fn run<M: Model>(
                 delta = pnorm / 0.5;
                 par *= 0.5;
             }
-            let accepted = ratio >= 1e-4;
+            let mut accepted = ratio >= 1e-4;
             if accepted {
                 match model.dense_linearize(&trial) {
                     Some((f, j)) if finite(&f, &j) => {
@@ -464,12 +464,12 @@ pub(crate) fn run<M: Model>(
                             }
                         }
                     }
-                    // A point whose Jacobian is not finite is refused.
+                    // A point whose Jacobian is not finite is refused: a smaller region.
                     _ => {
                         delta *= 0.1;
                         par *= 10.0;
                         report.jacobian_evaluations += 1;
-                        continue;
+                        accepted = false;
                     }
                 }
             }
