@@ -121,6 +121,7 @@ pub use integrator::{Mode, PathTracer};
 pub use mesh::{RAY_EPSILON, SurfacePoint, Triangle};
 pub use obj::{MtlMaterial, ObjMesh, load_obj};
 pub use pixels::{PixelReport, PixelSettings, extract_pixels, lhs_light_positions};
+pub use ply::load_ply;
 pub use ray::{Ray, ShearedRay, TriangleHit};
 pub use render::{PixelFilter, RenderSettings, edge_pixels, render};
 pub use scene::{Material, Scene};

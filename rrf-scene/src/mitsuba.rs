@@ -101,7 +101,7 @@ use crate::camera::PinholeCamera;
 use crate::error::{Result, SceneError};
 use crate::mesh::Triangle;
 use crate::obj::{load_obj_geometry, relative_to};
-use crate::ply::load_ply_geometry;
+use crate::ply::load_ply;
 use crate::scene::{Material, Scene};
 use crate::scene_file::{RawLight, RawRegion, Region, SceneFile};
 pub use crate::scene_file::{ReconstructionFilter, Substitution};
@@ -969,7 +969,7 @@ impl Builder {
             "obj" | "ply" => {
                 let name = filename.ok_or_else(|| e.err("missing <string name=\"filename\">"))?;
                 let obj_path = relative_to(&e.file, Path::new(&name));
-                let mesh = if t == "obj" { load_obj_geometry(&obj_path) } else { load_ply_geometry(&obj_path) }
+                let mesh = if t == "obj" { load_obj_geometry(&obj_path) } else { load_ply(&obj_path) }
                     .map_err(|err| e.err(err))?;
                 self.degenerate += mesh.degenerate;
                 stem = Path::new(&name).file_stem().map(|s| s.to_string_lossy().into_owned());

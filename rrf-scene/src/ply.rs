@@ -34,15 +34,13 @@ fn ply_error(path: &Path, reason: impl Into<String>) -> SceneError {
     SceneError::Ply { path: path.to_owned(), reason: reason.into() }
 }
 
-/// Loads a PLY file as one object (`objects` holds its file stem) with
-/// every triangle of material 0, as [`crate::obj::load_obj_geometry`] does
-/// for OBJ files; degenerate triangles are counted and skipped.
+/// Loads a PLY mesh (what Mitsuba's `ply` shape reads) as one object named
+/// by its file stem, every triangle of material 0.
 ///
 /// # Errors
-/// [`SceneError::Io`] for a file that cannot be read; [`SceneError::Ply`]
-/// for everything listed in the module docs; [`SceneError::EmptyMesh`] when
-/// no non-degenerate triangle is left.
-pub(crate) fn load_ply_geometry(path: &Path) -> Result<ObjMesh> {
+/// As listed in the module docs: [`SceneError::Io`], [`SceneError::Ply`]
+/// naming the file, element and place, [`SceneError::EmptyMesh`].
+pub fn load_ply(path: &Path) -> Result<ObjMesh> {
     let bytes = fs::read(path).map_err(|source| SceneError::Io { path: path.to_owned(), source })?;
     let parser = Parser::<DefaultElement>::new();
     let mut reader = Reader::new(Cursor::new(bytes.as_slice()));
@@ -121,6 +119,11 @@ fn read_element(
     cursor: &mut Cursor<&[u8]>,
     def: &ElementDef,
 ) -> Result<Vec<DefaultElement>> {
+    // Entries of no properties take no bytes: a count of 10^12 of them would
+    // be read for ever (found by the ply fuzz target).
+    if def.properties.is_empty() && def.count > 0 {
+        return Err(ply_error(path, format!("element {}: {} entries of no properties", def.name, def.count)));
+    }
     let short =
         |read: usize| ply_error(path, format!("element {}: {} declared, file ends after {read}", def.name, def.count));
     // At most what the file could hold (one byte per entry), so that a

@@ -271,4 +271,10 @@ fn bad_ply_files_are_errors_that_name_the_file_and_the_place() {
         .replace("0 0 0\n1 0 0\n0 1 0\n", "0 0\n1 0\n0 1\n");
     fs::write(dir.join("noz.ply"), no_z).unwrap();
     ply_err(&dir, "noz.ply", &["element vertex: no property z"]);
+    // A trillion vertices of no properties take no bytes: refused, not read
+    // for ever (found by the ply fuzz target, which timed out on it).
+    let empty = "ply\nformat binary_big_endian 1.0\nelement vertex 2444444444422\nelement face 0\n\
+                 property list uchar int vertex_indices\nend_header\n";
+    fs::write(dir.join("empty.ply"), empty).unwrap();
+    ply_err(&dir, "empty.ply", &["element vertex: 2444444444422 entries of no properties"]);
 }
