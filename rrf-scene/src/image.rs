@@ -175,13 +175,20 @@ impl Image {
         let path = path.as_ref();
         let image = exr::prelude::read_first_rgba_layer_from_file(
             path,
-            |size, _| (size.width(), vec![Vec3::ZERO; size.width() * size.height()]),
+            // A header past the limit gets no storage here, and the error below.
+            |size, _| {
+                let n = size.width().saturating_mul(size.height());
+                (size.width(), if n as u64 <= MAX_IMAGE_PIXELS { vec![Vec3::ZERO; n] } else { Vec::new() })
+            },
             |(w, px): &mut (usize, Vec<Vec3>), at, (r, g, b, _a): (f32, f32, f32, f32)| {
-                px[at.y() * *w + at.x()] = Vec3::new(r, g, b);
+                if let Some(p) = px.get_mut(at.y() * *w + at.x()) {
+                    *p = Vec3::new(r, g, b);
+                }
             },
         )
         .map_err(|e| SceneError::Image { path: path.to_owned(), reason: e.to_string() })?;
         let size = image.layer_data.size;
+        check_pixels(path, size.width() as u64, size.height() as u64)?;
         let too_large = || SceneError::Image { path: path.to_owned(), reason: "image too large".into() };
         let width = u32::try_from(size.width()).map_err(|_| too_large())?;
         let height = u32::try_from(size.height()).map_err(|_| too_large())?;
@@ -214,6 +221,23 @@ impl Image {
             .map_err(|e| SceneError::Image { path: path.to_owned(), reason: e.to_string() })?;
         write_atomic(path, |tmp| std::fs::write(tmp, &bytes))
     }
+}
+
+/// The most pixels an image or texture reader accepts (2²⁵, 8192 × 4096):
+/// a header claiming more is refused before its pixels are allocated, since
+/// a few hundred bytes of PNG can claim four billion rows (found by the
+/// image fuzz target).
+pub const MAX_IMAGE_PIXELS: u64 = 1 << 25;
+
+/// [`MAX_IMAGE_PIXELS`] for a `width × height` image of `path`.
+pub(crate) fn check_pixels(path: &Path, width: u64, height: u64) -> Result<()> {
+    if width.saturating_mul(height) > MAX_IMAGE_PIXELS {
+        return Err(SceneError::Image {
+            path: path.to_owned(),
+            reason: format!("{width} × {height} pixels: more than the {MAX_IMAGE_PIXELS} this reader accepts"),
+        });
+    }
+    Ok(())
 }
 
 /// The sRGB transfer function of a linear value, clamped to `[0, 1]`.

@@ -116,7 +116,7 @@ pub use extract::{
 };
 pub use frame::Frame;
 pub use gbuffer::{GBuffer, PixelInputs};
-pub use image::{Image, relative_l2, srgb_encode};
+pub use image::{Image, MAX_IMAGE_PIXELS, relative_l2, srgb_encode};
 pub use integrator::{Mode, PathTracer};
 pub use mesh::{RAY_EPSILON, SurfacePoint, Triangle};
 pub use obj::{MtlMaterial, ObjMesh, load_obj};

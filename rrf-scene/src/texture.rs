@@ -228,6 +228,8 @@ fn read_png(path: &Path, raw: bool) -> Result<(u32, u32, Vec<Vec3>)> {
     // Palettes and sub-byte greys become 8-bit samples.
     decoder.set_transformations(png::Transformations::EXPAND);
     let mut reader = decoder.read_info().map_err(|e| image_error(e.to_string()))?;
+    let (w, h) = (reader.info().width, reader.info().height);
+    crate::image::check_pixels(path, u64::from(w), u64::from(h))?;
     let size = reader.output_buffer_size().ok_or_else(|| image_error("image too large".into()))?;
     let mut buf = vec![0; size];
     let info = reader.next_frame(&mut buf).map_err(|e| image_error(e.to_string()))?;
@@ -248,7 +250,13 @@ fn read_jpeg(path: &Path, raw: bool) -> Result<(u32, u32, Vec<Vec3>)> {
     let bytes = fs::read(path).map_err(|source| SceneError::Io { path: path.to_owned(), source })?;
     let options = DecoderOptions::default().jpeg_set_out_colorspace(ColorSpace::RGB);
     let mut decoder = zune_jpeg::JpegDecoder::new_with_options(Cursor::new(bytes.as_slice()), options);
-    let pixels = decoder.decode().map_err(|e| SceneError::Image { path: path.to_owned(), reason: e.to_string() })?;
+    let jpeg_error =
+        |e: zune_jpeg::errors::DecodeErrors| SceneError::Image { path: path.to_owned(), reason: e.to_string() };
+    decoder.decode_headers().map_err(jpeg_error)?;
+    if let Some(info) = decoder.info() {
+        crate::image::check_pixels(path, u64::from(info.width), u64::from(info.height))?;
+    }
+    let pixels = decoder.decode().map_err(jpeg_error)?;
     let info =
         decoder.info().ok_or_else(|| SceneError::Image { path: path.to_owned(), reason: "no JPEG header".into() })?;
     let values: Vec<f32> = pixels.iter().map(|&b| f32::from(b) / 255.0).collect();

@@ -239,3 +239,49 @@ fn approximate_replaces_unsupported_bsdfs_by_their_nearest_colour_and_lists_them
     // The same file through SceneFile::load_with.
     assert_eq!(SceneFile::load_with(&p, true).unwrap().substitutions, f.substitutions);
 }
+
+/// zlib's CRC-32 (PNG's chunk checksum).
+fn crc32(bytes: &[u8]) -> u32 {
+    let mut crc = !0u32;
+    for &b in bytes {
+        crc ^= u32::from(b);
+        for _ in 0..8 {
+            crc = if crc & 1 != 0 { (crc >> 1) ^ 0xEDB8_8320 } else { crc >> 1 };
+        }
+    }
+    !crc
+}
+
+/// A header that claims more pixels than [`rrf_scene::MAX_IMAGE_PIXELS`] is
+/// refused before the pixels are allocated: a PNG of 64 × 4 294 967 064
+/// pixels (what the image fuzz target found, in 182 bytes, asking for 824 GB;
+/// its input is in `fuzz/crashes/image/`, where the fuzz build skips PNG's
+/// checksums), and a PFM whose size line claims more than its data.
+#[test]
+fn images_that_claim_billions_of_pixels_are_refused() {
+    use rrf_scene::{Image, Texture, TextureFilter, WrapMode};
+    let dir = temp_dir("textures", "huge");
+    let mut png = b"\x89PNG\r\n\x1a\n".to_vec();
+    let chunk = |png: &mut Vec<u8>, kind: &[u8], data: &[u8]| {
+        png.extend((data.len() as u32).to_be_bytes());
+        let mut body = kind.to_vec();
+        body.extend(data);
+        png.extend(&body);
+        png.extend(crc32(&body).to_be_bytes());
+    };
+    let mut ihdr = 64u32.to_be_bytes().to_vec();
+    ihdr.extend(0xFFFF_FF18u32.to_be_bytes());
+    ihdr.extend([8, 2, 0, 0, 0]);
+    chunk(&mut png, b"IHDR", &ihdr);
+    // An empty zlib stream: the header is read up to the first IDAT.
+    chunk(&mut png, b"IDAT", &[0x78, 0x9c, 0x03, 0x00, 0x00, 0x00, 0x00, 0x01]);
+    chunk(&mut png, b"IEND", &[]);
+    let path = dir.join("tall.png");
+    fs::write(&path, &png).unwrap();
+    let e = Texture::load(&path, false, WrapMode::Repeat, TextureFilter::Bilinear).unwrap_err().to_string();
+    assert!(e.contains("tall.png") && e.contains("pixels: more than the 33554432"), "{e}");
+    let pfm = dir.join("tall.pfm");
+    fs::write(&pfm, b"PF\n100000 100000\n-1.0\n\0\0\0\0").unwrap();
+    let e = Image::read_pfm(&pfm).unwrap_err().to_string();
+    assert!(e.contains("tall.pfm"), "{e}");
+}
