@@ -59,11 +59,13 @@ pub enum Termination {
         gauss_newton_step: f64,
     },
     /// A convergence test held, but `dead_parameters` parameters have an
-    /// exactly zero Jacobian column: the cost does not depend on them at
-    /// this point, which may be a plateau rather than a minimum (BoxBOD
-    /// from start 1 can underflow into one). Not claimed as convergence.
+    /// exactly zero Jacobian column (on dense problems, also a column whose
+    /// `(JᵀJ)_jj` is below the damping's floor, so that no step along it was
+    /// really tried): the cost does not depend on them at this point, which
+    /// may be a plateau rather than a minimum (BoxBOD from start 1 can
+    /// underflow into one). Not claimed as convergence; the fallback runs.
     Degenerate {
-        /// Parameters with a zero column.
+        /// Parameters with a zero (or floored) column.
         dead_parameters: usize,
     },
     /// The residuals or Jacobian at the initial parameters are not finite.
