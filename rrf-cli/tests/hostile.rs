@@ -51,23 +51,11 @@ fn refused(what: &str, o: &Output, needle: &str) {
     assert!(stderr.starts_with("error: ") && stderr.contains(needle), "{what}: {stderr}");
 }
 
-/// zlib's CRC-32, to write a consistent container around a patched field.
-fn crc32(bytes: &[u8]) -> u32 {
-    let mut crc = !0u32;
-    for &b in bytes {
-        crc ^= u32::from(b);
-        for _ in 0..8 {
-            crc = if crc & 1 != 0 { (crc >> 1) ^ 0xEDB8_8320 } else { crc >> 1 };
-        }
-    }
-    !crc
-}
-
 /// Overwrites the u64 at `at` and recomputes the container's CRC.
 fn patch_u64(bytes: &mut [u8], at: usize, value: u64) {
     bytes[at..at + 8].copy_from_slice(&value.to_le_bytes());
     let end = bytes.len() - 4;
-    let crc = crc32(&bytes[..end]);
+    let crc = crc32fast::hash(&bytes[..end]);
     bytes[end..].copy_from_slice(&crc.to_le_bytes());
 }
 
@@ -167,29 +155,27 @@ fn a_ply_mesh_of_a_billion_vertices_or_indices() {
         )
         .into_bytes()
     };
-    let vertex = |p: [f32; 3]| p.iter().flat_map(|v| v.to_le_bytes()).collect::<Vec<u8>>();
+    // One triangle's three vertices and its face, of which the face says
+    // it has `count` indices.
+    let triangle = |vertices: u64, count: u32| {
+        let mut ply = header(vertices, 1);
+        for p in [[0.0f32, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]] {
+            ply.extend(p.iter().flat_map(|v| v.to_le_bytes()));
+        }
+        ply.extend(count.to_le_bytes());
+        for i in 0..3i32 {
+            ply.extend(i.to_le_bytes());
+        }
+        ply
+    };
     let render = |scene: &Path| {
         let out = scene.with_file_name("out.pfm");
         limited(&["render", "--scene", scene.to_str().unwrap(), "--spp", "1", "--out", out.to_str().unwrap()], None)
     };
     // A billion vertices claimed, three given.
-    let mut ply = header(1_000_000_000, 1);
-    for p in [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]] {
-        ply.extend(vertex(p));
-    }
-    ply.extend(3u32.to_le_bytes());
-    for i in 0..3i32 {
-        ply.extend(i.to_le_bytes());
-    }
+    let ply = triangle(1_000_000_000, 3);
     refused("1e9 vertices", &render(&ply_scene("vertices", &ply)), "mesh.ply");
     // One face of a billion indices, three given.
-    let mut ply = header(3, 1);
-    for p in [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]] {
-        ply.extend(vertex(p));
-    }
-    ply.extend(1_000_000_000u32.to_le_bytes());
-    for i in 0..3i32 {
-        ply.extend(i.to_le_bytes());
-    }
+    let ply = triangle(3, 1_000_000_000);
     refused("a face of 1e9 indices", &render(&ply_scene("indices", &ply)), "mesh.ply");
 }

@@ -240,18 +240,6 @@ fn approximate_replaces_unsupported_bsdfs_by_their_nearest_colour_and_lists_them
     assert_eq!(SceneFile::load_with(&p, true).unwrap().substitutions, f.substitutions);
 }
 
-/// zlib's CRC-32 (PNG's chunk checksum).
-fn crc32(bytes: &[u8]) -> u32 {
-    let mut crc = !0u32;
-    for &b in bytes {
-        crc ^= u32::from(b);
-        for _ in 0..8 {
-            crc = if crc & 1 != 0 { (crc >> 1) ^ 0xEDB8_8320 } else { crc >> 1 };
-        }
-    }
-    !crc
-}
-
 /// A header that claims more pixels than [`rrf_scene::MAX_IMAGE_PIXELS`] is
 /// refused before the pixels are allocated: a PNG of 64 × 4 294 967 064
 /// pixels (what the image fuzz target found, in 182 bytes, asking for 824 GB;
@@ -267,7 +255,7 @@ fn images_that_claim_billions_of_pixels_are_refused() {
         let mut body = kind.to_vec();
         body.extend(data);
         png.extend(&body);
-        png.extend(crc32(&body).to_be_bytes());
+        png.extend(crc32fast::hash(&body).to_be_bytes());
     };
     let mut ihdr = 64u32.to_be_bytes().to_vec();
     ihdr.extend(0xFFFF_FF18u32.to_be_bytes());

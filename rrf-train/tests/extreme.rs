@@ -16,38 +16,8 @@ use rrf_kdtree::BuildConfig;
 use rrf_train::mlp::MlpTrainer;
 use rrf_train::{LevenbergMarquardt, TrainConfig, TrainError, TrainReport, train_scene};
 
-struct Gen(rand::rngs::StdRng);
-impl Gen {
-    fn new(seed: u64) -> Self {
-        Gen(rand::SeedableRng::seed_from_u64(seed))
-    }
-    fn unit(&mut self) -> f32 {
-        rand::RngExt::random(&mut self.0)
-    }
-    fn v3(&mut self) -> Vec3 {
-        Vec3::new(2.0 * self.unit() - 1.0, 2.0 * self.unit() - 1.0, 2.0 * self.unit() - 1.0)
-    }
-}
-
-fn samples(n: usize, seed: u64, rgb: impl Fn(&Sample) -> Vec3) -> Dataset {
-    let mut g = Gen::new(seed);
-    let mut d = Dataset::new(Layout::new(3).unwrap(), false);
-    for _ in 0..n {
-        let mut s = Sample {
-            object: 0,
-            x_p: g.v3(),
-            v: g.v3(),
-            l: g.v3(),
-            n: g.v3(),
-            a: vec![g.unit(), g.unit(), g.unit()],
-            rgb: Vec3::ZERO,
-            var: None,
-        };
-        s.rgb = rgb(&s);
-        d.push(&s).unwrap();
-    }
-    d
-}
+mod common;
+use common::{Gen, random_dataset as samples};
 
 /// Small networks, at most `depth` splits on the position, 40 iterations.
 fn config(hidden: &[usize], min_samples: usize, depth: usize, encoding: OutputEncoding) -> TrainConfig {

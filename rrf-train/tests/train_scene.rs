@@ -10,22 +10,8 @@ use rrf_kdtree::{BuildConfig, StopReason};
 use rrf_train::mlp::MlpTrainer;
 use rrf_train::{LevenbergMarquardt, TrainConfig, TrainError, TrainReport, train_scene};
 
-/// Uniform numbers from a seeded `rand` generator.
-struct Gen(rand::rngs::StdRng);
-impl Gen {
-    fn new(seed: u64) -> Self {
-        Gen(rand::SeedableRng::seed_from_u64(seed))
-    }
-    fn unit(&mut self) -> f32 {
-        rand::RngExt::random(&mut self.0)
-    }
-    fn sym(&mut self) -> f32 {
-        2.0 * self.unit() - 1.0
-    }
-    fn v3(&mut self) -> Vec3 {
-        Vec3::new(self.sym(), self.sym(), self.sym())
-    }
-}
+mod common;
+use common::{Gen, random_dataset};
 
 /// A 15-input function (all inputs vary) whose radiance has a sharp
 /// feature along x_p.x: too much for one small network, easy per half.
@@ -43,23 +29,7 @@ fn radiance(s: &Sample) -> Vec3 {
 }
 
 fn dataset(n: usize, seed: u64) -> Dataset {
-    let mut g = Gen::new(seed);
-    let mut d = Dataset::new(Layout::new(3).unwrap(), false);
-    for _ in 0..n {
-        let mut s = Sample {
-            object: 0,
-            x_p: g.v3(),
-            v: g.v3(),
-            l: g.v3(),
-            n: g.v3(),
-            a: vec![g.unit(), g.unit(), g.unit()],
-            rgb: Vec3::ZERO,
-            var: None,
-        };
-        s.rgb = radiance(&s);
-        d.push(&s).unwrap();
-    }
-    d
+    random_dataset(n, seed, radiance)
 }
 
 /// A configuration of leaves of `hidden` units, at least `min_samples`
@@ -229,16 +199,7 @@ fn objects_too_small_for_a_network_get_their_mean() {
     let mut g = Gen::new(9);
     let mut sum = Vec3::ZERO;
     for k in 0..7 {
-        let s = Sample {
-            object: 3,
-            x_p: g.v3(),
-            v: g.v3(),
-            l: g.v3(),
-            n: g.v3(),
-            a: vec![g.unit(), g.unit(), g.unit()],
-            rgb: Vec3::new(0.1 * k as f32, 0.5, 2.0 + k as f32),
-            var: None,
-        };
+        let s = Sample { rgb: Vec3::new(0.1 * k as f32, 0.5, 2.0 + k as f32), ..g.sample(3) };
         sum += s.rgb;
         data.push(&s).unwrap();
     }

@@ -122,6 +122,31 @@ struct Iteration<'a, M> {
     d: Option<DVector<f64>>,
 }
 
+impl<'a, M: Model> Iteration<'a, M> {
+    fn new(
+        cfg: &'a LevenbergMarquardt,
+        model: &'a mut M,
+        start: Instant,
+        x: DVector<f64>,
+        ne: NormalEquations,
+        report: Report,
+    ) -> Self {
+        let n = model.n();
+        Iteration {
+            cfg,
+            model,
+            start,
+            x,
+            cost: ne.cost,
+            ne,
+            trial_ne: NormalEquations::zeros(n),
+            sched: ScheduleState::new(cfg.schedule, cfg.lambda),
+            report,
+            d: None,
+        }
+    }
+}
+
 enum Trial {
     /// A finite step that lowered the cost; the trial linearisation is in
     /// `trial_ne`.
@@ -234,19 +259,7 @@ pub(crate) fn polish_at<M: Model>(
     ne: NormalEquations,
     report: Report,
 ) -> (DVector<f64>, NormalEquations, Report) {
-    let n = model.n();
-    let mut it = Iteration {
-        cfg,
-        model,
-        start: Instant::now(),
-        x,
-        cost: ne.cost,
-        ne,
-        trial_ne: NormalEquations::zeros(n),
-        sched: ScheduleState::new(cfg.schedule, cfg.lambda),
-        report,
-        d: None,
-    };
+    let mut it = Iteration::new(cfg, model, Instant::now(), x, ne, report);
     it.report.polish_steps = it.polish();
     it.report.gradient = gradient_measure(&it.ne);
     (it.x, it.ne, it.report)
@@ -257,33 +270,8 @@ pub(crate) fn run<M: Model>(cfg: &LevenbergMarquardt, model: &mut M, initial: &[
     let n = model.n();
     let mut ne = NormalEquations::zeros(n);
     let finite = model.linearize(initial, &mut ne);
-    let report = Report {
-        termination: Termination::NonFiniteStart,
-        iterations: 0,
-        evaluations: 1,
-        jacobian_evaluations: 1,
-        polish_steps: 0,
-        fallback_used: false,
-        initial_cost: ne.cost,
-        cost: ne.cost,
-        validation_cost: None,
-        gradient: f64::NAN,
-        lambda: cfg.lambda,
-        elapsed: start.elapsed(),
-        trace: Vec::new(),
-    };
-    let mut it = Iteration {
-        cfg,
-        model,
-        start,
-        x: DVector::from_column_slice(initial),
-        cost: ne.cost,
-        ne,
-        trial_ne: NormalEquations::zeros(n),
-        sched: ScheduleState::new(cfg.schedule, cfg.lambda),
-        report,
-        d: None,
-    };
+    let report = Report::at_start(ne.cost, cfg.lambda, start);
+    let mut it = Iteration::new(cfg, model, start, DVector::from_column_slice(initial), ne, report);
     if !finite {
         return (initial.to_vec(), it.report);
     }

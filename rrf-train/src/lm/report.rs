@@ -158,6 +158,27 @@ pub struct Report {
 }
 
 impl Report {
+    /// The report of a run that has evaluated its start only (cost
+    /// `initial_cost`, damping `lambda`): `NonFiniteStart` until the run
+    /// says otherwise.
+    pub(crate) fn at_start(initial_cost: f64, lambda: f64, start: std::time::Instant) -> Self {
+        Report {
+            termination: Termination::NonFiniteStart,
+            iterations: 0,
+            evaluations: 1,
+            jacobian_evaluations: 1,
+            polish_steps: 0,
+            fallback_used: false,
+            initial_cost,
+            cost: initial_cost,
+            validation_cost: None,
+            gradient: f64::NAN,
+            lambda,
+            elapsed: start.elapsed(),
+            trace: Vec::new(),
+        }
+    }
+
     /// Shorthand for `self.termination.was_successful()`.
     #[must_use]
     pub fn was_successful(&self) -> bool {

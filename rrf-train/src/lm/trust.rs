@@ -343,22 +343,7 @@ pub(crate) fn run<M: Model>(
     let n = model.n();
     let mut x = initial.to_vec();
     let (mut fvec, mut jac) = model.dense_linearize(&x)?;
-    let mut report = Report {
-        termination: Termination::NonFiniteStart,
-        iterations: 0,
-        evaluations: 1,
-        jacobian_evaluations: 1,
-        polish_steps: 0,
-        fallback_used: false,
-        initial_cost: fvec.iter().map(|v| v * v).sum(),
-        cost: f64::NAN,
-        validation_cost: None,
-        gradient: f64::NAN,
-        lambda: 0.0,
-        elapsed: start.elapsed(),
-        trace: Vec::new(),
-    };
-    report.cost = report.initial_cost;
+    let mut report = Report::at_start(fvec.iter().map(|v| v * v).sum(), 0.0, start);
     let finite = |f: &[f64], j: &DMatrix<f64>| f.iter().all(|v| v.is_finite()) && j.iter().all(|v| v.is_finite());
     if !finite(&fvec, &jac) {
         return Some((x, report));

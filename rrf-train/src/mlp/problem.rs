@@ -49,12 +49,16 @@ impl Values {
             }
         }
     }
-}
 
-fn check_finite_f32(values: &[f32], what: &str) -> Result<()> {
-    match values.iter().position(|v| !v.is_finite()) {
-        None => Ok(()),
-        Some(index) => Err(TrainError::NonFinite { what: what.to_owned(), index, value: f64::from(values[index]) }),
+    /// [`TrainError::NonFinite`] at the first NaN or infinite value.
+    fn check_finite(&self, what: &str) -> Result<()> {
+        match self {
+            Values::F64(v) => check_finite(v, what),
+            Values::F32(v) => match v.iter().position(|x| !x.is_finite()) {
+                None => Ok(()),
+                Some(index) => Err(TrainError::NonFinite { what: what.to_owned(), index, value: f64::from(v[index]) }),
+            },
+        }
     }
 }
 
@@ -66,12 +70,7 @@ impl Samples {
     /// [`TrainError::DimensionMismatch`] when the lengths do not agree,
     /// [`TrainError::NonFinite`] for NaN or infinite values.
     pub fn new(inputs: Vec<f64>, targets: Vec<f64>, n_in: usize, n_out: usize) -> Result<Self> {
-        let len = targets.len().checked_div(n_out).unwrap_or(0);
-        check_len("targets (samples × outputs)", len * n_out, targets.len())?;
-        check_len("inputs (samples × inputs)", len * n_in, inputs.len())?;
-        check_finite(&inputs, "inputs")?;
-        check_finite(&targets, "targets")?;
-        Ok(Self { inputs: Values::F64(inputs), targets: Values::F64(targets), n_in, n_out })
+        Self::checked(Values::F64(inputs), Values::F64(targets), n_in, n_out)
     }
 
     /// As [`new`](Self::new) from f32 values, kept as f32: half the memory
@@ -81,12 +80,16 @@ impl Samples {
     /// # Errors
     /// As [`new`](Self::new).
     pub fn from_f32(inputs: Vec<f32>, targets: Vec<f32>, n_in: usize, n_out: usize) -> Result<Self> {
+        Self::checked(Values::F32(inputs), Values::F32(targets), n_in, n_out)
+    }
+
+    fn checked(inputs: Values, targets: Values, n_in: usize, n_out: usize) -> Result<Self> {
         let len = targets.len().checked_div(n_out).unwrap_or(0);
         check_len("targets (samples × outputs)", len * n_out, targets.len())?;
         check_len("inputs (samples × inputs)", len * n_in, inputs.len())?;
-        check_finite_f32(&inputs, "inputs")?;
-        check_finite_f32(&targets, "targets")?;
-        Ok(Self { inputs: Values::F32(inputs), targets: Values::F32(targets), n_in, n_out })
+        inputs.check_finite("inputs")?;
+        targets.check_finite("targets")?;
+        Ok(Self { inputs, targets, n_in, n_out })
     }
 
     /// Number of samples.
