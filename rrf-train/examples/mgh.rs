@@ -28,7 +28,7 @@ use std::process::ExitCode;
 use rrf_train::LeastSquaresProblem;
 use rrf_train::mgh::MghProblem;
 use rrf_train::nalgebra::DMatrix;
-use rrf_train::{Damping, LevenbergMarquardt, Schedule, Termination};
+use rrf_train::{Damping, LevenbergMarquardt, Schedule, Termination, TrustRegion};
 
 fn join(values: impl IntoIterator<Item = f64>) -> String {
     values.into_iter().map(|v| format!("{v:e}")).collect::<Vec<_>>().join(" ")
@@ -95,10 +95,14 @@ fn main() -> ExitCode {
             "--schedule=nielsen" => solver.with_schedule(Schedule::Nielsen),
             "--schedule=trainlm" => solver.with_schedule(Schedule::TRAINLM),
             "--minpack" => LevenbergMarquardt::minpack().with_max_evaluations(5000).with_max_iterations(5000),
+            "--svd" => LevenbergMarquardt::minpack()
+                .with_trust_region(Some(TrustRegion::svd()))
+                .with_max_evaluations(5000)
+                .with_max_iterations(5000),
             other => {
                 eprintln!("unknown option {other}");
                 eprintln!(
-                    "usage: mgh [--serve | [--minpack] [--no-geodesic] [--no-fallback] [--damping=marquardt|levenberg] [--schedule=nielsen|trainlm]]"
+                    "usage: mgh [--serve | [--minpack | --svd] [--no-geodesic] [--no-fallback] [--damping=marquardt|levenberg] [--schedule=nielsen|trainlm]]"
                 );
                 return ExitCode::from(2);
             }

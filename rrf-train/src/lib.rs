@@ -68,8 +68,8 @@ mod scene;
 pub use accumulate::{accumulate_blocks, sum_blocks};
 pub use error::{Result, TrainError};
 pub use lm::{
-    Convergence, Damping, GeodesicAcceleration, LevenbergMarquardt, Report, Schedule, Termination, TraceEntry,
-    TrustRegion,
+    Convergence, Damping, GeodesicAcceleration, LevenbergMarquardt, RegionMethod, Report, Schedule, Termination,
+    TraceEntry, TrustRegion,
 };
 pub use nalgebra;
 pub use numdiff::{max_relative_difference, numerical_jacobian};

@@ -1,11 +1,11 @@
 //! All 114 Moré–Garbow–Hillstrom runs (problems 1–35 from x₀, 10·x₀,
 //! 100·x₀ with the usual n variants), as the `mgh` example runs them.
 
-use rrf_train::LevenbergMarquardt;
 use rrf_train::mgh::MghProblem;
+use rrf_train::{LevenbergMarquardt, RegionMethod, TrustRegion};
 
 #[test]
-fn at_least_103_of_114_runs_are_solved_and_none_ends_in_nan() {
+fn at_least_105_of_114_runs_are_solved_and_none_ends_in_nan() {
     let solver = LevenbergMarquardt::new().with_max_evaluations(5000).with_max_iterations(5000);
     let mut solved = 0;
     let mut runs = 0;
@@ -31,7 +31,7 @@ fn at_least_103_of_114_runs_are_solved_and_none_ends_in_nan() {
         }
     }
     assert_eq!(runs, 114);
-    assert!(solved >= 103, "solved {solved} of 114");
+    assert!(solved >= 105, "solved {solved} of 114");
 }
 
 /// Meyer from 100·x₀ (NIST's MGH10 from its start 1): parameters five
@@ -50,4 +50,32 @@ fn meyer_from_a_hundred_times_the_start_is_solved_by_the_trust_region() {
     assert!((x[1] - 6181.346346).abs() < 1e-3, "{x:?}");
     let (_, minpack) = LevenbergMarquardt::minpack().minimize(&mut p, &x0).unwrap();
     assert!(p.solved(minpack.cost) && minpack.evaluations < 400, "{:?} {}", minpack.termination, minpack.evaluations);
+}
+
+/// Beale and Box 3-D from 100·x₀: the schedule, MINPACK and Levenberg's
+/// damping all end away from the minimum (Beale in the valley to 0.452 at
+/// infinity, Box at 0.0756 with a column underflowed); the unscaled region
+/// with the SVD step, last in the chain, reaches 0 from the same start.
+#[test]
+fn beale_and_box_from_a_hundred_times_the_start_are_solved_by_the_unscaled_region() {
+    for number in [5, 12] {
+        let mut p = MghProblem::catalogue().into_iter().find(|p| p.number == number).unwrap();
+        let x0 = p.start(100.0);
+        let minpack = LevenbergMarquardt::minpack().with_max_evaluations(5000).with_max_iterations(5000);
+        let (_, r) = minpack.minimize(&mut p, &x0).unwrap();
+        assert!(!p.solved(r.cost), "{}: MINPACK alone F = {}", p.name, r.cost);
+        let (_, r) = minpack.clone().with_trust_region(Some(TrustRegion::svd())).minimize(&mut p, &x0).unwrap();
+        assert!(
+            r.was_successful() && p.solved(r.cost) && r.evaluations < 100,
+            "{}: {:?} F = {}",
+            p.name,
+            r.termination,
+            r.cost
+        );
+        let solver = LevenbergMarquardt::new().with_max_evaluations(5000).with_max_iterations(5000);
+        let (x, r) = solver.minimize(&mut p, &x0).unwrap();
+        assert!(r.fallback_used && p.solved(r.cost), "{}: {:?} F = {}", p.name, r.termination, r.cost);
+        assert!(r.evaluations <= 5001 && x.iter().all(|v| v.is_finite()), "{}", p.name);
+    }
+    assert_eq!(TrustRegion::svd().method, RegionMethod::Svd);
 }

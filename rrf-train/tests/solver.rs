@@ -356,8 +356,8 @@ fn invalid_configuration_and_input_are_errors() {
         LevenbergMarquardt::new().with_max_fail(0),
         LevenbergMarquardt::new().with_gradient_tolerance(-1.0),
         LevenbergMarquardt::new().with_max_evaluations(0),
-        LevenbergMarquardt::new().with_trust_region(Some(TrustRegion { factor: 0.0, ftol: 1e-15 })),
-        LevenbergMarquardt::new().with_trust_region(Some(TrustRegion { factor: 100.0, ftol: f64::NAN })),
+        LevenbergMarquardt::new().with_trust_region(Some(TrustRegion { factor: 0.0, ..TrustRegion::default() })),
+        LevenbergMarquardt::new().with_trust_region(Some(TrustRegion { ftol: f64::NAN, ..TrustRegion::default() })),
         LevenbergMarquardt::new().with_fallback(Some(LevenbergMarquardt::minpack().with_lambda(-1.0))),
     ];
     for s in bad {

@@ -12,7 +12,7 @@ use std::time::Duration;
 pub use damped::Damping;
 pub use report::{Convergence, Report, Termination, TraceEntry};
 pub use schedule::Schedule;
-pub use trust::TrustRegion;
+pub use trust::{RegionMethod, TrustRegion};
 
 use crate::error::{Result, TrainError, check_finite, check_len};
 use crate::{LeastSquaresProblem, NormalEquationsProblem};
@@ -108,9 +108,11 @@ impl LevenbergMarquardt {
     /// only), λ_max = 1e16, at most 1000 iterations and 100 000
     /// evaluations, gradient and step tolerances 1e-12, stall tolerance
     /// 1e-2, `max_fail` = 6, no goal (0), no time budget, and a chain of
-    /// two fallbacks (see [`with_fallback`](Self::with_fallback)): MINPACK's
+    /// three fallbacks (see [`with_fallback`](Self::with_fallback)): MINPACK's
     /// trust region ([`minpack`](Self::minpack), dense problems only), then
-    /// [`levenberg_fallback`](Self::levenberg_fallback).
+    /// [`levenberg_fallback`](Self::levenberg_fallback), then the unscaled
+    /// trust region with the SVD step ([`TrustRegion::svd`], dense problems
+    /// only).
     ///
     /// These defaults solve every shipped NIST StRD problem from both
     /// starts; plain [`Damping::Marquardt`] without geodesic acceleration
@@ -118,7 +120,9 @@ impl LevenbergMarquardt {
     /// `--no-geodesic --damping=marquardt`).
     #[must_use]
     pub fn new() -> Self {
-        let chain = Self { fallback: Some(Box::new(Self::levenberg_fallback())), ..Self::minpack() };
+        let svd = Self { trust_region: Some(TrustRegion::svd()), ..Self::minpack() };
+        let levenberg = Self { fallback: Some(Box::new(svd)), ..Self::levenberg_fallback() };
+        let chain = Self { fallback: Some(Box::new(levenberg)), ..Self::minpack() };
         Self { fallback: Some(Box::new(chain)), ..Self::base() }
     }
 

@@ -28,11 +28,42 @@ pub struct TrustRegion {
     /// `ftol`: the fit has converged when both the actual and the predicted
     /// relative reductions of `‖e‖²` are at most this (default 1e-15).
     pub ftol: f64,
+    /// How the region is measured and the step found in it.
+    pub method: RegionMethod,
+}
+
+/// The two trust-region methods.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RegionMethod {
+    /// MINPACK's `lmder`: the region on `‖D δ‖` with `D` the running maximum
+    /// of the column norms, λ for the radius by `lmpar` on the pivoted QR
+    /// factorisation (Moré 1978).
+    #[default]
+    Minpack,
+    /// The region on `‖δ‖` itself (no scaling), the step found exactly from
+    /// the SVD of `J` by Newton's method on `‖δ(α)‖ = Δ` (Moré & Sorensen
+    /// 1983; Nocedal & Wright 2006, §4.3), the radius quartered below a
+    /// ratio of 1/4 and doubled above 3/4 at the boundary (Nocedal & Wright,
+    /// Algorithm 4.1), any decrease accepted: the unbounded case of the
+    /// trust-region reflective method (Branch, Coleman & Li 1999), as scipy's
+    /// `least_squares(method="trf")` runs it. Unscaled, it takes paths the
+    /// scale-invariant methods do not (Beale and Box 3-D from 100·x₀ in the
+    /// MGH set).
+    Svd,
 }
 
 impl Default for TrustRegion {
     fn default() -> Self {
-        Self { factor: 100.0, ftol: 1e-15 }
+        Self { factor: 100.0, ftol: 1e-15, method: RegionMethod::Minpack }
+    }
+}
+
+impl TrustRegion {
+    /// [`RegionMethod::Svd`] with the initial radius `‖x₀‖` (factor 1) and
+    /// `ftol` 1e-15.
+    #[must_use]
+    pub fn svd() -> Self {
+        Self { factor: 1.0, ftol: 1e-15, method: RegionMethod::Svd }
     }
 }
 
@@ -339,27 +370,70 @@ pub(crate) fn run<M: Model>(
     model: &mut M,
     initial: &[f64],
 ) -> Option<(Vec<f64>, Report)> {
+    match tr.method {
+        RegionMethod::Minpack => run_minpack(cfg, tr, model, initial),
+        RegionMethod::Svd => run_svd(cfg, tr, model, initial),
+    }
+}
+
+fn finite(f: &[f64], j: &DMatrix<f64>) -> bool {
+    f.iter().all(|v| v.is_finite()) && j.iter().all(|v| v.is_finite())
+}
+
+/// The best validation point so far: (validation cost, x, cost, iteration,
+/// iterations since it).
+type Best = (f64, Vec<f64>, f64, usize, usize);
+
+/// Records an accepted point's validation cost; `Some(best iteration)` when
+/// the validation rule stops the fit.
+fn validate(
+    best: &mut Option<Best>,
+    v: Option<f64>,
+    x: &[f64],
+    cost: f64,
+    iteration: usize,
+    max_fail: usize,
+) -> Option<usize> {
+    if let (Some(best), Some(c)) = (best.as_mut(), v) {
+        if c < best.0 {
+            *best = (c, x.to_vec(), cost, iteration, 0);
+        } else {
+            best.4 += 1;
+            if best.4 >= max_fail {
+                return Some(best.3);
+            }
+        }
+    }
+    None
+}
+
+fn push_trace(report: &mut Report, start: Instant, iteration: usize, lambda: f64, cost: f64, v: Option<f64>) {
+    report.trace.push(TraceEntry {
+        iteration,
+        seconds: start.elapsed().as_secs_f64(),
+        lambda,
+        cost,
+        validation_cost: v,
+    });
+}
+
+fn run_minpack<M: Model>(
+    cfg: &LevenbergMarquardt,
+    tr: TrustRegion,
+    model: &mut M,
+    initial: &[f64],
+) -> Option<(Vec<f64>, Report)> {
     let start = Instant::now();
     let n = model.n();
     let mut x = initial.to_vec();
     let (mut fvec, mut jac) = model.dense_linearize(&x)?;
     let mut report = Report::at_start(fvec.iter().map(|v| v * v).sum(), 0.0, start);
-    let finite = |f: &[f64], j: &DMatrix<f64>| f.iter().all(|v| v.is_finite()) && j.iter().all(|v| v.is_finite());
     if !finite(&fvec, &jac) {
         return Some((x, report));
     }
     let mut fnorm = norm(&fvec);
-    let mut val = model.validation_cost(&x).map(|v| (v, x.clone(), fnorm * fnorm, 0usize, 0usize));
-    let trace = |report: &mut Report, iteration, par, fnorm: f64, v| {
-        report.trace.push(TraceEntry {
-            iteration,
-            seconds: start.elapsed().as_secs_f64(),
-            lambda: par,
-            cost: fnorm * fnorm,
-            validation_cost: v,
-        });
-    };
-    trace(&mut report, 0, 0.0, fnorm, val.as_ref().map(|v| v.0));
+    let mut val: Option<Best> = model.validation_cost(&x).map(|v| (v, x.clone(), fnorm * fnorm, 0, 0));
+    push_trace(&mut report, start, 0, 0.0, fnorm * fnorm, val.as_ref().map(|v| v.0));
     let mut diag = vec![0.0; n];
     let (mut delta, mut xnorm, mut par) = (0.0, 0.0, 0.0);
     let mut iteration = 0usize;
@@ -437,16 +511,9 @@ pub(crate) fn run<M: Model>(
                         fnorm = fnorm1;
                         iteration += 1;
                         let v = model.validation_cost(&x);
-                        trace(&mut report, iteration, par, fnorm, v);
-                        if let (Some(best), Some(c)) = (val.as_mut(), v) {
-                            if c < best.0 {
-                                *best = (c, x.clone(), fnorm * fnorm, iteration, 0);
-                            } else {
-                                best.4 += 1;
-                                if best.4 >= cfg.max_fail {
-                                    break 'outer Stop::Validation(best.3);
-                                }
-                            }
+                        push_trace(&mut report, start, iteration, par, fnorm * fnorm, v);
+                        if let Some(best) = validate(&mut val, v, &x, fnorm * fnorm, iteration, cfg.max_fail) {
+                            break 'outer Stop::Validation(best);
                         }
                     }
                     // A point whose Jacobian is not finite is refused: a smaller region.
@@ -479,9 +546,30 @@ pub(crate) fn run<M: Model>(
             }
         }
     };
-    // Classify the end-point as the schedule-driven iteration does.
+    report.iterations = iteration;
+    report.lambda = par;
+    Some(finish(cfg, model, stop, x, &fvec, &jac, val, report, start))
+}
+
+/// Classifies the end-point as the schedule-driven iteration does,
+/// polishes a step-converged point, and returns the best validation point
+/// where there is a validation set.
+#[allow(clippy::too_many_arguments)]
+fn finish<M: Model>(
+    cfg: &LevenbergMarquardt,
+    model: &mut M,
+    stop: Stop,
+    mut x: Vec<f64>,
+    fvec: &[f64],
+    jac: &DMatrix<f64>,
+    val: Option<Best>,
+    mut report: Report,
+    start: Instant,
+) -> (Vec<f64>, Report) {
+    let n = x.len();
+    let mut fnorm = norm(fvec);
     let mut ne = NormalEquations::zeros(n);
-    ne.add_block(&jac.transpose(), &fvec);
+    ne.add_block(&jac.transpose(), fvec);
     let termination = match stop {
         Stop::Gradient if fnorm * fnorm <= cfg.goal => Termination::Converged(Convergence::Goal),
         Stop::Gradient => Termination::Converged(Convergence::Gradient),
@@ -498,8 +586,6 @@ pub(crate) fn run<M: Model>(
         }
         t => t,
     };
-    report.iterations = iteration;
-    report.lambda = par;
     // The cost cannot rank points this close to a minimum; the gradient can.
     if report.termination == Termination::Converged(Convergence::Step) && val.is_none() {
         let (px, pne, r) = super::iterate::polish_at(cfg, model, DVector::from_column_slice(&x), ne, report);
@@ -508,7 +594,7 @@ pub(crate) fn run<M: Model>(
         report = r;
     }
     report.elapsed = start.elapsed();
-    Some(match val {
+    match val {
         Some((best, best_x, best_cost, _, _)) => {
             report.cost = best_cost;
             report.validation_cost = Some(best);
@@ -518,7 +604,205 @@ pub(crate) fn run<M: Model>(
             report.cost = fnorm * fnorm;
             (x, report)
         }
-    })
+    }
+}
+
+/// `max_j |(Jᵀe)_j| / (‖J_j‖ ‖e‖)` over the non-zero columns, from `J`.
+fn gnorm_dense(jac: &DMatrix<f64>, f: &[f64], fnorm: f64) -> f64 {
+    if fnorm == 0.0 {
+        return 0.0;
+    }
+    jac.column_iter()
+        .map(|c| {
+            let cn = norm(c.as_slice());
+            if cn == 0.0 { 0.0 } else { (c.iter().zip(f).map(|(a, b)| a * (b / fnorm)).sum::<f64>() / cn).abs() }
+        })
+        .fold(0.0, f64::max)
+}
+
+/// The step `δ` minimising `‖J δ + e‖` within `‖δ‖ ≤ Δ`, from the thin SVD
+/// `J = U S Vᵀ` (`uf = Uᵀ e`), and its `α` (`(JᵀJ + α I) δ = −Jᵀe`): the
+/// Gauss-Newton step where `J` has full column rank and that step is
+/// inside, otherwise Newton's method on `‖δ(α)‖ − Δ` safeguarded in a bracket (Moré & Sorensen 1983),
+/// to 1 % of Δ in at most 10 steps, the result scaled onto the boundary. `alpha` is the last call's `α`, a warm start.
+fn svd_step(uf: &[f64], s: &[f64], v: &DMatrix<f64>, m: usize, delta: f64, alpha: Option<f64>) -> (Vec<f64>, f64) {
+    let n = v.nrows();
+    let combine =
+        |w: &[f64]| -> Vec<f64> { (0..n).map(|i| -(0..s.len()).map(|k| v[(i, k)] * w[k]).sum::<f64>()).collect() };
+    let smax = s.iter().fold(0.0f64, |a, &b| a.max(b));
+    let smin = s.iter().fold(f64::INFINITY, |a, &b| a.min(b));
+    let full_rank = m >= n && s.len() == n && smin > f64::EPSILON * m as f64 * smax;
+    // Rank-deficient, the step goes to the boundary as trf's does, and the
+    // ratio test shrinks the region; the minimum-norm Gauss-Newton step
+    // instead loses Box 3-D from 100·x₀.
+    if full_rank {
+        let p = combine(&uf.iter().zip(s).map(|(u, s)| u / s).collect::<Vec<_>>());
+        if norm(&p) <= delta {
+            return (p, 0.0);
+        }
+    }
+    let suf: Vec<f64> = uf.iter().zip(s).map(|(u, s)| u * s).collect();
+    // φ(α) = ‖δ(α)‖ − Δ and φ'(α).
+    let phi = |a: f64| {
+        let pn = norm(&suf.iter().zip(s).map(|(u, s)| u / (s * s + a)).collect::<Vec<_>>());
+        let d: f64 = suf.iter().zip(s).map(|(u, s)| u * u / (s * s + a).powi(3)).sum();
+        (pn - delta, -d / pn)
+    };
+    let mut upper = norm(&suf) / delta;
+    let mut lower = if full_rank {
+        let (p, dp) = phi(0.0);
+        -p / dp
+    } else {
+        0.0
+    };
+    let guess = |lower: f64, upper: f64| (1e-3 * upper).max((lower * upper).sqrt());
+    let mut a = match alpha {
+        Some(a) if full_rank || a != 0.0 => a,
+        _ => guess(lower, upper),
+    };
+    for _ in 0..10 {
+        if a < lower || a > upper {
+            a = guess(lower, upper);
+        }
+        let (p, dp) = phi(a);
+        if p < 0.0 {
+            upper = a;
+        }
+        let ratio = p / dp;
+        lower = lower.max(a - ratio);
+        a -= (p + delta) * ratio / delta;
+        if p.abs() < 0.01 * delta {
+            break;
+        }
+    }
+    let mut p = combine(&suf.iter().zip(s).map(|(u, s)| u / (s * s + a)).collect::<Vec<_>>());
+    let pn = norm(&p);
+    if pn > 0.0 && pn.is_finite() {
+        p.iter_mut().for_each(|x| *x *= delta / pn);
+    }
+    (p, a)
+}
+
+/// [`RegionMethod::Svd`]'s iteration.
+fn run_svd<M: Model>(
+    cfg: &LevenbergMarquardt,
+    tr: TrustRegion,
+    model: &mut M,
+    initial: &[f64],
+) -> Option<(Vec<f64>, Report)> {
+    let start = Instant::now();
+    let mut x = initial.to_vec();
+    let (mut fvec, mut jac) = model.dense_linearize(&x)?;
+    let m = fvec.len();
+    let mut report = Report::at_start(fvec.iter().map(|v| v * v).sum(), 0.0, start);
+    if !finite(&fvec, &jac) {
+        return Some((x, report));
+    }
+    let mut cost = report.initial_cost;
+    // Unscaled, a sum of squares that overflows has no usable gradient measure.
+    if !cost.is_finite() {
+        return Some((x, report));
+    }
+    let mut val: Option<Best> = model.validation_cost(&x).map(|v| (v, x.clone(), cost, 0, 0));
+    push_trace(&mut report, start, 0, 0.0, cost, val.as_ref().map(|v| v.0));
+    let xn = norm(&x);
+    let mut delta = tr.factor * if xn == 0.0 { 1.0 } else { xn };
+    let mut alpha = None;
+    let mut iteration = 0usize;
+    let stop = 'outer: loop {
+        report.gradient = gnorm_dense(&jac, &fvec, cost.sqrt());
+        if cost <= cfg.goal || report.gradient <= cfg.gradient_tolerance {
+            break Stop::Gradient;
+        }
+        if iteration >= cfg.max_iterations {
+            break Stop::MaxIterations;
+        }
+        let svd = jac.clone().svd(true, true);
+        let (Some(u), Some(vt)) = (svd.u.as_ref(), svd.v_t.as_ref()) else {
+            break Stop::NoProgress;
+        };
+        let s = svd.singular_values.as_slice();
+        if !s.iter().all(|v| v.is_finite()) {
+            break Stop::NoProgress;
+        }
+        let uf: Vec<f64> = u.column_iter().map(|c| c.iter().zip(&fvec).map(|(a, b)| a * b).sum()).collect();
+        let v = vt.transpose();
+        // The inner loop: shrink the region until the cost decreases.
+        loop {
+            let (step, a) = svd_step(&uf, s, &v, m, delta, alpha);
+            // −(2 eᵀJ δ + ‖J δ‖²): the reduction of ‖e‖² the linear model predicts.
+            let jd = &jac * DVector::from_column_slice(&step);
+            let predicted = -(2.0 * jd.iter().zip(&fvec).map(|(a, b)| a * b).sum::<f64>() + jd.norm_squared());
+            let trial: Vec<f64> = x.iter().zip(&step).map(|(a, b)| a + b).collect();
+            let step_norm = norm(&step);
+            let f1 = model.dense_residuals(&trial).unwrap_or_default();
+            report.evaluations += 1;
+            let cost1 = if f1.is_empty() { f64::INFINITY } else { f1.iter().map(|v| v * v).sum::<f64>() };
+            let mut accepted = false;
+            let mut done = false;
+            if cost1.is_finite() {
+                let actual = cost - cost1;
+                let ratio = if predicted > 0.0 {
+                    actual / predicted
+                } else if predicted == 0.0 && actual == 0.0 {
+                    1.0
+                } else {
+                    0.0
+                };
+                let new_delta = if ratio < 0.25 {
+                    0.25 * step_norm
+                } else if ratio > 0.75 && step_norm > 0.95 * delta {
+                    2.0 * delta
+                } else {
+                    delta
+                };
+                done = (actual.abs() < tr.ftol * cost && ratio > 0.25)
+                    || step_norm < cfg.step_tolerance * (cfg.step_tolerance + norm(&x));
+                alpha = Some(a * delta / new_delta);
+                delta = new_delta;
+                if actual > 0.0 {
+                    match model.dense_linearize(&trial) {
+                        Some((f, j)) if finite(&f, &j) => {
+                            x = trial;
+                            fvec = f;
+                            jac = j;
+                            cost = cost1;
+                            report.jacobian_evaluations += 1;
+                            iteration += 1;
+                            accepted = true;
+                            let v = model.validation_cost(&x);
+                            push_trace(&mut report, start, iteration, a, cost, v);
+                            if let Some(best) = validate(&mut val, v, &x, cost, iteration, cfg.max_fail) {
+                                break 'outer Stop::Validation(best);
+                            }
+                        }
+                        // A point whose Jacobian is not finite is refused: a smaller region.
+                        _ => {
+                            report.jacobian_evaluations += 1;
+                            delta = 0.25 * step_norm;
+                        }
+                    }
+                }
+            } else {
+                delta = 0.25 * step_norm;
+            }
+            if done || delta <= f64::EPSILON * norm(&x) || !delta.is_finite() {
+                break 'outer Stop::NoProgress;
+            }
+            if report.evaluations >= cfg.max_evaluations {
+                break 'outer Stop::MaxEvaluations;
+            }
+            if cfg.time_budget.is_some_and(|b| start.elapsed() >= b) {
+                break 'outer Stop::TimeBudget;
+            }
+            if accepted {
+                break;
+            }
+        }
+    };
+    report.iterations = iteration;
+    report.lambda = alpha.unwrap_or(0.0);
+    Some(finish(cfg, model, stop, x, &fvec, &jac, val, report, start))
 }
 
 #[cfg(test)]
@@ -587,5 +871,61 @@ mod tests {
             assert!(x.iter().all(|v| v.is_finite()), "{x:?}");
             assert!(norm(&x) <= 1.1 * radius, "{} vs {radius}", norm(&x));
         }
+    }
+
+    /// The SVD step of `J`, `e` for radius `delta`.
+    fn svd_step_of(j: &DMatrix<f64>, e: &[f64], delta: f64) -> (Vec<f64>, f64) {
+        let svd = j.clone().svd(true, true);
+        let u = svd.u.unwrap();
+        let uf: Vec<f64> = u.column_iter().map(|c| c.iter().zip(e).map(|(a, b)| a * b).sum()).collect();
+        svd_step(&uf, svd.singular_values.as_slice(), &svd.v_t.unwrap().transpose(), j.nrows(), delta, None)
+    }
+
+    fn model_norm(j: &DMatrix<f64>, e: &[f64], p: &[f64]) -> f64 {
+        (j * DVector::from_column_slice(p) + DVector::from_column_slice(e)).norm()
+    }
+
+    #[test]
+    fn the_svd_step_is_gauss_newton_inside_and_beats_the_cauchy_point_on_the_boundary() {
+        let j = DMatrix::from_row_slice(3, 2, &[1.0, 2.0, 3.0, 4.0, 5.0, 7.0]);
+        let e = [1.0, -2.0, 0.5];
+        let (gn, alpha) = svd_step_of(&j, &e, 1e9);
+        assert_eq!(alpha, 0.0);
+        let jte = j.transpose() * DVector::from_column_slice(&e);
+        let lhs = j.transpose() * &j * DVector::from_column_slice(&gn);
+        assert!((lhs + &jte).norm() < 1e-10 * jte.norm(), "the normal equations");
+        for delta in [1e-3, 0.05, 0.3 * norm(&gn)] {
+            let (p, alpha) = svd_step_of(&j, &e, delta);
+            assert!(alpha > 0.0 && (norm(&p) - delta).abs() <= 1e-12 * delta, "{delta}: |p| = {}", norm(&p));
+            // The Cauchy point: steepest descent to the boundary.
+            let g = jte.normalize() * -delta;
+            assert!(model_norm(&j, &e, &p) <= model_norm(&j, &e, g.as_slice()) + 1e-15, "{delta}");
+            // Nearly the α of the damped normal equations (Newton stops at 1 % of Δ).
+            let damped = j.transpose() * &j + DMatrix::identity(2, 2) * alpha;
+            let lhs = damped * DVector::from_column_slice(&p);
+            assert!((lhs + &jte).norm() < 0.05 * jte.norm(), "{delta}");
+        }
+    }
+
+    #[test]
+    fn the_svd_step_of_a_rank_deficient_jacobian_is_finite_on_the_boundary_and_leaves_a_dead_column_alone() {
+        // Column 2 is twice column 1; column 3 is zero.
+        let j = DMatrix::from_row_slice(3, 3, &[1.0, 2.0, 0.0, 2.0, 4.0, 0.0, 3.0, 6.0, 0.0]);
+        let e = [1.0, 1.0, 1.0];
+        for delta in [1e-3, 1.0, 1e3] {
+            let (p, _) = svd_step_of(&j, &e, delta);
+            assert!(p.iter().all(|v| v.is_finite()) && (norm(&p) - delta).abs() <= 1e-12 * delta, "{p:?}");
+            assert!(p[2].abs() <= 1e-12 * delta, "{p:?}");
+            // Downhill, along −Jᵀe = −(6, 12, 0).
+            assert!(p[0] < 0.0 && (p[1] / p[0] - 2.0).abs() < 1e-9, "{p:?}");
+        }
+        // Short enough, the step decreases the model.
+        let (p, _) = svd_step_of(&j, &e, 0.1);
+        assert!(model_norm(&j, &e, &p) < norm(&e));
+        // Fewer residuals than parameters, the minimum-norm step (length 2) outside.
+        let wide = DMatrix::from_row_slice(1, 2, &[3.0, 4.0]);
+        let (p, alpha) = svd_step_of(&wide, &[10.0], 1.0);
+        assert!(alpha > 0.0 && (norm(&p) - 1.0).abs() < 1e-12, "{p:?}");
+        assert!((p[0] / p[1] - 0.75).abs() < 1e-9, "along Jᵀ: {p:?}");
     }
 }
