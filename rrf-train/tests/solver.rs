@@ -479,3 +479,34 @@ fn a_start_whose_cost_overflows_goes_to_the_trust_region() {
     assert!(r.fallback_used && r.was_successful(), "{:?}", r.termination);
     assert!((p[0] - 1.0).abs() < 1e-12, "{p:?}");
 }
+
+/// The unscaled SVD trust region alone reports as the other methods do:
+/// it converges on Rosenbrock, returns the best validation point, keeps its
+/// limits, and refuses a start whose sum of squares overflows.
+#[test]
+fn the_svd_trust_region_reports_as_the_other_methods() {
+    let svd = || LevenbergMarquardt::minpack().with_trust_region(Some(TrustRegion::svd()));
+    let (p, r) = svd().minimize(&mut rosenbrock(1.0, 1.0), &[-1.2, 1.0]).unwrap();
+    assert!(r.was_successful(), "{:?}", r.termination);
+    assert!((p[0] - 1.0).abs() < 1e-10 && (p[1] - 1.0).abs() < 1e-10, "{p:?}");
+    assert_eq!(r.trace.len(), r.iterations + 1);
+    assert!(r.trace.windows(2).all(|w| w[1].cost < w[0].cost), "only decreases are accepted");
+
+    let mut problem = WithValidation { inner: rosenbrock(1.0, 1.0), seen: RefCell::new(Vec::new()) };
+    let (p, r) = svd().with_max_fail(2).minimize(&mut problem, &[-1.2, 1.0]).unwrap();
+    let seen = problem.seen.borrow();
+    let (best_p, best_v) = seen.iter().min_by(|a, b| a.1.total_cmp(&b.1)).unwrap();
+    assert!(matches!(r.termination, Termination::ValidationStop { .. }), "{:?}", r.termination);
+    assert_eq!((&p, r.validation_cost), (best_p, Some(*best_v)));
+
+    let mut problem = rosenbrock(1.0, 1.0);
+    let (_, r) = svd().with_max_iterations(2).minimize(&mut problem, &[-1.2, 1.0]).unwrap();
+    assert_eq!((r.termination, r.iterations), (Termination::MaxIterations, 2));
+    let (_, r) = svd().with_max_evaluations(3).minimize(&mut problem, &[-1.2, 1.0]).unwrap();
+    assert_eq!((r.termination, r.evaluations), (Termination::MaxEvaluations, 3));
+
+    let mut overflow =
+        Fns { n: 1, m: 2, e: Box::new(|p, e| e.fill((p[0] - 1.0) * 1e200)), j: Box::new(|_, j| j.fill(1e200)) };
+    let (p, r) = svd().minimize(&mut overflow, &[3.0]).unwrap();
+    assert_eq!((r.termination, p), (Termination::NonFiniteStart, vec![3.0]));
+}
