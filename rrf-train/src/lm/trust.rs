@@ -623,8 +623,10 @@ fn gnorm_dense(jac: &DMatrix<f64>, f: &[f64], fnorm: f64) -> f64 {
 /// The step `δ` minimising `‖J δ + e‖` within `‖δ‖ ≤ Δ`, from the thin SVD
 /// `J = U S Vᵀ` (`uf = Uᵀ e`), and its `α` (`(JᵀJ + α I) δ = −Jᵀe`): the
 /// Gauss-Newton step where `J` has full column rank and that step is
-/// inside, otherwise Newton's method on `‖δ(α)‖ − Δ` safeguarded in a bracket (Moré & Sorensen 1983),
-/// to 1 % of Δ in at most 10 steps, the result scaled onto the boundary. `alpha` is the last call's `α`, a warm start.
+/// inside, otherwise Newton's method on `‖δ(α)‖ − Δ` safeguarded in a
+/// bracket (Moré & Sorensen 1983), to 1 % of Δ in at most 10 steps, the
+/// result scaled onto the boundary. `alpha` is the last call's `α`, a warm
+/// start.
 fn svd_step(uf: &[f64], s: &[f64], v: &DMatrix<f64>, m: usize, delta: f64, alpha: Option<f64>) -> (Vec<f64>, f64) {
     let n = v.nrows();
     let combine =
