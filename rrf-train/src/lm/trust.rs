@@ -417,6 +417,17 @@ fn push_trace(report: &mut Report, start: Instant, iteration: usize, lambda: f64
     });
 }
 
+/// The evaluation and time limits, checked after each trial step.
+fn limit(cfg: &LevenbergMarquardt, report: &Report, start: Instant) -> Option<Stop> {
+    if report.evaluations >= cfg.max_evaluations {
+        Some(Stop::MaxEvaluations)
+    } else if cfg.time_budget.is_some_and(|b| start.elapsed() >= b) {
+        Some(Stop::TimeBudget)
+    } else {
+        None
+    }
+}
+
 fn run_minpack<M: Model>(
     cfg: &LevenbergMarquardt,
     tr: TrustRegion,
@@ -535,11 +546,8 @@ fn run_minpack<M: Model>(
             {
                 break 'outer Stop::NoProgress;
             }
-            if report.evaluations >= cfg.max_evaluations {
-                break 'outer Stop::MaxEvaluations;
-            }
-            if cfg.time_budget.is_some_and(|b| start.elapsed() >= b) {
-                break 'outer Stop::TimeBudget;
+            if let Some(stop) = limit(cfg, &report, start) {
+                break 'outer stop;
             }
             if accepted {
                 break;
@@ -791,11 +799,8 @@ fn run_svd<M: Model>(
             if done || delta <= f64::EPSILON * norm(&x) || !delta.is_finite() {
                 break 'outer Stop::NoProgress;
             }
-            if report.evaluations >= cfg.max_evaluations {
-                break 'outer Stop::MaxEvaluations;
-            }
-            if cfg.time_budget.is_some_and(|b| start.elapsed() >= b) {
-                break 'outer Stop::TimeBudget;
+            if let Some(stop) = limit(cfg, &report, start) {
+                break 'outer stop;
             }
             if accepted {
                 break;
