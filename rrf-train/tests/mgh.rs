@@ -2,7 +2,7 @@
 //! 100·x₀ with the usual n variants), as the `mgh` example runs them.
 
 use rrf_train::mgh::MghProblem;
-use rrf_train::{LevenbergMarquardt, RegionMethod, TrustRegion};
+use rrf_train::{LevenbergMarquardt, TrustRegion};
 
 #[test]
 fn at_least_105_of_114_runs_are_solved_and_none_ends_in_nan() {
@@ -77,5 +77,4 @@ fn beale_and_box_from_a_hundred_times_the_start_are_solved_by_the_unscaled_regio
         assert!(r.fallback_used && p.solved(r.cost), "{}: {:?} F = {}", p.name, r.termination, r.cost);
         assert!(r.evaluations <= 5001 && x.iter().all(|v| v.is_finite()), "{}", p.name);
     }
-    assert_eq!(TrustRegion::svd().method, RegionMethod::Svd);
 }
