@@ -15,10 +15,13 @@
 
 use glam::{Vec3, Vec4};
 
-use crate::ray::{Ray, ShearedRay, TriangleHit};
+use crate::ray::{Ray, ShearedRay, Tri4, TriangleHit};
 
 const BINS: usize = 16;
-const MAX_LEAF: usize = 2;
+/// Triangles tested at once ([`Tri4`]); leaves hold a multiple of them.
+const LANES: usize = 4;
+/// A leaf's triangles unless the SAH splits it further: one [`Tri4`].
+const MAX_LEAF: usize = LANES;
 /// Binary levels after which a node becomes a leaf (unless it holds more
 /// than a leaf can count: then 16 more levels at most).
 const MAX_DEPTH: usize = 64;
@@ -83,9 +86,10 @@ struct Node {
     lo: [Vec4; 3],
     /// Upper corners.
     hi: [Vec4; 3],
-    /// An interior child's node index, or a leaf child's first triangle.
+    /// An interior child's node index, or a leaf child's first block of
+    /// four triangles.
     child: [u32; 4],
-    /// A leaf child's number of triangles, 0 for an interior child.
+    /// A leaf child's number of blocks, 0 for an interior child.
     count: [u16; 4],
     /// Bit `k` set when child `k` exists.
     mask: u32,
@@ -100,7 +104,8 @@ pub struct Hit {
     pub at: TriangleHit,
 }
 
-/// A 4-wide BVH that owns a copy of the triangles in traversal order.
+/// A 4-wide BVH that owns a copy of the triangles in traversal order, in
+/// blocks of four that a leaf tests at once.
 ///
 /// Built as a binary SAH tree (subtrees of 4096 triangles or more in
 /// parallel on the current rayon pool; the result does not depend on the
@@ -112,8 +117,13 @@ pub struct Hit {
 #[derive(Debug, Clone)]
 pub struct Bvh {
     nodes: Vec<Node>,
-    triangles: Vec<[Vec3; 3]>,
-    ids: Vec<u32>,
+    /// The leaves' triangles, four to a block (a leaf's last block repeats
+    /// its first triangle in the lanes it does not fill).
+    blocks: Vec<Tri4>,
+    /// The triangle of each block lane, in the order given to [`Bvh::build`].
+    ids: Vec<[u32; LANES]>,
+    /// Number of triangles.
+    len: usize,
     bounds: Bounds,
     /// Levels of 4-wide nodes (1 for the root alone).
     depth: usize,
@@ -160,24 +170,32 @@ impl Bvh {
                 Item { bounds, centre: bounds.centre(), id: i as u32 }
             })
             .collect();
-        let mut bvh =
-            Self { nodes: Vec::new(), triangles: Vec::new(), ids: Vec::new(), bounds: Bounds::EMPTY, depth: 0 };
+        let mut bvh = Self {
+            nodes: Vec::new(),
+            blocks: Vec::new(),
+            ids: Vec::new(),
+            len: triangles.len(),
+            bounds: Bounds::EMPTY,
+            depth: 0,
+        };
         if items.is_empty() {
             return bvh;
         }
         let tree = build_tree(&mut items, 0, 0);
         bvh.bounds = *tree.bounds();
-        bvh.nodes.reserve(items.len() / 2);
-        bvh.depth = collapse(&tree, &mut bvh.nodes).1;
-        bvh.ids = items.iter().map(|it| it.id).collect();
-        bvh.triangles = bvh.ids.iter().map(|&i| triangles[i as usize]).collect();
+        bvh.nodes.reserve(items.len() / 4);
+        bvh.blocks.reserve(items.len() / 3);
+        bvh.ids.reserve(items.len() / 3);
+        let order: Vec<u32> = items.iter().map(|it| it.id).collect();
+        let mut leaves = Leaves { order: &order, triangles, blocks: &mut bvh.blocks, ids: &mut bvh.ids };
+        bvh.depth = collapse(&tree, &mut bvh.nodes, &mut leaves).1;
         bvh
     }
 
     /// Number of triangles.
     #[must_use]
     pub fn len(&self) -> usize {
-        self.ids.len()
+        self.len
     }
 
     /// Number of (4-wide) nodes.
@@ -189,7 +207,7 @@ impl Bvh {
     /// Whether there are no triangles.
     #[must_use]
     pub fn is_empty(&self) -> bool {
-        self.ids.is_empty()
+        self.len == 0
     }
 
     /// The box around everything.
@@ -203,10 +221,10 @@ impl Bvh {
     pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<Hit> {
         let mut best: Option<Hit> = None;
         let mut t_max = t_max;
-        self.traverse(ray, t_max, |sheared, slot| {
-            if let Some(at) = sheared.intersect(&self.triangles[slot], t_max) {
+        self.traverse(ray, t_max, |sheared, block| {
+            if let Some((lane, at)) = sheared.intersect4(&self.blocks[block], t_max) {
                 t_max = at.t;
-                best = Some(Hit { triangle: self.ids[slot], at });
+                best = Some(Hit { triangle: self.ids[block][lane], at });
             }
             (t_max, false)
         });
@@ -217,15 +235,15 @@ impl Bvh {
     #[must_use]
     pub fn occluded(&self, ray: &Ray, t_max: f32) -> bool {
         let mut hit = false;
-        self.traverse(ray, t_max, |sheared, slot| {
-            hit = sheared.intersect(&self.triangles[slot], t_max).is_some();
+        self.traverse(ray, t_max, |sheared, block| {
+            hit = sheared.hits4(&self.blocks[block], t_max);
             (t_max, hit)
         });
         hit
     }
 
-    /// Visits the triangles of every leaf whose box the ray enters before
-    /// `t_max`, nearest box first. `visit(ray, slot)` returns the current
+    /// Visits the blocks of every leaf whose box the ray enters before
+    /// `t_max`, nearest box first. `visit(ray, block)` returns the current
     /// `t_max` and whether to stop.
     #[inline]
     fn traverse(&self, ray: &Ray, t_max: f32, visit: impl FnMut(&ShearedRay, usize) -> (f32, bool)) {
@@ -259,8 +277,8 @@ impl Bvh {
         loop {
             if current.count > 0 {
                 let start = current.child as usize;
-                for slot in start..start + usize::from(current.count) {
-                    let (t, stop) = visit(&sheared, slot);
+                for block in start..start + usize::from(current.count) {
+                    let (t, stop) = visit(&sheared, block);
                     if stop {
                         return;
                     }
@@ -288,7 +306,14 @@ impl Bvh {
                         current = entry(k);
                         continue;
                     }
-                    // Several: sorted by entry distance, nearest first.
+                    // Several: their memory is fetched while they are
+                    // sorted by entry distance, nearest first.
+                    self.prefetch(entry(k));
+                    let mut rest = hits;
+                    while rest != 0 {
+                        self.prefetch(entry(rest.trailing_zeros() as usize));
+                        rest &= rest - 1;
+                    }
                     let mut sorted = [entry(k); 4];
                     let mut n = 1;
                     while hits != 0 {
@@ -326,6 +351,30 @@ impl Bvh {
     }
 }
 
+impl Bvh {
+    /// Asks for the cache line that visiting `e` reads first (a hint: a
+    /// traversal of a tree larger than the cache waits mostly on memory).
+    #[inline(always)]
+    fn prefetch(&self, e: Entry) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+            let p: *const i8 = if e.count > 0 {
+                self.blocks.as_ptr().wrapping_add(e.child as usize).cast()
+            } else {
+                self.nodes.as_ptr().wrapping_add(e.child as usize).cast()
+            };
+            // SAFETY: a prefetch reads nothing and cannot fault, whatever the address.
+            #[allow(unsafe_code)]
+            unsafe {
+                _mm_prefetch::<_MM_HINT_T0>(p);
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = e;
+    }
+}
+
 /// `1 + 2γ(3)`, the robust slab test's widening of the exit distance.
 const WIDEN: f32 = 1.0 + 2.0 * 3.0 * f32::EPSILON;
 
@@ -355,9 +404,35 @@ fn build_tree(items: &mut [Item], start: usize, depth: usize) -> Tree {
     Tree::Node { bounds, kids: Box::new((a, b)) }
 }
 
-/// Appends the 4-wide node for `tree` and those below it, depth first;
-/// returns its index and the number of levels from it down.
-fn collapse(tree: &Tree, nodes: &mut Vec<Node>) -> (u32, usize) {
+/// Where [`collapse`] puts the leaves' triangles.
+struct Leaves<'a> {
+    /// The builder's item order: item `i` is triangle `order[i]`.
+    order: &'a [u32],
+    triangles: &'a [[Vec3; 3]],
+    blocks: &'a mut Vec<Tri4>,
+    ids: &'a mut Vec<[u32; LANES]>,
+}
+
+impl Leaves<'_> {
+    /// Appends the blocks of items `start..start + count`; returns the
+    /// first block's index and the number of blocks.
+    fn push(&mut self, start: u32, count: u16) -> (u32, u16) {
+        let first = self.blocks.len() as u32;
+        let items = &self.order[start as usize..start as usize + usize::from(count)];
+        for chunk in items.chunks(LANES) {
+            // Lanes past the last triangle repeat the first.
+            let ids: [u32; LANES] = std::array::from_fn(|k| chunk.get(k).copied().unwrap_or(chunk[0]));
+            self.blocks.push(Tri4::new(&ids.map(|i| self.triangles[i as usize])));
+            self.ids.push(ids);
+        }
+        (first, (self.blocks.len() as u32 - first) as u16)
+    }
+}
+
+/// Appends the 4-wide node for `tree` and those below it, depth first
+/// (and their leaves' blocks to `leaves`); returns its index and the
+/// number of levels from it down.
+fn collapse(tree: &Tree, nodes: &mut Vec<Node>, leaves: &mut Leaves<'_>) -> (u32, usize) {
     let index = nodes.len();
     let empty = Vec4::ZERO;
     nodes.push(Node { lo: [empty; 3], hi: [empty; 3], child: [0; 4], count: [0; 4], mask: 0 });
@@ -388,11 +463,10 @@ fn collapse(tree: &Tree, nodes: &mut Vec<Node>) -> (u32, usize) {
         }
         match kid {
             Tree::Leaf { start, count, .. } => {
-                node.child[k] = *start;
-                node.count[k] = *count;
+                (node.child[k], node.count[k]) = leaves.push(*start, *count);
             }
             Tree::Node { .. } => {
-                let (child, below) = collapse(kid, nodes);
+                let (child, below) = collapse(kid, nodes, leaves);
                 node.child[k] = child;
                 depth = depth.max(below + 1);
             }
@@ -403,6 +477,17 @@ fn collapse(tree: &Tree, nodes: &mut Vec<Node>) -> (u32, usize) {
     node.hi = hi.map(Vec4::from_array);
     nodes[index] = node;
     (index as u32, depth)
+}
+
+/// A 4-wide node's box test against one leaf block's test, in the SAH
+/// (measured on the breakfast room: 0.02–0.3 render alike, 0.6 slower).
+const NODE_COST: f32 = 0.125;
+
+/// Blocks of four that `n` triangles fill: the SAH counts the cost of a
+/// leaf in block tests.
+#[inline]
+fn blocks(n: usize) -> f32 {
+    n.div_ceil(LANES) as f32
 }
 
 /// The best binned-SAH split of `items` (reordered in place) over the three
@@ -447,19 +532,18 @@ fn sah_split(items: &mut [Item], bounds: &Bounds) -> Option<usize> {
             if left_n == 0 || right_n == 0 {
                 continue;
             }
-            let cost = left_box.area() * left_n as f32 + right_area * right_n as f32;
+            let cost = left_box.area() * blocks(left_n) + right_area * blocks(right_n);
             if cost < best.0 {
                 best = (cost, axis, k);
             }
         }
     }
-    // Traversal costs about an eighth of a triangle test per box; a small
-    // node whose best split does not pay for itself stays a leaf.
+    // A small node whose best split does not pay for itself stays a leaf.
     if !best.0.is_finite() {
         return Some(items.len() / 2);
     }
-    let split_cost = 0.125 + best.0 / bounds.area().max(f32::MIN_POSITIVE);
-    if split_cost >= items.len() as f32 && items.len() <= 4 * MAX_LEAF {
+    let split_cost = NODE_COST + best.0 / bounds.area().max(f32::MIN_POSITIVE);
+    if split_cost >= blocks(items.len()) && items.len() <= 4 * MAX_LEAF {
         return None;
     }
     let (_, axis, last) = best;

@@ -1,6 +1,6 @@
 //! Rays and ray–triangle intersection.
 
-use glam::Vec3;
+use glam::{BVec4A, Vec3, Vec4};
 
 /// A ray `origin + t · dir`, `t > 0`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -134,6 +134,124 @@ impl ShearedRay {
     }
 }
 
+/// Four triangles, one coordinate per vector (`v[vertex][axis]`, lane `k`
+/// is triangle `k`), for [`ShearedRay::intersect4`]: a BVH leaf tests its
+/// triangles four at a time, as Embree's `Triangle4` leaves do (Wald et al.,
+/// "Embree: A Kernel Framework for Efficient CPU Ray Tracing", ACM TOG 33(4),
+/// 2014).
+#[derive(Debug, Clone, Copy)]
+#[repr(C, align(16))]
+pub(crate) struct Tri4 {
+    pub(crate) v: [[Vec4; 3]; 3],
+}
+
+impl Tri4 {
+    /// Four triangles in lanes 0 to 3.
+    pub(crate) fn new(triangles: &[[Vec3; 3]; 4]) -> Self {
+        let mut v = [[[0.0f32; 4]; 3]; 3];
+        for (k, t) in triangles.iter().enumerate() {
+            for (j, p) in t.iter().enumerate() {
+                for a in 0..3 {
+                    v[j][a][k] = p[a];
+                }
+            }
+        }
+        Self { v: v.map(|vertex| vertex.map(Vec4::from_array)) }
+    }
+}
+
+impl ShearedRay {
+    /// [`ShearedRay::intersect`] on four triangles at once, lane by lane
+    /// the same arithmetic in the same order (so the same bits): the
+    /// nearest of their hits with `0 < t < t_max`, as the lane and the hit.
+    /// A tie goes to the lowest lane.
+    #[inline(always)]
+    #[must_use]
+    pub(crate) fn intersect4(&self, tri: &Tri4, t_max: f32) -> Option<(usize, TriangleHit)> {
+        let (t, ok, e, inv_det) = self.test4(tri, t_max)?;
+        let ts = t.to_array();
+        let mut mask = ok.bitmask();
+        let mut lane = mask.trailing_zeros() as usize;
+        mask &= mask - 1;
+        while mask != 0 {
+            let k = mask.trailing_zeros() as usize;
+            if ts[k] < ts[lane] {
+                lane = k;
+            }
+            mask &= mask - 1;
+        }
+        let inv = inv_det.to_array()[lane];
+        let at = |v: Vec4| v.to_array()[lane] * inv;
+        Some((lane, TriangleHit { t: ts[lane], b0: at(e[0]), b1: at(e[1]), b2: at(e[2]) }))
+    }
+
+    /// Whether any of the four triangles is hit with `0 < t < t_max`.
+    #[inline(always)]
+    #[must_use]
+    pub(crate) fn hits4(&self, tri: &Tri4, t_max: f32) -> bool {
+        self.test4(tri, t_max).is_some()
+    }
+
+    /// The four lanes' `t`, which lanes hit, their edge functions and
+    /// `1 / det`; `None` when no lane hits.
+    #[inline(always)]
+    fn test4(&self, tri: &Tri4, t_max: f32) -> Option<(Vec4, BVec4A, [Vec4; 3], Vec4)> {
+        let o = self.origin;
+        let (ox, oy, oz) = (Vec4::splat(o[self.kx]), Vec4::splat(o[self.ky]), Vec4::splat(o[self.kz]));
+        let (sx, sy) = (Vec4::splat(self.sx), Vec4::splat(self.sy));
+        let tr = |v: &[Vec4; 3]| {
+            let z = v[self.kz] - oz;
+            (v[self.kx] - ox + sx * z, v[self.ky] - oy + sy * z, z)
+        };
+        let (p0, p1, p2) = (tr(&tri.v[0]), tr(&tri.v[1]), tr(&tri.v[2]));
+        let mut e0 = p1.0 * p2.1 - p1.1 * p2.0;
+        let mut e1 = p2.0 * p0.1 - p2.1 * p0.0;
+        let mut e2 = p0.0 * p1.1 - p0.1 * p1.0;
+        let zero = Vec4::ZERO;
+        let on_edge = (e0.cmpeq(zero) | e1.cmpeq(zero) | e2.cmpeq(zero)).bitmask();
+        if on_edge != 0 {
+            // Exactly on an edge in f32: decide in f64 as Woop et al. do.
+            let w = |a: f32, b: f32, c: f32, d: f32| (f64::from(a) * f64::from(b) - f64::from(c) * f64::from(d)) as f32;
+            let [a0, a1, a2] = [p0.0, p1.0, p2.0].map(|v| v.to_array());
+            let [b0, b1, b2] = [p0.1, p1.1, p2.1].map(|v| v.to_array());
+            let (mut f0, mut f1, mut f2) = (e0.to_array(), e1.to_array(), e2.to_array());
+            for k in (0..4).filter(|k| on_edge & (1 << k) != 0) {
+                f0[k] = w(a1[k], b2[k], b1[k], a2[k]);
+                f1[k] = w(a2[k], b0[k], b2[k], a0[k]);
+                f2[k] = w(a0[k], b1[k], b0[k], a1[k]);
+            }
+            (e0, e1, e2) = (Vec4::from_array(f0), Vec4::from_array(f1), Vec4::from_array(f2));
+        }
+        let neg = e0.cmplt(zero) | e1.cmplt(zero) | e2.cmplt(zero);
+        let pos = e0.cmpgt(zero) | e1.cmpgt(zero) | e2.cmpgt(zero);
+        let det = e0 + e1 + e2;
+        let sz = Vec4::splat(self.sz);
+        let (z0, z1, z2) = (p0.2 * sz, p1.2 * sz, p2.2 * sz);
+        let t_scaled = e0 * z0 + e1 * z1 + e2 * z2;
+        let bound = Vec4::splat(t_max) * det;
+        let behind_neg = det.cmplt(zero) & (t_scaled.cmpge(zero) | t_scaled.cmplt(bound));
+        let behind_pos = det.cmpgt(zero) & (t_scaled.cmple(zero) | t_scaled.cmpgt(bound));
+        let ok = !((neg & pos) | det.cmpeq(zero) | behind_neg | behind_pos);
+        if !ok.any() {
+            return None;
+        }
+        let inv_det = Vec4::ONE / det;
+        let t = t_scaled * inv_det;
+        // Conservative bound on the error of t (pbrt-v4 §6.5.3).
+        let max_z = z0.abs().max(z1.abs()).max(z2.abs());
+        let max_x = p0.0.abs().max(p1.0.abs()).max(p2.0.abs());
+        let max_y = p0.1.abs().max(p1.1.abs()).max(p2.1.abs());
+        let delta_z = gamma(3) * max_z;
+        let delta_x = gamma(5) * (max_x + max_z);
+        let delta_y = gamma(5) * (max_y + max_z);
+        let delta_e = 2.0 * (gamma(2) * max_x * max_y + delta_y * max_x + delta_x * max_y);
+        let max_e = e0.abs().max(e1.abs()).max(e2.abs());
+        let delta_t = 3.0 * (gamma(3) * max_e * max_z + delta_e * max_z + delta_z * max_e) * inv_det.abs();
+        let ok = ok & t.cmpgt(delta_t);
+        ok.any().then_some((t, ok, [e0, e1, e2], inv_det))
+    }
+}
+
 /// pbrt's `γ(n) = nε / (1 − nε)` with `ε` half the f32 machine epsilon.
 #[inline]
 fn gamma(n: i32) -> f32 {
@@ -196,7 +314,71 @@ mod tests {
         assert!(sr.intersect(&a, 2.0).is_some() || sr.intersect(&b, 2.0).is_some());
     }
 
+    /// Each lane's scalar test, and the nearest of them (the lowest lane of
+    /// a tie), as [`ShearedRay::intersect4`] should find.
+    fn scalar4(sr: &ShearedRay, tris: &[[Vec3; 3]; 4], t_max: f32) -> Option<(usize, TriangleHit)> {
+        let mut best: Option<(usize, TriangleHit)> = None;
+        for (k, t) in tris.iter().enumerate() {
+            if let Some(h) = sr.intersect(t, t_max) {
+                if best.is_none_or(|(_, b)| h.t < b.t) {
+                    best = Some((k, h));
+                }
+            }
+        }
+        best
+    }
+
+    fn bits(h: Option<(usize, TriangleHit)>) -> Option<(usize, [u32; 4])> {
+        h.map(|(k, h)| (k, [h.t, h.b0, h.b1, h.b2].map(f32::to_bits)))
+    }
+
+    /// Rays along the grid lines of triangles with integer vertices meet
+    /// edges and vertices exactly, where the test decides in f64.
+    #[test]
+    fn four_at_once_on_edges_and_vertices() {
+        let tris = [
+            [Vec3::new(0.0, 0.0, 0.0), Vec3::new(1.0, 0.0, 0.0), Vec3::new(0.0, 1.0, 0.0)],
+            [Vec3::new(1.0, 0.0, 0.0), Vec3::new(1.0, 1.0, 0.0), Vec3::new(0.0, 1.0, 0.0)],
+            [Vec3::new(0.0, 0.0, 1.0), Vec3::new(2.0, 0.0, 1.0), Vec3::new(0.0, 2.0, 1.0)],
+            [Vec3::new(-1.0, -1.0, 0.5), Vec3::new(1.0, -1.0, 0.5), Vec3::new(0.0, 1.0, 0.5)],
+        ];
+        let block = Tri4::new(&tris);
+        let mut edge_cases = 0;
+        for x in -4..=8 {
+            for y in -4..=8 {
+                let (x, y) = (x as f32 * 0.25, y as f32 * 0.25);
+                for dir in [-Vec3::Z, Vec3::Z] {
+                    let origin = Vec3::new(x, y, if dir.z < 0.0 { 3.0 } else { -3.0 });
+                    let sr = ShearedRay::new(&Ray::new(origin, dir));
+                    let want = scalar4(&sr, &tris, 10.0);
+                    assert_eq!(bits(sr.intersect4(&block, 10.0)), bits(want), "ray from {origin}");
+                    assert_eq!(sr.hits4(&block, 10.0), want.is_some());
+                    edge_cases += usize::from(x.fract() == 0.0 || y.fract() == 0.0);
+                }
+            }
+        }
+        assert!(edge_cases > 50);
+    }
+
     proptest! {
+        /// Four triangles at once give each lane's scalar result, bit for
+        /// bit, whether one lane or several are hit.
+        #[test]
+        fn four_at_once_as_one_by_one(
+            v in proptest::collection::vec(-2.0f32..2.0, 36),
+            o in proptest::array::uniform3(-3.0f32..3.0),
+            d in proptest::array::uniform3(-1.0f32..1.0),
+            t_max in 0.1f32..10.0,
+        ) {
+            prop_assume!(d.iter().any(|c| c.abs() > 1e-3));
+            let tris: [[Vec3; 3]; 4] =
+                std::array::from_fn(|k| std::array::from_fn(|j| Vec3::from_slice(&v[9 * k + 3 * j..])));
+            let sr = ShearedRay::new(&Ray::new(Vec3::from(o), Vec3::from(d)));
+            let want = scalar4(&sr, &tris, t_max);
+            prop_assert_eq!(bits(sr.intersect4(&Tri4::new(&tris), t_max)), bits(want));
+            prop_assert_eq!(sr.hits4(&Tri4::new(&tris), t_max), want.is_some());
+        }
+
         /// A ray through the shared edge of two triangles hits one of them:
         /// the test is watertight. The edge must not be a silhouette seen
         /// from the origin (one triangle facing the ray, the other facing
