@@ -319,10 +319,10 @@ mod tests {
     fn scalar4(sr: &ShearedRay, tris: &[[Vec3; 3]; 4], t_max: f32) -> Option<(usize, TriangleHit)> {
         let mut best: Option<(usize, TriangleHit)> = None;
         for (k, t) in tris.iter().enumerate() {
-            if let Some(h) = sr.intersect(t, t_max) {
-                if best.is_none_or(|(_, b)| h.t < b.t) {
-                    best = Some((k, h));
-                }
+            if let Some(h) = sr.intersect(t, t_max)
+                && best.is_none_or(|(_, b)| h.t < b.t)
+            {
+                best = Some((k, h));
             }
         }
         best
