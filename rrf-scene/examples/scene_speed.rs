@@ -167,8 +167,8 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-/// Seconds of one call of `f`: the best of 3 rounds of enough calls to last
-/// 0.3 s (one call at least), after one warm-up call.
+/// Seconds of one call of `f`: the best of 15 rounds of enough calls to
+/// last 0.1 s (one call at least), after one warm-up call.
 /// On a pool of one thread the clock is that thread's CPU time (Linux
 /// schedstat), so that time the machine gives to other processes does not
 /// count; otherwise wall time.
@@ -176,11 +176,13 @@ fn time_best(mut f: impl FnMut()) -> f64 {
     f();
     let t = Instant::now();
     let mut calls = 0u32;
-    while calls == 0 || t.elapsed().as_secs_f64() < 0.3 {
+    while calls == 0 || t.elapsed().as_secs_f64() < 0.1 {
         f();
         calls += 1;
     }
-    (0..3)
+    // Many short rounds: the best of them is what the other jobs of a
+    // shared machine disturb least.
+    (0..15)
         .map(|_| {
             let t = Clock::start();
             for _ in 0..calls {

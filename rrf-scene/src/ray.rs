@@ -117,17 +117,10 @@ impl ShearedRay {
         }
         let inv_det = 1.0 / det;
         let t = t_scaled * inv_det;
-        // Conservative bound on the error of t (pbrt-v4 §6.5.3).
         let max_z = z0.abs().max(z1.abs()).max(z2.abs());
         let max_x = p0.x.abs().max(p1.x.abs()).max(p2.x.abs());
         let max_y = p0.y.abs().max(p1.y.abs()).max(p2.y.abs());
-        let delta_z = gamma(3) * max_z;
-        let delta_x = gamma(5) * (max_x + max_z);
-        let delta_y = gamma(5) * (max_y + max_z);
-        let delta_e = 2.0 * (gamma(2) * max_x * max_y + delta_y * max_x + delta_x * max_y);
-        let max_e = e0.abs().max(e1.abs()).max(e2.abs());
-        let delta_t = 3.0 * (gamma(3) * max_e * max_z + delta_e * max_z + delta_z * max_e) * inv_det.abs();
-        if t <= delta_t {
+        if t <= t_error_bound([max_x, max_y, max_z], [e0, e1, e2], inv_det) {
             return None;
         }
         Some(TriangleHit { t, b0: e0 * inv_det, b1: e1 * inv_det, b2: e2 * inv_det })
@@ -168,9 +161,9 @@ impl ShearedRay {
     #[inline(always)]
     #[must_use]
     pub(crate) fn intersect4(&self, tri: &Tri4, t_max: f32) -> Option<(usize, TriangleHit)> {
-        let (t, ok, e, inv_det) = self.test4(tri, t_max)?;
-        let ts = t.to_array();
-        let mut mask = ok.bitmask();
+        let lanes = self.test4(tri, t_max)?;
+        let ts = lanes.t.to_array();
+        let mut mask = lanes.ok.bitmask();
         let mut lane = mask.trailing_zeros() as usize;
         mask &= mask - 1;
         while mask != 0 {
@@ -180,8 +173,9 @@ impl ShearedRay {
             }
             mask &= mask - 1;
         }
-        let inv = inv_det.to_array()[lane];
+        let inv = lanes.inv_det.to_array()[lane];
         let at = |v: Vec4| v.to_array()[lane] * inv;
+        let e = &lanes.e;
         Some((lane, TriangleHit { t: ts[lane], b0: at(e[0]), b1: at(e[1]), b2: at(e[2]) }))
     }
 
@@ -192,10 +186,9 @@ impl ShearedRay {
         self.test4(tri, t_max).is_some()
     }
 
-    /// The four lanes' `t`, which lanes hit, their edge functions and
-    /// `1 / det`; `None` when no lane hits.
+    /// The four lanes' test; `None` when no lane is hit.
     #[inline(always)]
-    fn test4(&self, tri: &Tri4, t_max: f32) -> Option<(Vec4, BVec4A, [Vec4; 3], Vec4)> {
+    fn test4(&self, tri: &Tri4, t_max: f32) -> Option<Lanes> {
         let o = self.origin;
         let (ox, oy, oz) = (Vec4::splat(o[self.kx]), Vec4::splat(o[self.ky]), Vec4::splat(o[self.kz]));
         let (sx, sy) = (Vec4::splat(self.sx), Vec4::splat(self.sy));
@@ -237,19 +230,68 @@ impl ShearedRay {
         }
         let inv_det = Vec4::ONE / det;
         let t = t_scaled * inv_det;
-        // Conservative bound on the error of t (pbrt-v4 §6.5.3).
-        let max_z = z0.abs().max(z1.abs()).max(z2.abs());
         let max_x = p0.0.abs().max(p1.0.abs()).max(p2.0.abs());
         let max_y = p0.1.abs().max(p1.1.abs()).max(p2.1.abs());
-        let delta_z = gamma(3) * max_z;
-        let delta_x = gamma(5) * (max_x + max_z);
-        let delta_y = gamma(5) * (max_y + max_z);
-        let delta_e = 2.0 * (gamma(2) * max_x * max_y + delta_y * max_x + delta_x * max_y);
-        let max_e = e0.abs().max(e1.abs()).max(e2.abs());
-        let delta_t = 3.0 * (gamma(3) * max_e * max_z + delta_e * max_z + delta_z * max_e) * inv_det.abs();
-        let ok = ok & t.cmpgt(delta_t);
-        ok.any().then_some((t, ok, [e0, e1, e2], inv_det))
+        let max_z = z0.abs().max(z1.abs()).max(z2.abs());
+        let ok = ok & t.cmpgt(t_error_bound([max_x, max_y, max_z], [e0, e1, e2], inv_det));
+        ok.any().then_some(Lanes { t, ok, e: [e0, e1, e2], inv_det })
     }
+}
+
+/// The lanes of [`ShearedRay::test4`].
+struct Lanes {
+    t: Vec4,
+    /// Lanes hit.
+    ok: BVec4A,
+    /// Edge functions.
+    e: [Vec4; 3],
+    inv_det: Vec4,
+}
+
+/// What [`t_error_bound`] needs of an f32 or of four.
+trait Real: Copy + std::ops::Add<Output = Self> + std::ops::Mul<Output = Self> {
+    fn abs(self) -> Self;
+    fn max(self, other: Self) -> Self;
+}
+
+impl Real for f32 {
+    #[inline(always)]
+    fn abs(self) -> Self {
+        f32::abs(self)
+    }
+    #[inline(always)]
+    fn max(self, other: Self) -> Self {
+        f32::max(self, other)
+    }
+}
+
+impl Real for Vec4 {
+    #[inline(always)]
+    fn abs(self) -> Self {
+        Vec4::abs(self)
+    }
+    #[inline(always)]
+    fn max(self, other: Self) -> Self {
+        Vec4::max(self, other)
+    }
+}
+
+/// The conservative bound on the error of the watertight test's `t`
+/// (pbrt-v4 §6.5.3), from the largest magnitudes of the sheared vertices'
+/// coordinates, the edge functions and `1 / det`; the same operations in
+/// the same order for one lane and for four, so the same bits.
+#[inline(always)]
+fn t_error_bound<T: Real>(max: [T; 3], e: [T; 3], inv_det: T) -> T
+where
+    f32: std::ops::Mul<T, Output = T>,
+{
+    let [max_x, max_y, max_z] = max;
+    let delta_z = gamma(3) * max_z;
+    let delta_x = gamma(5) * (max_x + max_z);
+    let delta_y = gamma(5) * (max_y + max_z);
+    let delta_e = 2.0 * (gamma(2) * max_x * max_y + delta_y * max_x + delta_x * max_y);
+    let max_e = e[0].abs().max(e[1].abs()).max(e[2].abs());
+    3.0 * (gamma(3) * max_e * max_z + delta_e * max_z + delta_z * max_e) * inv_det.abs()
 }
 
 /// pbrt's `γ(n) = nε / (1 − nε)` with `ε` half the f32 machine epsilon.
