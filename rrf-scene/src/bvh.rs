@@ -11,7 +11,8 @@
 //! 2007 (binned SAH, here over all three axes), the binary tree then
 //! collapsed into 4-wide nodes (Wald, Benthin and Boulos, "Getting Rid of
 //! Packets", IEEE RT 2008) stored depth first; traversal tests a node's
-//! four boxes at once and visits them nearest first.
+//! four boxes at once and visits them nearest first, and a leaf's
+//! triangles four at a time (the SAH counts a leaf's cost in such blocks).
 
 use glam::{Vec3, Vec4};
 
