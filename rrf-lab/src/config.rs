@@ -44,6 +44,9 @@ pub struct DemoConfig {
     /// A second extraction pass where a first model's errors are; `None`:
     /// one pass.
     pub refine: Option<Refine>,
+    /// A minimum of samples per object, topped up after extraction
+    /// ([`ObjectMinimum`]); `None`: none.
+    pub object_minimum: Option<ObjectMinimum>,
     /// Whether the held-out indirect references may be read from the
     /// scene's `references/` directory (rendered beforehand at more paths
     /// by `cargo run --release -p rrf-lab --example references`) when it
@@ -51,6 +54,22 @@ pub struct DemoConfig {
     /// otherwise, and for any other scene or configuration, they are
     /// rendered.
     pub stored_references: bool,
+}
+
+/// Samples per object at least: after extraction, every object with fewer
+/// than `samples` samples gets more at its own visible points
+/// ([`rrf::rrf_scene::extract_where`] with a quota per object,
+/// configurations drawn uniformly from the scene's regions with a seed of
+/// their own, at most `max_configurations` of them). Small objects that a
+/// uniform sphere of directions barely sees then get a network instead of
+/// their targets' mean (`docs/experiments.md`, "A minimum of samples per
+/// object"). It reads the training samples' counts only.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ObjectMinimum {
+    /// Samples each object should have.
+    pub samples: usize,
+    /// Configurations the top-up may draw (each casts `dirs` rays).
+    pub max_configurations: usize,
 }
 
 /// Samples where the error is ([`crate::refine_targets`]): `configs` is
@@ -100,6 +119,7 @@ impl DemoConfig {
             seed: 1,
             design: ConfigDesign::Plain,
             refine: None,
+            object_minimum: None,
             stored_references: true,
         }
     }
@@ -127,7 +147,9 @@ impl DemoConfig {
     /// (4096 in the first run, `docs/experiments.md`), 160×120 renders
     /// through the file's camera, references of 1024 paths, three held-out
     /// lights of intensity 50 above and around the table (none in the
-    /// design: a continuous draw hits a point with probability zero).
+    /// design: a continuous draw hits a point with probability zero), and
+    /// at least 3000 samples per object where 2 M configurations find them
+    /// ([`ObjectMinimum`]: its small objects are barely seen otherwise).
     #[must_use]
     pub fn room(scene: impl Into<PathBuf>) -> Self {
         let mut c = Self::default_preset(scene);
@@ -140,6 +162,7 @@ impl DemoConfig {
         c.curve_max_spp = 256;
         c.lights = vec![Vec3::new(1.0, 3.5, 2.0), Vec3::new(-2.5, 4.5, 0.0), Vec3::new(2.0, 2.0, 4.5)];
         c.intensity = Vec3::splat(50.0);
+        c.object_minimum = Some(ObjectMinimum { samples: 3000, max_configurations: 2_000_000 });
         c
     }
 

@@ -46,9 +46,11 @@ mod report;
 mod run;
 pub mod stored;
 
-pub use config::{DemoConfig, Refine};
+pub use config::{DemoConfig, ObjectMinimum, Refine};
 pub use error::LabError;
 pub use progress::{Progress, Quiet};
 pub use refine::{RefineTarget, pilot_config, refine_samples, refine_targets};
-pub use report::{CurvePoint, DemoReport, HeldOut, OBJECT_SHARE, ObjectShare, RefineReport, time_to_error};
+pub use report::{
+    CurvePoint, DemoReport, HeldOut, OBJECT_SHARE, ObjectShare, RefineReport, TopUpReport, time_to_error,
+};
 pub use run::{held_out_configurations, measured_pixels, render_reference, run};

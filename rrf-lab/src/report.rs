@@ -5,7 +5,7 @@ use std::io::{self, Write};
 use std::path::Path;
 
 use rrf::rrf_core::model::OutputEncoding;
-use rrf::rrf_scene::ExtractReport;
+use rrf::rrf_scene::{ExtractReport, TargetedReport};
 use rrf::{PointLight, TrainReport};
 
 use crate::{DemoConfig, LabError};
@@ -124,6 +124,9 @@ pub struct DemoReport {
     pub extract_seconds: f64,
     /// The second extraction pass, when there was one.
     pub refine: Option<RefineReport>,
+    /// The top-up of small objects ([`crate::ObjectMinimum`]), when there
+    /// was one.
+    pub top_up: Option<TopUpReport>,
     /// What training did, leaf by leaf.
     pub train: TrainReport,
     /// The held-out configurations.
@@ -174,6 +177,17 @@ impl HeldOut {
     pub fn indirect_signal_error(&self) -> f64 {
         rrf::rrf_kdtree::signal_error(self.indirect_error, self.reference_noise)
     }
+}
+
+/// What the top-up of small objects did ([`crate::ObjectMinimum`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TopUpReport {
+    /// The targeted pass, one quota per object.
+    pub pass: TargetedReport,
+    /// The samples each object was short of the minimum.
+    pub quotas: Vec<usize>,
+    /// Seconds of the pass.
+    pub seconds: f64,
 }
 
 impl DemoReport {
@@ -248,6 +262,21 @@ impl DemoReport {
                     self.extract.replaced_cameras,
                     self.extract.replaced_lights
                 ),
+            ),
+            (
+                "small objects topped up (samples per object at least, `ObjectMinimum`)",
+                match (&self.top_up, &c.object_minimum) {
+                    (Some(t), Some(m)) => format!(
+                        "{} samples in {:.1} s (part of the extraction time) for {} objects below {}, {} configurations drawn; {} objects still below it (too rarely visible)",
+                        t.pass.samples(),
+                        t.seconds,
+                        t.quotas.iter().filter(|&&q| q > 0).count(),
+                        m.samples,
+                        t.pass.configurations,
+                        t.pass.filled.iter().zip(&t.quotas).filter(|(f, q)| f < q).count()
+                    ),
+                    _ => "none".into(),
+                },
             ),
             (
                 "extraction time",

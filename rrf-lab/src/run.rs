@@ -8,7 +8,8 @@ use rand::SeedableRng;
 use rrf::rrf_sampling::sphere::Marsaglia;
 use rrf::rrf_scene::{
     ExtractReport, ExtractSettings, GBuffer, Image, InsideTest, Mode, PathTracer, PinholeCamera, PixelFilter,
-    RenderSettings, Scene, SceneFile, SphereMethod, edge_pixels, extract_scene, is_inside, relative_l2, render,
+    RenderSettings, Scene, SceneFile, SphereMethod, edge_pixels, extract_scene, extract_where, is_inside, relative_l2,
+    render,
 };
 use rrf::{PointLight, RrfMode, SceneRrf, TrainReport, render_rrf, train_scene};
 
@@ -214,6 +215,10 @@ pub fn run(config: &DemoConfig, out: &Path, progress: &dyn Progress) -> Result<D
     let (mut samples, extract_report): (_, ExtractReport) =
         extract_scene(&file, first_configs, SphereMethod::Marsaglia, &settings, &|n| progress.advance(n as u64))?;
     progress.finish();
+    let top_up = match &config.object_minimum {
+        Some(m) => Some(object_top_up(&file, m, &settings, &mut samples, progress)?),
+        None => None,
+    };
     let refine = match &config.refine {
         Some(r) => Some(second_pass(&file, config, r, &settings, &mut samples, t.elapsed().as_secs_f64(), progress)?),
         None => None,
@@ -320,6 +325,7 @@ pub fn run(config: &DemoConfig, out: &Path, progress: &dyn Progress) -> Result<D
     progress.finish();
 
     let report = DemoReport {
+        top_up,
         config: config.clone(),
         samples: samples.len(),
         extract: extract_report,
@@ -360,6 +366,40 @@ fn check_refine(r: &crate::Refine) -> Result<(), LabError> {
         return bad("refine.power", r.power.to_string(), "must be finite and at least 0");
     }
     Ok(())
+}
+
+/// The top-up of [`crate::ObjectMinimum`]: samples appended to `samples`
+/// for every object below the minimum; returns what the pass did and its
+/// seconds.
+fn object_top_up(
+    file: &SceneFile,
+    minimum: &crate::ObjectMinimum,
+    settings: &ExtractSettings,
+    samples: &mut rrf::Dataset,
+    progress: &dyn Progress,
+) -> Result<crate::TopUpReport, LabError> {
+    let mut counts = vec![0usize; file.scene.objects().len()];
+    for i in 0..samples.len() {
+        if let Some(c) = counts.get_mut(samples.object(i) as usize) {
+            *c += 1;
+        }
+    }
+    let quotas: Vec<usize> = counts.iter().map(|&c| minimum.samples.saturating_sub(c)).collect();
+    let accept = |s: &rrf::rrf_core::data::Sample| {
+        let object = s.object as usize;
+        (quotas.get(object).copied().unwrap_or(0) > 0).then_some(object)
+    };
+    // Configurations of their own: not the first pass's again.
+    let settings = ExtractSettings { seed: settings.seed.wrapping_add(1000), ..*settings };
+    progress.start("topping up small objects", quotas.iter().sum::<usize>() as u64);
+    let t = Instant::now();
+    let (extra, pass) =
+        extract_where(file, &quotas, &accept, &SphereMethod::Marsaglia, &settings, minimum.max_configurations, &|n| {
+            progress.advance(n as u64)
+        })?;
+    progress.finish();
+    samples.append(&extra)?;
+    Ok(crate::TopUpReport { pass, quotas, seconds: t.elapsed().as_secs_f64() })
 }
 
 /// Samples where the error is ([`crate::Refine`]): a pilot model on the
