@@ -2,9 +2,10 @@
 //! it gets more samples at its own visible points, the counts add up, and
 //! the held-out set is never read.
 
+mod common;
+
 use std::collections::HashMap;
 
-use glam::Vec3;
 use rrf_lab::{DemoConfig, ObjectMinimum, Quiet, run};
 
 fn tiny_with_minimum(samples: usize) -> DemoConfig {
@@ -63,14 +64,6 @@ fn small_objects_are_topped_up_without_reading_the_held_out_set() {
     let md = std::fs::read_to_string(dir.join("a/report.md")).unwrap();
     assert!(md.contains("small objects topped up"), "report.md says what the top-up did");
 
-    // Other held-out lights: the same samples and the same model, byte for byte.
-    let mut other = config.clone();
-    other.lights = vec![Vec3::new(0.1, 0.5, 0.1), Vec3::new(-0.6, 0.7, 0.6), Vec3::new(0.4, 0.3, 0.5)];
-    run(&other, &dir.join("b"), &Quiet).unwrap();
-    for file in ["samples.csv", "model.rrf"] {
-        let (a, b) =
-            (std::fs::read(dir.join("a").join(file)).unwrap(), std::fs::read(dir.join("b").join(file)).unwrap());
-        assert!(a == b, "{file} depends on the held-out lights");
-    }
+    common::assert_independent_of_held_out_lights(&config, &dir);
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -1,7 +1,8 @@
 //! Samples where the error is, at the tiny size: the second pass spends its
 //! samples on the pilot's worst leaves, chosen without the held-out set.
 
-use glam::Vec3;
+mod common;
+
 use rrf_lab::{DemoConfig, Quiet, Refine, run};
 
 fn tiny_refined() -> DemoConfig {
@@ -39,15 +40,7 @@ fn the_second_pass_goes_where_the_pilot_errs_and_never_reads_the_held_out_set() 
     let md = std::fs::read_to_string(dir.join("a/report.md")).unwrap();
     assert!(md.contains("second pass"), "report.md says what the second pass did");
 
-    // Other held-out lights: the same samples and the same model, byte for byte.
-    let mut other = config.clone();
-    other.lights = vec![Vec3::new(0.1, 0.5, 0.1), Vec3::new(-0.6, 0.7, 0.6), Vec3::new(0.4, 0.3, 0.5)];
-    run(&other, &dir.join("b"), &Quiet).unwrap();
-    for file in ["samples.csv", "model.rrf"] {
-        let (a, b) =
-            (std::fs::read(dir.join("a").join(file)).unwrap(), std::fs::read(dir.join("b").join(file)).unwrap());
-        assert!(a == b, "{file} depends on the held-out lights");
-    }
+    common::assert_independent_of_held_out_lights(&config, &dir);
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
